@@ -1,0 +1,328 @@
+//! Soft correspondences between two clouds (paper §9.2, eq. 19–20).
+//!
+//! C_nm ∝ exp(−(‖y_m − f(x_n)‖² + ‖x_n − g(y_m)‖²) / 2σ²), with an extra outlier row and column
+//! (rapprentice `balance_matrix3`), balanced by Sinkhorn iterations so that every source row sums
+//! to 1 and every target column to N/M, the outlier row and column absorbing the mass of points
+//! that have no partner (occlusion, clutter).
+
+use serde::{Deserialize, Serialize};
+
+/// How the distance between a warped point and its partner enters the correspondence weight.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum CorrKernel {
+    /// exp(−(d_f² + d_g²) / 2σ²): the paper's eq. 19.
+    #[default]
+    Gaussian,
+    /// exp(−(d_f + d_g) / 2σ): what the paper's code (rapprentice `tps_rpm_bij`) computed;
+    /// heavier tails.
+    Laplacian,
+}
+
+/// Settings of the soft assignment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CorrParams {
+    /// σ of eq. 19 (scaled frame units).
+    pub radius: f64,
+    /// Distance kernel.
+    pub kernel: CorrKernel,
+    /// Unnormalized weight of the outlier row and column (rapprentice p = 0.1).
+    pub outlier_prior: f64,
+    /// Mass of the outlier row/column as a fraction of N (rapprentice 0.2).
+    pub outlier_frac: f64,
+    /// Sinkhorn iterations (rapprentice 10).
+    pub sinkhorn_iters: usize,
+}
+
+/// The result of the balanced soft assignment: per-point match weights and virtual targets.
+/// (The N × M matrix itself is not kept.)
+#[derive(Debug, Clone)]
+pub struct Correspondence {
+    /// Number of source points N.
+    pub n: usize,
+    /// Number of target points M.
+    pub m: usize,
+    /// Row sums w_n = Σ_m C_nm (≤ 1): how much of source point n is matched.
+    pub wt_n: Vec<f64>,
+    /// Column sums Σ_n C_nm scaled by M/N (≤ 1): how much of target point m is matched.
+    pub wt_m: Vec<f64>,
+    /// Virtual targets of the source points: ŷ_n = Σ_m C_nm y_m / Σ_m C_nm.
+    pub xtarg_nd: Vec<[f64; 3]>,
+    /// Virtual targets of the target points: x̂_m = Σ_n C_nm x_n / Σ_n C_nm.
+    pub ytarg_md: Vec<[f64; 3]>,
+}
+
+/// exp(a) for a ≤ 0, flushed to 0 below e⁻⁶⁰ (≈1e-26, negligible next to the outlier prior),
+/// relative error < 1e-9. Branch-free (Cody–Waite reduction a = k ln2 + r, degree-9 Taylor
+/// polynomial, 2ᵏ from the exponent bits) so that loops over rows vectorize; the flush keeps
+/// the Sinkhorn products out of subnormal numbers.
+#[inline(always)]
+pub(crate) fn exp_flush(a: f64) -> f64 {
+    const LOG2E: f64 = std::f64::consts::LOG2_E;
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²: rounds to an integer in the low bits
+    let x = a.clamp(-60.0, 0.0);
+    let kf = x * LOG2E + SHIFT;
+    let bits = kf.to_bits();
+    let k = kf - SHIFT;
+    let r = x - k * LN2_HI - k * LN2_LO;
+    let p = 1.0
+        + r * (1.0
+            + r * (0.5
+                + r * (1.0 / 6.0
+                    + r * (1.0 / 24.0
+                        + r * (1.0 / 120.0
+                            + r * (1.0 / 720.0
+                                + r * (1.0 / 5040.0 + r * (1.0 / 40320.0 + r * (1.0 / 362880.0)))))))));
+    let two_k = f64::from_bits(bits.wrapping_add(1023) << 52);
+    if a < -60.0 {
+        0.0
+    } else {
+        p * two_k
+    }
+}
+
+/// Structure-of-arrays copy of a point list, padded to a multiple of [`LANES`].
+struct Soa {
+    c: [Vec<f64>; 3],
+}
+
+const LANES: usize = 8;
+
+impl Soa {
+    fn new(p: &[[f64; 3]], padded: usize) -> Self {
+        let col = |k: usize| {
+            let mut v: Vec<f64> = p.iter().map(|q| q[k]).collect();
+            v.resize(padded, 0.0);
+            v
+        };
+        Self {
+            c: [col(0), col(1), col(2)],
+        }
+    }
+}
+
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; LANES];
+    for (ca, cb) in a.chunks_exact(LANES).zip(b.chunks_exact(LANES)) {
+        for l in 0..LANES {
+            acc[l] += ca[l] * cb[l];
+        }
+    }
+    acc.iter().sum()
+}
+
+/// Computes the balanced soft correspondence (eq. 19–20 with outlier row and column).
+///
+/// # Arguments
+/// * `x_nd`, `xw_nd` — source points and their images f(x_n).
+/// * `y_md`, `yw_md` — target points and their images g(y_m).
+/// * `p` — radius, kernel, outlier handling, Sinkhorn iterations.
+pub fn soft_correspondence(
+    x_nd: &[[f64; 3]],
+    xw_nd: &[[f64; 3]],
+    y_md: &[[f64; 3]],
+    yw_md: &[[f64; 3]],
+    p: &CorrParams,
+) -> Correspondence {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            return unsafe { soft_correspondence_avx512(x_nd, xw_nd, y_md, yw_md, p) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: as above.
+            return unsafe { soft_correspondence_avx2(x_nd, xw_nd, y_md, yw_md, p) };
+        }
+    }
+    soft_correspondence_impl(x_nd, xw_nd, y_md, yw_md, p)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn soft_correspondence_avx512(
+    x_nd: &[[f64; 3]],
+    xw_nd: &[[f64; 3]],
+    y_md: &[[f64; 3]],
+    yw_md: &[[f64; 3]],
+    p: &CorrParams,
+) -> Correspondence {
+    soft_correspondence_impl(x_nd, xw_nd, y_md, yw_md, p)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn soft_correspondence_avx2(
+    x_nd: &[[f64; 3]],
+    xw_nd: &[[f64; 3]],
+    y_md: &[[f64; 3]],
+    yw_md: &[[f64; 3]],
+    p: &CorrParams,
+) -> Correspondence {
+    soft_correspondence_impl(x_nd, xw_nd, y_md, yw_md, p)
+}
+
+#[inline(always)]
+fn soft_correspondence_impl(
+    x_nd: &[[f64; 3]],
+    xw_nd: &[[f64; 3]],
+    y_md: &[[f64; 3]],
+    yw_md: &[[f64; 3]],
+    p: &CorrParams,
+) -> Correspondence {
+    let n = x_nd.len();
+    let m = y_md.len();
+    // Row layout: m target columns, zero padding, then the outlier column at index `w - 1`.
+    let w = (m + 1).div_ceil(LANES) * LANES;
+    let oc = w - 1;
+    let y = Soa::new(y_md, w);
+    let yw = Soa::new(yw_md, w);
+    let mut prob = vec![0.0f64; (n + 1) * w];
+    let gaussian = p.kernel == CorrKernel::Gaussian;
+    let cg = -0.5 / (p.radius * p.radius);
+    let cl = -0.5 / p.radius;
+    for i in 0..n {
+        let row = &mut prob[i * w..(i + 1) * w];
+        let (fx, x) = (xw_nd[i], x_nd[i]);
+        let args = &mut row[..m];
+        let (y0, y1, y2) = (&y.c[0][..m], &y.c[1][..m], &y.c[2][..m]);
+        let (g0, g1, g2) = (&yw.c[0][..m], &yw.c[1][..m], &yw.c[2][..m]);
+        if gaussian {
+            for j in 0..m {
+                let (a0, a1, a2) = (y0[j] - fx[0], y1[j] - fx[1], y2[j] - fx[2]);
+                let (b0, b1, b2) = (x[0] - g0[j], x[1] - g1[j], x[2] - g2[j]);
+                args[j] = cg * (a0 * a0 + a1 * a1 + a2 * a2 + b0 * b0 + b1 * b1 + b2 * b2);
+            }
+        } else {
+            for j in 0..m {
+                let (a0, a1, a2) = (y0[j] - fx[0], y1[j] - fx[1], y2[j] - fx[2]);
+                let (b0, b1, b2) = (x[0] - g0[j], x[1] - g1[j], x[2] - g2[j]);
+                let df = (a0 * a0 + a1 * a1 + a2 * a2).sqrt();
+                let dg = (b0 * b0 + b1 * b1 + b2 * b2).sqrt();
+                args[j] = cl * (df + dg);
+            }
+        }
+        for v in args.iter_mut() {
+            *v = exp_flush(*v);
+        }
+        row[oc] = p.outlier_prior;
+    }
+    {
+        let orow = &mut prob[n * w..(n + 1) * w];
+        orow[..m].iter_mut().for_each(|v| *v = p.outlier_prior);
+        orow[oc] = p.outlier_prior * ((n * m) as f64).sqrt();
+    }
+
+    // Marginals: rows 1, columns N/M, outlier row and column outlier_frac·N each (balanced).
+    let col_target = n as f64 / m as f64;
+    let out_mass = p.outlier_frac * n as f64;
+    let mut r = vec![1.0f64; n + 1];
+    let mut c = vec![0.0f64; w];
+    let mut colsum = vec![0.0f64; w];
+    for i in 0..=n {
+        let row = &prob[i * w..(i + 1) * w];
+        for (cs, pv) in colsum.iter_mut().zip(row) {
+            *cs += pv;
+        }
+    }
+    // Each iteration: c from the column sums, then r row by row, accumulating the next column
+    // sums in the same pass (one sweep of the matrix per iteration).
+    for _ in 0..p.sinkhorn_iters.max(1) {
+        for j in 0..w {
+            let target = if j < m {
+                col_target
+            } else if j == oc {
+                out_mass
+            } else {
+                0.0
+            };
+            c[j] = target / colsum[j].max(1e-300);
+        }
+        colsum.iter_mut().for_each(|v| *v = 0.0);
+        for (i, ri) in r.iter_mut().enumerate() {
+            let row = &prob[i * w..(i + 1) * w];
+            let target = if i < n { 1.0 } else { out_mass };
+            *ri = target / dot(row, &c).max(1e-300);
+            let rv = *ri;
+            for (cs, pv) in colsum.iter_mut().zip(row) {
+                *cs += rv * pv;
+            }
+        }
+    }
+    // C_nm = r_n P_nm c_m (+1e-9 as rapprentice, so no weight is exactly 0), row sums, column
+    // sums and both sets of virtual targets in one pass.
+    let mut wt_n = vec![0.0f64; n];
+    let mut colw = vec![0.0f64; w];
+    let mut yt = [vec![0.0f64; w], vec![0.0f64; w], vec![0.0f64; w]];
+    let mut xtarg_nd = vec![[0.0f64; 3]; n];
+    let mut crow = vec![0.0f64; w];
+    let ones = vec![1.0f64; w];
+    for i in 0..n {
+        let row = &prob[i * w..(i + 1) * w];
+        let rv = r[i];
+        for ((cv, pv), cj) in crow[..m].iter_mut().zip(&row[..m]).zip(&c[..m]) {
+            *cv = rv * pv * cj + 1e-9;
+        }
+        let s: f64 = dot(&crow, &ones);
+        wt_n[i] = s;
+        let inv = 1.0 / s;
+        xtarg_nd[i] = [
+            dot(&crow, &y.c[0]) * inv,
+            dot(&crow, &y.c[1]) * inv,
+            dot(&crow, &y.c[2]) * inv,
+        ];
+        let x = x_nd[i];
+        let [yt0, yt1, yt2] = &mut yt;
+        for ((((cw, t0), t1), t2), cv) in colw
+            .iter_mut()
+            .zip(yt0.iter_mut())
+            .zip(yt1.iter_mut())
+            .zip(yt2.iter_mut())
+            .zip(&crow)
+        {
+            *cw += cv;
+            *t0 += cv * x[0];
+            *t1 += cv * x[1];
+            *t2 += cv * x[2];
+        }
+    }
+    let ytarg_md = (0..m)
+        .map(|j| {
+            let inv = 1.0 / colw[j];
+            [yt[0][j] * inv, yt[1][j] * inv, yt[2][j] * inv]
+        })
+        .collect();
+    let scale = m as f64 / n as f64;
+    let wt_m = colw[..m].iter().map(|v| v * scale).collect();
+    Correspondence {
+        n,
+        m,
+        wt_n,
+        wt_m,
+        xtarg_nd,
+        ytarg_md,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::exp_flush;
+
+    #[test]
+    fn fast_exp_matches_std() {
+        let mut worst = 0.0f64;
+        for i in 0..=600_000 {
+            let a = -(i as f64) * 1e-4;
+            let rel = (exp_flush(a) - a.exp()).abs() / a.exp();
+            worst = worst.max(rel);
+        }
+        assert!(worst < 1e-9, "worst relative error {worst}");
+        assert_eq!(exp_flush(-61.0), 0.0);
+        assert_eq!(exp_flush(0.0), 1.0);
+    }
+}

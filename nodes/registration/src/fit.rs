@@ -1,0 +1,547 @@
+//! Fitting a TPS to corresponding points (paper §9.1, eq. 17).
+//!
+//! Problem (17) with point weights wᵢ and the affine regularizer r(B) = tr((B−I)ᵀ D (B−I)):
+//!
+//! min_{A,B,c} Σᵢ wᵢ ‖yᵢ − f̃(xᵢ)‖² + λ tr(AᵀKA) + tr((B−I)ᵀ D (B−I))  s.t. 1ᵀA = 0, XᵀA = 0.
+//!
+//! The side conditions are eliminated exactly with A = N z, where the columns of N are an
+//! orthonormal basis of the null space of X̃ᵀ = [1 X]ᵀ (the last n−4 columns of the Householder
+//! Q of X̃ = Q₁R). Two solvers share that parametrization:
+//!
+//! * [`fit_tps`]: the exact weighted fit, one dense Cholesky solve of the (n × n) normal
+//!   equations. Used for known correspondences and for the final fit of a registration.
+//! * [`TpsBasis::fit_uniform`]: for equal weights the normal equations become diagonal in the
+//!   eigenbasis of M = NᵀKN up to a rank-4 term from r(B), so with M = VΛVᵀ computed once per
+//!   cloud a fit for any λ costs O(n²) (Woodbury on the rank-4 term). Registration iterations use
+//!   it, with unequal weights handled by majorization (see [`crate::rpm`]).
+
+use faer::linalg::solvers::Solve;
+use faer::{Mat, Side};
+use nalgebra::{Matrix3, Matrix4, SymmetricEigen};
+
+use crate::error::{RegistrationError, Result};
+use crate::scaling::Scaling;
+use crate::tps::{dist, kernel, Tps};
+
+/// Regularization of a TPS fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitParams {
+    /// Bending regularization λ (≥ 0).
+    pub bend: f64,
+    /// Diagonal D of the affine regularizer r(B) = tr((B−I)ᵀ D (B−I)), one entry per input
+    /// axis (≥ 0). rapprentice: 1e-3 for costs, (1e-4, 1e-4, 0.1) for transfer.
+    pub rot_reg: [f64; 3],
+}
+
+impl FitParams {
+    /// Checks ranges.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.bend.is_finite() && self.bend >= 0.0) {
+            return Err(RegistrationError::InvalidParameter {
+                name: "bend (lambda)",
+                value: format!("{}", self.bend),
+                reason: "must be finite and >= 0",
+            });
+        }
+        if self.rot_reg.iter().any(|r| !(r.is_finite() && *r >= 0.0)) {
+            return Err(RegistrationError::InvalidParameter {
+                name: "rot_reg",
+                value: format!("{:?}", self.rot_reg),
+                reason: "every entry must be finite and >= 0",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Checks that a cloud is usable for fitting: enough points, all finite, not all identical,
+/// and of full affine rank unless the affine regularizer is on in every axis.
+pub(crate) fn check_cloud(
+    what: &'static str,
+    x: &[[f64; 3]],
+    need: usize,
+    rot_reg: Option<&[f64; 3]>,
+) -> Result<()> {
+    if x.len() < need {
+        return Err(RegistrationError::TooFewPoints {
+            what,
+            got: x.len(),
+            need,
+        });
+    }
+    if let Some(index) = x.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+        return Err(RegistrationError::NonFinite {
+            what,
+            index,
+            value: x[index],
+        });
+    }
+    let rank = affine_rank(x);
+    if rank == 0 {
+        return Err(RegistrationError::Degenerate { what, n: x.len() });
+    }
+    if rank < 3 && rot_reg.is_some_and(|r| r.iter().any(|v| *v <= 0.0)) {
+        return Err(RegistrationError::RankDeficient {
+            what,
+            rank,
+            rank_name: if rank == 1 { "collinear" } else { "coplanar" },
+        });
+    }
+    Ok(())
+}
+
+/// Affine rank (0–3) of a set of points, with a tolerance relative to their spread.
+pub(crate) fn affine_rank(x: &[[f64; 3]]) -> usize {
+    let n = x.len() as f64;
+    let mut mean = [0.0; 3];
+    for p in x {
+        for k in 0..3 {
+            mean[k] += p[k] / n;
+        }
+    }
+    let mut cov = Matrix3::zeros();
+    for p in x {
+        let d = nalgebra::Vector3::new(p[0] - mean[0], p[1] - mean[1], p[2] - mean[2]);
+        cov += d * d.transpose();
+    }
+    let ev = cov.symmetric_eigenvalues();
+    let scale = mean.iter().map(|m| m * m).sum::<f64>() * n + cov.trace();
+    let tol = 1e-20 * scale.max(f64::MIN_POSITIVE);
+    ev.iter().filter(|e| **e > tol && **e > 1e-14 * ev.max()).count()
+}
+
+/// Kernel matrix Kᵢⱼ = K(‖xᵢ − xⱼ‖).
+pub(crate) fn kernel_matrix(x: &[[f64; 3]]) -> Mat<f64> {
+    let n = x.len();
+    let mut k = Mat::<f64>::zeros(n, n);
+    for j in 0..n {
+        for i in 0..j {
+            let v = kernel(dist(&x[i], &x[j]));
+            k[(i, j)] = v;
+            k[(j, i)] = v;
+        }
+    }
+    k
+}
+
+/// The affine design matrix X̃ = [1 X] (n × 4).
+fn affine_design(x: &[[f64; 3]]) -> Mat<f64> {
+    Mat::from_fn(x.len(), 4, |i, j| if j == 0 { 1.0 } else { x[i][j - 1] })
+}
+
+/// Q₁ (n×4), N (n×(n−4)) and R (4×4) of the Householder QR of X̃.
+fn null_space(xt: &Mat<f64>) -> (Mat<f64>, Mat<f64>, Matrix4<f64>) {
+    let n = xt.nrows();
+    let qr = xt.qr();
+    let q = qr.compute_Q();
+    let r = qr.thin_R();
+    let mut r4 = Matrix4::zeros();
+    for i in 0..4 {
+        for j in i..4 {
+            r4[(i, j)] = r[(i, j)];
+        }
+    }
+    let q1 = q.subcols(0, 4).to_owned();
+    let nn = q.subcols(4, n - 4).to_owned();
+    (q1, nn, r4)
+}
+
+/// D̃ = diag(0, D): no penalty on the translation row of β = [cᵀ; Bᵀ].
+fn d_tilde(rot_reg: &[f64; 3]) -> Matrix4<f64> {
+    Matrix4::from_diagonal(&nalgebra::Vector4::new(0.0, rot_reg[0], rot_reg[1], rot_reg[2]))
+}
+
+/// Ĩ = [0; I₃] (4×3): β of the identity map.
+fn i_tilde() -> Mat<f64> {
+    Mat::from_fn(4, 3, |i, j| if i == j + 1 { 1.0 } else { 0.0 })
+}
+
+/// Assembles a [`Tps`] from A (n×3) and β (4×3) = [cᵀ; Bᵀ].
+fn make_tps(x: &[[f64; 3]], a: &Mat<f64>, beta: &Mat<f64>, scaling: Scaling) -> Tps {
+    let mut linear = [[0.0; 3]; 3];
+    for (i, row) in linear.iter_mut().enumerate() {
+        for (k, v) in row.iter_mut().enumerate() {
+            *v = beta[(1 + k, i)];
+        }
+    }
+    Tps {
+        centres: x.to_vec(),
+        weights: (0..x.len())
+            .map(|i| [a[(i, 0)], a[(i, 1)], a[(i, 2)]])
+            .collect(),
+        linear,
+        translation: [beta[(0, 0)], beta[(0, 1)], beta[(0, 2)]],
+        scaling,
+    }
+}
+
+pub(crate) fn to_mat(y: &[[f64; 3]]) -> Mat<f64> {
+    Mat::from_fn(y.len(), 3, |i, j| y[i][j])
+}
+
+/// Exact weighted TPS fit of `x` onto `y` (paper eq. 17).
+///
+/// # Arguments
+/// * `x` — source points (centres of the spline), n ≥ 1, finite, not all identical.
+/// * `y` — target points, same length.
+/// * `weights` — per-point weights wᵢ ≥ 0 (not all zero), or `None` for all ones.
+/// * `params` — λ and the affine regularizer D.
+///
+/// # Returns
+/// The fitted map (no scaling). With λ = 0 and D = 0 it interpolates (for n ≥ 4 points in
+/// general position); an affine motion of the points is reproduced exactly.
+///
+/// # Example
+/// ```
+/// use lfd_registration::{fit_tps, FitParams};
+/// let x = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]];
+/// let y: Vec<[f64; 3]> = x.iter().map(|p| [p[0] + 0.5, p[1], 2.0 * p[2]]).collect();
+/// let f = fit_tps(&x, &y, None, &FitParams { bend: 0.0, rot_reg: [0.0; 3] }).unwrap();
+/// let q = f.apply(&[0.3, 0.2, 0.1]);
+/// assert!((q[0] - 0.8).abs() < 1e-9 && (q[2] - 0.2).abs() < 1e-9);
+/// ```
+pub fn fit_tps(
+    x: &[[f64; 3]],
+    y: &[[f64; 3]],
+    weights: Option<&[f64]>,
+    params: &FitParams,
+) -> Result<Tps> {
+    params.validate()?;
+    check_cloud("source points", x, 1, Some(&params.rot_reg))?;
+    if y.len() != x.len() {
+        return Err(RegistrationError::LengthMismatch {
+            what: "target points",
+            got: y.len(),
+            expected: x.len(),
+        });
+    }
+    check_cloud("target points", y, 1, None)?;
+    let w = check_weights(weights, x.len())?;
+    fit_exact(x, &to_mat(y), &w, params, Scaling::identity())
+}
+
+pub(crate) fn check_weights(weights: Option<&[f64]>, n: usize) -> Result<Vec<f64>> {
+    match weights {
+        None => Ok(vec![1.0; n]),
+        Some(w) => {
+            if w.len() != n {
+                return Err(RegistrationError::LengthMismatch {
+                    what: "weights",
+                    got: w.len(),
+                    expected: n,
+                });
+            }
+            if let Some(i) = w.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(RegistrationError::InvalidWeights(format!(
+                    "weight {i} is {} (must be finite and >= 0)",
+                    w[i]
+                )));
+            }
+            if w.iter().all(|v| *v == 0.0) {
+                return Err(RegistrationError::InvalidWeights("all weights are zero".into()));
+            }
+            Ok(w.to_vec())
+        }
+    }
+}
+
+/// The exact weighted solve, in whatever frame `x` and `y` are given.
+pub(crate) fn fit_exact(
+    x: &[[f64; 3]],
+    y: &Mat<f64>,
+    w: &[f64],
+    params: &FitParams,
+    scaling: Scaling,
+) -> Result<Tps> {
+    let n = x.len();
+    let dt = d_tilde(&params.rot_reg);
+    if n < 5 {
+        // No kernel freedom is left by the 4 side conditions: a weighted affine fit.
+        let xt = affine_design(x);
+        let mut h = Mat::<f64>::zeros(4, 4);
+        let mut rhs = Mat::<f64>::zeros(4, 3);
+        for i in 0..n {
+            for a in 0..4 {
+                for b in 0..4 {
+                    h[(a, b)] += w[i] * xt[(i, a)] * xt[(i, b)];
+                }
+                for c in 0..3 {
+                    rhs[(a, c)] += w[i] * xt[(i, a)] * y[(i, c)];
+                }
+            }
+        }
+        let it = i_tilde();
+        for a in 0..4 {
+            h[(a, a)] += dt[(a, a)] + 1e-14 * (1.0 + h[(a, a)]);
+            for c in 0..3 {
+                rhs[(a, c)] += dt[(a, a)] * it[(a, c)];
+            }
+        }
+        let beta = solve_spd(&h, &rhs, "affine normal equations")?;
+        return Ok(make_tps(x, &Mat::zeros(n, 3), &beta, scaling));
+    }
+    let k = kernel_matrix(x);
+    let xt = affine_design(x);
+    let (_, nn, _) = null_space(&xt);
+    let kn = &k * &nn;
+    let m = nn.transpose() * &kn;
+    // Φ = [X̃ | KN]; H = ΦᵀWΦ + diag(D̃, λM); rhs = ΦᵀWY + [D̃Ĩ; 0].
+    let phi = Mat::from_fn(n, n, |i, j| if j < 4 { xt[(i, j)] } else { kn[(i, j - 4)] });
+    let wphi = Mat::from_fn(n, n, |i, j| w[i] * phi[(i, j)]);
+    let mut h = phi.transpose() * &wphi;
+    let mut rhs = wphi.transpose() * y;
+    let it = i_tilde();
+    for a in 0..4 {
+        h[(a, a)] += dt[(a, a)];
+        for c in 0..3 {
+            rhs[(a, c)] += dt[(a, a)] * it[(a, c)];
+        }
+    }
+    for i in 0..n - 4 {
+        for j in 0..n - 4 {
+            h[(4 + i, 4 + j)] += params.bend * m[(i, j)];
+        }
+    }
+    let ridge = 1e-13 * (0..n).map(|i| h[(i, i)].abs()).fold(0.0, f64::max);
+    for i in 0..n {
+        h[(i, i)] += ridge;
+    }
+    let theta = solve_spd(&h, &rhs, "TPS normal equations")?;
+    let beta = theta.subrows(0, 4).to_owned();
+    let a = &nn * theta.subrows(4, n - 4);
+    Ok(make_tps(x, &a, &beta, scaling))
+}
+
+fn solve_spd(h: &Mat<f64>, rhs: &Mat<f64>, what: &str) -> Result<Mat<f64>> {
+    let sol = match h.llt(Side::Lower) {
+        Ok(llt) => llt.solve(rhs),
+        Err(_) => h.partial_piv_lu().solve(rhs),
+    };
+    if sol.col_iter().all(|c| c.iter().all(|v| v.is_finite())) {
+        Ok(sol)
+    } else {
+        Err(RegistrationError::Singular(format!(
+            "{what} have no finite solution (duplicate or degenerate points with zero regularization?)"
+        )))
+    }
+}
+
+/// Per-cloud precomputation for fast fits with equal weights (see the module docs).
+///
+/// Holds, for centres x̃ (n ≥ 5): M = NᵀKN = VΛVᵀ, NV, KNV, P̃ = Q₁ᵀKNV and R. Memory 2n² + O(n)
+/// numbers. Building it costs one symmetric eigendecomposition of size n−4.
+#[derive(Debug, Clone)]
+pub struct TpsBasis {
+    pub(crate) centres: Vec<[f64; 3]>,
+    xt: Mat<f64>,
+    q1: Mat<f64>,
+    r: Matrix4<f64>,
+    lambda: Vec<f64>,
+    nv: Mat<f64>,
+    knv: Mat<f64>,
+    p: Mat<f64>,
+}
+
+/// Coefficients of a fit in a [`TpsBasis`]: z̃ = Vᵀz ((n−4)×3) and β = [cᵀ; Bᵀ] (4×3).
+#[derive(Debug, Clone)]
+pub struct BasisCoeffs {
+    z: Mat<f64>,
+    beta: Mat<f64>,
+}
+
+impl BasisCoeffs {
+    /// The coefficients of the map x ↦ x + t.
+    pub(crate) fn translation(basis: &TpsBasis, t: [f64; 3]) -> Self {
+        let mut beta = i_tilde();
+        for c in 0..3 {
+            beta[(0, c)] = t[c];
+        }
+        Self {
+            z: Mat::zeros(basis.lambda.len(), 3),
+            beta,
+        }
+    }
+}
+
+impl TpsBasis {
+    /// Precomputes the basis for the given centres (already in the frame the fit works in).
+    ///
+    /// # Errors
+    /// Fewer than 5 points, non-finite or all-identical points.
+    pub fn new(centres: &[[f64; 3]]) -> Result<Self> {
+        check_cloud("cloud", centres, 5, None)?;
+        let n = centres.len();
+        let k = kernel_matrix(centres);
+        let xt = affine_design(centres);
+        let (q1, nn, r) = null_space(&xt);
+        let kn = &k * &nn;
+        let m = nn.transpose() * &kn;
+        let evd = m
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| RegistrationError::Singular(format!("eigendecomposition failed: {e:?}")))?;
+        let v = evd.U();
+        let lambda: Vec<f64> = (0..n - 4).map(|i| evd.S()[i].max(0.0)).collect();
+        let nv = &nn * v;
+        let knv = &kn * v;
+        let p = q1.transpose() * &knv;
+        Ok(Self {
+            centres: centres.to_vec(),
+            xt,
+            q1,
+            r,
+            lambda,
+            nv,
+            knv,
+            p,
+        })
+    }
+
+    /// Number of centres.
+    pub fn len(&self) -> usize {
+        self.centres.len()
+    }
+
+    /// Always false: a basis has at least 5 centres.
+    pub fn is_empty(&self) -> bool {
+        self.centres.is_empty()
+    }
+
+    /// Fit with every point weighted `weight` to targets `y` (n×3): the exact minimizer of (17)
+    /// with wᵢ = `weight`, in O(n²).
+    pub(crate) fn fit_uniform(
+        &self,
+        y: &Mat<f64>,
+        weight: f64,
+        params: &FitParams,
+    ) -> Result<BasisCoeffs> {
+        let l = weight;
+        let np = self.lambda.len();
+        let it = i_tilde();
+        let dt = d_tilde(&params.rot_reg);
+        let r = &self.r;
+        // H₄ = L RᵀR + D̃ and S = L I − L² R H₄⁻¹ Rᵀ (the affine part eliminated).
+        let h4 = r.transpose() * r * l + dt;
+        let h4_inv = h4.try_inverse().ok_or_else(|| {
+            RegistrationError::Singular("affine block is singular (degenerate points)".into())
+        })?;
+        let s = Matrix4::identity() * l - r * h4_inv * r.transpose() * (l * l);
+        let s = (s + s.transpose()) * 0.5;
+        let es = SymmetricEigen::new(s);
+        // G = U sqrt(Σ), S = G Gᵀ; U' = Gᵀ P̃ (4 × n').
+        let mut gt = Matrix4::zeros();
+        for a in 0..4 {
+            let sv = es.eigenvalues[a].max(0.0).sqrt();
+            for b in 0..4 {
+                gt[(a, b)] = es.eigenvectors[(b, a)] * sv;
+            }
+        }
+        let y_n = self.nv.transpose() * y; // n' × 3
+        let y_1 = self.q1.transpose() * y; // 4 × 3
+        let mut c = Mat::<f64>::zeros(4, 3);
+        for a in 0..4 {
+            for col in 0..3 {
+                let mut ri = 0.0;
+                for b in 0..4 {
+                    ri += r[(a, b)] * it[(b, col)];
+                }
+                c[(a, col)] = y_1[(a, col)] - ri;
+            }
+        }
+        // S c (4×3) then P̃ᵀ S c.
+        let mut sc = Mat::<f64>::zeros(4, 3);
+        for a in 0..4 {
+            for col in 0..3 {
+                sc[(a, col)] = (0..4).map(|b| s[(a, b)] * c[(b, col)]).sum();
+            }
+        }
+        let ptsc = self.p.transpose() * &sc; // n' × 3
+        let lmax = self.lambda.iter().cloned().fold(0.0, f64::max);
+        let eps = 1e-13 * (l * lmax * lmax + params.bend * lmax) + 1e-300;
+        let dinv: Vec<f64> = self
+            .lambda
+            .iter()
+            .map(|&lk| 1.0 / (l * lk * lk + params.bend * lk + eps))
+            .collect();
+        // U' rows.
+        let mut u = Mat::<f64>::zeros(4, np);
+        for a in 0..4 {
+            for k in 0..np {
+                let mut v = 0.0;
+                for b in 0..4 {
+                    v += gt[(a, b)] * self.p[(b, k)];
+                }
+                u[(a, k)] = v;
+            }
+        }
+        // small = I + U' D⁻¹ U'ᵀ
+        let mut small = Matrix4::<f64>::identity();
+        for a in 0..4 {
+            for b in 0..=a {
+                let v: f64 = (0..np).map(|k| u[(a, k)] * dinv[k] * u[(b, k)]).sum();
+                small[(a, b)] += v;
+                if a != b {
+                    small[(b, a)] += v;
+                }
+            }
+        }
+        let small_inv = small.try_inverse().ok_or_else(|| {
+            RegistrationError::Singular("Woodbury system is singular".into())
+        })?;
+        let mut z = Mat::<f64>::zeros(np, 3);
+        for col in 0..3 {
+            let t: Vec<f64> = (0..np)
+                .map(|k| (l * self.lambda[k] * y_n[(k, col)] + ptsc[(k, col)]) * dinv[k])
+                .collect();
+            let mut ut = nalgebra::Vector4::<f64>::zeros();
+            for a in 0..4 {
+                ut[a] = (0..np).map(|k| u[(a, k)] * t[k]).sum::<f64>();
+            }
+            let q = small_inv * ut;
+            for k in 0..np {
+                let corr: f64 = (0..4).map(|a| u[(a, k)] * q[a]).sum();
+                z[(k, col)] = t[k] - dinv[k] * corr;
+            }
+        }
+        // β = H₄⁻¹ (L Rᵀ (Ỹ₁ − P̃ z̃) + D̃ Ĩ)
+        let pz = &self.p * &z;
+        let mut beta = Mat::<f64>::zeros(4, 3);
+        for col in 0..3 {
+            let mut v = nalgebra::Vector4::zeros();
+            for a in 0..4 {
+                let mut acc = 0.0;
+                for b in 0..4 {
+                    acc += r[(b, a)] * (y_1[(b, col)] - pz[(b, col)]);
+                }
+                v[a] = l * acc + dt[(a, a)] * it[(a, col)];
+            }
+            let bcol = h4_inv * v;
+            for a in 0..4 {
+                beta[(a, col)] = bcol[a];
+            }
+        }
+        Ok(BasisCoeffs { z, beta })
+    }
+
+    /// f̃ at the centres: KNV z̃ + X̃ β (n×3).
+    pub(crate) fn eval_at_centres(&self, c: &BasisCoeffs) -> Mat<f64> {
+        &self.knv * &c.z + &self.xt * &c.beta
+    }
+
+    /// Bending energy tr(AᵀKA) = Σ_k Λ_k ‖z̃_k‖².
+    pub(crate) fn bending(&self, c: &BasisCoeffs) -> f64 {
+        let mut e = 0.0;
+        for k in 0..self.lambda.len() {
+            for col in 0..3 {
+                e += self.lambda[k] * c.z[(k, col)] * c.z[(k, col)];
+            }
+        }
+        e
+    }
+
+    /// The map of the coefficients.
+    pub(crate) fn to_tps(&self, c: &BasisCoeffs, scaling: Scaling) -> Tps {
+        let a = &self.nv * &c.z;
+        make_tps(&self.centres, &a, &c.beta, scaling)
+    }
+}
+
