@@ -435,7 +435,10 @@ fn drag_warp(rng: &mut Rng, rope: &[[f64; 3]], opts: &NearDuplicateOptions) -> R
     for i in 0..k {
         let idx = ((i as f64 + 0.5) / k as f64 * n as f64) as usize;
         let c = rope[idx.min(n - 1)];
-        let d = rng.uniform_range(opts.demo_displacement_range.0, opts.demo_displacement_range.1);
+        let d = rng.uniform_range(
+            opts.demo_displacement_range.0,
+            opts.demo_displacement_range.1,
+        );
         let ang = rng.uniform_range(0.0, std::f64::consts::TAU);
         warp.centers.push(c);
         warp.sigmas

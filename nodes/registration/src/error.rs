@@ -30,7 +30,9 @@ pub enum RegistrationError {
         value: [f64; 3],
     },
     /// All points coincide, so no map can be determined from them.
-    #[error("{what}: all {n} points are identical (spread 0); a map cannot be fitted to one location")]
+    #[error(
+        "{what}: all {n} points are identical (spread 0); a map cannot be fitted to one location"
+    )]
     Degenerate {
         /// Which cloud.
         what: &'static str,

@@ -107,7 +107,9 @@ pub(crate) fn affine_rank(x: &[[f64; 3]]) -> usize {
     let ev = cov.symmetric_eigenvalues();
     let scale = mean.iter().map(|m| m * m).sum::<f64>() * n + cov.trace();
     let tol = 1e-20 * scale.max(f64::MIN_POSITIVE);
-    ev.iter().filter(|e| **e > tol && **e > 1e-14 * ev.max()).count()
+    ev.iter()
+        .filter(|e| **e > tol && **e > 1e-14 * ev.max())
+        .count()
 }
 
 /// Kernel matrix Kᵢⱼ = K(‖xᵢ − xⱼ‖).
@@ -148,7 +150,9 @@ fn null_space(xt: &Mat<f64>) -> (Mat<f64>, Mat<f64>, Matrix4<f64>) {
 
 /// D̃ = diag(0, D): no penalty on the translation row of β = [cᵀ; Bᵀ].
 fn d_tilde(rot_reg: &[f64; 3]) -> Matrix4<f64> {
-    Matrix4::from_diagonal(&nalgebra::Vector4::new(0.0, rot_reg[0], rot_reg[1], rot_reg[2]))
+    Matrix4::from_diagonal(&nalgebra::Vector4::new(
+        0.0, rot_reg[0], rot_reg[1], rot_reg[2],
+    ))
 }
 
 /// Ĩ = [0; I₃] (4×3): β of the identity map.
@@ -238,7 +242,9 @@ pub(crate) fn check_weights(weights: Option<&[f64]>, n: usize) -> Result<Vec<f64
                 )));
             }
             if w.iter().all(|v| *v == 0.0) {
-                return Err(RegistrationError::InvalidWeights("all weights are zero".into()));
+                return Err(RegistrationError::InvalidWeights(
+                    "all weights are zero".into(),
+                ));
             }
             Ok(w.to_vec())
         }
@@ -376,9 +382,9 @@ impl TpsBasis {
         let (q1, nn, r) = null_space(&xt);
         let kn = &k * &nn;
         let m = nn.transpose() * &kn;
-        let evd = m
-            .self_adjoint_eigen(Side::Lower)
-            .map_err(|e| RegistrationError::Singular(format!("eigendecomposition failed: {e:?}")))?;
+        let evd = m.self_adjoint_eigen(Side::Lower).map_err(|e| {
+            RegistrationError::Singular(format!("eigendecomposition failed: {e:?}"))
+        })?;
         let v = evd.U();
         let lambda: Vec<f64> = (0..n - 4).map(|i| evd.S()[i].max(0.0)).collect();
         let nv = &nn * v;
@@ -484,9 +490,9 @@ impl TpsBasis {
                 }
             }
         }
-        let small_inv = small.try_inverse().ok_or_else(|| {
-            RegistrationError::Singular("Woodbury system is singular".into())
-        })?;
+        let small_inv = small
+            .try_inverse()
+            .ok_or_else(|| RegistrationError::Singular("Woodbury system is singular".into()))?;
         let mut z = Mat::<f64>::zeros(np, 3);
         for col in 0..3 {
             let t: Vec<f64> = (0..np)
@@ -545,3 +551,70 @@ impl TpsBasis {
     }
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cloud(n: usize) -> Vec<[f64; 3]> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64;
+                [t, (7.0 * t).sin() * 0.3, 0.05 * (23.0 * t).cos()]
+            })
+            .collect()
+    }
+
+    /// The O(n²) eigenbasis solve equals the dense exact solve for equal weights.
+    #[test]
+    fn uniform_basis_fit_equals_exact_fit() {
+        let x = cloud(60);
+        let y: Vec<[f64; 3]> = x
+            .iter()
+            .map(|p| {
+                [
+                    p[0] + 0.1 * p[1],
+                    p[1] + 0.05 * (4.0 * p[0]).sin(),
+                    p[2] + 0.02,
+                ]
+            })
+            .collect();
+        let basis = TpsBasis::new(&x).unwrap();
+        for (weight, bend, rot) in [
+            (1.0, 0.1, [1e-4, 1e-4, 0.1]),
+            (0.7, 1e-3, [1e-3; 3]),
+            (2.0, 10.0, [0.0; 3]),
+        ] {
+            let p = FitParams { bend, rot_reg: rot };
+            let c = basis.fit_uniform(&to_mat(&y), weight, &p).unwrap();
+            let fast = basis.to_tps(&c, Scaling::identity());
+            let exact = fit_exact(
+                &x,
+                &to_mat(&y),
+                &vec![weight; x.len()],
+                &p,
+                Scaling::identity(),
+            )
+            .unwrap();
+            for q in x.iter().chain(&y) {
+                let (a, b) = (fast.apply(q), exact.apply(q));
+                for k in 0..3 {
+                    assert!(
+                        (a[k] - b[k]).abs() < 1e-9,
+                        "{a:?} vs {b:?} ({weight}, {bend})"
+                    );
+                }
+            }
+            let at = basis.eval_at_centres(&c);
+            for (i, xi) in x.iter().enumerate() {
+                let e = exact.apply(xi);
+                for k in 0..3 {
+                    assert!((at[(i, k)] - e[k]).abs() < 1e-9);
+                }
+            }
+            assert!(
+                (basis.bending(&c) - exact.bending_energy()).abs()
+                    < 1e-9 * (1.0 + exact.bending_energy())
+            );
+        }
+    }
+}

@@ -25,7 +25,9 @@ pub use correspondence::CorrKernel;
 pub use error::{RegistrationError, Result};
 pub use fit::{fit_tps, FitParams, TpsBasis};
 pub use rank::{registration_cost, DemoRanker, RankedDemo};
-pub use rpm::{register, register_prepared, PreparedCloud, Registration, RegistrationCost, RpmParams};
+pub use rpm::{
+    register, register_prepared, PreparedCloud, Registration, RegistrationCost, RpmParams,
+};
 pub use scaling::{Frame, Scaling, ScalingMode};
 pub use tps::Tps;
 pub use transfer::{transfer_pose, transfer_poses};

@@ -85,7 +85,12 @@ impl DemoRanker {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
-        out.sort_by(|a, b| a.cost.total.total_cmp(&b.cost.total).then(a.index.cmp(&b.index)));
+        out.sort_by(|a, b| {
+            a.cost
+                .total
+                .total_cmp(&b.cost.total)
+                .then(a.index.cmp(&b.index))
+        });
         Ok(out)
     }
 }

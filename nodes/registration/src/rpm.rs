@@ -123,19 +123,43 @@ impl RpmParams {
         }
         let pos = |v: f64| v.is_finite() && v > 0.0;
         if !pos(self.reg_init) || self.reg_init > 1e9 {
-            return bad("reg_init", self.reg_init.to_string(), "must be finite, > 0 and <= 1e9");
+            return bad(
+                "reg_init",
+                self.reg_init.to_string(),
+                "must be finite, > 0 and <= 1e9",
+            );
         }
         if !pos(self.reg_final) || self.reg_final > 1e9 {
-            return bad("reg_final", self.reg_final.to_string(), "must be finite, > 0 and <= 1e9");
+            return bad(
+                "reg_final",
+                self.reg_final.to_string(),
+                "must be finite, > 0 and <= 1e9",
+            );
         }
         if !pos(self.rad_init) || self.rad_init > 1e6 {
-            return bad("rad_init", self.rad_init.to_string(), "must be finite, > 0 and <= 1e6");
+            return bad(
+                "rad_init",
+                self.rad_init.to_string(),
+                "must be finite, > 0 and <= 1e6",
+            );
         }
         if !pos(self.rad_final) || self.rad_final > 1e6 {
-            return bad("rad_final", self.rad_final.to_string(), "must be finite, > 0 and <= 1e6");
+            return bad(
+                "rad_final",
+                self.rad_final.to_string(),
+                "must be finite, > 0 and <= 1e6",
+            );
         }
-        if self.rot_reg.iter().any(|r| !(r.is_finite() && *r >= 0.0 && *r <= 1e9)) {
-            return bad("rot_reg", format!("{:?}", self.rot_reg), "every entry must be in [0, 1e9]");
+        if self
+            .rot_reg
+            .iter()
+            .any(|r| !(r.is_finite() && *r >= 0.0 && *r <= 1e9))
+        {
+            return bad(
+                "rot_reg",
+                format!("{:?}", self.rot_reg),
+                "every entry must be in [0, 1e9]",
+            );
         }
         if !pos(self.outlier_prior) {
             return bad(
@@ -146,7 +170,11 @@ impl RpmParams {
         }
         if !(self.outlier_frac.is_finite() && self.outlier_frac > 0.0 && self.outlier_frac <= 10.0)
         {
-            return bad("outlier_frac", self.outlier_frac.to_string(), "must be in (0, 10]");
+            return bad(
+                "outlier_frac",
+                self.outlier_frac.to_string(),
+                "must be in (0, 10]",
+            );
         }
         if self.sinkhorn_iters == 0 || self.sinkhorn_iters > 10_000 {
             return bad(
@@ -166,7 +194,10 @@ impl RpmParams {
             1.0
         };
         let geo = |a: f64, b: f64| a * (b / a).powf(t);
-        (geo(self.reg_init, self.reg_final), geo(self.rad_init, self.rad_final))
+        (
+            geo(self.reg_init, self.reg_final),
+            geo(self.rad_init, self.rad_final),
+        )
     }
 }
 
@@ -380,12 +411,10 @@ pub fn register_prepared(
             last = Some((corr, xtarg, ytarg, bend));
         }
     }
-    let (corr, xtarg, ytarg, bend) = last.ok_or_else(|| {
-        RegistrationError::InvalidParameter {
-            name: "n_iter",
-            value: params.n_iter.to_string(),
-            reason: "must be >= 1",
-        }
+    let (corr, xtarg, ytarg, bend) = last.ok_or_else(|| RegistrationError::InvalidParameter {
+        name: "n_iter",
+        value: params.n_iter.to_string(),
+        reason: "must be >= 1",
     })?;
     let f_scaling = Scaling::between(&src.frame, &tgt.frame);
     let g_scaling = f_scaling.inverted();
@@ -408,7 +437,9 @@ pub fn register_prepared(
             tgt.basis.bending(&g),
         )
     };
-    let cost = cost_terms(&corr, &fx, &xtarg, &gy, &ytarg, fb, gb, src, tgt, bend, params);
+    let cost = cost_terms(
+        &corr, &fx, &xtarg, &gy, &ytarg, fb, gb, src, tgt, bend, params,
+    );
     Ok(Registration {
         forward,
         inverse,

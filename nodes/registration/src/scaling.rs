@@ -89,8 +89,15 @@ impl Scaling {
                 self.input_scale, self.output_scale
             )));
         }
-        if !self.input_offset.iter().chain(&self.output_offset).all(|v| v.is_finite()) {
-            return Err(RegistrationError::InvalidMap("scaling offsets are not finite".into()));
+        if !self
+            .input_offset
+            .iter()
+            .chain(&self.output_offset)
+            .all(|v| v.is_finite())
+        {
+            return Err(RegistrationError::InvalidMap(
+                "scaling offsets are not finite".into(),
+            ));
         }
         Ok(())
     }
@@ -131,8 +138,16 @@ impl Frame {
                     }
                 }
                 let ext = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
-                let scale = if ext.is_finite() && ext > 0.0 { 1.0 / ext } else { 1.0 };
-                let offset = if lo.iter().all(|v| v.is_finite()) { lo } else { [0.0; 3] };
+                let scale = if ext.is_finite() && ext > 0.0 {
+                    1.0 / ext
+                } else {
+                    1.0
+                };
+                let offset = if lo.iter().all(|v| v.is_finite()) {
+                    lo
+                } else {
+                    [0.0; 3]
+                };
                 Self { offset, scale }
             }
         }

@@ -104,10 +104,14 @@ impl Tps {
         }
         let finite3 = |v: &[f64; 3]| v.iter().all(|c| c.is_finite());
         if let Some(i) = self.centres.iter().position(|c| !finite3(c)) {
-            return Err(RegistrationError::InvalidMap(format!("centre {i} is not finite")));
+            return Err(RegistrationError::InvalidMap(format!(
+                "centre {i} is not finite"
+            )));
         }
         if let Some(i) = self.weights.iter().position(|c| !finite3(c)) {
-            return Err(RegistrationError::InvalidMap(format!("weight {i} is not finite")));
+            return Err(RegistrationError::InvalidMap(format!(
+                "weight {i} is not finite"
+            )));
         }
         if !self.linear.iter().all(finite3) || !finite3(&self.translation) {
             return Err(RegistrationError::InvalidMap(
