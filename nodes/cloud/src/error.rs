@@ -82,6 +82,16 @@ pub enum CloudError {
         message: String,
     },
 
+    /// A parameter of a cloud operation is out of range.
+    #[error("invalid parameter {name} = {value}: {reason}")]
+    Parameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// The value given.
+        value: String,
+        /// What a valid value looks like.
+        reason: &'static str,
+    },
     /// Two sequences that must have the same length do not.
     #[error("length mismatch: {what} has {found} entries, expected {expected}")]
     Mismatch {
@@ -115,7 +125,7 @@ impl CloudError {
                     *path = Some(new_path.to_path_buf());
                 }
             }
-            Self::Mismatch { .. } => {}
+            Self::Mismatch { .. } | Self::Parameter { .. } => {}
         }
         self
     }
@@ -128,7 +138,7 @@ impl CloudError {
             | Self::Unsupported { path, .. }
             | Self::Data { path, .. }
             | Self::PoseCsv { path, .. } => path.as_deref(),
-            Self::Mismatch { .. } => None,
+            Self::Mismatch { .. } | Self::Parameter { .. } => None,
         }
     }
 }

@@ -29,6 +29,7 @@
 mod atomic;
 mod cloud;
 mod error;
+mod filter;
 pub mod pcd;
 pub mod poses;
 pub mod rng;
@@ -36,5 +37,6 @@ pub mod synth;
 
 pub use cloud::{Aabb, PointCloud};
 pub use error::{CloudError, Location};
+pub use filter::voxel_downsample;
 pub use pcd::{read_pcd, read_pcd_from, write_pcd, write_pcd_to, PcdEncoding};
 pub use poses::{read_poses_csv, write_poses_csv};

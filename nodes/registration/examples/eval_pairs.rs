@@ -22,6 +22,10 @@ fn read_xyz(path: &str) -> Vec<[f64; 3]> {
     out
 }
 
+fn vox(p: Vec<[f64; 3]>) -> Vec<[f64; 3]> {
+    match std::env::var("VOX") { Ok(v) => lfd_cloud::voxel_downsample(&p, v.parse().unwrap()).unwrap(), Err(_) => p }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let mode = args.get(1).map(|s| s.as_str()).unwrap_or("pairs");
@@ -47,6 +51,9 @@ fn main() {
         let scene = lfd_cloud::read_pcd(format!("{ldir}/scene.pcd"))
             .unwrap()
             .points;
+        let demos: Vec<_> = demos.into_iter().map(vox).collect();
+        let scene = vox(scene);
+        println!("scene {} points, demo0 {}", scene.len(), demos[0].len());
         let mut rp = RpmParams::cost();
         if let Some(k) = args.get(2) {
             if k == "gauss" {
@@ -79,6 +86,7 @@ fn main() {
         let mut rp = RpmParams::cost();
         rp.kernel = CorrKernel::Gaussian;
         rp.exact_final_fit = false;
+        rp.voxel = std::env::var("VOXP").map(|v| v.parse().unwrap()).unwrap_or(rp.voxel);
         if let Some(v) = args.get(2) {
             rp.reg_final = v.parse().unwrap();
         }
@@ -90,21 +98,22 @@ fn main() {
         }
         let mut worst = 0usize;
         let mut ratios = vec![];
-        for seed in 0..6u64 {
+        for seed in 0..std::env::var("SEEDS").map(|v| v.parse().unwrap()).unwrap_or(6u64) {
             let lib = if mode == "neardup" {
                 lfd_cloud::synth::make_near_duplicate_library(
                     seed,
                     20,
                     200,
-                    (seed as usize * 7) % 20,
+                    (seed as usize * 5 + 2) % 20,
                     &Default::default(),
                 )
             } else {
-                lfd_cloud::synth::make_library(seed + 100, 20, 200, (seed as usize * 7) % 20)
+                lfd_cloud::synth::make_library(seed + 100, 20, 200, (seed as usize * 5 + 2) % 20)
             };
             let demos: Vec<Vec<[f64; 3]>> = lib.demos.iter().map(|d| d.points.clone()).collect();
+            let demos: Vec<_> = demos.into_iter().map(vox).collect();
             let ranker = DemoRanker::new(&demos, rp).unwrap();
-            let r = ranker.rank(&lib.scene.points).unwrap();
+            let r = ranker.rank(&vox(lib.scene.points.clone())).unwrap();
             let pos = r.iter().position(|e| e.index == lib.true_index).unwrap();
             worst = worst.max(pos);
             let other = r.iter().find(|e| e.index != lib.true_index).unwrap();
@@ -179,6 +188,12 @@ fn main() {
                 .collect::<Vec<_>>()
         );
     }
+    if mode == "one" {
+        let src = read_xyz(&format!("{dir}/h200000_N200_src.pcd"));
+        let tgt = read_xyz(&format!("{dir}/h200000_N200_tgt.pcd"));
+        let r = register(&src, &tgt, &p).unwrap();
+        println!("{}", r.cost.total);
+    }
     if mode == "corr" {
         let base = "h200000_N200";
         let src = read_xyz(&format!("{dir}/{base}_src.pcd"));
@@ -247,5 +262,3 @@ fn main() {
     }
 }
 
-#[allow(dead_code)]
-pub fn timing() {}

@@ -53,16 +53,16 @@ pub struct Correspondence {
     pub ytarg_md: Vec<[f64; 3]>,
 }
 
-/// exp(a) for a ≤ 0, flushed to 0 below e⁻⁶⁰ (≈1e-26, negligible next to the outlier prior),
-/// relative error < 1e-9. Branch-free (Cody–Waite reduction a = k ln2 + r, degree-9 Taylor
-/// polynomial, 2ᵏ from the exponent bits) so that loops over rows vectorize; the flush keeps
-/// the Sinkhorn products out of subnormal numbers.
+/// exp(a) for a ≤ 0 in f32, flushed to 0 below e⁻⁶⁰ (≈1e-26, negligible next to the outlier
+/// prior), relative error < 3e-6. Branch-free (Cody–Waite reduction a = k ln2 + r, degree-6
+/// Taylor polynomial, 2ᵏ from the exponent bits) so that loops over rows vectorize; the flush
+/// keeps the Sinkhorn products out of subnormal numbers, which are far slower.
 #[inline(always)]
-pub(crate) fn exp_flush(a: f64) -> f64 {
-    const LOG2E: f64 = std::f64::consts::LOG2_E;
-    const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²: rounds to an integer in the low bits
+pub(crate) fn exp_flush_f32(a: f32) -> f32 {
+    const LOG2E: f32 = std::f32::consts::LOG2_E;
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    const SHIFT: f32 = 12_582_912.0; // 1.5·2²³
     let x = a.clamp(-60.0, 0.0);
     let kf = x * LOG2E + SHIFT;
     let bits = kf.to_bits();
@@ -71,13 +71,8 @@ pub(crate) fn exp_flush(a: f64) -> f64 {
     let p = 1.0
         + r * (1.0
             + r * (0.5
-                + r * (1.0 / 6.0
-                    + r * (1.0 / 24.0
-                        + r * (1.0 / 120.0
-                            + r * (1.0 / 720.0
-                                + r * (1.0 / 5040.0
-                                    + r * (1.0 / 40320.0 + r * (1.0 / 362880.0)))))))));
-    let two_k = f64::from_bits(bits.wrapping_add(1023) << 52);
+                + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
+    let two_k = f32::from_bits(bits.wrapping_add(127) << 23);
     if a < -60.0 {
         0.0
     } else {
@@ -87,15 +82,15 @@ pub(crate) fn exp_flush(a: f64) -> f64 {
 
 /// Structure-of-arrays copy of a point list, padded to a multiple of [`LANES`].
 struct Soa {
-    c: [Vec<f64>; 3],
+    c: [Vec<f32>; 3],
 }
 
-const LANES: usize = 8;
+const LANES: usize = 16;
 
 impl Soa {
     fn new(p: &[[f64; 3]], padded: usize) -> Self {
         let col = |k: usize| {
-            let mut v: Vec<f64> = p.iter().map(|q| q[k]).collect();
+            let mut v: Vec<f32> = p.iter().map(|q| q[k] as f32).collect();
             v.resize(padded, 0.0);
             v
         };
@@ -106,8 +101,8 @@ impl Soa {
 }
 
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; LANES];
+fn dot32(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0.0f32; LANES];
     for (ca, cb) in a.chunks_exact(LANES).zip(b.chunks_exact(LANES)) {
         for l in 0..LANES {
             acc[l] += ca[l] * cb[l];
@@ -176,6 +171,8 @@ fn soft_correspondence_impl(
     yw_md: &[[f64; 3]],
     p: &CorrParams,
 ) -> Correspondence {
+    // The matrix is kept in f32 (as the paper's code did): half the memory traffic and twice
+    // the SIMD lanes of f64; weights need ~1e-6 relative precision, not 1e-16.
     let n = x_nd.len();
     let m = y_md.len();
     // Row layout: m target columns, zero padding, then the outlier column at index `w - 1`.
@@ -183,13 +180,15 @@ fn soft_correspondence_impl(
     let oc = w - 1;
     let y = Soa::new(y_md, w);
     let yw = Soa::new(yw_md, w);
-    let mut prob = vec![0.0f64; (n + 1) * w];
+    let mut prob = vec![0.0f32; (n + 1) * w];
     let gaussian = p.kernel == CorrKernel::Gaussian;
-    let cg = -0.5 / (p.radius * p.radius);
-    let cl = -0.5 / p.radius;
+    let cg = (-0.5 / (p.radius * p.radius)) as f32;
+    let cl = (-0.5 / p.radius) as f32;
+    let prior = p.outlier_prior as f32;
     for i in 0..n {
         let row = &mut prob[i * w..(i + 1) * w];
-        let (fx, x) = (xw_nd[i], x_nd[i]);
+        let fx = xw_nd[i].map(|v| v as f32);
+        let x = x_nd[i].map(|v| v as f32);
         let args = &mut row[..m];
         let (y0, y1, y2) = (&y.c[0][..m], &y.c[1][..m], &y.c[2][..m]);
         let (g0, g1, g2) = (&yw.c[0][..m], &yw.c[1][..m], &yw.c[2][..m]);
@@ -209,22 +208,22 @@ fn soft_correspondence_impl(
             }
         }
         for v in args.iter_mut() {
-            *v = exp_flush(*v);
+            *v = exp_flush_f32(*v);
         }
-        row[oc] = p.outlier_prior;
+        row[oc] = prior;
     }
     {
         let orow = &mut prob[n * w..(n + 1) * w];
-        orow[..m].iter_mut().for_each(|v| *v = p.outlier_prior);
-        orow[oc] = p.outlier_prior * ((n * m) as f64).sqrt();
+        orow[..m].iter_mut().for_each(|v| *v = prior);
+        orow[oc] = prior * ((n * m) as f32).sqrt();
     }
 
     // Marginals: rows 1, columns N/M, outlier row and column outlier_frac·N each (balanced).
-    let col_target = n as f64 / m as f64;
-    let out_mass = p.outlier_frac * n as f64;
-    let mut r = vec![1.0f64; n + 1];
-    let mut c = vec![0.0f64; w];
-    let mut colsum = vec![0.0f64; w];
+    let col_target = (n as f64 / m as f64) as f32;
+    let out_mass = (p.outlier_frac * n as f64) as f32;
+    let mut r = vec![1.0f32; n + 1];
+    let mut c = vec![0.0f32; w];
+    let mut colsum = vec![0.0f32; w];
     for i in 0..=n {
         let row = &prob[i * w..(i + 1) * w];
         for (cs, pv) in colsum.iter_mut().zip(row) {
@@ -242,13 +241,13 @@ fn soft_correspondence_impl(
             } else {
                 0.0
             };
-            c[j] = target / colsum[j].max(1e-300);
+            c[j] = target / colsum[j].max(1e-30);
         }
         colsum.iter_mut().for_each(|v| *v = 0.0);
         for (i, ri) in r.iter_mut().enumerate() {
             let row = &prob[i * w..(i + 1) * w];
             let target = if i < n { 1.0 } else { out_mass };
-            *ri = target / dot(row, &c).max(1e-300);
+            *ri = target / dot32(row, &c).max(1e-30);
             let rv = *ri;
             for (cs, pv) in colsum.iter_mut().zip(row) {
                 *cs += rv * pv;
@@ -258,26 +257,26 @@ fn soft_correspondence_impl(
     // C_nm = r_n P_nm c_m (+1e-9 as rapprentice, so no weight is exactly 0), row sums, column
     // sums and both sets of virtual targets in one pass.
     let mut wt_n = vec![0.0f64; n];
-    let mut colw = vec![0.0f64; w];
-    let mut yt = [vec![0.0f64; w], vec![0.0f64; w], vec![0.0f64; w]];
+    let mut colw = vec![0.0f32; w];
+    let mut yt = [vec![0.0f32; w], vec![0.0f32; w], vec![0.0f32; w]];
     let mut xtarg_nd = vec![[0.0f64; 3]; n];
-    let mut crow = vec![0.0f64; w];
-    let ones = vec![1.0f64; w];
+    let mut crow = vec![0.0f32; w];
+    let ones = vec![1.0f32; w];
     for i in 0..n {
         let row = &prob[i * w..(i + 1) * w];
         let rv = r[i];
         for ((cv, pv), cj) in crow[..m].iter_mut().zip(&row[..m]).zip(&c[..m]) {
             *cv = rv * pv * cj + 1e-9;
         }
-        let s: f64 = dot(&crow, &ones);
+        let s = dot32(&crow, &ones) as f64;
         wt_n[i] = s;
         let inv = 1.0 / s;
         xtarg_nd[i] = [
-            dot(&crow, &y.c[0]) * inv,
-            dot(&crow, &y.c[1]) * inv,
-            dot(&crow, &y.c[2]) * inv,
+            dot32(&crow, &y.c[0]) as f64 * inv,
+            dot32(&crow, &y.c[1]) as f64 * inv,
+            dot32(&crow, &y.c[2]) as f64 * inv,
         ];
-        let x = x_nd[i];
+        let x = x_nd[i].map(|v| v as f32);
         let [yt0, yt1, yt2] = &mut yt;
         for ((((cw, t0), t1), t2), cv) in colw
             .iter_mut()
@@ -294,12 +293,16 @@ fn soft_correspondence_impl(
     }
     let ytarg_md = (0..m)
         .map(|j| {
-            let inv = 1.0 / colw[j];
-            [yt[0][j] * inv, yt[1][j] * inv, yt[2][j] * inv]
+            let inv = 1.0 / colw[j] as f64;
+            [
+                yt[0][j] as f64 * inv,
+                yt[1][j] as f64 * inv,
+                yt[2][j] as f64 * inv,
+            ]
         })
         .collect();
     let scale = m as f64 / n as f64;
-    let wt_m = colw[..m].iter().map(|v| v * scale).collect();
+    let wt_m = colw[..m].iter().map(|v| *v as f64 * scale).collect();
     Correspondence {
         n,
         m,
@@ -312,18 +315,17 @@ fn soft_correspondence_impl(
 
 #[cfg(test)]
 mod tests {
-    use super::exp_flush;
 
     #[test]
-    fn fast_exp_matches_std() {
+    fn fast_exp_f32_matches_std() {
         let mut worst = 0.0f64;
         for i in 0..=600_000 {
             let a = -(i as f64) * 1e-4;
-            let rel = (exp_flush(a) - a.exp()).abs() / a.exp();
+            let rel = (super::exp_flush_f32(a as f32) as f64 - a.exp()).abs() / a.exp();
             worst = worst.max(rel);
         }
-        assert!(worst < 1e-9, "worst relative error {worst}");
-        assert_eq!(exp_flush(-61.0), 0.0);
-        assert_eq!(exp_flush(0.0), 1.0);
+        assert!(worst < 3e-6, "worst relative error {worst}");
+        assert_eq!(super::exp_flush_f32(-61.0), 0.0);
     }
+
 }

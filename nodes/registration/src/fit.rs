@@ -148,6 +148,148 @@ fn null_space(xt: &Mat<f64>) -> (Mat<f64>, Mat<f64>, Matrix4<f64>) {
     (q1, nn, r4)
 }
 
+/// A·B for a tall A (column-major, n × p) and a B of 3 columns: one pass over each of A's
+/// contiguous columns updating the 3 outputs. (A general GEMM repacks A on every call, which
+/// costs as much as the product at these shapes.)
+pub(crate) fn mul_thin(a: &Mat<f64>, b: &Mat<f64>) -> Mat<f64> {
+    debug_assert_eq!(b.ncols(), 3);
+    let n = a.nrows();
+    let mut o = [vec![0.0f64; n], vec![0.0f64; n], vec![0.0f64; n]];
+    let cols: Vec<&[f64]> = (0..a.ncols()).map(|k| a.col_as_slice(k)).collect();
+    let bk: Vec<[f64; 3]> = (0..a.ncols()).map(|k| [b[(k, 0)], b[(k, 1)], b[(k, 2)]]).collect();
+    crate::simd::dispatch!(axpy3(&cols, &bk, &mut o));
+    Mat::from_fn(n, 3, |i, c| o[c][i])
+}
+
+/// Aᵀ·Y for a tall A (column-major, n × p) and a Y of 3 columns: three dot products per
+/// contiguous column of A, in one pass.
+pub(crate) fn mul_t_thin(a: &Mat<f64>, y: &Mat<f64>) -> Mat<f64> {
+    debug_assert_eq!(y.ncols(), 3);
+    let cols: Vec<&[f64]> = (0..a.ncols()).map(|k| a.col_as_slice(k)).collect();
+    let ys = [y.col_as_slice(0), y.col_as_slice(1), y.col_as_slice(2)];
+    let mut out = vec![[0.0f64; 3]; a.ncols()];
+    crate::simd::dispatch!(dot3(&cols, &ys, &mut out));
+    Mat::from_fn(a.ncols(), 3, |k, c| out[k][c])
+}
+
+#[inline(always)]
+fn axpy3(cols: &[&[f64]], bk: &[[f64; 3]], o: &mut [Vec<f64>; 3]) {
+    let [o0, o1, o2] = o;
+    for (ak, b) in cols.iter().zip(bk) {
+        for (((x0, x1), x2), v) in o0.iter_mut().zip(o1.iter_mut()).zip(o2.iter_mut()).zip(ak.iter()) {
+            *x0 += v * b[0];
+            *x1 += v * b[1];
+            *x2 += v * b[2];
+        }
+    }
+}
+
+#[inline(always)]
+fn dot3(cols: &[&[f64]], ys: &[&[f64]; 3], out: &mut [[f64; 3]]) {
+    const L: usize = 8;
+    for (ak, o) in cols.iter().zip(out.iter_mut()) {
+        let mut acc = [[0.0f64; L]; 3];
+        let chunks = ak
+            .chunks_exact(L)
+            .zip(ys[0].chunks_exact(L))
+            .zip(ys[1].chunks_exact(L))
+            .zip(ys[2].chunks_exact(L));
+        for (((a, y0), y1), y2) in chunks {
+            for l in 0..L {
+                acc[0][l] += a[l] * y0[l];
+                acc[1][l] += a[l] * y1[l];
+                acc[2][l] += a[l] * y2[l];
+            }
+        }
+        let n = ak.len() / L * L;
+        for c in 0..3 {
+            let tail: f64 = ak[n..].iter().zip(&ys[c][n..]).map(|(a, y)| a * y).sum();
+            o[c] = acc[c].iter().sum::<f64>() + tail;
+        }
+    }
+}
+
+/// The Householder QR of X̃ (n × 4) kept as its four reflectors, Q = H₀H₁H₂H₃ with
+/// Hⱼ = I − τⱼ vⱼ vⱼᵀ. Applying Q or Qᵀ costs O(n) per column, so QᵀKQ costs O(n²) instead of
+/// the O(n³) of multiplying by an explicit null-space basis.
+#[derive(Debug, Clone)]
+struct Householder {
+    v: [Vec<f64>; 4],
+    tau: [f64; 4],
+    r: Matrix4<f64>,
+}
+
+impl Householder {
+    fn new(xt: &Mat<f64>) -> Self {
+        let n = xt.nrows();
+        let mut a: Vec<[f64; 4]> = (0..n)
+            .map(|i| [xt[(i, 0)], xt[(i, 1)], xt[(i, 2)], xt[(i, 3)]])
+            .collect();
+        let mut v: [Vec<f64>; 4] = Default::default();
+        let mut tau = [0.0; 4];
+        for j in 0..4 {
+            let norm = (j..n).map(|i| a[i][j] * a[i][j]).sum::<f64>().sqrt();
+            let mut vj = vec![0.0; n];
+            if norm > 0.0 {
+                let alpha = if a[j][j] >= 0.0 { -norm } else { norm };
+                for i in j..n {
+                    vj[i] = a[i][j];
+                }
+                vj[j] -= alpha;
+                let vtv: f64 = vj[j..].iter().map(|x| x * x).sum();
+                if vtv > 0.0 {
+                    tau[j] = 2.0 / vtv;
+                    for col in j..4 {
+                        let d: f64 = (j..n).map(|i| vj[i] * a[i][col]).sum();
+                        for i in j..n {
+                            a[i][col] -= tau[j] * vj[i] * d;
+                        }
+                    }
+                }
+            }
+            v[j] = vj;
+        }
+        let mut r = Matrix4::zeros();
+        for i in 0..4 {
+            for j in i..4 {
+                r[(i, j)] = a[i][j];
+            }
+        }
+        Self { v, tau, r }
+    }
+
+    /// x ← Hⱼ x for every column of `m`.
+    fn reflect_cols(&self, j: usize, m: &mut Mat<f64>) {
+        let (v, tau) = (&self.v[j], self.tau[j]);
+        if tau == 0.0 {
+            return;
+        }
+        for col in 0..m.ncols() {
+            let c = m.col_mut(col);
+            let d: f64 = (j..v.len()).map(|i| v[i] * c[i]).sum();
+            let s = tau * d;
+            let mut c = m.col_mut(col);
+            for i in j..v.len() {
+                c[i] -= s * v[i];
+            }
+        }
+    }
+
+    /// Qᵀ m (m has n rows).
+    fn qt_mul(&self, m: &mut Mat<f64>) {
+        for j in 0..4 {
+            self.reflect_cols(j, m);
+        }
+    }
+
+    /// Q m (m has n rows).
+    fn q_mul(&self, m: &mut Mat<f64>) {
+        for j in (0..4).rev() {
+            self.reflect_cols(j, m);
+        }
+    }
+}
+
 /// D̃ = diag(0, D): no penalty on the translation row of β = [cᵀ; Bᵀ].
 fn d_tilde(rot_reg: &[f64; 3]) -> Matrix4<f64> {
     Matrix4::from_diagonal(&nalgebra::Vector4::new(
@@ -340,7 +482,7 @@ fn solve_spd(h: &Mat<f64>, rhs: &Mat<f64>, what: &str) -> Result<Mat<f64>> {
 pub struct TpsBasis {
     pub(crate) centres: Vec<[f64; 3]>,
     xt: Mat<f64>,
-    q1: Mat<f64>,
+    qr: Householder,
     r: Matrix4<f64>,
     lambda: Vec<f64>,
     nv: Mat<f64>,
@@ -377,23 +519,31 @@ impl TpsBasis {
     pub fn new(centres: &[[f64; 3]]) -> Result<Self> {
         check_cloud("cloud", centres, 5, None)?;
         let n = centres.len();
+        let np = n - 4;
         let k = kernel_matrix(centres);
         let xt = affine_design(centres);
-        let (q1, nn, r) = null_space(&xt);
-        let kn = &k * &nn;
-        let m = nn.transpose() * &kn;
-        let evd = m.self_adjoint_eigen(Side::Lower).map_err(|e| {
-            RegistrationError::Singular(format!("eigendecomposition failed: {e:?}"))
-        })?;
+        let qr = Householder::new(&xt);
+        // C = QᵀKQ: M = NᵀKN is its trailing block, Q₁ᵀKN its top-right block.
+        let mut c = k.clone();
+        qr.qt_mul(&mut c);
+        let mut ct = c.transpose().to_owned();
+        qr.qt_mul(&mut ct);
+        let m = ct.submatrix(4, 4, np, np).to_owned();
+        let evd = m
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| RegistrationError::Singular(format!("eigendecomposition failed: {e:?}")))?;
         let v = evd.U();
-        let lambda: Vec<f64> = (0..n - 4).map(|i| evd.S()[i].max(0.0)).collect();
-        let nv = &nn * v;
-        let knv = &kn * v;
-        let p = q1.transpose() * &knv;
+        let lambda: Vec<f64> = (0..np).map(|i| evd.S()[i].max(0.0)).collect();
+        let mut nv = Mat::<f64>::zeros(n, np);
+        nv.submatrix_mut(4, 0, np, np).copy_from(v);
+        qr.q_mul(&mut nv);
+        let knv = &k * &nv;
+        let p = ct.submatrix(0, 4, 4, np) * v;
+        let r = qr.r;
         Ok(Self {
             centres: centres.to_vec(),
             xt,
-            q1,
+            qr,
             r,
             lambda,
             nv,
@@ -441,8 +591,10 @@ impl TpsBasis {
                 gt[(a, b)] = es.eigenvectors[(b, a)] * sv;
             }
         }
-        let y_n = self.nv.transpose() * y; // n' × 3
-        let y_1 = self.q1.transpose() * y; // 4 × 3
+        let y_n = mul_t_thin(&self.nv, y); // n' × 3
+        let mut qty = y.clone();
+        self.qr.qt_mul(&mut qty);
+        let y_1 = qty.subrows(0, 4).to_owned(); // Q₁ᵀY, 4 × 3
         let mut c = Mat::<f64>::zeros(4, 3);
         for a in 0..4 {
             for col in 0..3 {
@@ -530,7 +682,14 @@ impl TpsBasis {
 
     /// f̃ at the centres: KNV z̃ + X̃ β (n×3).
     pub(crate) fn eval_at_centres(&self, c: &BasisCoeffs) -> Mat<f64> {
-        &self.knv * &c.z + &self.xt * &c.beta
+        let mut out = mul_thin(&self.knv, &c.z);
+        let aff = mul_thin(&self.xt, &c.beta);
+        for col in 0..out.ncols() {
+            for (o, a) in out.col_as_slice_mut(col).iter_mut().zip(aff.col_as_slice(col)) {
+                *o += a;
+            }
+        }
+        out
     }
 
     /// Bending energy tr(AᵀKA) = Σ_k Λ_k ‖z̃_k‖².
@@ -546,7 +705,7 @@ impl TpsBasis {
 
     /// The map of the coefficients.
     pub(crate) fn to_tps(&self, c: &BasisCoeffs, scaling: Scaling) -> Tps {
-        let a = &self.nv * &c.z;
+        let a = mul_thin(&self.nv, &c.z);
         make_tps(&self.centres, &a, &c.beta, scaling)
     }
 }

@@ -18,6 +18,7 @@ pub mod fit;
 pub mod rank;
 pub mod rpm;
 pub mod scaling;
+mod simd;
 pub mod tps;
 pub mod transfer;
 

@@ -18,8 +18,8 @@ pub fn registration_cost(
     scene: &[[f64; 3]],
     params: &RpmParams,
 ) -> Result<RegistrationCost> {
-    let d = PreparedCloud::new("demo cloud", demo, params.scaling)?;
-    let s = PreparedCloud::new("scene cloud", scene, params.scaling)?;
+    let d = PreparedCloud::for_params("demo cloud", demo, params)?;
+    let s = PreparedCloud::for_params("scene cloud", scene, params)?;
     Ok(register_prepared(&d, &s, params)?.cost)
 }
 
@@ -48,7 +48,7 @@ impl DemoRanker {
         params.validate()?;
         let demos = demos
             .par_iter()
-            .map(|d| PreparedCloud::new("demo cloud", d, params.scaling))
+            .map(|d| PreparedCloud::for_params("demo cloud", d, &params))
             .collect::<Result<Vec<_>>>()?;
         Ok(Self { params, demos })
     }
@@ -73,7 +73,7 @@ impl DemoRanker {
     /// # Returns
     /// All demonstrations sorted by `cost.total` (ties by index).
     pub fn rank(&self, scene: &[[f64; 3]]) -> Result<Vec<RankedDemo>> {
-        let s = PreparedCloud::new("scene cloud", scene, self.params.scaling)?;
+        let s = PreparedCloud::for_params("scene cloud", scene, &self.params)?;
         let mut out = self
             .demos
             .par_iter()

@@ -46,6 +46,9 @@ pub struct RpmParams {
     pub kernel: CorrKernel,
     /// Make the last iteration an exact weighted fit (O(n³)) instead of a majorization step.
     pub exact_final_fit: bool,
+    /// Voxel-grid downsample both clouds to this edge length (metres) before registering;
+    /// 0 = use the clouds as given. (The paper's code downsampled at 0.025 m.)
+    pub voxel: f64,
 }
 
 impl Default for RpmParams {
@@ -71,12 +74,15 @@ impl RpmParams {
             scaling: ScalingMode::None,
             kernel: CorrKernel::Laplacian,
             exact_final_fit: true,
+            voxel: 0.0,
         }
     }
 
     /// The setting used to rank demonstrations ([`crate::registration_cost`]): the paper's
     /// schedule of σ (0.1 → 0.005 m, 20 iterations, rot_reg 1e-3, metres), but λ annealed
     /// 10 → 1 instead of 0.1 → 0.001, and the paper's Gaussian kernel (eq. 19).
+    ///
+    /// Clouds are voxel-downsampled at 0.015 m first (the paper's code used 0.025 m).
     ///
     /// Why: at λ ≤ 0.003 the splines fit the 2 mm sensor noise and the cost ranks noise, not
     /// shape (measured: on near-duplicate libraries the true demo ranked 8th–20th of 20 at
@@ -88,6 +94,7 @@ impl RpmParams {
             reg_final: 1.0,
             kernel: CorrKernel::Gaussian,
             exact_final_fit: false,
+            voxel: 0.015,
             ..Self::rapprentice()
         }
     }
@@ -176,6 +183,9 @@ impl RpmParams {
                 "must be in (0, 10]",
             );
         }
+        if !(self.voxel.is_finite() && (0.0..=1.0).contains(&self.voxel)) {
+            return bad("voxel", self.voxel.to_string(), "must be in [0, 1] metres (0 = off)");
+        }
         if self.sinkhorn_iters == 0 || self.sinkhorn_iters > 10_000 {
             return bad(
                 "sinkhorn_iters",
@@ -236,7 +246,27 @@ impl PreparedCloud {
         })
     }
 
-    /// The original points (metres).
+    /// Prepares a cloud for `params`: voxel-downsampled first when `params.voxel` > 0.
+    ///
+    /// # Errors
+    /// As [`PreparedCloud::new`], counted after downsampling.
+    pub fn for_params(what: &'static str, points: &[[f64; 3]], params: &RpmParams) -> Result<Self> {
+        if params.voxel > 0.0 {
+            check_cloud(what, points, 5, None)?;
+            let down = lfd_cloud::voxel_downsample(points, params.voxel).map_err(|_| {
+                RegistrationError::InvalidParameter {
+                    name: "voxel",
+                    value: params.voxel.to_string(),
+                    reason: "must be finite and > 0",
+                }
+            })?;
+            Self::new(what, &down, params.scaling)
+        } else {
+            Self::new(what, points, params.scaling)
+        }
+    }
+
+    /// The points the cloud was prepared from (metres; downsampled if a voxel was set).
     pub fn points(&self) -> &[[f64; 3]] {
         &self.points
     }
@@ -321,8 +351,8 @@ pub fn register(
     params: &RpmParams,
 ) -> Result<Registration> {
     params.validate()?;
-    let src = PreparedCloud::new("source cloud", source, params.scaling)?;
-    let tgt = PreparedCloud::new("target cloud", target, params.scaling)?;
+    let src = PreparedCloud::for_params("source cloud", source, params)?;
+    let tgt = PreparedCloud::for_params("target cloud", target, params)?;
     register_prepared(&src, &tgt, params)
 }
 
