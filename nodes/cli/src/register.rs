@@ -4,7 +4,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use lfd_cloud::{read_poses_csv, write_poses_csv};
-use lfd_registration::{register as register_clouds, transfer_poses, Registration, RegistrationCost, RpmParams};
+use lfd_registration::{
+    register as register_clouds, transfer_poses, Registration, RegistrationCost, RpmParams,
+};
 use serde::Serialize;
 
 use crate::args::{RegisterArgs, Setting, TransferArgs};

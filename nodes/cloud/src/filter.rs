@@ -30,8 +30,8 @@ pub fn voxel_downsample(points: &[[f64; 3]], voxel: f64) -> Result<Vec<[f64; 3]>
     for p in points.iter().filter(|p| p.iter().all(|c| c.is_finite())) {
         let key = p.map(|c| (c / voxel).floor() as i64);
         let e = cells.entry(key).or_insert(([0.0; 3], 0));
-        for k in 0..3 {
-            e.0[k] += p[k];
+        for (acc, c) in e.0.iter_mut().zip(p) {
+            *acc += c;
         }
         e.1 += 1;
     }
