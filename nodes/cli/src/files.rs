@@ -3,64 +3,30 @@
 //! Every file is written atomically: into a temporary file beside the target, synced, then
 //! renamed over it, so a reader (or a crash) never sees half a file.
 
-use std::fs::{self, File, OpenOptions};
-use std::io::Write;
+use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use lfd_cloud::pcd::ReadOptions;
-use lfd_cloud::PointCloud;
+use lfd_cloud::{CloudError, PointCloud};
 use lfd_registration::{RegistrationError, RpmParams, Tps};
 use serde::Serialize;
 
 use crate::args::Setting;
 use crate::error::CliError;
 
-static COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// Writes `bytes` to `path` atomically (temporary file in the same directory, sync, rename,
-/// sync of the directory). On failure `path` is left as it was.
+/// Writes `bytes` to `path` atomically with [`lfd_cloud::write_atomic`] (temporary file in the
+/// same directory, sync, rename, sync of the directory). On failure `path` is left as it was.
 ///
 /// # Errors
-/// [`CliError::Write`] naming `path`.
+/// [`CliError::Write`] naming `path` and the operating system's error.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    let err = |source| CliError::Write {
-        path: path.to_path_buf(),
-        source,
-    };
-    let name = path.file_name().ok_or_else(|| {
-        err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "the path names no file",
-        ))
-    })?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(
-        ".tmp-{}-{}",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let tmp = dir.join(tmp_name);
-    let result = (|| {
-        let mut file = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        drop(file);
-        fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        // Best effort: the temporary file may not exist.
-        let _ = fs::remove_file(&tmp);
-        return Err(err(e));
-    }
-    #[cfg(unix)]
-    File::open(&dir).and_then(|d| d.sync_all()).map_err(err)?;
-    Ok(())
+    lfd_cloud::write_atomic(path, bytes).map_err(|e| match e {
+        CloudError::Io { source, .. } => CliError::Write {
+            path: path.to_path_buf(),
+            source,
+        },
+        other => CliError::Cloud(other),
+    })
 }
 
 /// Serializes `value` as pretty JSON (with a final newline) and writes it atomically.
@@ -247,4 +213,27 @@ pub fn create_dir(path: &Path) -> Result<(), CliError> {
 /// Milliseconds of a duration, as a float.
 pub fn millis(d: std::time::Duration) -> f64 {
     d.as_secs_f64() * 1e3
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_write_names_the_file_and_keeps_nothing() {
+        let dir = std::env::temp_dir().join(format!("lfd_cli_files_{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        create_dir(&dir).unwrap();
+        let path = dir.join("missing/out.json");
+        let msg = write_atomic(&path, b"{}").unwrap_err().to_string();
+        assert!(
+            msg.starts_with(&format!("cannot write {}: ", path.display())),
+            "{msg}"
+        );
+        let ok = dir.join("out.json");
+        write_json(&ok, &[1, 2]).unwrap();
+        assert_eq!(read_text(&ok).unwrap(), "[\n  1,\n  2\n]\n");
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
+        fs::remove_dir_all(&dir).unwrap();
+    }
 }

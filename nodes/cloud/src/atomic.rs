@@ -60,6 +60,29 @@ where
     sync_dir(&dir).map_err(io_err)
 }
 
+/// Writes `bytes` to `path` atomically: into a temporary file in the same directory, which is
+/// synced and renamed over `path`, and the directory is synced so the rename is durable.
+/// Readers see either the old file or the complete new one, never a part; on any error the
+/// temporary file is removed and `path` is left as it was. The temporary file is named
+/// `.<name>.tmp-<pid>-<counter>` beside the target, so concurrent writers do not collide.
+///
+/// This is how every file of lfd is written, so that a crash never leaves half a file.
+///
+/// ```
+/// let path = std::env::temp_dir().join(format!("lfd_write_atomic_{}.txt", std::process::id()));
+/// lfd_cloud::write_atomic(&path, b"complete")?;
+/// assert_eq!(std::fs::read(&path).unwrap(), b"complete");
+/// # std::fs::remove_file(&path).unwrap();
+/// # Ok::<(), lfd_cloud::CloudError>(())
+/// ```
+///
+/// # Errors
+/// [`CloudError::Io`] naming `path` if the temporary file cannot be created, written or
+/// synced, the rename fails (e.g. a missing directory), or `path` names no file.
+pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), CloudError> {
+    write_atomically(path.as_ref(), |w| write_all(w, bytes))
+}
+
 /// Makes a rename in `dir` durable.
 #[cfg(unix)]
 fn sync_dir(dir: &Path) -> std::io::Result<()> {
@@ -117,6 +140,20 @@ mod tests {
         assert!(err.to_string().contains("test has 0 entries"));
         assert_eq!(fs::read_to_string(&path).unwrap(), "old");
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn write_atomic_writes_the_bytes() {
+        let dir = scratch_dir("bytes");
+        let path = dir.join("out.bin");
+        fs::write(&path, "old").unwrap();
+        write_atomic(&path, &[0, 1, 2, 255]).unwrap();
+        assert_eq!(fs::read(&path).unwrap(), [0, 1, 2, 255]);
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
+        let err = write_atomic(&dir, b"x").unwrap_err();
+        assert!(matches!(err, CloudError::Io { .. }), "{err}");
+        assert_eq!(fs::read(&path).unwrap(), [0, 1, 2, 255]);
         fs::remove_dir_all(&dir).unwrap();
     }
 

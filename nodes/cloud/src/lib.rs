@@ -8,8 +8,9 @@
 //! - [`rng`]: the small seeded generator `synth` draws from.
 //!
 //! Files are written atomically (temporary file, sync, rename), so a crash never leaves a
-//! half-written one. Malformed input never panics: every failure is a [`CloudError`] whose
-//! message names the file, the line or byte offset, and what was wrong.
+//! half-written one; [`write_atomic`] does the same for any bytes. Malformed input never
+//! panics: every failure is a [`CloudError`] whose message names the file, the line or byte
+//! offset, and what was wrong.
 //!
 //! ```
 //! use lfd_cloud::pcd::{read_pcd_from, write_pcd_to, PcdEncoding};
@@ -35,6 +36,7 @@ pub mod poses;
 pub mod rng;
 pub mod synth;
 
+pub use atomic::write_atomic;
 pub use cloud::{Aabb, PointCloud};
 pub use error::{CloudError, Location};
 pub use filter::voxel_downsample;

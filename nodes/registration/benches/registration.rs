@@ -4,6 +4,8 @@
 //! Run: `cargo bench -p lfd_registration` (single registrations are single-threaded; the
 //! ranking uses every core rayon sees — set `RAYON_NUM_THREADS` to pin it).
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -39,7 +41,11 @@ fn bench_transfer(c: &mut Criterion) {
     g.finish();
 }
 
-fn library148() -> Option<(Vec<Vec<[f64; 3]>>, Vec<[f64; 3]>)> {
+/// A cloud's points, metres.
+type Points = Vec<[f64; 3]>;
+
+/// The bench library's 148 demos and its scene, if the data is there.
+fn library148() -> Option<(Vec<Points>, Points)> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/library148");
     let read = |p: PathBuf| lfd_cloud::read_pcd(p).ok().map(|c| c.points);
     let demos: Option<Vec<_>> = (0..148)
@@ -64,7 +70,9 @@ fn bench_rank(c: &mut Criterion) {
     g.sample_size(10);
     // Demos prepared once (as the demo library node keeps them); the scene is prepared and
     // registered against all 148 inside the measurement.
-    g.bench_function("148_demos_n200", |b| b.iter(|| ranker.rank(&scene).map(|r| r[0].index)));
+    g.bench_function("148_demos_n200", |b| {
+        b.iter(|| ranker.rank(&scene).map(|r| r[0].index))
+    });
     g.finish();
 }
 

@@ -327,5 +327,4 @@ mod tests {
         assert!(worst < 3e-6, "worst relative error {worst}");
         assert_eq!(super::exp_flush_f32(-61.0), 0.0);
     }
-
 }

@@ -10,7 +10,7 @@
 //!
 //! * [`fit_tps`]: the exact weighted fit, one dense Cholesky solve of the (n × n) normal
 //!   equations. Used for known correspondences and for the final fit of a registration.
-//! * [`TpsBasis::fit_uniform`]: for equal weights the normal equations become diagonal in the
+//! * `TpsBasis::fit_uniform`: for equal weights the normal equations become diagonal in the
 //!   eigenbasis of M = NᵀKN up to a rank-4 term from r(B), so with M = VΛVᵀ computed once per
 //!   cloud a fit for any λ costs O(n²) (Woodbury on the rank-4 term). Registration iterations use
 //!   it, with unequal weights handled by majorization (see [`crate::rpm`]).
@@ -156,7 +156,9 @@ pub(crate) fn mul_thin(a: &Mat<f64>, b: &Mat<f64>) -> Mat<f64> {
     let n = a.nrows();
     let mut o = [vec![0.0f64; n], vec![0.0f64; n], vec![0.0f64; n]];
     let cols: Vec<&[f64]> = (0..a.ncols()).map(|k| a.col_as_slice(k)).collect();
-    let bk: Vec<[f64; 3]> = (0..a.ncols()).map(|k| [b[(k, 0)], b[(k, 1)], b[(k, 2)]]).collect();
+    let bk: Vec<[f64; 3]> = (0..a.ncols())
+        .map(|k| [b[(k, 0)], b[(k, 1)], b[(k, 2)]])
+        .collect();
     crate::simd::dispatch!(axpy3(&cols, &bk, &mut o));
     Mat::from_fn(n, 3, |i, c| o[c][i])
 }
@@ -176,7 +178,12 @@ pub(crate) fn mul_t_thin(a: &Mat<f64>, y: &Mat<f64>) -> Mat<f64> {
 fn axpy3(cols: &[&[f64]], bk: &[[f64; 3]], o: &mut [Vec<f64>; 3]) {
     let [o0, o1, o2] = o;
     for (ak, b) in cols.iter().zip(bk) {
-        for (((x0, x1), x2), v) in o0.iter_mut().zip(o1.iter_mut()).zip(o2.iter_mut()).zip(ak.iter()) {
+        for (((x0, x1), x2), v) in o0
+            .iter_mut()
+            .zip(o1.iter_mut())
+            .zip(o2.iter_mut())
+            .zip(ak.iter())
+        {
             *x0 += v * b[0];
             *x1 += v * b[1];
             *x2 += v * b[2];
@@ -239,6 +246,8 @@ impl Householder {
                 let vtv: f64 = vj[j..].iter().map(|x| x * x).sum();
                 if vtv > 0.0 {
                     tau[j] = 2.0 / vtv;
+                    // `col` indexes the columns of every row `a[i]`; an iterator would hide it.
+                    #[allow(clippy::needless_range_loop)]
                     for col in j..4 {
                         let d: f64 = (j..n).map(|i| vj[i] * a[i][col]).sum();
                         for i in j..n {
@@ -529,9 +538,9 @@ impl TpsBasis {
         let mut ct = c.transpose().to_owned();
         qr.qt_mul(&mut ct);
         let m = ct.submatrix(4, 4, np, np).to_owned();
-        let evd = m
-            .self_adjoint_eigen(Side::Lower)
-            .map_err(|e| RegistrationError::Singular(format!("eigendecomposition failed: {e:?}")))?;
+        let evd = m.self_adjoint_eigen(Side::Lower).map_err(|e| {
+            RegistrationError::Singular(format!("eigendecomposition failed: {e:?}"))
+        })?;
         let v = evd.U();
         let lambda: Vec<f64> = (0..np).map(|i| evd.S()[i].max(0.0)).collect();
         let mut nv = Mat::<f64>::zeros(n, np);
@@ -685,7 +694,11 @@ impl TpsBasis {
         let mut out = mul_thin(&self.knv, &c.z);
         let aff = mul_thin(&self.xt, &c.beta);
         for col in 0..out.ncols() {
-            for (o, a) in out.col_as_slice_mut(col).iter_mut().zip(aff.col_as_slice(col)) {
+            for (o, a) in out
+                .col_as_slice_mut(col)
+                .iter_mut()
+                .zip(aff.col_as_slice(col))
+            {
                 *o += a;
             }
         }

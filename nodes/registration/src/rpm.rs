@@ -184,7 +184,11 @@ impl RpmParams {
             );
         }
         if !(self.voxel.is_finite() && (0.0..=1.0).contains(&self.voxel)) {
-            return bad("voxel", self.voxel.to_string(), "must be in [0, 1] metres (0 = off)");
+            return bad(
+                "voxel",
+                self.voxel.to_string(),
+                "must be in [0, 1] metres (0 = off)",
+            );
         }
         if self.sinkhorn_iters == 0 || self.sinkhorn_iters > 10_000 {
             return bad(
@@ -387,6 +391,10 @@ fn surrogate(targets: &[[f64; 3]], w: &[f64], prev: &[[f64; 3]]) -> (faer::Mat<f
     (y, l)
 }
 
+/// What the last annealing step leaves for the final fit: the correspondence, the forward and
+/// inverse targets, and the bending weight.
+type FinalStep = (Correspondence, Vec<[f64; 3]>, Vec<[f64; 3]>, f64);
+
 /// Registration of two prepared clouds (see [`register`]).
 pub fn register_prepared(
     src: &PreparedCloud,
@@ -404,7 +412,7 @@ pub fn register_prepared(
     let mut g = BasisCoeffs::translation(&tgt.basis, [-t[0], -t[1], -t[2]]);
     let mut fx = rows(&src.basis.eval_at_centres(&f));
     let mut gy = rows(&tgt.basis.eval_at_centres(&g));
-    let mut last: Option<(Correspondence, Vec<[f64; 3]>, Vec<[f64; 3]>, f64)> = None;
+    let mut last: Option<FinalStep> = None;
     for i in 0..params.n_iter {
         let (bend, radius) = params.schedule(i);
         let mut corr = soft_correspondence(

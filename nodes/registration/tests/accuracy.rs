@@ -1,6 +1,8 @@
 //! Registration accuracy on the bench pairs (copied from shared/bench) and on pairs made by
 //! the project's own generator: mean ‖f(src_i) − T(src_i)‖ with the transfer setting.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use common::{data_dir, mean_dist, median, read_pcd, read_xyz_txt};

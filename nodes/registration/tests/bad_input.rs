@@ -1,5 +1,7 @@
 //! Every bad input gets an error naming what is wrong, never a panic.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use lfd_registration::{
     fit_tps, register, transfer_poses, DemoRanker, FitParams, RegistrationError, RpmParams, Tps,
 };
@@ -210,7 +212,7 @@ fn absurd_parameters() {
             m.contains("invalid parameter") && m.contains(want),
             "{want}: {m}"
         );
-        let m = err_msg(DemoRanker::new(&[a.clone()], p));
+        let m = err_msg(DemoRanker::new(std::slice::from_ref(&a), p));
         assert!(m.contains(want), "{want}: {m}");
     }
     let m = err_msg(fit_tps(

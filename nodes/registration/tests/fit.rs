@@ -1,5 +1,7 @@
 //! Known-correspondence tests of the TPS fit (paper §9.1, eq. 15–17) and its Jacobian (eq. 5).
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use common::random_points;

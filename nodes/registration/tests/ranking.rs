@@ -1,5 +1,7 @@
 //! Nearest-demonstration ranking (paper §4, eq. 12) on test libraries.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use common::{data_dir, read_pcd};

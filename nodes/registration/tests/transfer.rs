@@ -1,5 +1,7 @@
 //! Trajectory transfer (paper eq. 3–4, 6).
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use common::random_points;

@@ -1,0 +1,33 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>lfd_msgs</name>
+  <version>0.1.0</version>
+  <description>
+    Messages, services and actions of lfd: learning from demonstrations by thin-plate-spline
+    registration (TPS-RPM registration, trajectory transfer, demonstration library,
+    trajectory optimization, task execution).
+  </description>
+  <maintainer email="lfd@lfd-robotics.org">lfd maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+  <url type="repository">https://github.com/lfd-robotics/lfd</url>
+
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+
+  <depend>builtin_interfaces</depend>
+  <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>trajectory_msgs</depend>
+  <!-- Actions need action_msgs (GoalInfo, GoalStatus) and unique_identifier_msgs. -->
+  <depend>action_msgs</depend>
+
+  <exec_depend>rosidl_default_runtime</exec_depend>
+
+  <member_of_group>rosidl_interface_packages</member_of_group>
+
+  <export>
+    <build_type>ament_cmake</build_type>
+  </export>
+</package>

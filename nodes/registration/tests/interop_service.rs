@@ -1,0 +1,86 @@
+//! The registration node over real DDS, called by an independent client: a Python peer on
+//! Eclipse Cyclone DDS (PyPI `cyclonedds`), once with each service mapping. Each test runs the
+//! node and the peer in a private network namespace (only loopback up).
+
+mod common;
+
+use std::path::PathBuf;
+
+use common::{data_dir, mean_dist, read_pcd, read_xyz_txt};
+use lfd_msgs::lfd::TpsTransform;
+
+fn peer() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/interop/cyclone_peer.py")
+}
+
+fn call(mapping: &str, domain: u32, requests: &[(&str, serde_json::Value)]) -> Vec<serde_json::Value> {
+    let dir = std::env::temp_dir().join(format!("lfd_interop_{mapping}_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut calls = String::new();
+    for (name, req) in requests {
+        let p = dir.join(format!("{name}.json"));
+        std::fs::write(&p, req.to_string()).unwrap();
+        calls += &format!(
+            "timeout 90 python3 {peer} register /registration/register_clouds {mapping} {req}\n",
+            peer = peer().display(),
+            req = p.display()
+        );
+    }
+    let script = format!(
+        "export ROS_DOMAIN_ID={domain}\n{bin} --ros-args -p loopback_only:=true -p service_mapping:={mapping} -p log_level:=warn &\nP=$!\n{calls}kill -TERM $P\nwait $P",
+        bin = env!("CARGO_BIN_EXE_registration_node"),
+    );
+    let out = lfd_ros::netns::run_in_private_netns(&script).expect("unshare -n must be available");
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        out.status.success(),
+        "status {:?}\nstdout: {stdout}\nstderr: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+        .lines()
+        .filter(|l| l.starts_with('{'))
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+fn check(mapping: &str, domain: u32) {
+    let dir = data_dir().join("pairs");
+    let src = read_pcd(&dir.join("h200000_N200_src.pcd"));
+    let tgt = read_pcd(&dir.join("h200000_N200_tgt.pcd"));
+    let gt = read_xyz_txt(&dir.join("h200000_N200_gt.txt"));
+    let good = serde_json::json!({"source": src, "target": tgt, "setting": "transfer", "frame_id": "base_footprint"});
+    let bad = serde_json::json!({"source": [[0.0, 0.0, 0.0]], "target": tgt, "setting": "transfer"});
+    let unknown = serde_json::json!({"source": src, "target": tgt, "setting": "fast"});
+    let r = call(mapping, domain, &[("good", good), ("bad", bad), ("unknown", unknown)]);
+    assert_eq!(r.len(), 3, "{r:?}");
+    // A real answer: the returned map moves the source onto the ground truth.
+    assert_eq!(r[0]["success"], true, "{}", r[0]);
+    let f: TpsTransform = serde_json::from_value(r[0]["forward"].clone()).unwrap();
+    assert_eq!(f.frame_id, "base_footprint");
+    let warped: Vec<[f64; 3]> = src.iter().map(|p| f.apply(*p)).collect();
+    let err = mean_dist(&warped, &gt);
+    assert!(err < 0.005, "{mapping}: mean error {err} m");
+    assert!(r[0]["cost"]["total"].as_f64().unwrap() > 0.0);
+    // Bad requests get success: false and a message; the node keeps serving.
+    assert_eq!(r[1]["success"], false);
+    assert_eq!(r[1]["message"], "source cloud has 1 point(s); at least 5 are needed");
+    assert_eq!(r[2]["success"], false);
+    assert!(r[2]["message"].as_str().unwrap().contains("params.setting \"fast\""), "{}", r[2]);
+    if mapping == "cyclone" {
+        // rmw_cyclonedds correlation: the request header comes back unchanged.
+        assert_eq!(r[0]["header"]["guid"], serde_json::json!([1, 2, 3, 4, 5, 6, 7, 8]));
+        assert_eq!(r[0]["header"]["seq_low"], 7);
+    }
+}
+
+#[test]
+fn cyclone_client_calls_register_clouds_with_the_enhanced_mapping() {
+    check("enhanced", 42);
+}
+
+#[test]
+fn cyclone_client_calls_register_clouds_with_the_cyclone_mapping() {
+    check("cyclone", 43);
+}

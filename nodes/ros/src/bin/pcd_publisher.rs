@@ -1,0 +1,116 @@
+//! `pcd_publisher`: publishes a PCD file as `sensor_msgs/PointCloud2` (like pcl_ros's
+//! `pcd_to_pointcloud`), latched once or repeatedly at a rate.
+//!
+//! ```text
+//! pcd_publisher --ros-args -p file:=cloud.pcd [-p topic:=cloud] [-p frame_id:=base_footprint] [-p rate:=0.0]
+//! ```
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use lfd_msgs::sensor_msgs::PointCloud2;
+use lfd_msgs::std_msgs::Header;
+use lfd_ros::cloud2::{encode, EncodeOptions};
+use lfd_ros::pace::Pacer;
+use lfd_ros::ros2_client::MessageTypeName;
+use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
+
+fn specs() -> Vec<ParamSpec> {
+    vec![
+        ParamSpec::new("file", ParamValue::String(String::new()), "PCD file to publish (required)"),
+        ParamSpec::new("topic", ParamValue::String("cloud".into()), "topic name"),
+        ParamSpec::new(
+            "frame_id",
+            ParamValue::String("base_footprint".into()),
+            "frame of the points",
+        ),
+        ParamSpec::new(
+            "rate",
+            ParamValue::Double(0.0),
+            "publications per second; 0 = once, latched (transient local)",
+        )
+        .range(0.0, 1000.0),
+    ]
+}
+
+fn main() -> ExitCode {
+    let args = match RosArgs::parse(std::env::args().skip(1)) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("pcd_publisher: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if args.other.iter().any(|a| a == "--help" || a == "-h" || a == "--help-params") {
+        println!("pcd_publisher: publish a PCD file as PointCloud2\n\n{}", lfd_ros::node::describe_params(&specs()));
+        return ExitCode::SUCCESS;
+    }
+    let rt = match tokio::runtime::Builder::new_current_thread().enable_all().build() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("pcd_publisher: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match rt.block_on(run(args)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("pcd_publisher: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+async fn run(args: RosArgs) -> Result<(), RuntimeError> {
+    let mut node = NodeRuntime::start("pcd_publisher", &specs(), &args)?;
+    let file = node.params.str("file")?;
+    if file.is_empty() {
+        return Err(RuntimeError::Parameter {
+            message: "parameter 'file' is required (-p file:=cloud.pcd)".into(),
+        });
+    }
+    let cloud = lfd_cloud::read_pcd(&file).map_err(|e| RuntimeError::Parameter {
+        message: format!("parameter 'file': {e}"),
+    })?;
+    let header = Header {
+        stamp: lfd_ros::node::to_time(node.node.time_now()),
+        frame_id: node.params.str("frame_id")?,
+    };
+    let msg = encode(header, &cloud.points, cloud.rgb.as_deref(), EncodeOptions::default())?;
+    let rate = node.params.f64("rate")?;
+    let topic_name = node.name(&node.params.str("topic")?)?;
+    let profile = if rate > 0.0 { qos::sensor_data() } else { qos::latched() };
+    let topic = node
+        .node
+        .create_topic(&topic_name, MessageTypeName::new("sensor_msgs", "PointCloud2"), &profile)
+        .map_err(|e| RuntimeError::Ros(format!("cannot create topic: {e:?}")))?;
+    let publisher = node
+        .node
+        .create_publisher::<PointCloud2>(&topic, None)
+        .map_err(|e| RuntimeError::Ros(format!("cannot create publisher: {e:?}")))?;
+    log::info!("publishing {} points of {file} on {topic_name:?}", cloud.points.len());
+    let shutdown = lfd_ros::shutdown::signal();
+    tokio::pin!(shutdown);
+    if rate <= 0.0 {
+        publisher
+            .async_publish(msg)
+            .await
+            .map_err(|e| RuntimeError::Ros(format!("publish failed: {e:?}")))?;
+        // Stay up so late subscribers get the latched sample.
+        shutdown.await;
+        return Ok(());
+    }
+    let mut pacer = Pacer::new(Duration::from_secs_f64(1.0 / rate));
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => return Ok(()),
+            _ = pacer.wait() => {
+                let mut m = msg.clone();
+                m.header.stamp = lfd_ros::node::to_time(node.node.time_now());
+                if let Err(e) = publisher.async_publish(m).await {
+                    log::warn!("publish failed: {e:?}");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,25 @@
+//! # lfd_ros
+//!
+//! The ROS 2 plumbing every lfd node shares, built once: node creation from parameters (DDS
+//! domain, namespace, name, loopback-only switch, service mapping), ROS 2 parameter files and
+//! command-line arguments, QoS profiles matching ROS 2's, a TF buffer, PointCloud2
+//! conversion, clean shutdown and pacing of large messages.
+#![warn(missing_docs)]
+
+pub mod cloud2;
+pub mod error;
+pub mod netns;
+pub mod node;
+pub mod pace;
+pub mod params;
+pub mod qos;
+pub mod shutdown;
+pub mod tf;
+
+pub use error::RuntimeError;
+pub use node::{common_specs, NodeConfig, NodeRuntime};
+pub use params::{Constraint, ParamSpec, ParamValue, Params, RosArgs};
+pub use tf::{TfBuffer, TfError};
+
+/// Re-export of the ROS 2 client library the nodes use.
+pub use ros2_client;

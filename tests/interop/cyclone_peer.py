@@ -1,0 +1,295 @@
+#!/usr/bin/env python3
+"""An independent ROS 2 peer built on Eclipse Cyclone DDS (PyPI `cyclonedds`), no ROS needed.
+
+It speaks the ROS 2 wire conventions by hand (topic prefixes rt/ rq/ rr/, type names
+pkg::msg::dds_::Name_, CDR) to check that lfd's Rust nodes interoperate with a different DDS
+implementation.
+
+  cyclone_peer.py cloud TOPIC COUNT_EXPECTED            receive one PointCloud2, print JSON
+  cyclone_peer.py register SERVICE MAPPING REQ.json     call RegisterClouds, print the response JSON
+
+MAPPING is "enhanced" (rmw_fastrtps style: plain request/response payloads) or "cyclone"
+(rmw_cyclonedds style: a 16-byte request header before the payload). REQ.json holds
+{"source": [[x,y,z],...], "target": [...], "setting": "transfer", "frame_id": "base_footprint"}.
+All traffic stays on 127.0.0.1 (CYCLONEDDS_URI is set below unless already given).
+"""
+import json
+import os
+import struct
+import sys
+import time
+from dataclasses import dataclass, field
+
+os.environ.setdefault(
+    "CYCLONEDDS_URI",
+    "<CycloneDDS><Domain id='any'><General><Interfaces>"
+    "<NetworkInterface address='127.0.0.1' multicast='true'/></Interfaces></General>"
+    "<Discovery><Peers><Peer address='127.0.0.1'/></Peers>"
+    "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>"
+    "</Discovery></Domain></CycloneDDS>",
+)
+
+from cyclonedds.core import Policy, Qos  # noqa: E402
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from cyclonedds.idl.types import array, float64, int32, sequence, uint8, uint32  # noqa: E402
+from cyclonedds.pub import DataWriter  # noqa: E402
+from cyclonedds.sub import DataReader  # noqa: E402
+from cyclonedds.topic import Topic  # noqa: E402
+from cyclonedds.util import duration  # noqa: E402
+
+
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32 = 0
+    nanosec: uint32 = 0
+
+
+@dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time = field(default_factory=Time)
+    frame_id: str = ""
+
+
+@dataclass
+class PointField(IdlStruct, typename="sensor_msgs::msg::dds_::PointField_"):
+    name: str = ""
+    offset: uint32 = 0
+    datatype: uint8 = 0
+    count: uint32 = 0
+
+
+@dataclass
+class PointCloud2(IdlStruct, typename="sensor_msgs::msg::dds_::PointCloud2_"):
+    header: Header = field(default_factory=Header)
+    height: uint32 = 0
+    width: uint32 = 0
+    fields: sequence[PointField] = field(default_factory=list)
+    is_bigendian: bool = False
+    point_step: uint32 = 0
+    row_step: uint32 = 0
+    data: sequence[uint8] = field(default_factory=list)
+    is_dense: bool = False
+
+
+@dataclass
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+class RegistrationParams(IdlStruct, typename="lfd_msgs::msg::dds_::RegistrationParams_"):
+    n_iter: uint32 = 0
+    reg_init: float64 = 0.0
+    reg_final: float64 = 0.0
+    rad_init: float64 = 0.0
+    rad_final: float64 = 0.0
+    rot_reg: array[float64, 3] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    outlier_prior: float64 = 0.0
+    outlier_frac: float64 = 0.0
+    sinkhorn_iters: uint32 = 0
+    scaling: str = ""
+    kernel: str = ""
+    exact_final_fit: bool = False
+    voxel: float64 = 0.0
+    setting: str = ""
+
+
+@dataclass
+class TpsTransform(IdlStruct, typename="lfd_msgs::msg::dds_::TpsTransform_"):
+    centres: sequence[Point] = field(default_factory=list)
+    weights: sequence[Vector3] = field(default_factory=list)
+    linear: array[float64, 9] = field(default_factory=lambda: [0.0] * 9)
+    translation: Vector3 = field(default_factory=Vector3)
+    input_offset: Vector3 = field(default_factory=Vector3)
+    input_scale: float64 = 0.0
+    output_offset: Vector3 = field(default_factory=Vector3)
+    output_scale: float64 = 0.0
+    frame_id: str = ""
+
+
+@dataclass
+class RegistrationCost(IdlStruct, typename="lfd_msgs::msg::dds_::RegistrationCost_"):
+    total: float64 = 0.0
+    forward_residual: float64 = 0.0
+    inverse_residual: float64 = 0.0
+    forward_bending: float64 = 0.0
+    inverse_bending: float64 = 0.0
+    source_unmatched: float64 = 0.0
+    target_unmatched: float64 = 0.0
+
+
+REQ = "lfd_msgs::srv::dds_::RegisterClouds_Request_"
+RESP = "lfd_msgs::srv::dds_::RegisterClouds_Response_"
+
+
+@dataclass
+class RegisterRequest(IdlStruct, typename=REQ):
+    source: PointCloud2 = field(default_factory=PointCloud2)
+    target: PointCloud2 = field(default_factory=PointCloud2)
+    params: RegistrationParams = field(default_factory=RegistrationParams)
+
+
+@dataclass
+class RegisterResponse(IdlStruct, typename=RESP):
+    success: bool = False
+    message: str = ""
+    forward: TpsTransform = field(default_factory=TpsTransform)
+    inverse: TpsTransform = field(default_factory=TpsTransform)
+    cost: RegistrationCost = field(default_factory=RegistrationCost)
+    elapsed_ms: float64 = 0.0
+
+
+# rmw_cyclonedds: every request and response starts with this header (client GUID's second
+# half, sequence number), then the payload in the same CDR stream.
+@dataclass
+class CycloneRegisterRequest(IdlStruct, typename=REQ):
+    guid: array[uint8, 8] = field(default_factory=lambda: [0] * 8)
+    seq_high: int32 = 0
+    seq_low: uint32 = 0
+    source: PointCloud2 = field(default_factory=PointCloud2)
+    target: PointCloud2 = field(default_factory=PointCloud2)
+    params: RegistrationParams = field(default_factory=RegistrationParams)
+
+
+@dataclass
+class CycloneRegisterResponse(IdlStruct, typename=RESP):
+    guid: array[uint8, 8] = field(default_factory=lambda: [0] * 8)
+    seq_high: int32 = 0
+    seq_low: uint32 = 0
+    success: bool = False
+    message: str = ""
+    forward: TpsTransform = field(default_factory=TpsTransform)
+    inverse: TpsTransform = field(default_factory=TpsTransform)
+    cost: RegistrationCost = field(default_factory=RegistrationCost)
+    elapsed_ms: float64 = 0.0
+
+
+def cloud_of(points, frame_id):
+    data = bytearray()
+    for p in points:
+        data += struct.pack("<fff", *p) + b"\0" * 4
+    n = len(points)
+    return PointCloud2(
+        header=Header(frame_id=frame_id),
+        height=1,
+        width=n,
+        fields=[PointField(name=c, offset=4 * i, datatype=7, count=1) for i, c in enumerate("xyz")],
+        is_bigendian=False,
+        point_step=16,
+        row_step=16 * n,
+        data=list(data),
+        is_dense=True,
+    )
+
+
+def decode_cloud(msg):
+    off = {f.name: f.offset for f in msg.fields}
+    raw = bytes(msg.data)
+    pts = []
+    for i in range(msg.width * msg.height):
+        base = i * msg.point_step
+        pts.append([struct.unpack_from("<f", raw, base + off[c])[0] for c in "xyz"])
+    return pts
+
+
+def transform_json(t):
+    return {
+        "centres": [{"x": p.x, "y": p.y, "z": p.z} for p in t.centres],
+        "weights": [{"x": v.x, "y": v.y, "z": v.z} for v in t.weights],
+        "linear": list(t.linear),
+        "translation": {"x": t.translation.x, "y": t.translation.y, "z": t.translation.z},
+        "input_offset": {"x": t.input_offset.x, "y": t.input_offset.y, "z": t.input_offset.z},
+        "input_scale": t.input_scale,
+        "output_offset": {"x": t.output_offset.x, "y": t.output_offset.y, "z": t.output_offset.z},
+        "output_scale": t.output_scale,
+        "frame_id": t.frame_id,
+    }
+
+
+def wait(cond, timeout, what):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return
+        time.sleep(0.02)
+    raise SystemExit(f"timed out after {timeout} s waiting for {what}")
+
+
+def reliable():
+    return Qos(
+        Policy.Reliability.Reliable(max_blocking_time=duration(seconds=1)),
+        Policy.Durability.Volatile,
+        Policy.History.KeepLast(10),
+    )
+
+
+def main():
+    domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+    dp = DomainParticipant(domain)
+    mode = sys.argv[1]
+    if mode == "cloud":
+        topic = Topic(dp, "rt" + sys.argv[2], PointCloud2)
+        qos = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(seconds=1)),
+                  Policy.Durability.TransientLocal, Policy.History.KeepLast(1))
+        reader = DataReader(dp, topic, qos=qos)
+        got = []
+        wait(lambda: got.extend(reader.take(1)) or got, 30, "a PointCloud2 on " + sys.argv[2])
+        m = got[0]
+        print(json.dumps({
+            "frame_id": m.header.frame_id, "width": m.width, "height": m.height,
+            "point_step": m.point_step, "fields": [[f.name, f.offset, f.datatype, f.count] for f in m.fields],
+            "points": decode_cloud(m),
+        }))
+        return
+    if mode == "register":
+        service, mapping, req_path = sys.argv[2], sys.argv[3], sys.argv[4]
+        with open(req_path) as fh:
+            spec = json.load(fh)
+        cyclone = mapping == "cyclone"
+        req_t = CycloneRegisterRequest if cyclone else RegisterRequest
+        resp_t = CycloneRegisterResponse if cyclone else RegisterResponse
+        rq = Topic(dp, "rq" + service + "Request", req_t)
+        rr = Topic(dp, "rr" + service + "Reply", resp_t)
+        writer = DataWriter(dp, rq, qos=reliable())
+        reader = DataReader(dp, rr, qos=reliable())
+        wait(lambda: writer.get_matched_subscriptions() and reader.get_matched_publications(), 30,
+             "the service " + service)
+        fields = dict(
+            source=cloud_of(spec["source"], spec.get("frame_id", "")),
+            target=cloud_of(spec["target"], spec.get("frame_id", "")),
+            params=RegistrationParams(setting=spec.get("setting", "transfer")),
+        )
+        if cyclone:
+            req = req_t(guid=list(range(1, 9)), seq_high=0, seq_low=7, **fields)
+        else:
+            req = req_t(**fields)
+        writer.write(req)
+        got = []
+        wait(lambda: got.extend(reader.take(1)) or got, 60, "the response")
+        r = got[0]
+        out = {
+            "success": r.success, "message": r.message, "elapsed_ms": r.elapsed_ms,
+            "cost": {k: getattr(r.cost, k) for k in ("total", "forward_residual", "inverse_residual",
+                                                      "forward_bending", "inverse_bending",
+                                                      "source_unmatched", "target_unmatched")},
+            "forward": transform_json(r.forward),
+        }
+        if cyclone:
+            out["header"] = {"guid": list(r.guid), "seq_high": r.seq_high, "seq_low": r.seq_low}
+        print(json.dumps(out))
+        return
+    raise SystemExit("unknown mode " + mode)
+
+
+if __name__ == "__main__":
+    main()
