@@ -85,7 +85,8 @@ fn ros_err(what: &str) -> impl Fn(lfd_ros::ros2_client::CreateError) -> RuntimeE
 async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let mut rt = NodeRuntime::start("registration", &specs(), &args)?;
     if rt.params.bool("print_parameters")? {
-        let json = serde_json::to_string(&rt.params).map_err(|e| RuntimeError::Ros(e.to_string()))?;
+        let json =
+            serde_json::to_string(&rt.params).map_err(|e| RuntimeError::Ros(e.to_string()))?;
         println!("parameters: {json}");
     }
     let mapping = rt.config.service_mapping;

@@ -9,8 +9,8 @@ use std::time::Instant;
 use lfd_msgs::builtin_interfaces::Duration as RosDuration;
 use lfd_msgs::geometry_msgs::{Point, Pose, PoseArray, Quaternion, Vector3};
 use lfd_msgs::lfd::{
-    RegisterCloudsRequest, RegisterCloudsResponse, RegistrationCost as CostMsg,
-    RegistrationParams, TpsTransform, TransferTrajectoryRequest, TransferTrajectoryResponse,
+    RegisterCloudsRequest, RegisterCloudsResponse, RegistrationCost as CostMsg, RegistrationParams,
+    TpsTransform, TransferTrajectoryRequest, TransferTrajectoryResponse,
 };
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::std_msgs::{ColorRGBA, Header};
@@ -26,7 +26,8 @@ use crate::transfer::transfer_poses;
 /// Turns the message's parameters into [`RpmParams`], validated.
 ///
 /// With `setting` "transfer" or "cost", fields left at 0 / "" / all-zero take the preset's
-/// value; with `setting` "" every field is used as given.
+/// value; with `setting` "" every field is used as given ("" scaling = none, "" kernel =
+/// gaussian).
 ///
 /// # Errors
 /// An unknown setting, scaling or kernel name, or a value [`RpmParams::validate`] rejects.
@@ -56,19 +57,31 @@ pub fn params_from_msg(m: &RegistrationParams) -> Result<RpmParams, String> {
         ..RpmParams::rapprentice()
     });
     let pick_f = |v: f64, d: f64| if preset.is_some() && v == 0.0 { d } else { v };
-    let pick_u = |v: u32, d: usize| if preset.is_some() && v == 0 { d } else { v as usize };
+    let pick_u = |v: u32, d: usize| {
+        if preset.is_some() && v == 0 {
+            d
+        } else {
+            v as usize
+        }
+    };
     let scaling = match (m.scaling.as_str(), preset.is_some()) {
         ("", true) => base.scaling,
-        ("none", _) => ScalingMode::None,
+        ("none" | "", _) => ScalingMode::None,
         ("unit_box", _) => ScalingMode::UnitBox,
-        (other, _) => return Err(format!("params.scaling {other:?} is not \"none\" or \"unit_box\"")),
+        (other, _) => {
+            return Err(format!(
+                "params.scaling {other:?} is not \"none\" or \"unit_box\""
+            ))
+        }
     };
     let kernel = match (m.kernel.as_str(), preset.is_some()) {
         ("", true) => base.kernel,
-        ("gaussian", _) => CorrKernel::Gaussian,
+        ("gaussian" | "", _) => CorrKernel::Gaussian,
         ("laplacian", _) => CorrKernel::Laplacian,
         (other, _) => {
-            return Err(format!("params.kernel {other:?} is not \"gaussian\" or \"laplacian\""))
+            return Err(format!(
+                "params.kernel {other:?} is not \"gaussian\" or \"laplacian\""
+            ))
         }
     };
     let p = RpmParams {
@@ -261,7 +274,9 @@ fn pose_to_iso(p: &Pose, arm: usize, index: usize) -> Result<Isometry3<f64>, Str
     }
     let t = &p.position;
     if ![t.x, t.y, t.z].iter().all(|v| v.is_finite()) {
-        return Err(format!("trajectory {arm} pose {index}: position is not finite"));
+        return Err(format!(
+            "trajectory {arm} pose {index}: position is not finite"
+        ));
     }
     Ok(Isometry3::from_parts(
         Translation3::new(t.x, t.y, t.z),
@@ -326,7 +341,10 @@ pub fn handle_transfer(
     };
     let mut out = Vec::with_capacity(req.trajectories.len());
     for (arm, traj) in req.trajectories.iter().enumerate() {
-        if !frame_id.is_empty() && !traj.header.frame_id.is_empty() && traj.header.frame_id != frame_id {
+        if !frame_id.is_empty()
+            && !traj.header.frame_id.is_empty()
+            && traj.header.frame_id != frame_id
+        {
             return fail(format!(
                 "trajectory {arm} is in frame {:?} but the clouds are in {frame_id:?}",
                 traj.header.frame_id
@@ -410,8 +428,14 @@ pub fn markers(rec: &RegistrationRecord, stamp: lfd_msgs::builtin_interfaces::Ti
     let warped = f.apply_all(&rec.source);
     let mut grid = Vec::new();
     if let (Some(lo), Some(hi)) = (
-        rec.source.iter().copied().reduce(|a, b| [a[0].min(b[0]), a[1].min(b[1]), a[2].min(b[2])]),
-        rec.source.iter().copied().reduce(|a, b| [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])]),
+        rec.source
+            .iter()
+            .copied()
+            .reduce(|a, b| [a[0].min(b[0]), a[1].min(b[1]), a[2].min(b[2])]),
+        rec.source
+            .iter()
+            .copied()
+            .reduce(|a, b| [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])]),
     ) {
         let z = rec.source.iter().map(|p| p[2]).sum::<f64>() / rec.source.len() as f64;
         let pad = 0.1 * (hi[0] - lo[0]).max(hi[1] - lo[1]);
@@ -441,10 +465,38 @@ pub fn markers(rec: &RegistrationRecord, stamp: lfd_msgs::builtin_interfaces::Ti
     }
     MarkerArray {
         markers: vec![
-            base(0, "source", Marker::SPHERE_LIST, 0.008, color(0.1, 0.3, 1.0), rec.source.iter().map(point).collect()),
-            base(1, "target", Marker::SPHERE_LIST, 0.008, color(1.0, 0.1, 0.1), rec.target.iter().map(point).collect()),
-            base(2, "warped_source", Marker::SPHERE_LIST, 0.006, color(0.1, 0.8, 0.2), warped.iter().map(point).collect()),
-            base(3, "warped_grid", Marker::LINE_LIST, 0.002, color(0.6, 0.6, 0.6), grid),
+            base(
+                0,
+                "source",
+                Marker::SPHERE_LIST,
+                0.008,
+                color(0.1, 0.3, 1.0),
+                rec.source.iter().map(point).collect(),
+            ),
+            base(
+                1,
+                "target",
+                Marker::SPHERE_LIST,
+                0.008,
+                color(1.0, 0.1, 0.1),
+                rec.target.iter().map(point).collect(),
+            ),
+            base(
+                2,
+                "warped_source",
+                Marker::SPHERE_LIST,
+                0.006,
+                color(0.1, 0.8, 0.2),
+                warped.iter().map(point).collect(),
+            ),
+            base(
+                3,
+                "warped_grid",
+                Marker::LINE_LIST,
+                0.002,
+                color(0.6, 0.6, 0.6),
+                grid,
+            ),
         ],
     }
 }

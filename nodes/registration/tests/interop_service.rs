@@ -13,7 +13,11 @@ fn peer() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/interop/cyclone_peer.py")
 }
 
-fn call(mapping: &str, domain: u32, requests: &[(&str, serde_json::Value)]) -> Vec<serde_json::Value> {
+fn call(
+    mapping: &str,
+    domain: u32,
+    requests: &[(&str, serde_json::Value)],
+) -> Vec<serde_json::Value> {
     let dir = std::env::temp_dir().join(format!("lfd_interop_{mapping}_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mut calls = String::new();
@@ -51,9 +55,14 @@ fn check(mapping: &str, domain: u32) {
     let tgt = read_pcd(&dir.join("h200000_N200_tgt.pcd"));
     let gt = read_xyz_txt(&dir.join("h200000_N200_gt.txt"));
     let good = serde_json::json!({"source": src, "target": tgt, "setting": "transfer", "frame_id": "base_footprint"});
-    let bad = serde_json::json!({"source": [[0.0, 0.0, 0.0]], "target": tgt, "setting": "transfer"});
+    let bad =
+        serde_json::json!({"source": [[0.0, 0.0, 0.0]], "target": tgt, "setting": "transfer"});
     let unknown = serde_json::json!({"source": src, "target": tgt, "setting": "fast"});
-    let r = call(mapping, domain, &[("good", good), ("bad", bad), ("unknown", unknown)]);
+    let r = call(
+        mapping,
+        domain,
+        &[("good", good), ("bad", bad), ("unknown", unknown)],
+    );
     assert_eq!(r.len(), 3, "{r:?}");
     // A real answer: the returned map moves the source onto the ground truth.
     assert_eq!(r[0]["success"], true, "{}", r[0]);
@@ -65,12 +74,25 @@ fn check(mapping: &str, domain: u32) {
     assert!(r[0]["cost"]["total"].as_f64().unwrap() > 0.0);
     // Bad requests get success: false and a message; the node keeps serving.
     assert_eq!(r[1]["success"], false);
-    assert_eq!(r[1]["message"], "source cloud has 1 point(s); at least 5 are needed");
+    assert_eq!(
+        r[1]["message"],
+        "source cloud has 1 point(s); at least 5 are needed"
+    );
     assert_eq!(r[2]["success"], false);
-    assert!(r[2]["message"].as_str().unwrap().contains("params.setting \"fast\""), "{}", r[2]);
+    assert!(
+        r[2]["message"]
+            .as_str()
+            .unwrap()
+            .contains("params.setting \"fast\""),
+        "{}",
+        r[2]
+    );
     if mapping == "cyclone" {
         // rmw_cyclonedds correlation: the request header comes back unchanged.
-        assert_eq!(r[0]["header"]["guid"], serde_json::json!([1, 2, 3, 4, 5, 6, 7, 8]));
+        assert_eq!(
+            r[0]["header"]["guid"],
+            serde_json::json!([1, 2, 3, 4, 5, 6, 7, 8])
+        );
         assert_eq!(r[0]["header"]["seq_low"], 7);
     }
 }

@@ -33,7 +33,9 @@ fn yaml_file_and_override_are_used_and_sigterm_stops_the_node() {
     .unwrap();
     let stdout = child.stdout.take().unwrap();
     let first = BufReader::new(stdout).lines().next().unwrap().unwrap();
-    let json = first.strip_prefix("parameters: ").unwrap_or_else(|| panic!("{first}"));
+    let json = first
+        .strip_prefix("parameters: ")
+        .unwrap_or_else(|| panic!("{first}"));
     let v: serde_json::Value = serde_json::from_str(json).unwrap();
     let p = &v["values"];
     assert_eq!(p["loopback_only"], true);
@@ -42,7 +44,11 @@ fn yaml_file_and_override_are_used_and_sigterm_stops_the_node() {
     assert_eq!(p["log_level"], "warn");
     assert_eq!(p["domain_id"], 45, "-p overrides the file");
     assert_eq!(p["print_parameters"], true);
-    let status = Command::new("kill").arg("-TERM").arg(child.id().to_string()).status().unwrap();
+    let status = Command::new("kill")
+        .arg("-TERM")
+        .arg(child.id().to_string())
+        .status()
+        .unwrap();
     assert!(status.success());
     let exit = child.wait().unwrap();
     assert!(exit.success(), "node exit after SIGTERM: {exit:?}");
@@ -50,18 +56,34 @@ fn yaml_file_and_override_are_used_and_sigterm_stops_the_node() {
 
 #[test]
 fn invalid_values_are_rejected_naming_the_parameter() {
-    let out = node_in_netns("--ros-args -p publish_markers:=maybe -p loopback_only:=true").output().unwrap();
+    let out = node_in_netns("--ros-args -p publish_markers:=maybe -p loopback_only:=true")
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("parameter 'publish_markers' (-p publish_markers:=maybe): expected bool, got string"),
+        err.contains(
+            "parameter 'publish_markers' (-p publish_markers:=maybe): expected bool, got string"
+        ),
         "{err}"
     );
-    let out = node_in_netns("--ros-args -p service_mapping:=zenoh").output().unwrap();
+    let out = node_in_netns("--ros-args -p service_mapping:=zenoh")
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("parameter 'service_mapping': \"zenoh\" is not one of enhanced, cyclone, basic"), "{err}");
-    let out = node_in_netns("--ros-args -p domain_id:=999").output().unwrap();
+    assert!(
+        err.contains(
+            "parameter 'service_mapping': \"zenoh\" is not one of enhanced, cyclone, basic"
+        ),
+        "{err}"
+    );
+    let out = node_in_netns("--ros-args -p domain_id:=999")
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("parameter 'domain_id': value 999 is out of range [-1, 232]"), "{err}");
+    assert!(
+        err.contains("parameter 'domain_id': value 999 is out of range [-1, 232]"),
+        "{err}"
+    );
 }

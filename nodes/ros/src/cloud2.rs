@@ -47,8 +47,12 @@ fn find(cloud: &PointCloud2, name: &str) -> Result<Option<Field>, RuntimeError> 
     let Some(f) = cloud.fields.iter().find(|f| f.name == name) else {
         return Ok(None);
     };
-    let size = field_size(f.datatype)
-        .ok_or_else(|| bad(format!("field '{name}' has unknown datatype {}", f.datatype)))?;
+    let size = field_size(f.datatype).ok_or_else(|| {
+        bad(format!(
+            "field '{name}' has unknown datatype {}",
+            f.datatype
+        ))
+    })?;
     let end = (f.offset as usize)
         .checked_add(size.saturating_mul(f.count.max(1) as usize))
         .ok_or_else(|| bad(format!("field '{name}' offset overflows")))?;
@@ -221,7 +225,11 @@ pub fn encode(
     for (i, (p, d)) in points.iter().zip(data.chunks_exact_mut(step)).enumerate() {
         for k in 0..3 {
             let v = p[k] as f32;
-            let b = if big { v.to_be_bytes() } else { v.to_le_bytes() };
+            let b = if big {
+                v.to_be_bytes()
+            } else {
+                v.to_le_bytes()
+            };
             d[4 * k..4 * k + 4].copy_from_slice(&b);
         }
         if let Some(c) = rgb {

@@ -15,6 +15,7 @@ pub mod params;
 pub mod qos;
 pub mod shutdown;
 pub mod tf;
+pub mod tf_listener;
 
 pub use error::RuntimeError;
 pub use node::{common_specs, NodeConfig, NodeRuntime};

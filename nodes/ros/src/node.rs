@@ -77,7 +77,9 @@ pub fn service_mapping(name: &str) -> Result<ServiceMapping, RuntimeError> {
         "cyclone" => Ok(ServiceMapping::Cyclone),
         "basic" => Ok(ServiceMapping::Basic),
         other => Err(RuntimeError::Parameter {
-            message: format!("parameter 'service_mapping': {other:?} is not one of enhanced, cyclone, basic"),
+            message: format!(
+                "parameter 'service_mapping': {other:?} is not one of enhanced, cyclone, basic"
+            ),
         }),
     }
 }
@@ -100,11 +102,18 @@ impl NodeConfig {
             .clone()
             .map(Ok)
             .unwrap_or_else(|| params.str("log_level"))?;
-        let log_level = level.parse::<log::LevelFilter>().map_err(|_| RuntimeError::Parameter {
-            message: format!("log level {level:?} is not one of error, warn, info, debug, trace"),
-        })?;
+        let log_level = level
+            .parse::<log::LevelFilter>()
+            .map_err(|_| RuntimeError::Parameter {
+                message: format!(
+                    "log level {level:?} is not one of error, warn, info, debug, trace"
+                ),
+            })?;
         Ok(Self {
-            name: args.node_name.clone().unwrap_or_else(|| default_name.to_string()),
+            name: args
+                .node_name
+                .clone()
+                .unwrap_or_else(|| default_name.to_string()),
             namespace: args.namespace.clone().unwrap_or_else(|| "/".to_string()),
             domain_id,
             loopback_only: params.bool("loopback_only")?,
@@ -171,7 +180,10 @@ impl NodeRuntime {
     ) -> Result<Self, RuntimeError> {
         let mut all = common_specs();
         all.extend(specs.iter().cloned());
-        let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
+        let name = args
+            .node_name
+            .clone()
+            .unwrap_or_else(|| default_name.to_string());
         let ns = args.namespace.clone().unwrap_or_else(|| "/".to_string());
         let params = Params::resolve(&name, &ns, &all, args)?;
         let config = NodeConfig::from_params(default_name, args, &params)?;
@@ -185,13 +197,18 @@ impl NodeRuntime {
             .map_err(|e| RuntimeError::Ros(format!("cannot create DDS participant: {e:?}")))?;
         let context = Context::from_domain_participant(participant)
             .map_err(|e| RuntimeError::Ros(format!("cannot create ROS 2 context: {e:?}")))?;
-        let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
+        let mut options = NodeOptions::new()
+            .enable_rosout(true)
+            .start_parameter_services(true);
         for (k, v) in params.iter() {
             options = options.declare_parameter(k, to_ros(v));
         }
         let validator_specs = all.clone();
         options = options.parameter_validator(Box::new(move |name, value| {
-            let result = match (validator_specs.iter().find(|s| s.name == name), from_ros(value)) {
+            let result = match (
+                validator_specs.iter().find(|s| s.name == name),
+                from_ros(value),
+            ) {
                 (None, _) => Err(format!("parameter '{name}' is not declared")),
                 (Some(_), None) => Err(format!("parameter '{name}': unsupported type")),
                 (Some(spec), Some(v)) => spec
@@ -225,10 +242,18 @@ impl NodeRuntime {
             .map_err(|e| RuntimeError::Ros(format!("cannot start spinner thread: {e}")))?;
         log::info!(
             "node {}{} started on domain {}{}",
-            if config.namespace == "/" { "/".to_string() } else { format!("{}/", config.namespace) },
+            if config.namespace == "/" {
+                "/".to_string()
+            } else {
+                format!("{}/", config.namespace)
+            },
             config.name,
             config.domain_id,
-            if config.loopback_only { " (loopback only)" } else { "" }
+            if config.loopback_only {
+                " (loopback only)"
+            } else {
+                ""
+            }
         );
         Ok(Self {
             context,
@@ -266,7 +291,10 @@ fn init_logging(level: log::LevelFilter) {
     let _ = env_logger::Builder::new()
         .filter_level(level)
         .filter_module("rustdds", dds)
-        .filter_module("ros2_client::distributions", log::LevelFilter::Error.min(level))
+        .filter_module(
+            "ros2_client::distributions",
+            log::LevelFilter::Error.min(level),
+        )
         .format_timestamp_millis()
         .try_init();
 }

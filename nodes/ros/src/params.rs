@@ -103,14 +103,21 @@ impl ParamValue {
                     Self::BoolArray(a.iter().filter_map(Yaml::as_bool).collect())
                 } else if a.iter().all(|v| matches!(v, Yaml::Integer(_))) {
                     Self::IntegerArray(a.iter().filter_map(Yaml::as_i64).collect())
-                } else if a.iter().all(|v| matches!(v, Yaml::Integer(_) | Yaml::Real(_))) {
+                } else if a
+                    .iter()
+                    .all(|v| matches!(v, Yaml::Integer(_) | Yaml::Real(_)))
+                {
                     Self::DoubleArray(
                         a.iter()
                             .map(|v| v.as_f64().or_else(|| v.as_i64().map(|i| i as f64)))
                             .collect::<Option<Vec<f64>>>()?,
                     )
                 } else if a.iter().all(|v| matches!(v, Yaml::String(_))) {
-                    Self::StringArray(a.iter().filter_map(|v| v.as_str().map(String::from)).collect())
+                    Self::StringArray(
+                        a.iter()
+                            .filter_map(|v| v.as_str().map(String::from))
+                            .collect(),
+                    )
                 } else {
                     return None;
                 }
@@ -212,7 +219,10 @@ impl ParamSpec {
                     ParamValue::DoubleArray(a) => a.clone(),
                     _ => vec![],
                 };
-                match nums.iter().find(|x| !(x.is_finite() && **x >= *min && **x <= *max)) {
+                match nums
+                    .iter()
+                    .find(|x| !(x.is_finite() && **x >= *min && **x <= *max))
+                {
                     Some(bad) => Err(format!(
                         "parameter '{name}': value {bad} is out of range [{min}, {max}]"
                     )),
@@ -240,7 +250,9 @@ impl ParamSpec {
                 if len == *n {
                     Ok(())
                 } else {
-                    Err(format!("parameter '{name}': expected {n} elements, got {len}"))
+                    Err(format!(
+                        "parameter '{name}': expected {n} elements, got {len}"
+                    ))
                 }
             }
             _ => Ok(()),
@@ -249,15 +261,18 @@ impl ParamSpec {
 
     /// Type-checks and validates a value from outside, converting where ROS 2 would.
     pub fn accept(&self, value: ParamValue, origin: &str) -> Result<ParamValue, RuntimeError> {
-        let v = value.clone().coerce_to(&self.default).ok_or_else(|| RuntimeError::Parameter {
-            message: format!(
-                "parameter '{}' ({origin}): expected {}, got {} {}",
-                self.name,
-                self.default.type_name(),
-                value.type_name(),
-                value
-            ),
-        })?;
+        let v = value
+            .clone()
+            .coerce_to(&self.default)
+            .ok_or_else(|| RuntimeError::Parameter {
+                message: format!(
+                    "parameter '{}' ({origin}): expected {}, got {} {}",
+                    self.name,
+                    self.default.type_name(),
+                    value.type_name(),
+                    value
+                ),
+            })?;
         self.check(&v).map_err(|m| RuntimeError::Parameter {
             message: format!("{m} ({origin})"),
         })?;
@@ -305,18 +320,24 @@ impl RosArgs {
                 "--" => in_ros = false,
                 "--ros-args" => {}
                 "--params-file" => {
-                    let f = it.next().ok_or_else(|| bad("--params-file needs a FILE".into()))?;
+                    let f = it
+                        .next()
+                        .ok_or_else(|| bad("--params-file needs a FILE".into()))?;
                     out.params_files.push(PathBuf::from(f));
                 }
                 "-p" | "--param" => {
-                    let kv = it.next().ok_or_else(|| bad(format!("{a} needs name:=value")))?;
+                    let kv = it
+                        .next()
+                        .ok_or_else(|| bad(format!("{a} needs name:=value")))?;
                     let (k, v) = kv
                         .split_once(":=")
                         .ok_or_else(|| bad(format!("{a} {kv}: expected name:=value")))?;
                     out.overrides.push((k.to_string(), v.to_string()));
                 }
                 "-r" | "--remap" => {
-                    let kv = it.next().ok_or_else(|| bad(format!("{a} needs from:=to")))?;
+                    let kv = it
+                        .next()
+                        .ok_or_else(|| bad(format!("{a} needs from:=to")))?;
                     let (k, v) = kv
                         .split_once(":=")
                         .ok_or_else(|| bad(format!("{a} {kv}: expected from:=to")))?;
@@ -331,7 +352,9 @@ impl RosArgs {
                     }
                 }
                 "--log-level" => {
-                    let l = it.next().ok_or_else(|| bad("--log-level needs a LEVEL".into()))?;
+                    let l = it
+                        .next()
+                        .ok_or_else(|| bad("--log-level needs a LEVEL".into()))?;
                     let level = l.rsplit_once(":=").map(|(_, v)| v.to_string()).unwrap_or(l);
                     out.log_level = Some(level);
                 }
@@ -415,7 +438,9 @@ impl Params {
         for file in &args.params_files {
             for (name, y, origin) in Self::read_file(file, node, &fqn)? {
                 let spec = find(&name).ok_or_else(|| RuntimeError::Parameter {
-                    message: format!("parameter '{name}' ({origin}) is not declared by node {node}"),
+                    message: format!(
+                        "parameter '{name}' ({origin}) is not declared by node {node}"
+                    ),
                 })?;
                 let v = ParamValue::from_yaml(&y).ok_or_else(|| RuntimeError::Parameter {
                     message: format!("parameter '{name}' ({origin}): unsupported value {y:?}"),
@@ -436,7 +461,11 @@ impl Params {
         Ok(Self { values })
     }
 
-    fn read_file(path: &Path, node: &str, fqn: &str) -> Result<Vec<(String, Yaml, String)>, RuntimeError> {
+    fn read_file(
+        path: &Path,
+        node: &str,
+        fqn: &str,
+    ) -> Result<Vec<(String, Yaml, String)>, RuntimeError> {
         let text = std::fs::read_to_string(path).map_err(|e| RuntimeError::Parameter {
             message: format!("cannot read parameter file {}: {e}", path.display()),
         })?;
@@ -491,7 +520,11 @@ impl Params {
         self.values.iter()
     }
 
-    fn typed<T>(&self, name: &str, f: impl Fn(&ParamValue) -> Option<T>) -> Result<T, RuntimeError> {
+    fn typed<T>(
+        &self,
+        name: &str,
+        f: impl Fn(&ParamValue) -> Option<T>,
+    ) -> Result<T, RuntimeError> {
         self.values
             .get(name)
             .and_then(f)

@@ -108,15 +108,15 @@ impl TfBuffer {
             );
             return;
         }
-        let link = self.links.entry(child.to_string()).or_insert_with(|| Link::Dynamic {
-            parent: parent.to_string(),
-            samples: BTreeMap::new(),
-        });
+        let link = self
+            .links
+            .entry(child.to_string())
+            .or_insert_with(|| Link::Dynamic {
+                parent: parent.to_string(),
+                samples: BTreeMap::new(),
+            });
         match link {
-            Link::Dynamic {
-                parent: p,
-                samples,
-            } => {
+            Link::Dynamic { parent: p, samples } => {
                 if p != parent {
                     // Re-parenting, as tf2 allows: the history of the old parent is dropped.
                     *p = parent.to_string();
@@ -196,12 +196,14 @@ impl TfBuffer {
                         latest: secs(t1),
                     });
                 }
-                let (&ta, a) = samples.range(..t).next_back().ok_or_else(|| {
-                    TfError::UnknownFrame(child.to_string())
-                })?;
-                let (&tb, b) = samples.range(t..).next().ok_or_else(|| {
-                    TfError::UnknownFrame(child.to_string())
-                })?;
+                let (&ta, a) = samples
+                    .range(..t)
+                    .next_back()
+                    .ok_or_else(|| TfError::UnknownFrame(child.to_string()))?;
+                let (&tb, b) = samples
+                    .range(t..)
+                    .next()
+                    .ok_or_else(|| TfError::UnknownFrame(child.to_string()))?;
                 let s = (t - ta) as f64 / (tb - ta) as f64;
                 Ok(interpolate(a, b, s))
             }
@@ -261,7 +263,10 @@ impl TfBuffer {
             }
         };
         if root_of(&up_s, source) != root_of(&up_t, target) {
-            return Err(TfError::NotConnected(target.to_string(), source.to_string()));
+            return Err(TfError::NotConnected(
+                target.to_string(),
+                source.to_string(),
+            ));
         }
         // Frames on the source's path to the root; cut both chains at the first common frame.
         let names_s: Vec<&str> = std::iter::once(source)
@@ -283,7 +288,10 @@ impl TfBuffer {
                 break;
             }
         }
-        let cut_s = names_s.iter().position(|n| *n == common).unwrap_or(up_s.len());
+        let cut_s = names_s
+            .iter()
+            .position(|n| *n == common)
+            .unwrap_or(up_s.len());
         let path_s = &up_s[..cut_s];
         let path_t = &up_t[..cut_t];
         let at = match time {
@@ -330,10 +338,28 @@ mod tests {
         let mut tf = TfBuffer::default();
         tf.insert("base_footprint", "torso", iso(0.0, 0.0, 1.0, 0.0), 0, true);
         tf.insert("torso", "head", iso(0.1, 0.0, 0.2, 0.0), 10 * S, false);
-        tf.insert("torso", "head", iso(0.1, 0.0, 0.2, std::f64::consts::FRAC_PI_2), 11 * S, false);
+        tf.insert(
+            "torso",
+            "head",
+            iso(0.1, 0.0, 0.2, std::f64::consts::FRAC_PI_2),
+            11 * S,
+            false,
+        );
         tf.insert("head", "camera", iso(0.05, 0.0, 0.0, 0.0), 0, true);
-        tf.insert("/base_footprint", "r_gripper", iso(0.6, -0.2, 0.8, 0.0), 10 * S, false);
-        tf.insert("base_footprint", "r_gripper", iso(0.7, -0.2, 0.8, 0.0), 12 * S, false);
+        tf.insert(
+            "/base_footprint",
+            "r_gripper",
+            iso(0.6, -0.2, 0.8, 0.0),
+            10 * S,
+            false,
+        );
+        tf.insert(
+            "base_footprint",
+            "r_gripper",
+            iso(0.7, -0.2, 0.8, 0.0),
+            12 * S,
+            false,
+        );
         tf
     }
 
@@ -342,7 +368,9 @@ mod tests {
         let tf = robot();
         // At t = 10.5 s the head yaw is 45°: camera origin in the base frame is
         // torso (0,0,1) + head (0.1,0,0.2) + R(45°)(0.05,0,0).
-        let t = tf.lookup("base_footprint", "camera", Some(10 * S + S / 2)).unwrap();
+        let t = tf
+            .lookup("base_footprint", "camera", Some(10 * S + S / 2))
+            .unwrap();
         let o = t * Point3::origin();
         let c = std::f64::consts::FRAC_1_SQRT_2 * 0.05;
         assert!((o - Point3::new(0.1 + c, c, 1.2)).norm() < 1e-12, "{o}");
@@ -373,14 +401,23 @@ mod tests {
     fn unknown_frames_and_extrapolation_are_errors() {
         let tf = robot();
         let e = tf.lookup("base_footprint", "l_gripper", None).unwrap_err();
-        assert_eq!(e.to_string(), "frame \"l_gripper\" does not exist in the TF tree");
-        let e = tf.lookup("base_footprint", "camera", Some(9 * S)).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "frame \"l_gripper\" does not exist in the TF tree"
+        );
+        let e = tf
+            .lookup("base_footprint", "camera", Some(9 * S))
+            .unwrap_err();
         assert!(
-            e.to_string().contains("extrapolation into the past for \"head\"")
-                && e.to_string().contains("requested t = 9.000000 s, data from 10.000000 s to 11.000000 s"),
+            e.to_string()
+                .contains("extrapolation into the past for \"head\"")
+                && e.to_string()
+                    .contains("requested t = 9.000000 s, data from 10.000000 s to 11.000000 s"),
             "{e}"
         );
-        let e = tf.lookup("base_footprint", "camera", Some(12 * S)).unwrap_err();
+        let e = tf
+            .lookup("base_footprint", "camera", Some(12 * S))
+            .unwrap_err();
         assert!(e.to_string().contains("into the future"), "{e}");
         let mut other = robot();
         other.insert("map", "odom", Isometry3::identity(), 0, true);
@@ -395,6 +432,9 @@ mod tests {
             tf.insert("a", "b", iso(i as f64, 0.0, 0.0, 0.0), i * S, false);
         }
         assert!(tf.lookup("a", "b", Some(8 * S)).is_ok());
-        assert!(matches!(tf.lookup("a", "b", Some(6 * S)), Err(TfError::Extrapolation { .. })));
+        assert!(matches!(
+            tf.lookup("a", "b", Some(6 * S)),
+            Err(TfError::Extrapolation { .. })
+        ));
     }
 }

@@ -6,7 +6,9 @@ use lfd_ros::cloud2::{decode, encode, EncodeOptions};
 use proptest::prelude::*;
 
 fn pts() -> Vec<[f64; 3]> {
-    (0..37).map(|i| [i as f64 * 0.25, -(i as f64) * 0.5, 0.77 + i as f64 * 1e-3]).collect()
+    (0..37)
+        .map(|i| [i as f64 * 0.25, -(i as f64) * 0.5, 0.77 + i as f64 * 1e-3])
+        .collect()
 }
 
 #[test]
@@ -33,13 +35,25 @@ fn xyz_and_xyzrgb_round_trip_in_both_endians() {
         assert_eq!(d.rgb.as_deref(), Some(&c[..]));
     }
     // PCL's packing: r in bits 16–23 of the little-endian u32 at offset 16.
-    let m = encode(Header::default(), &[[0.0; 3]], Some(&[[1, 2, 3]]), EncodeOptions::default()).unwrap();
+    let m = encode(
+        Header::default(),
+        &[[0.0; 3]],
+        Some(&[[1, 2, 3]]),
+        EncodeOptions::default(),
+    )
+    .unwrap();
     assert_eq!(&m.data[16..20], &[3, 2, 1, 0]);
 }
 
 #[test]
 fn organized_non_dense_cloud_skips_nan_points() {
-    let mut m = encode(Header::default(), &pts()[..6], None, EncodeOptions::default()).unwrap();
+    let mut m = encode(
+        Header::default(),
+        &pts()[..6],
+        None,
+        EncodeOptions::default(),
+    )
+    .unwrap();
     m.height = 2;
     m.width = 3;
     m.row_step = 48;
@@ -50,7 +64,12 @@ fn organized_non_dense_cloud_skips_nan_points() {
 }
 
 fn field(name: &str, offset: u32, datatype: u8) -> PointField {
-    PointField { name: name.into(), offset, datatype, count: 1 }
+    PointField {
+        name: name.into(),
+        offset,
+        datatype,
+        count: 1,
+    }
 }
 
 #[test]
@@ -58,21 +77,36 @@ fn malformed_clouds_are_errors() {
     let good = encode(Header::default(), &pts(), None, EncodeOptions::default()).unwrap();
     let mut m = good.clone();
     m.fields.retain(|f| f.name != "y");
-    assert!(decode(&m).unwrap_err().to_string().contains("field 'y' is missing"));
+    assert!(decode(&m)
+        .unwrap_err()
+        .to_string()
+        .contains("field 'y' is missing"));
     let mut m = good.clone();
     m.point_step = 8;
     m.row_step = 8 * 37;
     m.data.truncate(8 * 37);
-    assert!(decode(&m).unwrap_err().to_string().contains("does not fit in point_step 8"));
+    assert!(decode(&m)
+        .unwrap_err()
+        .to_string()
+        .contains("does not fit in point_step 8"));
     let mut m = good.clone();
     m.data.pop();
-    assert!(decode(&m).unwrap_err().to_string().contains("data has 591 bytes but row_step 592 · height 1 = 592"));
+    assert!(decode(&m)
+        .unwrap_err()
+        .to_string()
+        .contains("data has 591 bytes but row_step 592 · height 1 = 592"));
     let mut m = good.clone();
     m.fields[0] = field("x", 0, PointField::INT32);
-    assert!(decode(&m).unwrap_err().to_string().contains("must be FLOAT32 or FLOAT64"));
+    assert!(decode(&m)
+        .unwrap_err()
+        .to_string()
+        .contains("must be FLOAT32 or FLOAT64"));
     let mut m = good.clone();
     m.fields[2] = field("z", 8, 42);
-    assert!(decode(&m).unwrap_err().to_string().contains("unknown datatype 42"));
+    assert!(decode(&m)
+        .unwrap_err()
+        .to_string()
+        .contains("unknown datatype 42"));
     let mut m = good;
     m.width = u32::MAX;
     m.height = u32::MAX;

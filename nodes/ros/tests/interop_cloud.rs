@@ -16,10 +16,21 @@ fn cyclone_peer_receives_our_pointcloud2() {
     std::fs::create_dir_all(&dir).unwrap();
     let pcd = dir.join("cloud.pcd");
     let points: Vec<[f64; 3]> = (0..300)
-        .map(|i| [0.5 + i as f64 * 1e-3, -0.2 + (i % 7) as f64 * 0.01, 0.77 + (i % 3) as f64 * 1e-3])
+        .map(|i| {
+            [
+                0.5 + i as f64 * 1e-3,
+                -0.2 + (i % 7) as f64 * 0.01,
+                0.77 + (i % 3) as f64 * 1e-3,
+            ]
+        })
         .collect();
     let rgb: Vec<[u8; 3]> = (0..300).map(|i| [200, (i % 256) as u8, 10]).collect();
-    write_pcd(&pcd, &PointCloud::with_rgb(points.clone(), rgb).unwrap(), PcdEncoding::Binary).unwrap();
+    write_pcd(
+        &pcd,
+        &PointCloud::with_rgb(points.clone(), rgb).unwrap(),
+        PcdEncoding::Binary,
+    )
+    .unwrap();
     let script = format!(
         "export ROS_DOMAIN_ID=41\n{bin} --ros-args -p file:={pcd} -p topic:=/lfd_test/cloud -p frame_id:=head_mount_kinect_rgb_optical_frame -p loopback_only:=true -p log_level:=warn &\nP=$!\ntimeout 60 python3 {peer} cloud /lfd_test/cloud 300\nkill -TERM $P\nwait $P",
         bin = env!("CARGO_BIN_EXE_pcd_publisher"),

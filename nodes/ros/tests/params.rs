@@ -53,9 +53,15 @@ fn file_wildcards_node_sections_and_overrides() {
     assert!(p.bool("loopback_only").unwrap());
     assert_eq!(p.str("scaling").unwrap(), "unit_box");
     assert_eq!(p.f64_array("rot_reg").unwrap(), vec![1e-4, 1e-4, 0.1]);
-    assert_eq!(p.str_array("frames").unwrap(), vec!["a".to_string(), "b".to_string()]);
+    assert_eq!(
+        p.str_array("frames").unwrap(),
+        vec!["a".to_string(), "b".to_string()]
+    );
     // -p beats the file; the last file beats earlier ones.
-    let g = temp_file("b.yaml", "/registration:\n  ros__parameters:\n    rpm:\n      n_iter: 99\n");
+    let g = temp_file(
+        "b.yaml",
+        "/registration:\n  ros__parameters:\n    rpm:\n      n_iter: 99\n",
+    );
     let a = args(&[
         "--ros-args",
         "--params-file",
@@ -70,7 +76,13 @@ fn file_wildcards_node_sections_and_overrides() {
     assert_eq!(p.str("scaling").unwrap(), "none");
     // Namespaced node: /lfd/registration matches "/lfd/registration" and "/**" but not "/registration".
     let h = temp_file("c.yaml", "/lfd/registration:\n  ros__parameters:\n    rpm:\n      n_iter: 3\n/registration:\n  ros__parameters:\n    rpm:\n      n_iter: 4\n");
-    let a = args(&["--ros-args", "--params-file", h.to_str().unwrap(), "-r", "__ns:=/lfd"]);
+    let a = args(&[
+        "--ros-args",
+        "--params-file",
+        h.to_str().unwrap(),
+        "-r",
+        "__ns:=/lfd",
+    ]);
     let p = Params::resolve("registration", "/lfd", &specs(), &a).unwrap();
     assert_eq!(p.int("rpm.n_iter").unwrap(), 3);
 }
@@ -78,30 +90,77 @@ fn file_wildcards_node_sections_and_overrides() {
 #[test]
 fn invalid_values_name_the_parameter_and_origin() {
     let cases: &[(&[&str], &str)] = &[
-        (&["--ros-args", "-p", "rpm.n_iter:=0"], "parameter 'rpm.n_iter': value 0 is out of range [1, 10000] (-p rpm.n_iter:=0)"),
-        (&["--ros-args", "-p", "rpm.n_iter:=fast"], "parameter 'rpm.n_iter' (-p rpm.n_iter:=fast): expected integer, got string"),
-        (&["--ros-args", "-p", "scaling:=cubic"], "parameter 'scaling': \"cubic\" is not one of none, unit_box"),
-        (&["--ros-args", "-p", "rot_reg:=[1.0, 2.0]"], "parameter 'rot_reg': expected 3 elements, got 2"),
-        (&["--ros-args", "-p", "nope:=1"], "parameter 'nope' (-p nope:=1) is not declared by node registration"),
+        (
+            &["--ros-args", "-p", "rpm.n_iter:=0"],
+            "parameter 'rpm.n_iter': value 0 is out of range [1, 10000] (-p rpm.n_iter:=0)",
+        ),
+        (
+            &["--ros-args", "-p", "rpm.n_iter:=fast"],
+            "parameter 'rpm.n_iter' (-p rpm.n_iter:=fast): expected integer, got string",
+        ),
+        (
+            &["--ros-args", "-p", "scaling:=cubic"],
+            "parameter 'scaling': \"cubic\" is not one of none, unit_box",
+        ),
+        (
+            &["--ros-args", "-p", "rot_reg:=[1.0, 2.0]"],
+            "parameter 'rot_reg': expected 3 elements, got 2",
+        ),
+        (
+            &["--ros-args", "-p", "nope:=1"],
+            "parameter 'nope' (-p nope:=1) is not declared by node registration",
+        ),
     ];
     for (list, want) in cases {
-        let e = Params::resolve("registration", "/", &specs(), &args(list)).unwrap_err().to_string();
+        let e = Params::resolve("registration", "/", &specs(), &args(list))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(want), "{e}\n  wanted: {want}");
     }
-    let f = temp_file("bad.yaml", "registration:\n  ros__parameters:\n    scaling: 3\n");
-    let e = Params::resolve("registration", "/", &specs(), &args(&["--ros-args", "--params-file", f.to_str().unwrap()]))
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("parameter 'scaling' (file ") && e.contains("expected string, got integer 3"), "{e}");
+    let f = temp_file(
+        "bad.yaml",
+        "registration:\n  ros__parameters:\n    scaling: 3\n",
+    );
+    let e = Params::resolve(
+        "registration",
+        "/",
+        &specs(),
+        &args(&["--ros-args", "--params-file", f.to_str().unwrap()]),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("parameter 'scaling' (file ") && e.contains("expected string, got integer 3"),
+        "{e}"
+    );
     let f = temp_file("broken.yaml", "registration: [ros__parameters\n");
-    let e = Params::resolve("registration", "/", &specs(), &args(&["--ros-args", "--params-file", f.to_str().unwrap()]))
-        .unwrap_err()
-        .to_string();
+    let e = Params::resolve(
+        "registration",
+        "/",
+        &specs(),
+        &args(&["--ros-args", "--params-file", f.to_str().unwrap()]),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("broken.yaml"), "{e}");
-    let e = Params::resolve("registration", "/", &specs(), &args(&["--ros-args", "--params-file", "/nonexistent/x.yaml"]))
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("cannot read parameter file /nonexistent/x.yaml"), "{e}");
-    let e = RosArgs::parse(["--ros-args".to_string(), "-p".to_string(), "x=1".to_string()]).unwrap_err().to_string();
+    let e = Params::resolve(
+        "registration",
+        "/",
+        &specs(),
+        &args(&["--ros-args", "--params-file", "/nonexistent/x.yaml"]),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("cannot read parameter file /nonexistent/x.yaml"),
+        "{e}"
+    );
+    let e = RosArgs::parse([
+        "--ros-args".to_string(),
+        "-p".to_string(),
+        "x=1".to_string(),
+    ])
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("expected name:=value"), "{e}");
 }

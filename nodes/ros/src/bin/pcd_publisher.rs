@@ -17,7 +17,11 @@ use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 
 fn specs() -> Vec<ParamSpec> {
     vec![
-        ParamSpec::new("file", ParamValue::String(String::new()), "PCD file to publish (required)"),
+        ParamSpec::new(
+            "file",
+            ParamValue::String(String::new()),
+            "PCD file to publish (required)",
+        ),
         ParamSpec::new("topic", ParamValue::String("cloud".into()), "topic name"),
         ParamSpec::new(
             "frame_id",
@@ -41,11 +45,21 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    if args.other.iter().any(|a| a == "--help" || a == "-h" || a == "--help-params") {
-        println!("pcd_publisher: publish a PCD file as PointCloud2\n\n{}", lfd_ros::node::describe_params(&specs()));
+    if args
+        .other
+        .iter()
+        .any(|a| a == "--help" || a == "-h" || a == "--help-params")
+    {
+        println!(
+            "pcd_publisher: publish a PCD file as PointCloud2\n\n{}",
+            lfd_ros::node::describe_params(&specs())
+        );
         return ExitCode::SUCCESS;
     }
-    let rt = match tokio::runtime::Builder::new_current_thread().enable_all().build() {
+    let rt = match tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+    {
         Ok(r) => r,
         Err(e) => {
             eprintln!("pcd_publisher: {e}");
@@ -76,19 +90,35 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         stamp: lfd_ros::node::to_time(node.node.time_now()),
         frame_id: node.params.str("frame_id")?,
     };
-    let msg = encode(header, &cloud.points, cloud.rgb.as_deref(), EncodeOptions::default())?;
+    let msg = encode(
+        header,
+        &cloud.points,
+        cloud.rgb.as_deref(),
+        EncodeOptions::default(),
+    )?;
     let rate = node.params.f64("rate")?;
     let topic_name = node.name(&node.params.str("topic")?)?;
-    let profile = if rate > 0.0 { qos::sensor_data() } else { qos::latched() };
+    let profile = if rate > 0.0 {
+        qos::sensor_data()
+    } else {
+        qos::latched()
+    };
     let topic = node
         .node
-        .create_topic(&topic_name, MessageTypeName::new("sensor_msgs", "PointCloud2"), &profile)
+        .create_topic(
+            &topic_name,
+            MessageTypeName::new("sensor_msgs", "PointCloud2"),
+            &profile,
+        )
         .map_err(|e| RuntimeError::Ros(format!("cannot create topic: {e:?}")))?;
     let publisher = node
         .node
         .create_publisher::<PointCloud2>(&topic, None)
         .map_err(|e| RuntimeError::Ros(format!("cannot create publisher: {e:?}")))?;
-    log::info!("publishing {} points of {file} on {topic_name:?}", cloud.points.len());
+    log::info!(
+        "publishing {} points of {file} on {topic_name:?}",
+        cloud.points.len()
+    );
     let shutdown = lfd_ros::shutdown::signal();
     tokio::pin!(shutdown);
     if rate <= 0.0 {
