@@ -54,6 +54,7 @@
 pub mod correspondence;
 pub mod error;
 pub mod fit;
+#[cfg(feature = "node")]
 pub mod node;
 pub mod rank;
 pub mod rpm;

@@ -2,6 +2,8 @@
 //! Eclipse Cyclone DDS (PyPI `cyclonedds`), once with each service mapping. Each test runs the
 //! node and the peer in a private network namespace (only loopback up).
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use std::path::PathBuf;

@@ -1,5 +1,7 @@
 //! The registration node's request handling without DDS.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use common::{data_dir, read_pcd, read_xyz_txt};
@@ -22,7 +24,10 @@ fn cloud(points: &[[f64; 3]], frame: &str) -> lfd_msgs::sensor_msgs::PointCloud2
     encode(h, points, None, EncodeOptions::default()).unwrap()
 }
 
-fn pair() -> (Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<[f64; 3]>) {
+type Points = Vec<[f64; 3]>;
+
+/// Source, target and ground truth of a bench pair.
+fn pair() -> (Points, Points, Points) {
     let d = data_dir().join("pairs");
     (
         read_pcd(&d.join("h200000_N200_src.pcd")),

@@ -1,6 +1,8 @@
 //! The registration node started for real with a parameter file and a `-p` override; an
 //! invalid value is rejected with a message naming the parameter; SIGTERM stops it cleanly.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 

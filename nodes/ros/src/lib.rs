@@ -5,6 +5,7 @@
 //! command-line arguments, QoS profiles matching ROS 2's, a TF buffer, PointCloud2
 //! conversion, clean shutdown and pacing of large messages.
 #![warn(missing_docs)]
+#![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod cloud2;
 pub mod error;

@@ -1,5 +1,7 @@
 //! PointCloud2 ⇄ points, and a property test that malformed clouds are errors, never panics.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use lfd_msgs::sensor_msgs::{PointCloud2, PointField};
 use lfd_msgs::std_msgs::Header;
 use lfd_ros::cloud2::{decode, encode, EncodeOptions};

@@ -2,6 +2,8 @@
 //! DDS (PyPI `cyclonedds`) receives the PointCloud2 our `pcd_publisher` node publishes.
 //! Everything runs in a private network namespace (only loopback up).
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::PathBuf;
 
 use lfd_cloud::{write_pcd, PcdEncoding, PointCloud};

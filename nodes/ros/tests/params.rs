@@ -1,5 +1,7 @@
 //! Parameter files and command-line overrides, resolved the ROS 2 way.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::PathBuf;
 
 use lfd_ros::{ParamSpec, ParamValue, Params, RosArgs};
