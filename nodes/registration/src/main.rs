@@ -36,46 +36,12 @@ fn specs() -> Vec<ParamSpec> {
 }
 
 fn main() -> ExitCode {
-    let args = match RosArgs::parse(std::env::args().skip(1)) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("registration: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    if args.other.iter().any(|a| a == "--help" || a == "-h") {
-        println!(
-            "registration_node: TPS-RPM registration and trajectory transfer services\n\n\
-             usage: registration_node [--help-params] [--ros-args --params-file FILE -p name:=value -r __node:=NAME -r __ns:=/NS --log-level LEVEL]"
-        );
-        return ExitCode::SUCCESS;
-    }
-    if args.other.iter().any(|a| a == "--help-params") {
-        println!("{}", lfd_ros::node::describe_params(&specs()));
-        return ExitCode::SUCCESS;
-    }
-    if let Some(a) = args.other.first() {
-        eprintln!("registration: unknown argument {a:?} (ROS arguments go after --ros-args)");
-        return ExitCode::from(2);
-    }
-    let runtime = match tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-    {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("registration: cannot start the async runtime: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    match runtime.block_on(run(args)) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("registration: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    lfd_ros::run_node(
+        "registration",
+        "TPS-RPM registration and trajectory transfer services",
+        &specs(),
+        run,
+    )
 }
 
 fn ros_err(what: &str) -> impl Fn(lfd_ros::ros2_client::CreateError) -> RuntimeError + '_ {

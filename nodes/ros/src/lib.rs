@@ -9,6 +9,7 @@
 
 pub mod cloud2;
 pub mod error;
+pub mod main_loop;
 pub mod netns;
 pub mod node;
 pub mod pace;
@@ -19,6 +20,7 @@ pub mod tf;
 pub mod tf_listener;
 
 pub use error::RuntimeError;
+pub use main_loop::run_node;
 pub use node::{common_specs, NodeConfig, NodeRuntime};
 pub use params::{Constraint, ParamSpec, ParamValue, Params, RosArgs};
 pub use tf::{TfBuffer, TfError};

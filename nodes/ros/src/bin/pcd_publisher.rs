@@ -38,41 +38,12 @@ fn specs() -> Vec<ParamSpec> {
 }
 
 fn main() -> ExitCode {
-    let args = match RosArgs::parse(std::env::args().skip(1)) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("pcd_publisher: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    if args
-        .other
-        .iter()
-        .any(|a| a == "--help" || a == "-h" || a == "--help-params")
-    {
-        println!(
-            "pcd_publisher: publish a PCD file as PointCloud2\n\n{}",
-            lfd_ros::node::describe_params(&specs())
-        );
-        return ExitCode::SUCCESS;
-    }
-    let rt = match tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-    {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("pcd_publisher: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    match rt.block_on(run(args)) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("pcd_publisher: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    lfd_ros::run_node(
+        "pcd_publisher",
+        "publish a PCD file as sensor_msgs/PointCloud2",
+        &specs(),
+        run,
+    )
 }
 
 async fn run(args: RosArgs) -> Result<(), RuntimeError> {
