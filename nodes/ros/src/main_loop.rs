@@ -54,7 +54,12 @@ where
             return ExitCode::FAILURE;
         }
     };
-    match runtime.block_on(run(args)) {
+    let node = async {
+        crate::shutdown::install()
+            .map_err(|e| RuntimeError::Ros(format!("cannot install signal handlers: {e}")))?;
+        run(args).await
+    };
+    match runtime.block_on(node) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{binary}: {e}");

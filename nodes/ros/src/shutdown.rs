@@ -1,27 +1,59 @@
 //! Clean shutdown on SIGINT / SIGTERM.
+//!
+//! [`install`] registers the handlers at once (so a signal that arrives while the node is still
+//! starting is not lost to the default action); [`signal`] resolves once one has arrived.
 
-/// Resolves when the process receives SIGINT or SIGTERM (or Ctrl-C on other platforms).
-pub async fn signal() {
+use std::sync::OnceLock;
+
+use tokio::sync::watch;
+
+static STOP: OnceLock<watch::Receiver<bool>> = OnceLock::new();
+
+/// Registers the SIGINT/SIGTERM handlers. Must be called inside a tokio runtime; later calls
+/// do nothing. [`crate::run_node`] calls it before the node starts.
+///
+/// # Errors
+/// The handlers cannot be registered.
+pub fn install() -> std::io::Result<()> {
+    if STOP.get().is_some() {
+        return Ok(());
+    }
+    let (tx, rx) = watch::channel(false);
     #[cfg(unix)]
     {
         use tokio::signal::unix::{signal, SignalKind};
-        match (
-            signal(SignalKind::interrupt()),
-            signal(SignalKind::terminate()),
-        ) {
-            (Ok(mut int), Ok(mut term)) => {
-                tokio::select! {
-                    _ = int.recv() => log::info!("SIGINT: shutting down"),
-                    _ = term.recv() => log::info!("SIGTERM: shutting down"),
-                }
+        let mut int = signal(SignalKind::interrupt())?;
+        let mut term = signal(SignalKind::terminate())?;
+        tokio::spawn(async move {
+            tokio::select! {
+                _ = int.recv() => log::info!("SIGINT: shutting down"),
+                _ = term.recv() => log::info!("SIGTERM: shutting down"),
             }
-            _ => {
-                let _ = tokio::signal::ctrl_c().await;
-            }
-        }
+            let _ = tx.send(true);
+        });
     }
     #[cfg(not(unix))]
     {
-        let _ = tokio::signal::ctrl_c().await;
+        tokio::spawn(async move {
+            let _ = tokio::signal::ctrl_c().await;
+            let _ = tx.send(true);
+        });
+    }
+    let _ = STOP.set(rx);
+    Ok(())
+}
+
+/// Resolves when the process has received SIGINT or SIGTERM (installing the handlers first if
+/// [`install`] was not called).
+pub async fn signal() {
+    if STOP.get().is_none() {
+        if let Err(e) = install() {
+            log::error!("cannot install signal handlers: {e}");
+            std::future::pending::<()>().await;
+        }
+    }
+    if let Some(rx) = STOP.get() {
+        let mut rx = rx.clone();
+        let _ = rx.wait_for(|stop| *stop).await;
     }
 }
