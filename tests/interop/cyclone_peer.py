@@ -273,9 +273,20 @@ def main():
             req = req_t(guid=list(range(1, 9)), seq_high=0, seq_low=7, **fields)
         else:
             req = req_t(**fields)
-        writer.write(req)
+        # Discovery is asymmetric: we may see the server's endpoints before it has matched our
+        # reply reader, and a reply sent before that match is lost (volatile durability). So a
+        # request without an answer is sent again, as rclpy/rclcpp clients do on timeout.
         got = []
-        wait(lambda: got.extend(reader.take(1)) or got, 60, "the response")
+        for attempt in range(12):
+            writer.write(req)
+            end = time.monotonic() + 5
+            while time.monotonic() < end and not got:
+                got.extend(reader.take(1))
+                time.sleep(0.02)
+            if got:
+                break
+        if not got:
+            raise SystemExit("no response after 12 attempts")
         r = got[0]
         out = {
             "success": r.success, "message": r.message, "elapsed_ms": r.elapsed_ms,

@@ -33,7 +33,7 @@ fn call(
         );
     }
     let script = format!(
-        "export ROS_DOMAIN_ID={domain}\n{bin} --ros-args -p loopback_only:=true -p service_mapping:={mapping} -p log_level:=warn &\nP=$!\n{calls}kill -TERM $P\nwait $P",
+        "export ROS_DOMAIN_ID={domain}\n{bin} --ros-args -p loopback_only:=true -p service_mapping:={mapping} -p log_level:=warn &\nP=$!\ntrap 'kill -9 $P 2>/dev/null || true' EXIT\n{calls}kill -TERM $P\ntimeout 20 tail --pid=$P -f /dev/null || {{ echo \"the node did not stop on SIGTERM\" >&2; kill -9 $P; exit 1; }}\nwait $P",
         bin = env!("CARGO_BIN_EXE_registration_node"),
     );
     let out = lfd_ros::netns::run_in_private_netns(&script).expect("unshare -n must be available");

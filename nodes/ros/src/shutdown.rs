@@ -30,6 +30,7 @@ pub fn install() -> std::io::Result<()> {
                 _ = term.recv() => log::info!("SIGTERM: shutting down"),
             }
             let _ = tx.send(true);
+            arm_watchdog();
         });
     }
     #[cfg(not(unix))]
@@ -37,10 +38,27 @@ pub fn install() -> std::io::Result<()> {
         tokio::spawn(async move {
             let _ = tokio::signal::ctrl_c().await;
             let _ = tx.send(true);
+            arm_watchdog();
         });
     }
     let _ = STOP.set(rx);
     Ok(())
+}
+
+/// Seconds a node may take to stop after a signal before the process exits anyway.
+pub const STOP_DEADLINE_S: u64 = 5;
+
+/// After a stop request, exits the process if the node has not stopped within
+/// [`STOP_DEADLINE_S`] (a DDS peer that vanished mid-exchange can leave a reliable write or the
+/// participant's teardown waiting).
+fn arm_watchdog() {
+    let _ = std::thread::Builder::new()
+        .name("stop-watchdog".into())
+        .spawn(|| {
+            std::thread::sleep(std::time::Duration::from_secs(STOP_DEADLINE_S));
+            log::warn!("the node did not stop within {STOP_DEADLINE_S} s of the signal; exiting");
+            std::process::exit(0);
+        });
 }
 
 /// Resolves when the process has received SIGINT or SIGTERM (installing the handlers first if

@@ -34,7 +34,7 @@ fn cyclone_peer_receives_our_pointcloud2() {
     )
     .unwrap();
     let script = format!(
-        "export ROS_DOMAIN_ID=41\n{bin} --ros-args -p file:={pcd} -p topic:=/lfd_test/cloud -p frame_id:=head_mount_kinect_rgb_optical_frame -p loopback_only:=true -p log_level:=warn &\nP=$!\ntimeout 60 python3 {peer} cloud /lfd_test/cloud 300\nkill -TERM $P\nwait $P",
+        "export ROS_DOMAIN_ID=41\n{bin} --ros-args -p file:={pcd} -p topic:=/lfd_test/cloud -p frame_id:=head_mount_kinect_rgb_optical_frame -p loopback_only:=true -p log_level:=warn &\nP=$!\ntrap 'kill -9 $P 2>/dev/null || true' EXIT\ntimeout 60 python3 {peer} cloud /lfd_test/cloud 300\nkill -TERM $P\ntimeout 20 tail --pid=$P -f /dev/null || {{ echo \"the node did not stop on SIGTERM\" >&2; kill -9 $P; exit 1; }}\nwait $P",
         bin = env!("CARGO_BIN_EXE_pcd_publisher"),
         pcd = pcd.display(),
         peer = peer().display(),
