@@ -1,28 +1,13 @@
 //! Trajectory transfer through a fitted map (paper §3.2 step 2, eq. 3–4 and 6).
 
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
 use crate::error::{RegistrationError, Result};
 use crate::tps::Tps;
 
-/// orth(M): the proper rotation nearest to M (SVD, U diag(1, 1, det(UVᵀ)) Vᵀ).
-///
-/// # Example
-/// ```
-/// use nalgebra::Matrix3;
-/// let r = lfd_registration::transfer::orthonormalize(&(Matrix3::identity() * 3.0)).unwrap();
-/// assert!((r - Matrix3::identity()).norm() < 1e-12);
-/// ```
-pub fn orthonormalize(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
-    let svd = m.svd(true, true);
-    let u = svd.u?;
-    let v_t = svd.v_t?;
-    let mut d = Matrix3::identity();
-    if (u * v_t).determinant() < 0.0 {
-        d[(2, 2)] = -1.0;
-    }
-    Some(u * d * v_t)
-}
+/// orth(M): the proper rotation nearest to M (SVD, with the direction of the smallest
+/// singular value flipped when det(UVᵀ) < 0) — shared with `lfd_cloud`'s ground-truth warps.
+pub use lfd_cloud::poses::orthonormalize;
 
 /// Transfers one pose: p → f(p) (eq. 3), R → orth(J_f(p) R) (eq. 4).
 ///
@@ -47,11 +32,7 @@ pub fn transfer_pose(f: &Tps, pose: &Isometry3<f64>, index: usize) -> Result<Iso
             reason: "the map's Jacobian at this position is singular or not finite".into(),
         });
     }
-    let r = orthonormalize(&m).ok_or_else(|| RegistrationError::InvalidPose {
-        index,
-        reason: "SVD of the warped frame failed".into(),
-    })?;
-    let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+    let rot = UnitQuaternion::from_rotation_matrix(&orthonormalize(&m));
     Ok(Isometry3::from_parts(
         Translation3::new(fp[0], fp[1], fp[2]),
         rot,
