@@ -1,0 +1,1 @@
+//! Robot model: URDF loading, kinematic chains, forward kinematics, geometric Jacobians, collision geometry.

@@ -1,0 +1,1 @@
+//! Trajectory optimization (TrajOpt-style sequential convex optimization) and the trajopt node.
