@@ -332,9 +332,10 @@ fn det_abs_minor(m: &[Vec<i64>], k: usize) -> u64 {
                 continue;
             }
             let f = mul_mod(a[r][col], inv);
-            for c in col..k {
-                let sub = mul_mod(f, a[col][c]);
-                a[r][c] = (a[r][c] + P - sub) % P;
+            let (top, bottom) = a.split_at_mut(r);
+            let pivot_row = &top[col];
+            for (x, &y) in bottom[0].iter_mut().zip(pivot_row.iter()).skip(col) {
+                *x = (*x + P - mul_mod(f, y)) % P;
             }
         }
     }
