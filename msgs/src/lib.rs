@@ -50,6 +50,7 @@ pub mod builtin_interfaces;
 pub mod control_msgs;
 pub mod geometry_msgs;
 pub mod lfd;
+pub mod point_cloud2;
 pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod std_srvs;

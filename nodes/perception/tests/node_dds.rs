@@ -1,0 +1,1 @@
+//! The perception node over real DDS (written below).
