@@ -18,6 +18,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/DeleteDemo.srv"
   "srv/FindNearestDemo.srv"
   "srv/GetDemo.srv"
+  "srv/GetRopeCloud.srv"
   "srv/ListDemos.srv"
   "srv/PlanFollowTrajectory.srv"
   "srv/RecordDemo.srv"

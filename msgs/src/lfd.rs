@@ -458,6 +458,35 @@ ros_service!(
     "DeleteDemo"
 );
 
+/// `lfd_msgs/srv/GetRopeCloud` request.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct GetRopeCloudRequest {
+    /// How long to wait for a fresh frame, seconds (0 = the node's default).
+    pub timeout: f64,
+}
+
+/// `lfd_msgs/srv/GetRopeCloud` response.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct GetRopeCloudResponse {
+    /// True if a rope was seen.
+    pub success: bool,
+    /// Status or error.
+    pub message: String,
+    /// The rope points, XYZ, robot base frame.
+    pub cloud: PointCloud2,
+    /// Number of rope points.
+    pub num_points: u32,
+}
+
+ros_service!(
+    /// `lfd_msgs/srv/GetRopeCloud`: the current rope cloud from a fresh camera frame.
+    GetRopeCloud,
+    GetRopeCloudRequest,
+    GetRopeCloudResponse,
+    "lfd_msgs",
+    "GetRopeCloud"
+);
+
 /// `lfd_msgs/srv/PlanFollowTrajectory` request.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct PlanFollowTrajectoryRequest {

@@ -204,6 +204,7 @@ fn the_request_types_are_covered() {
         "lfd_msgs/srv/GetDemo_Request",
         "lfd_msgs/srv/ListDemos_Request",
         "lfd_msgs/srv/DeleteDemo_Request",
+        "lfd_msgs/srv/GetRopeCloud_Request",
         "lfd_msgs/srv/PlanFollowTrajectory_Request",
         "lfd_msgs/action/ExecuteTask_Goal",
         "control_msgs/action/FollowJointTrajectory_Goal",

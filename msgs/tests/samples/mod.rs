@@ -820,6 +820,25 @@ pub fn all() -> Vec<Sample> {
     add(
         o,
         vec![
+            GetRopeCloudRequest { timeout: 0.0 },
+            GetRopeCloudRequest { timeout: 2.5 },
+        ],
+    );
+    add(
+        o,
+        vec![
+            GetRopeCloudResponse {
+                success: true,
+                message: s("142 rope points"),
+                cloud: cloud(5, false),
+                num_points: 5,
+            },
+            GetRopeCloudResponse::default(),
+        ],
+    );
+    add(
+        o,
+        vec![
             PlanFollowTrajectoryRequest {
                 arms: vec![s("left"), s("right")],
                 target_poses: vec![
