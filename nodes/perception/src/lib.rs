@@ -24,6 +24,8 @@ pub mod colour;
 mod error;
 mod extract;
 mod grid;
+#[cfg(feature = "node")]
+pub mod node;
 mod outliers;
 mod params;
 pub mod synth;

@@ -1,1 +1,215 @@
-//! The perception node over real DDS (written below).
+//! The perception node over real DDS: this test process publishes a synthetic Kinect frame and
+//! the camera's transform, and calls `~/get_rope_cloud` of a `perception_node` process.
+//! Runs inside the private network namespace of the README's test command (loopback only).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use lfd_msgs::builtin_interfaces::Time;
+use lfd_msgs::geometry_msgs::TransformStamped;
+use lfd_msgs::lfd::{GetRopeCloudRequest, GetRopeCloudResponse};
+use lfd_msgs::sensor_msgs::PointCloud2;
+use lfd_msgs::std_msgs::Header;
+use lfd_msgs::tf2_msgs::TFMessage;
+use lfd_perception::synth::{render_frame, SceneSpec};
+use lfd_ros::call::call_resending;
+use lfd_ros::process::NodeProcess;
+use lfd_ros::ros2_client::{MessageTypeName, Name, ServiceMapping, ServiceTypeName};
+use lfd_ros::{qos, NodeRuntime, RosArgs};
+
+fn test_node(domain: u32) -> NodeRuntime {
+    let args = RosArgs::parse(
+        [
+            "--ros-args",
+            "-p",
+            "loopback_only:=true",
+            "-p",
+            &format!("domain_id:={domain}"),
+            "-p",
+            "log_level:=warn",
+        ]
+        .map(String::from),
+    )
+    .unwrap();
+    NodeRuntime::start("perception_test_client", &[], &args).unwrap()
+}
+
+fn dist_to(p: &[f64; 3], lines: &[Vec<[f64; 3]>]) -> f64 {
+    lines
+        .iter()
+        .flatten()
+        .map(|q| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt())
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn rope_cloud_over_dds() {
+    let domain = 61;
+    let _node = NodeProcess::spawn(
+        Path::new(env!("CARGO_BIN_EXE_perception_node")),
+        &[
+            "--ros-args",
+            "-p",
+            "loopback_only:=true",
+            "-p",
+            &format!("domain_id:={domain}"),
+            "-p",
+            "log_level:=warn",
+        ],
+        &[],
+    )
+    .unwrap();
+    let mut rt = test_node(domain);
+    let frame = render_frame(&SceneSpec::default());
+    let stamp = Time {
+        sec: 1000,
+        nanosec: 0,
+    };
+
+    // The camera's pose, latched on /tf_static.
+    let tf_topic = rt
+        .node
+        .create_topic(
+            &Name::new("/", "tf_static").unwrap(),
+            MessageTypeName::new("tf2_msgs", "TFMessage"),
+            &qos::tf_static(),
+        )
+        .unwrap();
+    let tf_pub = rt
+        .node
+        .create_publisher::<TFMessage>(&tf_topic, None)
+        .unwrap();
+    tf_pub
+        .async_publish(TFMessage {
+            transforms: vec![TransformStamped {
+                header: Header {
+                    stamp,
+                    frame_id: "base_footprint".into(),
+                },
+                child_frame_id: "head_mount_kinect_rgb_optical_frame".into(),
+                transform: lfd_ros::convert::iso_to_transform(&frame.base_from_camera),
+            }],
+        })
+        .await
+        .unwrap();
+
+    // The camera: publishes `current` every 50 ms.
+    let mut good = frame.cloud.clone();
+    good.header.stamp = stamp;
+    let current = Arc::new(Mutex::new(Some(good.clone())));
+    let cam_topic = rt
+        .node
+        .create_topic(
+            &Name::new("/head_mount_kinect/depth_registered", "points").unwrap(),
+            MessageTypeName::new("sensor_msgs", "PointCloud2"),
+            &qos::sensor_data(),
+        )
+        .unwrap();
+    let cam_pub = rt
+        .node
+        .create_publisher::<PointCloud2>(&cam_topic, None)
+        .unwrap();
+    let cur = current.clone();
+    let camera = tokio::spawn(async move {
+        loop {
+            let msg = cur.lock().unwrap().clone();
+            if let Some(m) = msg {
+                let _ = cam_pub.async_publish(m).await;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    });
+
+    let client = rt
+        .node
+        .create_client::<GetRopeCloudRequest, GetRopeCloudResponse>(
+            ServiceMapping::Enhanced,
+            &Name::new("/perception", "get_rope_cloud").unwrap(),
+            &ServiceTypeName::new("lfd_msgs", "GetRopeCloud"),
+            qos::services(),
+            qos::services(),
+        )
+        .unwrap();
+    let ask = |timeout: f64| {
+        call_resending(
+            &client,
+            GetRopeCloudRequest { timeout },
+            Duration::from_secs(60),
+            Duration::from_secs(3),
+        )
+    };
+
+    // 1. The rope, in the base frame, with the camera frame's stamp.
+    let resp = ask(0.0).await.unwrap();
+    assert!(resp.success, "{}", resp.message);
+    assert_eq!(resp.cloud.header.frame_id, "base_footprint");
+    assert_eq!(resp.cloud.header.stamp, stamp);
+    let pts = lfd_ros::cloud2::decode(&resp.cloud).unwrap().points;
+    assert_eq!(pts.len() as u32, resp.num_points);
+    assert!(pts.len() > 80, "{}", resp.message);
+    let worst = pts
+        .iter()
+        .map(|p| dist_to(p, &frame.centrelines))
+        .fold(0.0, f64::max);
+    assert!(worst < 0.015, "a rope point is {worst} m from the rope");
+
+    // 2. A frame in a frame TF does not know: the reply says so.
+    let mut unknown = good.clone();
+    unknown.header.frame_id = "mystery_camera".into();
+    *current.lock().unwrap() = Some(unknown);
+    let mut msg = String::new();
+    for _ in 0..20 {
+        let r = ask(0.0).await.unwrap();
+        if !r.success {
+            msg = r.message;
+            break;
+        }
+    }
+    assert!(
+        msg.contains("no transform from 'mystery_camera' to 'base_footprint'"),
+        "{msg}"
+    );
+
+    // 3. No rope in view: a clear failure, not an empty cloud.
+    let empty = render_frame(&SceneSpec {
+        ropes: vec![],
+        ..SceneSpec::default()
+    });
+    let mut empty_cloud = empty.cloud;
+    empty_cloud.header.stamp = stamp;
+    *current.lock().unwrap() = Some(empty_cloud);
+    let mut msg = String::new();
+    for _ in 0..20 {
+        let r = ask(0.0).await.unwrap();
+        if !r.success && r.message.starts_with("no rope in view") {
+            msg = r.message;
+            break;
+        }
+    }
+    assert!(
+        msg.starts_with("no rope in view: of 307200 points"),
+        "{msg}"
+    );
+
+    // 4. The camera stops: the request times out with a reason, and the node keeps serving.
+    *current.lock().unwrap() = None;
+    camera.abort();
+    let mut r = ask(0.3).await.unwrap();
+    for _ in 0..5 {
+        if r.message.starts_with("no camera frame") {
+            break;
+        }
+        r = ask(0.3).await.unwrap(); // a frame still in flight when the camera stopped
+    }
+    assert!(!r.success);
+    assert!(
+        r.message.contains(
+            "no camera frame on /head_mount_kinect/depth_registered/points within 0.30 s"
+        ),
+        "{}",
+        r.message
+    );
+}

@@ -24,6 +24,9 @@ pub enum RuntimeError {
     /// A malformed PointCloud2.
     #[error("PointCloud2: {0}")]
     Cloud(String),
+    /// A service call got no reply in time.
+    #[error("no reply within {0:.1} s")]
+    Timeout(f64),
     /// A TF lookup failed.
     #[error(transparent)]
     Tf(#[from] crate::tf::TfError),

@@ -7,13 +7,16 @@
 #![warn(missing_docs)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
+pub mod call;
 pub mod cloud2;
+pub mod convert;
 pub mod error;
 pub mod main_loop;
 pub mod netns;
 pub mod node;
 pub mod pace;
 pub mod params;
+pub mod process;
 pub mod qos;
 pub mod shutdown;
 pub mod tf;

@@ -1,0 +1,154 @@
+//! The `perception` node: extracts the rope from every camera frame (paper §5), publishes it
+//! on `~/rope_cloud` (sensor_msgs/PointCloud2 XYZ in the base frame, reliable) and serves
+//! `~/get_rope_cloud` (lfd_msgs/srv/GetRopeCloud), which answers with the rope of the first
+//! frame that arrives after the request.
+//!
+//! ```text
+//! perception_node [--help-params] [--ros-args --params-file config/perception.yaml -p name:=value]
+//! ```
+
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use futures::StreamExt;
+use lfd_msgs::lfd::{GetRopeCloudRequest, GetRopeCloudResponse};
+use lfd_msgs::sensor_msgs::PointCloud2;
+use lfd_perception::node::{params_from, process_frame, specs, FrameResult};
+use lfd_ros::ros2_client::{MessageTypeName, RmwRequestId, ServiceTypeName};
+use lfd_ros::tf_listener::TfListener;
+use lfd_ros::{qos, NodeRuntime, RosArgs, RuntimeError};
+
+fn main() -> ExitCode {
+    lfd_ros::run_node(
+        "perception_node",
+        "rope clouds from RGB-D camera frames by colour filtering",
+        &specs(),
+        run,
+    )
+}
+
+fn ros_err(what: &str) -> impl Fn(lfd_ros::ros2_client::CreateError) -> RuntimeError + '_ {
+    move |e| RuntimeError::Ros(format!("{what}: {e:?}"))
+}
+
+struct Waiter {
+    id: RmwRequestId,
+    deadline: Instant,
+    timeout: f64,
+}
+
+async fn run(args: RosArgs) -> Result<(), RuntimeError> {
+    let mut rt = NodeRuntime::start("perception", &specs(), &args)?;
+    let filters = params_from(&rt.params)?;
+    let base_frame = rt.params.str("base_frame")?;
+    let input = rt.params.str("input_topic")?;
+    let default_wait = rt.params.f64("wait_timeout")?;
+    let mapping = rt.config.service_mapping;
+    let input_name = rt.name(&input)?;
+    let out_name = rt.private_name("rope_cloud")?;
+    let srv_name = rt.private_name("get_rope_cloud")?;
+    let tf = TfListener::start(&mut rt.node)?;
+    let cloud_type = || MessageTypeName::new("sensor_msgs", "PointCloud2");
+    let in_topic = rt
+        .node
+        .create_topic(&input_name, cloud_type(), &qos::sensor_data())
+        .map_err(ros_err("cannot create the input topic"))?;
+    let frames = rt
+        .node
+        .create_subscription::<PointCloud2>(&in_topic, None)
+        .map_err(ros_err("cannot subscribe to the camera"))?;
+    let out_topic = rt
+        .node
+        .create_topic(&out_name, cloud_type(), &qos::reliable())
+        .map_err(ros_err("cannot create ~/rope_cloud"))?;
+    let rope_pub = rt
+        .node
+        .create_publisher::<PointCloud2>(&out_topic, None)
+        .map_err(ros_err("cannot create the rope cloud publisher"))?;
+    let server = rt
+        .node
+        .create_server::<GetRopeCloudRequest, GetRopeCloudResponse>(
+            mapping,
+            &srv_name,
+            &ServiceTypeName::new("lfd_msgs", "GetRopeCloud"),
+            qos::services(),
+            qos::services(),
+        )
+        .map_err(ros_err("cannot create ~/get_rope_cloud"))?;
+    log::info!(
+        "perception: {} -> {out_name:?} in '{base_frame}', serving {srv_name:?}",
+        input_name
+    );
+
+    let mut frame_stream = Box::pin(frames.async_stream());
+    let mut requests = server.receive_request_stream();
+    let mut waiters: Vec<Waiter> = Vec::new();
+    let mut frames_seen = 0u64;
+    let mut tick = tokio::time::interval(Duration::from_millis(50));
+    let shutdown = lfd_ros::shutdown::signal();
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            frame = frame_stream.next() => match frame {
+                Some(Ok((cloud, _))) => {
+                    frames_seen += 1;
+                    let stamp = cloud.header.stamp;
+                    let at = i64::from(stamp.sec) * 1_000_000_000 + i64::from(stamp.nanosec);
+                    let source = cloud.header.frame_id.clone();
+                    let t = match tf.lookup(&base_frame, &source, (at > 0).then_some(at)) {
+                        Ok(t) => Ok(t),
+                        // A camera frame newer than the last transform: the latest one.
+                        Err(_) => tf.lookup(&base_frame, &source, None).map_err(|e| e.to_string()),
+                    };
+                    let result = tokio::task::block_in_place(|| process_frame(&cloud, t, &base_frame, &filters));
+                    match &result {
+                        FrameResult::Rope(msg, _) => {
+                            if let Err(e) = rope_pub.async_publish(msg.clone()).await {
+                                log::warn!("cannot publish the rope cloud: {e:?}");
+                            }
+                        }
+                        FrameResult::Failed(m) => log::debug!("frame {frames_seen}: {m}"),
+                    }
+                    let resp = result.response();
+                    for w in waiters.drain(..) {
+                        if let Err(e) = server.async_send_response(w.id, resp.clone()).await {
+                            log::error!("get_rope_cloud: cannot send the response: {e:?}");
+                        }
+                    }
+                }
+                Some(Err(e)) => log::warn!("unreadable camera frame: {e:?}"),
+                None => break,
+            },
+            req = requests.next() => match req {
+                Some(Ok((id, req))) => {
+                    let timeout = if req.timeout > 0.0 && req.timeout.is_finite() { req.timeout.min(600.0) } else { default_wait };
+                    waiters.push(Waiter { id, deadline: Instant::now() + Duration::from_secs_f64(timeout), timeout });
+                }
+                Some(Err(e)) => log::warn!("get_rope_cloud: unreadable request: {e:?}"),
+                None => break,
+            },
+            _ = tick.tick() => {
+                let now = Instant::now();
+                let (late, wait): (Vec<Waiter>, Vec<Waiter>) = waiters.drain(..).partition(|w| w.deadline <= now);
+                waiters = wait;
+                for w in late {
+                    let resp = GetRopeCloudResponse {
+                        success: false,
+                        message: format!(
+                            "no camera frame on {input_name} within {:.2} s ({frames_seen} frames received since start)",
+                            w.timeout
+                        ),
+                        ..Default::default()
+                    };
+                    log::warn!("get_rope_cloud: {}", resp.message);
+                    if let Err(e) = server.async_send_response(w.id, resp).await {
+                        log::error!("get_rope_cloud: cannot send the response: {e:?}");
+                    }
+                }
+            }
+        }
+    }
+    log::info!("perception node stopped");
+    Ok(())
+}
