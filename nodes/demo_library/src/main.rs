@@ -1,0 +1,414 @@
+//! The `demo_library` node: records demonstrations through `~/record`
+//! (lfd_msgs/srv/RecordDemo: look / start / stop / cancel), stores them durably, and serves
+//! `~/list`, `~/get`, `~/delete` and `~/find_nearest`.
+//!
+//! ```text
+//! demo_library_node [--help-params] [--ros-args --params-file config/demo_library.yaml -p library:=FILE]
+//! ```
+
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Duration;
+
+use futures::StreamExt;
+use lfd_demo_library::bag::BagMessage;
+use lfd_demo_library::node::{
+    handle_delete, handle_find, handle_get, handle_list, specs, MaybeLibrary,
+};
+use lfd_demo_library::store::now_ns;
+use lfd_demo_library::{Library, LookCloud, NearestIndex, Recorder, RecorderConfig, Sample};
+use lfd_msgs::lfd::{
+    DeleteDemoRequest, DeleteDemoResponse, FindNearestDemoRequest, FindNearestDemoResponse,
+    GetDemoRequest, GetDemoResponse, GetRopeCloudRequest, GetRopeCloudResponse, ListDemosRequest,
+    ListDemosResponse, RecordDemoRequest, RecordDemoResponse,
+};
+use lfd_msgs::sensor_msgs::{JointState, PointCloud2};
+use lfd_msgs::tf2_msgs::TFMessage;
+use lfd_registration::RpmParams;
+use lfd_ros::call::call_resending;
+use lfd_ros::ros2_client::{Client, MessageTypeName, Name, ServiceMapping, ServiceTypeName};
+use lfd_ros::tf_listener::TfListener;
+use lfd_ros::{qos, NodeRuntime, RosArgs, RuntimeError};
+
+fn main() -> ExitCode {
+    lfd_ros::run_node(
+        "demo_library_node",
+        "records, stores and retrieves demonstrations; nearest demonstration by registration cost",
+        &specs(),
+        run,
+    )
+}
+
+fn ros_err(what: &str) -> impl Fn(lfd_ros::ros2_client::CreateError) -> RuntimeError + '_ {
+    move |e| RuntimeError::Ros(format!("{what}: {e:?}"))
+}
+
+type RopeClient = Arc<Client<GetRopeCloudRequest, GetRopeCloudResponse>>;
+
+async fn fetch_look(
+    client: RopeClient,
+    timeout: f64,
+    raw: Option<PointCloud2>,
+) -> Result<LookCloud, String> {
+    let resp = call_resending(
+        &client,
+        GetRopeCloudRequest {
+            timeout: timeout * 0.8,
+        },
+        Duration::from_secs_f64(timeout),
+        Duration::from_secs_f64((timeout / 3.0).max(0.3)),
+    )
+    .await
+    .map_err(|e| format!("no rope cloud from perception: {e}"))?;
+    if !resp.success {
+        return Err(format!("perception: {}", resp.message));
+    }
+    let pts = lfd_ros::cloud2::decode(&resp.cloud).map_err(|e| format!("rope cloud: {e}"))?;
+    let st = resp.cloud.header.stamp;
+    Ok(LookCloud {
+        points: pts.points,
+        stamp_ns: i64::from(st.sec) * 1_000_000_000 + i64::from(st.nanosec),
+        rope_cdr: lfd_msgs::cdr::try_to_cdr(&resp.cloud).ok(),
+        raw_cdr: raw.and_then(|r| lfd_msgs::cdr::try_to_cdr(&r).ok()),
+    })
+}
+
+fn iso_to_xyzq(t: &nalgebra::Isometry3<f64>) -> [f64; 7] {
+    let q = t.rotation.quaternion();
+    [
+        t.translation.x,
+        t.translation.y,
+        t.translation.z,
+        q.i,
+        q.j,
+        q.k,
+        q.w,
+    ]
+}
+
+fn stamp_ns(t: &lfd_msgs::builtin_interfaces::Time) -> i64 {
+    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
+}
+
+async fn run(args: RosArgs) -> Result<(), RuntimeError> {
+    let mut rt = NodeRuntime::start("demo_library", &specs(), &args)?;
+    let p = &rt.params;
+    let library_path = p.str("library")?;
+    let base_frame = p.str("base_frame")?;
+    let look_timeout = p.f64("look_timeout")?;
+    let prefilter = usize::try_from(p.int("prefilter")?).unwrap_or(0);
+    let camera_topic = p.str("camera_topic")?;
+    let rope_service = p.str("rope_service")?;
+    let config = RecorderConfig {
+        gripper_joints: p.str_array("gripper_joints")?,
+        tool_frames: p.str_array("tool_frames")?,
+        arms: p.str_array("arms")?,
+        arm_prefixes: p.str_array("arm_prefixes")?,
+        closed_below: p.f64("gripper_closed_below")?,
+        min_interval_ns: (1e9 / p.f64("max_record_rate")?) as i64,
+        ..RecorderConfig::default()
+    };
+    let mut recorder = Recorder::new(config).map_err(|e| RuntimeError::Parameter {
+        message: e.to_string(),
+    })?;
+    let mut library: MaybeLibrary = Library::open(&library_path).map_err(|e| e.to_string());
+    match &library {
+        Ok(_) => log::info!("demo library {library_path}"),
+        Err(e) => log::error!(
+            "{e}; every request will fail until the file is fixed and the node restarted"
+        ),
+    }
+    let mut index = NearestIndex::new(RpmParams::cost());
+    let mapping = rt.config.service_mapping;
+    let tf = TfListener::start(&mut rt.node)?;
+
+    macro_rules! server {
+        ($name:expr, $req:ty, $resp:ty, $ty:expr) => {{
+            let n = rt.private_name($name)?;
+            rt.node
+                .create_server::<$req, $resp>(
+                    mapping,
+                    &n,
+                    &ServiceTypeName::new("lfd_msgs", $ty),
+                    qos::services(),
+                    qos::services(),
+                )
+                .map_err(ros_err(concat!("cannot create ~/", $name)))?
+        }};
+    }
+    let record_srv = server!(
+        "record",
+        RecordDemoRequest,
+        RecordDemoResponse,
+        "RecordDemo"
+    );
+    let list_srv = server!("list", ListDemosRequest, ListDemosResponse, "ListDemos");
+    let get_srv = server!("get", GetDemoRequest, GetDemoResponse, "GetDemo");
+    let delete_srv = server!(
+        "delete",
+        DeleteDemoRequest,
+        DeleteDemoResponse,
+        "DeleteDemo"
+    );
+    let find_srv = server!(
+        "find_nearest",
+        FindNearestDemoRequest,
+        FindNearestDemoResponse,
+        "FindNearestDemo"
+    );
+    let rope_name = rt.name(&rope_service)?;
+    let rope_client: RopeClient = Arc::new(
+        rt.node
+            .create_client::<GetRopeCloudRequest, GetRopeCloudResponse>(
+                mapping,
+                &rope_name,
+                &ServiceTypeName::new("lfd_msgs", "GetRopeCloud"),
+                qos::services(),
+                qos::services(),
+            )
+            .map_err(ros_err("cannot create the rope cloud client"))?,
+    );
+    let js_topic = rt
+        .node
+        .create_topic(
+            &Name::new("/", "joint_states").map_err(|e| RuntimeError::Ros(format!("{e:?}")))?,
+            MessageTypeName::new("sensor_msgs", "JointState"),
+            &qos::reliable(),
+        )
+        .map_err(ros_err("cannot create /joint_states"))?;
+    let js_sub = rt
+        .node
+        .create_subscription::<JointState>(&js_topic, None)
+        .map_err(ros_err("cannot subscribe to /joint_states"))?;
+    let tf_topic = rt
+        .node
+        .create_topic(
+            &Name::new("/", "tf").map_err(|e| RuntimeError::Ros(format!("{e:?}")))?,
+            MessageTypeName::new("tf2_msgs", "TFMessage"),
+            &qos::tf(),
+        )
+        .map_err(ros_err("cannot create /tf"))?;
+    let tf_sub = rt
+        .node
+        .create_subscription::<TFMessage>(&tf_topic, None)
+        .map_err(ros_err("cannot subscribe to /tf"))?;
+    let camera_sub = if camera_topic.is_empty() {
+        None
+    } else {
+        let n = rt.name(&camera_topic)?;
+        let t = rt
+            .node
+            .create_topic(
+                &n,
+                MessageTypeName::new("sensor_msgs", "PointCloud2"),
+                &qos::sensor_data(),
+            )
+            .map_err(ros_err("cannot create the camera topic"))?;
+        Some(
+            rt.node
+                .create_subscription::<PointCloud2>(&t, None)
+                .map_err(ros_err("cannot subscribe to the camera"))?,
+        )
+    };
+    let _ = ServiceMapping::Enhanced;
+    log::info!("demo_library: serving ~/record, ~/list, ~/get, ~/delete, ~/find_nearest");
+
+    let mut js_stream = Box::pin(js_sub.async_stream());
+    let mut tf_stream = Box::pin(tf_sub.async_stream());
+    let mut cam_stream = camera_sub.as_ref().map(|s| Box::pin(s.async_stream()));
+    let mut record_reqs = record_srv.receive_request_stream();
+    let mut list_reqs = list_srv.receive_request_stream();
+    let mut get_reqs = get_srv.receive_request_stream();
+    let mut delete_reqs = delete_srv.receive_request_stream();
+    let mut find_reqs = find_srv.receive_request_stream();
+    let (look_tx, mut look_rx) =
+        tokio::sync::mpsc::unbounded_channel::<(usize, Result<LookCloud, String>)>();
+    let mut latest_raw: Option<PointCloud2> = None;
+    let shutdown = lfd_ros::shutdown::signal();
+    tokio::pin!(shutdown);
+
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            Some(msg) = js_stream.next() => {
+                let Ok((js, _)) = msg else { continue };
+                if !recorder.is_recording() { continue; }
+                let t = stamp_ns(&js.header.stamp);
+                let tool_poses = recorder.config().tool_frames.iter().map(|f| {
+                    tf.lookup(&base_frame, f, Some(t)).or_else(|_| tf.lookup(&base_frame, f, None)).ok().map(|p| iso_to_xyzq(&p))
+                }).collect();
+                if let Ok(cdr) = lfd_msgs::cdr::try_to_cdr(&js) {
+                    recorder.record_raw(BagMessage { topic: "/joint_states".into(), type_name: "sensor_msgs/msg/JointState", log_time_ns: t.max(0) as u64, cdr });
+                }
+                let boundary = recorder.on_sample(Sample { stamp_ns: t, names: js.name, positions: js.position, tool_poses });
+                if let Some(b) = boundary {
+                    log::info!("release at {:.3} s: segment boundary {}; fetching the rope cloud", b.stamp_ns as f64 * 1e-9, b.number);
+                    let (client, tx, raw) = (rope_client.clone(), look_tx.clone(), latest_raw.clone());
+                    tokio::spawn(async move {
+                        let r = fetch_look(client, look_timeout, raw).await;
+                        let _ = tx.send((b.number, r));
+                    });
+                }
+            },
+            Some(msg) = tf_stream.next() => {
+                if let Ok((m, _)) = msg {
+                    if recorder.is_recording() {
+                        let t = m.transforms.first().map(|x| stamp_ns(&x.header.stamp)).unwrap_or(0);
+                        if let Ok(cdr) = lfd_msgs::cdr::try_to_cdr(&m) {
+                            recorder.record_raw(BagMessage { topic: "/tf".into(), type_name: "tf2_msgs/msg/TFMessage", log_time_ns: t.max(0) as u64, cdr });
+                        }
+                    }
+                }
+            },
+            Some(msg) = async { match cam_stream.as_mut() { Some(s) => s.next().await, None => std::future::pending().await } } => {
+                if let Ok((c, _)) = msg { latest_raw = Some(c); }
+            },
+            Some((number, r)) = look_rx.recv() => {
+                match r {
+                    Ok(look) => if let Err(e) = recorder.attach_look(number, look) { log::warn!("{e}"); },
+                    Err(e) => log::warn!("look after release {number}: {e}"),
+                }
+            },
+            Some(req) = record_reqs.next() => {
+                let Ok((id, req)) = req else { continue };
+                let resp = handle_record(&mut recorder, &mut library, &mut index, &req, &rope_client, look_timeout, latest_raw.clone(), &mut look_rx).await;
+                if !resp.success { log::warn!("record: {}", resp.message); } else { log::info!("record: {}", resp.message); }
+                if let Err(e) = record_srv.async_send_response(id, resp).await { log::error!("record: cannot reply: {e:?}"); }
+            },
+            Some(req) = list_reqs.next() => {
+                let Ok((id, req)) = req else { continue };
+                let resp = handle_list(&library, &req);
+                if let Err(e) = list_srv.async_send_response(id, resp).await { log::error!("list: cannot reply: {e:?}"); }
+            },
+            Some(req) = get_reqs.next() => {
+                let Ok((id, req)) = req else { continue };
+                let resp = handle_get(&library, &req, &base_frame);
+                if !resp.success { log::warn!("get: {}", resp.message); }
+                if let Err(e) = get_srv.async_send_response(id, resp).await { log::error!("get: cannot reply: {e:?}"); }
+            },
+            Some(req) = delete_reqs.next() => {
+                let Ok((id, req)) = req else { continue };
+                let resp = handle_delete(&mut library, &mut index, &req);
+                if !resp.success { log::warn!("delete: {}", resp.message); }
+                if let Err(e) = delete_srv.async_send_response(id, resp).await { log::error!("delete: cannot reply: {e:?}"); }
+            },
+            Some(req) = find_reqs.next() => {
+                let Ok((id, req)) = req else { continue };
+                let resp = tokio::task::block_in_place(|| handle_find(&library, &mut index, &req, prefilter));
+                if !resp.success { log::warn!("find_nearest: {}", resp.message); }
+                if let Err(e) = find_srv.async_send_response(id, resp).await { log::error!("find_nearest: cannot reply: {e:?}"); }
+            },
+        }
+    }
+    log::info!("demo_library node stopped");
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+async fn handle_record(
+    recorder: &mut Recorder,
+    library: &mut MaybeLibrary,
+    index: &mut NearestIndex,
+    req: &RecordDemoRequest,
+    rope: &RopeClient,
+    look_timeout: f64,
+    raw: Option<PointCloud2>,
+    look_rx: &mut tokio::sync::mpsc::UnboundedReceiver<(usize, Result<LookCloud, String>)>,
+) -> RecordDemoResponse {
+    let lib = match library {
+        Ok(l) => l,
+        Err(e) => {
+            return RecordDemoResponse {
+                success: false,
+                message: e.clone(),
+                ..Default::default()
+            }
+        }
+    };
+    let reply = |recorder: &Recorder, ok: bool, message: String| RecordDemoResponse {
+        success: ok,
+        message,
+        demo_id: recorder.demo_id().unwrap_or_default().to_string(),
+        segments_recorded: recorder.segments_recorded(),
+    };
+    match req.command {
+        RecordDemoRequest::LOOK => {
+            if recorder.is_recording() {
+                return reply(
+                    recorder,
+                    false,
+                    "LOOK while recording: STOP or CANCEL the segment first".into(),
+                );
+            }
+            let look = match fetch_look(rope.clone(), look_timeout, raw).await {
+                Ok(l) => l,
+                Err(e) => return reply(recorder, false, format!("LOOK: {e}")),
+            };
+            let new_id = match lib.next_demo_id() {
+                Ok(id) => id,
+                Err(e) => return reply(recorder, false, e.to_string()),
+            };
+            let n = look.points.len();
+            match recorder.look(&req.task, new_id, look) {
+                Ok(id) => {
+                    let id = id.to_string();
+                    reply(recorder, true, format!("looked: {n} rope points for {id}"))
+                }
+                Err(e) => reply(recorder, false, e.to_string()),
+            }
+        }
+        RecordDemoRequest::START => match recorder.start(now_ns()) {
+            Ok(()) => reply(recorder, true, "recording".into()),
+            Err(e) => reply(recorder, false, e.to_string()),
+        },
+        RecordDemoRequest::STOP => {
+            if !recorder.is_recording() {
+                return reply(
+                    recorder,
+                    false,
+                    "STOP without START: nothing is being recorded".into(),
+                );
+            }
+            // Looks after releases still on their way.
+            let deadline = tokio::time::Instant::now() + Duration::from_secs_f64(look_timeout);
+            while !recorder.missing_looks().is_empty() {
+                match tokio::time::timeout_at(deadline, look_rx.recv()).await {
+                    Ok(Some((number, Ok(look)))) => {
+                        let _ = recorder.attach_look(number, look);
+                    }
+                    Ok(Some((number, Err(e)))) => {
+                        return reply(recorder, false, format!("STOP: the look after release {number} failed: {e}; CANCEL and record the segment again"));
+                    }
+                    _ => break,
+                }
+            }
+            let rec = match recorder.finish(req.is_done, req.is_recovery, &req.note, now_ns()) {
+                Ok(r) => r,
+                Err(e) => return reply(recorder, false, e.to_string()),
+            };
+            match lib.commit(&rec) {
+                Ok(stored) => {
+                    index.invalidate();
+                    recorder.committed(&rec);
+                    let lens: Vec<String> = rec.segments.iter().map(|s| s.data.len().to_string()).collect();
+                    RecordDemoResponse {
+                        success: true,
+                        message: format!("stored {} segment(s) of {} ({} samples)", stored.len(), rec.demo_id, lens.join(" + ")),
+                        demo_id: rec.demo_id.clone(),
+                        segments_recorded: stored.last().map_or(0, |s| s.key.index + 1),
+                    }
+                }
+                Err(e) => reply(recorder, false, format!("STOP: the recording could not be stored ({e}); nothing was written; STOP again or CANCEL")),
+            }
+        }
+        RecordDemoRequest::CANCEL => match recorder.cancel() {
+            Ok(()) => reply(recorder, true, "cancelled; nothing was stored".into()),
+            Err(e) => reply(recorder, false, e.to_string()),
+        },
+        other => reply(
+            recorder,
+            false,
+            format!("unknown command {other} (LOOK=0, START=1, STOP=2, CANCEL=3)"),
+        ),
+    }
+}

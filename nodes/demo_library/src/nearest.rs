@@ -1,0 +1,260 @@
+//! The nearest stored segment for a scene (paper §4, eq. 12): the registration cost of the
+//! scene against every segment's look cloud, each segment prepared once (its TPS basis) and
+//! cached until it is deleted, all segments in parallel.
+//!
+//! For large libraries a cheap prefilter ranks the segments first by a shape descriptor (the
+//! look cloud centred on its centroid on a 3 cm voxel grid, compared by the symmetric chamfer
+//! distance — registration starts from the median translation, so the cost is nearly
+//! translation-invariant too) and registers only the best `prefilter` of them.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use lfd_registration::{register_prepared, PreparedCloud, RegistrationCost, RpmParams};
+use rayon::prelude::*;
+
+use crate::error::{DemoError, Result};
+use crate::segment::SegmentKey;
+use crate::store::{IndexRow, Library};
+
+/// Edge of the descriptor's voxel grid, metres.
+pub const DESCRIPTOR_VOXEL: f64 = 0.03;
+
+/// Most prepared segments kept in memory (each holds an n×n basis).
+pub const PREPARED_CACHE: usize = 4096;
+
+/// The shape descriptor of a look cloud: its points centred on their centroid, on a
+/// [`DESCRIPTOR_VOXEL`] grid.
+///
+/// # Example
+/// ```
+/// let line: Vec<[f64; 3]> = (0..100).map(|i| [i as f64 * 0.003, 5.0, 0.0]).collect();
+/// let d = lfd_demo_library::nearest::descriptor(&line);
+/// assert!(d.len() >= 10 && d.len() <= 12);
+/// let c: f64 = d.iter().map(|p| p[1]).sum::<f64>() / d.len() as f64;
+/// assert!(c.abs() < 1e-9);
+/// ```
+pub fn descriptor(cloud: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let finite: Vec<[f64; 3]> = cloud
+        .iter()
+        .filter(|p| p.iter().all(|v| v.is_finite()))
+        .copied()
+        .collect();
+    if finite.is_empty() {
+        return Vec::new();
+    }
+    let n = finite.len() as f64;
+    let mut c = [0.0; 3];
+    for p in &finite {
+        for k in 0..3 {
+            c[k] += p[k] / n;
+        }
+    }
+    let centred: Vec<[f64; 3]> = finite
+        .iter()
+        .map(|p| [p[0] - c[0], p[1] - c[1], p[2] - c[2]])
+        .collect();
+    lfd_cloud::voxel_downsample(&centred, DESCRIPTOR_VOXEL).unwrap_or(centred)
+}
+
+fn mean_nearest(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    let mut s = 0.0;
+    for p in a {
+        let mut best = f64::INFINITY;
+        for q in b {
+            let d = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+            best = best.min(d);
+        }
+        s += best;
+    }
+    s / a.len().max(1) as f64
+}
+
+/// Symmetric chamfer distance between two descriptors (mean squared nearest distance, both
+/// ways), metres².
+pub fn chamfer(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    if a.is_empty() || b.is_empty() {
+        return f64::INFINITY;
+    }
+    mean_nearest(a, b) + mean_nearest(b, a)
+}
+
+/// One result of a lookup.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Nearest {
+    /// The segment.
+    pub key: SegmentKey,
+    /// Its registration cost against the scene (`total` ranks).
+    pub cost: RegistrationCost,
+    /// Whether it is a done state.
+    pub is_done: bool,
+}
+
+/// How a lookup went.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LookupStats {
+    /// Segments of the task in the library.
+    pub candidates: usize,
+    /// Segments registered against the scene (after the prefilter).
+    pub registered: usize,
+    /// Segments prepared for this lookup (not in the cache yet).
+    pub prepared: usize,
+}
+
+/// The in-memory index of a library for nearest-segment lookups.
+pub struct NearestIndex {
+    params: RpmParams,
+    rows: Vec<IndexRow>,
+    prepared: HashMap<SegmentKey, Arc<PreparedCloud>>,
+    loaded_version: Option<i64>,
+}
+
+impl std::fmt::Debug for NearestIndex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NearestIndex")
+            .field("segments", &self.rows.len())
+            .field("prepared", &self.prepared.len())
+            .finish()
+    }
+}
+
+impl NearestIndex {
+    /// An empty index that registers with `params` (usually [`RpmParams::cost`]).
+    pub fn new(params: RpmParams) -> Self {
+        Self {
+            params,
+            rows: Vec::new(),
+            prepared: HashMap::new(),
+            loaded_version: None,
+        }
+    }
+
+    /// Forgets the segment list (call after this process added or deleted segments); the
+    /// next lookup reloads it and drops prepared segments that are gone.
+    pub fn invalidate(&mut self) {
+        self.loaded_version = None;
+    }
+
+    /// Number of prepared segments cached.
+    pub fn cached(&self) -> usize {
+        self.prepared.len()
+    }
+
+    fn refresh(&mut self, lib: &Library) -> Result<()> {
+        let v = lib.data_version()?;
+        if self.loaded_version == Some(v) {
+            return Ok(());
+        }
+        self.rows = lib.index_rows()?;
+        let keys: std::collections::HashSet<&SegmentKey> =
+            self.rows.iter().map(|r| &r.key).collect();
+        self.prepared.retain(|k, _| keys.contains(k));
+        self.loaded_version = Some(v);
+        Ok(())
+    }
+
+    /// The `top_k` segments nearest to `scene` (0 = all), cheapest first (ties by key).
+    ///
+    /// # Arguments
+    /// * `lib` — the library (the index reloads itself when it changed).
+    /// * `scene` — the scene cloud, robot base frame (non-finite points are dropped).
+    /// * `task` — only segments of this task (`None`: all).
+    /// * `prefilter` — register only the best this-many segments by descriptor (0 = all).
+    ///
+    /// # Errors
+    /// An empty scene, a library without (matching) segments, or a registration error.
+    pub fn find(
+        &mut self,
+        lib: &Library,
+        scene: &[[f64; 3]],
+        top_k: usize,
+        task: Option<&str>,
+        prefilter: usize,
+    ) -> Result<(Vec<Nearest>, LookupStats)> {
+        let scene: Vec<[f64; 3]> = scene
+            .iter()
+            .filter(|p| p.iter().all(|v| v.is_finite()))
+            .copied()
+            .collect();
+        if scene.is_empty() {
+            return Err(DemoError::Invalid(
+                "the scene cloud has no finite points".into(),
+            ));
+        }
+        self.refresh(lib)?;
+        let mut cand: Vec<&IndexRow> = self
+            .rows
+            .iter()
+            .filter(|r| task.is_none_or(|t| r.task == t))
+            .collect();
+        let mut stats = LookupStats {
+            candidates: cand.len(),
+            ..Default::default()
+        };
+        if cand.is_empty() {
+            return Err(DemoError::Invalid(match task {
+                Some(t) => format!("the library has no segments of task '{t}'"),
+                None => "the library has no segments".into(),
+            }));
+        }
+        if prefilter > 0 && cand.len() > prefilter {
+            let d = descriptor(&scene);
+            let mut scored: Vec<(f64, &IndexRow)> = cand
+                .par_iter()
+                .map(|r| (chamfer(&d, &r.descriptor), *r))
+                .collect();
+            scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.key.cmp(&b.1.key)));
+            cand = scored.into_iter().take(prefilter).map(|(_, r)| r).collect();
+        }
+        stats.registered = cand.len();
+        let missing: Vec<SegmentKey> = cand
+            .iter()
+            .filter(|r| !self.prepared.contains_key(&r.key))
+            .map(|r| r.key.clone())
+            .collect();
+        stats.prepared = missing.len();
+        if !missing.is_empty() {
+            let clouds = missing
+                .iter()
+                .map(|k| lib.look_cloud(k))
+                .collect::<Result<Vec<_>>>()?;
+            let params = self.params;
+            let fresh = clouds
+                .par_iter()
+                .map(|c| PreparedCloud::for_params("demo look cloud", c, &params).map(Arc::new))
+                .collect::<std::result::Result<Vec<_>, _>>()?;
+            if self.prepared.len() + fresh.len() > PREPARED_CACHE {
+                let keep: std::collections::HashSet<&SegmentKey> =
+                    cand.iter().map(|r| &r.key).collect();
+                self.prepared.retain(|k, _| keep.contains(k));
+            }
+            self.prepared.extend(missing.into_iter().zip(fresh));
+        }
+        let s = PreparedCloud::for_params("scene cloud", &scene, &self.params)?;
+        let jobs: Vec<(&IndexRow, Arc<PreparedCloud>)> = cand
+            .iter()
+            .filter_map(|r| self.prepared.get(&r.key).map(|p| (*r, p.clone())))
+            .collect();
+        let params = self.params;
+        let mut out = jobs
+            .par_iter()
+            .map(|(r, d)| {
+                register_prepared(d, &s, &params).map(|reg| Nearest {
+                    key: r.key.clone(),
+                    cost: reg.cost,
+                    is_done: r.is_done,
+                })
+            })
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        out.sort_by(|a, b| {
+            a.cost
+                .total
+                .total_cmp(&b.cost.total)
+                .then(a.key.cmp(&b.key))
+        });
+        if top_k > 0 {
+            out.truncate(top_k);
+        }
+        Ok((out, stats))
+    }
+}
