@@ -1,0 +1,243 @@
+//! The `trajopt` node: serves `~/plan_follow_trajectory` (lfd_msgs/srv/PlanFollowTrajectory),
+//! keeping the latest robot configuration from `/joint_states` (sensor_msgs/JointState). The
+//! robot model is the URDF file of the `robot_description` parameter (relative paths from
+//! the working directory); the table and other boxes come from parameters.
+//!
+//! ```text
+//! trajopt_node [--help-params] [--ros-args --params-file config/trajopt.yaml -p name:=value]
+//! ```
+
+use std::process::ExitCode;
+
+use futures::StreamExt;
+use lfd_msgs::lfd::{PlanFollowTrajectoryRequest, PlanFollowTrajectoryResponse};
+use lfd_msgs::sensor_msgs::JointState;
+use lfd_robot::RobotModel;
+use lfd_ros::ros2_client::{MessageTypeName, ServiceTypeName};
+use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
+use lfd_trajopt::node::{
+    configuration_from_joint_state, handle_plan, obstacles_from_params, Planner,
+};
+use lfd_trajopt::ScoOptions;
+
+fn specs() -> Vec<ParamSpec> {
+    let d = ScoOptions::default();
+    vec![
+        ParamSpec::new(
+            "robot_description",
+            ParamValue::String("urdf/pr2.urdf".into()),
+            "URDF file of the robot (relative to the working directory)",
+        ),
+        ParamSpec::new(
+            "arm_base_link",
+            ParamValue::String("torso_lift_link".into()),
+            "link the arm chains start from (the joints above it are not planned)",
+        ),
+        ParamSpec::new(
+            "right_tool_link",
+            ParamValue::String("r_gripper_tool_frame".into()),
+            "tool link of the arm named \"right\"",
+        ),
+        ParamSpec::new(
+            "left_tool_link",
+            ParamValue::String("l_gripper_tool_frame".into()),
+            "tool link of the arm named \"left\"",
+        ),
+        ParamSpec::new(
+            "joint_states_topic",
+            ParamValue::String("/joint_states".into()),
+            "sensor_msgs/JointState topic with the current robot configuration",
+        ),
+        ParamSpec::new(
+            "pose_weight",
+            ParamValue::Double(d.pose_weight),
+            "mu, the weight of the L1 pose error when a request gives 0",
+        )
+        .range(1e-6, 1e9),
+        ParamSpec::new(
+            "collision_margin",
+            ParamValue::Double(d.collision_margin),
+            "d_safe in metres when a request gives 0",
+        )
+        .range(0.0, 1.0),
+        ParamSpec::new(
+            "collision_check_distance",
+            ParamValue::Double(d.collision_check_distance),
+            "contacts up to d_safe + this (m) enter the linearization",
+        )
+        .range(0.0, 1.0),
+        ParamSpec::new(
+            "max_qp_solves",
+            ParamValue::Integer(d.max_qp_solves as i64),
+            "most QPs per request when a request gives max_iterations 0",
+        )
+        .range(1.0, 10000.0),
+        ParamSpec::new(
+            "resample_max_step",
+            ParamValue::Double(0.1),
+            "joint-space arc length per step when resampling the initial trajectory (rad; 0 = keep its steps)",
+        )
+        .range(0.0, 10.0),
+        ParamSpec::new(
+            "velocity_scale",
+            ParamValue::Double(1.0),
+            "fraction of the URDF velocity limits the retimed trajectory may use",
+        )
+        .range(1e-3, 1.0),
+        ParamSpec::new(
+            "table_center",
+            ParamValue::DoubleArray(vec![0.85, 0.0, 0.675]),
+            "centre of the table box (x, y, z), robot base frame, metres",
+        ),
+        ParamSpec::new(
+            "table_size",
+            ParamValue::DoubleArray(vec![0.8, 1.4, 0.05]),
+            "size of the table box (x, y, z), metres; empty = no table",
+        ),
+        ParamSpec::new(
+            "obstacle_centers",
+            ParamValue::DoubleArray(vec![]),
+            "centres of further boxes, flat [x, y, z, x, y, z, ...], base frame",
+        ),
+        ParamSpec::new(
+            "obstacle_sizes",
+            ParamValue::DoubleArray(vec![]),
+            "sizes of those boxes, flat [sx, sy, sz, ...]",
+        ),
+        ParamSpec::new(
+            "print_parameters",
+            ParamValue::Bool(false),
+            "print the resolved parameters as one JSON line on stdout at start",
+        ),
+    ]
+}
+
+fn main() -> ExitCode {
+    lfd_ros::run_node(
+        "trajopt_node",
+        "trajectory optimization: follow target gripper poses (PlanFollowTrajectory)",
+        &specs(),
+        run,
+    )
+}
+
+fn ros_err(what: &str) -> impl Fn(lfd_ros::ros2_client::CreateError) -> RuntimeError + '_ {
+    move |e| RuntimeError::Ros(format!("{what}: {e:?}"))
+}
+
+fn param_err(e: impl std::fmt::Display) -> RuntimeError {
+    RuntimeError::Parameter {
+        message: e.to_string(),
+    }
+}
+
+fn planner_from(rt: &NodeRuntime) -> Result<Planner, RuntimeError> {
+    let p = &rt.params;
+    let path = p.str("robot_description")?;
+    let model = RobotModel::from_urdf_file(&path)
+        .map_err(|e| param_err(format!("robot_description {path:?}: {e}")))?;
+    let obstacles = obstacles_from_params(
+        &p.f64_array("table_center")?,
+        &p.f64_array("table_size")?,
+        &p.f64_array("obstacle_centers")?,
+        &p.f64_array("obstacle_sizes")?,
+    )
+    .map_err(param_err)?;
+    let options = ScoOptions {
+        pose_weight: p.f64("pose_weight")?,
+        collision_margin: p.f64("collision_margin")?,
+        collision_check_distance: p.f64("collision_check_distance")?,
+        max_qp_solves: usize::try_from(p.int("max_qp_solves")?).map_err(param_err)?,
+        ..ScoOptions::default()
+    };
+    let mut planner = Planner::new(
+        model,
+        &p.str("arm_base_link")?,
+        &p.str("right_tool_link")?,
+        &p.str("left_tool_link")?,
+        obstacles,
+        options,
+    )
+    .map_err(param_err)?;
+    planner.resample_max_step = p.f64("resample_max_step")?;
+    planner.velocity_scale = p.f64("velocity_scale")?;
+    Ok(planner)
+}
+
+async fn run(args: RosArgs) -> Result<(), RuntimeError> {
+    let mut rt = NodeRuntime::start("trajopt", &specs(), &args)?;
+    if rt.params.bool("print_parameters")? {
+        let json =
+            serde_json::to_string(&rt.params).map_err(|e| RuntimeError::Ros(e.to_string()))?;
+        println!("parameters: {json}");
+    }
+    let planner = planner_from(&rt)?;
+    let mapping = rt.config.service_mapping;
+    let srv_name = rt.private_name("plan_follow_trajectory")?;
+    let js_name = rt.name(&rt.params.str("joint_states_topic")?)?;
+    let js_topic = rt
+        .node
+        .create_topic(
+            &js_name,
+            MessageTypeName::new("sensor_msgs", "JointState"),
+            &qos::reliable(),
+        )
+        .map_err(ros_err("cannot create the joint states topic"))?;
+    let joint_states = rt
+        .node
+        .create_subscription::<JointState>(&js_topic, None)
+        .map_err(ros_err("cannot subscribe to the joint states"))?;
+    let server = rt
+        .node
+        .create_server::<PlanFollowTrajectoryRequest, PlanFollowTrajectoryResponse>(
+            mapping,
+            &srv_name,
+            &ServiceTypeName::new("lfd_msgs", "PlanFollowTrajectory"),
+            qos::services(),
+            qos::services(),
+        )
+        .map_err(ros_err("cannot create ~/plan_follow_trajectory"))?;
+    log::info!(
+        "trajopt: robot {:?} ({} joints, {} obstacles), serving {srv_name:?} ({mapping:?} mapping), joint states from {js_name:?}",
+        planner.model.name(),
+        planner.model.dof(),
+        planner.obstacles.len()
+    );
+    let mut js_stream = Box::pin(joint_states.async_stream());
+    let mut requests = server.receive_request_stream();
+    let mut current: Option<Vec<f64>> = None;
+    let shutdown = lfd_ros::shutdown::signal();
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            js = js_stream.next() => match js {
+                Some(Ok((msg, _))) => {
+                    match configuration_from_joint_state(&planner.model, current.as_deref(), &msg) {
+                        Ok(q) => current = Some(q),
+                        Err(e) => log::warn!("ignoring a joint state: {e}"),
+                    }
+                }
+                Some(Err(e)) => log::warn!("unreadable joint state: {e:?}"),
+                None => break,
+            },
+            req = requests.next() => match req {
+                Some(Ok((id, req))) => {
+                    let resp = tokio::task::block_in_place(|| handle_plan(&planner, current.as_deref(), &req));
+                    if resp.success {
+                        log::info!("plan_follow_trajectory: {}", resp.message);
+                    } else {
+                        log::warn!("plan_follow_trajectory: {}", resp.message);
+                    }
+                    if let Err(e) = server.async_send_response(id, resp).await {
+                        log::error!("plan_follow_trajectory: cannot send the response: {e:?}");
+                    }
+                }
+                Some(Err(e)) => log::warn!("plan_follow_trajectory: unreadable request: {e:?}"),
+                None => break,
+            },
+        }
+    }
+    log::info!("trajopt node stopped");
+    Ok(())
+}

@@ -1,0 +1,149 @@
+//! Resampling of a joint trajectory by joint-space arc length (rapprentice's
+//! `unif_resample`, 0.1 rad per step), interpolation of configurations and poses at
+//! fractional indices, and unwrapping of continuous joints.
+
+use lfd_robot::nalgebra::{Isometry3, Translation3};
+
+use crate::TrajoptError;
+
+/// Fractional indices into `traj` spaced uniformly in joint-space arc length (Euclidean
+/// norm over the joints), at most `max_step` apart, first and last points included.
+///
+/// # Arguments
+/// * `traj` - the trajectory, one row per step (all rows the same length).
+/// * `max_step` - the largest joint-space distance between consecutive samples (> 0).
+///
+/// # Returns
+/// The sample positions (`0.0` … `traj.len() − 1`); `[0.0]` for a single point, the two end
+/// points for a trajectory that does not move.
+///
+/// # Errors
+/// [`TrajoptError::EmptyTrajectory`], [`TrajoptError::BadOption`] for `max_step ≤ 0`.
+///
+/// # Example
+/// ```
+/// let traj = vec![vec![0.0], vec![1.0]];
+/// let s = lfd_trajopt::resample::arc_length_samples(&traj, 0.25).unwrap();
+/// assert_eq!(s, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+/// ```
+pub fn arc_length_samples(traj: &[Vec<f64>], max_step: f64) -> Result<Vec<f64>, TrajoptError> {
+    if traj.is_empty() {
+        return Err(TrajoptError::EmptyTrajectory);
+    }
+    if !(max_step.is_finite() && max_step > 0.0) {
+        return Err(TrajoptError::BadOption {
+            name: "resample_max_step".into(),
+            message: format!("{max_step} must be > 0"),
+        });
+    }
+    if traj.len() == 1 {
+        return Ok(vec![0.0]);
+    }
+    let mut s = vec![0.0];
+    for w in traj.windows(2) {
+        let d: f64 = w[0]
+            .iter()
+            .zip(&w[1])
+            .map(|(a, b)| (b - a).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let last = s.last().copied().unwrap_or(0.0);
+        s.push(last + d);
+    }
+    let total = s.last().copied().unwrap_or(0.0);
+    let last_index = (traj.len() - 1) as f64;
+    if total <= 0.0 {
+        return Ok(vec![0.0, last_index]);
+    }
+    let n = ((total / max_step) - 1e-9).ceil().max(1.0) as usize;
+    let mut out = Vec::with_capacity(n + 1);
+    let mut seg = 0;
+    for i in 0..=n {
+        let sigma = total * i as f64 / n as f64;
+        while seg + 1 < s.len() - 1 && s[seg + 1] < sigma {
+            seg += 1;
+        }
+        let len = s[seg + 1] - s[seg];
+        let frac = if len > 0.0 {
+            ((sigma - s[seg]) / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        out.push(seg as f64 + frac);
+    }
+    if let Some(l) = out.last_mut() {
+        *l = last_index;
+    }
+    Ok(out)
+}
+
+fn split(index: f64, len: usize) -> (usize, usize, f64) {
+    let i = index.floor().clamp(0.0, (len - 1) as f64) as usize;
+    let j = (i + 1).min(len - 1);
+    (i, j, (index - i as f64).clamp(0.0, 1.0))
+}
+
+/// Linear interpolation of rows at a fractional index.
+pub fn interp_row(rows: &[Vec<f64>], index: f64) -> Vec<f64> {
+    if rows.is_empty() {
+        return Vec::new();
+    }
+    let (i, j, f) = split(index, rows.len());
+    rows[i]
+        .iter()
+        .zip(&rows[j])
+        .map(|(a, b)| a + (b - a) * f)
+        .collect()
+}
+
+/// Linear interpolation of a scalar sequence at a fractional index.
+pub fn interp_scalar(values: &[f64], index: f64) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let (i, j, f) = split(index, values.len());
+    values[i] + (values[j] - values[i]) * f
+}
+
+/// Pose interpolation at a fractional index: translations linearly, rotations by slerp.
+pub fn interp_pose(poses: &[Isometry3<f64>], index: f64) -> Isometry3<f64> {
+    if poses.is_empty() {
+        return Isometry3::identity();
+    }
+    let (i, j, f) = split(index, poses.len());
+    let (a, b) = (&poses[i], &poses[j]);
+    let t = a.translation.vector.lerp(&b.translation.vector, f);
+    let r = a
+        .rotation
+        .try_slerp(&b.rotation, f, 1e-12)
+        .unwrap_or(a.rotation);
+    Isometry3::from_parts(Translation3::from(t), r)
+}
+
+/// Unwraps the columns flagged `continuous` so that consecutive values differ by at most π
+/// (and the first value is within π of `reference`, when given).
+///
+/// # Example
+/// ```
+/// let mut rows = vec![vec![3.0], vec![-3.0]];
+/// lfd_trajopt::resample::unwrap_continuous(&mut rows, &[true], None);
+/// assert!((rows[1][0] - (2.0 * std::f64::consts::PI - 3.0)).abs() < 1e-12);
+/// ```
+pub fn unwrap_continuous(rows: &mut [Vec<f64>], continuous: &[bool], reference: Option<&[f64]>) {
+    use std::f64::consts::{PI, TAU};
+    let wrap_near = |v: f64, near: f64| v - TAU * ((v - near + PI) / TAU).floor();
+    for (j, &c) in continuous.iter().enumerate() {
+        if !c {
+            continue;
+        }
+        let mut prev = reference.and_then(|r| r.get(j).copied());
+        for row in rows.iter_mut() {
+            if let Some(v) = row.get_mut(j) {
+                if let Some(p) = prev {
+                    *v = wrap_near(*v, p);
+                }
+                prev = Some(*v);
+            }
+        }
+    }
+}

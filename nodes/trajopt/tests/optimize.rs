@@ -1,0 +1,247 @@
+//! The optimizer on synthetic PR2 problems: tracking of reachable targets, the collision
+//! margin on targets that push into the table, joint limits, the pose-error Jacobian.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use lfd_robot::nalgebra::{Isometry3, Matrix6xX, Translation3, Vector3};
+use lfd_robot::RobotModel;
+use lfd_trajopt::pose_error::{pose_error, pose_error_jacobian};
+use lfd_trajopt::{optimize, scenario, ScoOptions, ScoStatus, TrajoptError};
+
+const MM: f64 = 1e-3;
+const HALF_DEGREE: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+fn pr2() -> RobotModel {
+    RobotModel::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/pr2.urdf")).unwrap()
+}
+
+fn assert_within_limits(model: &RobotModel, p: &lfd_trajopt::Problem, theta: &[Vec<f64>]) {
+    let vars = p.variables();
+    for (t, row) in theta.iter().enumerate() {
+        for (j, &v) in row.iter().enumerate() {
+            let joint = &model.joints()[vars[j]];
+            assert!(
+                joint.is_continuous() || (v >= joint.lower && v <= joint.upper),
+                "step {t}: {} = {v} outside [{}, {}]",
+                joint.name,
+                joint.lower,
+                joint.upper
+            );
+        }
+    }
+}
+
+#[test]
+fn tracks_reachable_targets_with_one_arm() {
+    let m = pr2();
+    let (p, _) =
+        scenario::sweep(&m, &["right"], 40, 0.15, vec![scenario::table().unwrap()]).unwrap();
+    // The initial trajectory is off by up to 0.15 rad per joint.
+    let r = optimize(&m, &p, &ScoOptions::default()).unwrap();
+    assert_eq!(r.status, ScoStatus::Converged);
+    assert!(r.margin_met && r.min_distance > 0.01, "{}", r.min_distance);
+    let a = &r.arms[0];
+    assert_eq!(a.position_errors.len(), 40);
+    assert!(a.max_position_error < MM, "{}", a.max_position_error);
+    assert!(
+        a.max_rotation_error < HALF_DEGREE,
+        "{}",
+        a.max_rotation_error
+    );
+    assert_within_limits(&m, &p, &r.theta);
+    // The velocity cost is no worse than the initial trajectory's.
+    let vel = |th: &[Vec<f64>]| -> f64 {
+        th.windows(2)
+            .map(|w| {
+                w[0].iter()
+                    .zip(&w[1])
+                    .map(|(a, b)| (b - a).powi(2))
+                    .sum::<f64>()
+            })
+            .sum()
+    };
+    assert!(vel(&r.theta) < vel(&p.init) + 1e-9);
+}
+
+#[test]
+fn tracks_reachable_targets_with_two_arms() {
+    let m = pr2();
+    let (p, _) = scenario::sweep(
+        &m,
+        &["right", "left"],
+        20,
+        0.1,
+        vec![scenario::table().unwrap()],
+    )
+    .unwrap();
+    let r = optimize(&m, &p, &ScoOptions::default()).unwrap();
+    assert_eq!(r.arms.len(), 2);
+    for a in &r.arms {
+        assert!(
+            a.max_position_error < MM,
+            "{}: {}",
+            a.name,
+            a.max_position_error
+        );
+        assert!(
+            a.max_rotation_error < HALF_DEGREE,
+            "{}: {}",
+            a.name,
+            a.max_rotation_error
+        );
+    }
+    assert!(r.margin_met);
+    assert_eq!(r.theta[0].len(), 14);
+    assert_within_limits(&m, &p, &r.theta);
+}
+
+#[test]
+fn targets_pushing_into_the_table_keep_the_margin() {
+    let m = pr2();
+    let (mut p, _) =
+        scenario::sweep(&m, &["right"], 30, 0.05, vec![scenario::table().unwrap()]).unwrap();
+    // The middle targets go 0.45 m down: the tool frame would end ~14 cm inside the table.
+    scenario::push_down(&mut p, 0, 0.45);
+    for d_safe in [0.01, 0.025] {
+        let opts = ScoOptions {
+            collision_margin: d_safe,
+            ..ScoOptions::default()
+        };
+        let r = optimize(&m, &p, &opts).unwrap();
+        assert!(
+            r.min_distance >= d_safe - 1e-4,
+            "d_safe {d_safe}: min distance {} (violation {})",
+            r.min_distance,
+            r.max_violation
+        );
+        assert!(r.margin_met, "{r:?}");
+        // The remaining error is reported: the middle targets cannot be reached.
+        let a = &r.arms[0];
+        assert!(a.max_position_error > 0.1, "{}", a.max_position_error);
+        assert!(a.position_errors[0] < MM && a.position_errors[29] < MM);
+        assert!(a.l1 > 0.1);
+        assert_within_limits(&m, &p, &r.theta);
+    }
+}
+
+#[test]
+fn unreachable_targets_leave_the_joints_within_limits() {
+    let m = pr2();
+    let (mut p, _) = scenario::sweep(&m, &["left"], 20, 0.05, vec![]).unwrap();
+    // 0.6 m further out: beyond the arm's reach, the elbow runs into its limit (0).
+    for t in &mut p.arms[0].targets {
+        *t = Isometry3::from_parts(
+            Translation3::from(t.translation.vector + Vector3::new(0.6, 0.0, 0.0)),
+            t.rotation,
+        );
+    }
+    let r = optimize(&m, &p, &ScoOptions::default()).unwrap();
+    assert_within_limits(&m, &p, &r.theta);
+    assert!(r.arms[0].max_position_error > 0.2);
+    assert!(r.min_distance.is_infinite());
+}
+
+#[test]
+fn fixed_start_is_kept() {
+    let m = pr2();
+    let (mut p, truth) = scenario::sweep(&m, &["right"], 15, 0.1, vec![]).unwrap();
+    let start: Vec<f64> = truth[0].iter().map(|v| v + 0.02).collect();
+    p.start = Some(start.clone());
+    let r = optimize(&m, &p, &ScoOptions::default()).unwrap();
+    assert_eq!(r.theta[0], start);
+    assert!(r.arms[0].position_errors[5..].iter().all(|&e| e < MM));
+}
+
+#[test]
+fn pose_error_jacobian_matches_finite_differences() {
+    let m = pr2();
+    let tool = m.link_index("r_gripper_tool_frame").unwrap();
+    let (names, _) = scenario::pr2_arm("right").unwrap();
+    let vars: Vec<usize> = names.iter().map(|n| m.joint_index(n).unwrap()).collect();
+    let mut q = m.zero_configuration();
+    for (j, &v) in vars.iter().enumerate() {
+        q[v] = m.joints()[v].clamp(scenario::working_posture("right")[j]);
+    }
+    let target = scenario::pose([0.6, -0.2, 0.9], [0.3, 0.6, -0.1, 0.7]);
+    let poses = m.forward_kinematics(&q).unwrap();
+    let full = m.frame_jacobian(&poses, tool).unwrap();
+    let mut jac = Matrix6xX::zeros(7);
+    for (c, &v) in vars.iter().enumerate() {
+        jac.set_column(c, &full.column(v));
+    }
+    let cur = *poses.get(tool).unwrap();
+    let je = pose_error_jacobian(&target, &cur, &jac);
+    let h = 1e-6;
+    for (c, &v) in vars.iter().enumerate() {
+        let mut qp = q.clone();
+        let mut qm = q.clone();
+        qp[v] += h;
+        qm[v] -= h;
+        let ep = pose_error(
+            &target,
+            &m.forward_kinematics(&qp).unwrap().as_slice()[tool],
+        );
+        let em = pose_error(
+            &target,
+            &m.forward_kinematics(&qm).unwrap().as_slice()[tool],
+        );
+        let fd = (ep - em) / (2.0 * h);
+        assert!(
+            (je.column(c) - fd).amax() < 1e-6,
+            "col {c}: {:?} vs {fd:?}",
+            je.column(c)
+        );
+    }
+}
+
+#[test]
+fn inconsistent_problems_are_errors() {
+    let m = pr2();
+    let (p, _) = scenario::sweep(&m, &["right"], 5, 0.0, vec![]).unwrap();
+    let o = ScoOptions::default();
+    let mut bad = p.clone();
+    bad.arms[0].targets.pop();
+    assert!(matches!(
+        optimize(&m, &bad, &o),
+        Err(TrajoptError::CountMismatch { .. })
+    ));
+    let mut bad = p.clone();
+    bad.init[2][3] = f64::NAN;
+    assert!(matches!(
+        optimize(&m, &bad, &o),
+        Err(TrajoptError::NonFinite(_))
+    ));
+    let mut bad = p.clone();
+    bad.init[1][3] = 0.5; // elbow flex above its upper limit 0
+    assert!(matches!(
+        optimize(&m, &bad, &o),
+        Err(TrajoptError::OutsideLimits { step: 1, .. })
+    ));
+    let mut bad = p.clone();
+    bad.init.clear();
+    assert!(matches!(
+        optimize(&m, &bad, &o),
+        Err(TrajoptError::EmptyTrajectory)
+    ));
+    let mut bad = p.clone();
+    bad.arms.push(bad.arms[0].clone());
+    assert!(matches!(
+        optimize(&m, &bad, &o),
+        Err(TrajoptError::DuplicateArm(_))
+    ));
+    let neg = ScoOptions {
+        pose_weight: -1.0,
+        ..o
+    };
+    assert!(matches!(
+        optimize(&m, &p, &neg),
+        Err(TrajoptError::BadOption { .. })
+    ));
+    let nan = ScoOptions {
+        collision_margin: f64::NAN,
+        ..o
+    };
+    assert!(matches!(
+        optimize(&m, &p, &nan),
+        Err(TrajoptError::BadOption { .. })
+    ));
+}
