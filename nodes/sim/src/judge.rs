@@ -188,6 +188,44 @@ fn close_at_infinity(p: &[[f64; 3]]) -> (Vec<[f64; 3]>, usize) {
     (out, n)
 }
 
+/// The crossings met walking along the rope from its first point (closing arc excluded):
+/// (curve parameter = segment index + fraction, crossing number, whether this passage is the
+/// over-strand) — the Gauss code of the diagram, for diagnostics and pictures.
+///
+/// # Errors
+/// As [`judge_knot`].
+pub fn gauss_code(points: &[[f64; 3]], up: [f64; 3]) -> Result<Vec<(f64, usize, bool)>, SimError> {
+    judge_knot(points, up)?;
+    let n_v = Vector3::from(up).normalize();
+    let helper = if n_v.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let e1 = n_v.cross(&helper).normalize();
+    let e2 = n_v.cross(&e1);
+    let uvh: Vec<[f64; 3]> = points
+        .iter()
+        .map(|p| {
+            let v = Vector3::from(*p);
+            [v.dot(&e1), v.dot(&e2), v.dot(&n_v)]
+        })
+        .collect();
+    let (closed, n_open) = close_at_infinity(&uvh);
+    let limit = (n_open - 1) as f64;
+    let mut code = Vec::new();
+    for (k, c) in find_crossings(&closed, n_open).iter().enumerate() {
+        if c.over < limit {
+            code.push((c.over, k, true));
+        }
+        if c.under < limit {
+            code.push((c.under, k, false));
+        }
+    }
+    code.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(code)
+}
+
 /// Crossings of the closed polygon `p[0] … p[len−1] → p[0]`; segments from index
 /// `n_open − 1` on (the closing arc) are at height +∞. Coordinates are (u, v, height).
 fn find_crossings(p: &[[f64; 3]], n_open: usize) -> Vec<Crossing> {

@@ -8,7 +8,15 @@
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod error;
+pub mod geometry;
+pub mod gripper;
 pub mod judge;
+pub mod overhand;
+pub mod render;
+pub mod rope;
+pub mod scenario;
+pub mod script;
+pub mod world;
 
 pub use error::SimError;
 pub use judge::{judge_knot, KnotKind, KnotReport};

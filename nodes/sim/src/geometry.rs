@@ -1,0 +1,130 @@
+//! Small geometric primitives the physics and the camera share: closest points of two
+//! segments, capsules, axis-aligned boxes.
+
+use nalgebra::{Point3, Vector3};
+
+/// Closest points of segments `p0 p1` and `q0 q1`: parameters (s, t) in [0, 1] with
+/// `p0 + s (p1 − p0)` and `q0 + t (q1 − q0)` closest (Ericson, *Real-Time Collision
+/// Detection*, §5.1.9).
+///
+/// # Example
+/// ```
+/// use lfd_sim::geometry::closest_segment_params;
+/// use nalgebra::Vector3;
+/// let (s, t) = closest_segment_params(
+///     &Vector3::new(-1.0, 0.0, 0.0), &Vector3::new(1.0, 0.0, 0.0),
+///     &Vector3::new(0.5, -1.0, 1.0), &Vector3::new(0.5, 1.0, 1.0),
+/// );
+/// assert!((s - 0.75).abs() < 1e-12 && (t - 0.5).abs() < 1e-12);
+/// ```
+pub fn closest_segment_params(
+    p0: &Vector3<f64>,
+    p1: &Vector3<f64>,
+    q0: &Vector3<f64>,
+    q1: &Vector3<f64>,
+) -> (f64, f64) {
+    let d1 = p1 - p0;
+    let d2 = q1 - q0;
+    let r = p0 - q0;
+    let a = d1.dot(&d1);
+    let e = d2.dot(&d2);
+    let f = d2.dot(&r);
+    const EPS: f64 = 1e-18;
+    if a <= EPS && e <= EPS {
+        return (0.0, 0.0);
+    }
+    if a <= EPS {
+        return (0.0, (f / e).clamp(0.0, 1.0));
+    }
+    let c = d1.dot(&r);
+    if e <= EPS {
+        return ((-c / a).clamp(0.0, 1.0), 0.0);
+    }
+    let b = d1.dot(&d2);
+    let denom = a * e - b * b;
+    let mut s = if denom > EPS * a * e {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut t = (b * s + f) / e;
+    if t < 0.0 {
+        t = 0.0;
+        s = (-c / a).clamp(0.0, 1.0);
+    } else if t > 1.0 {
+        t = 1.0;
+        s = ((b - c) / a).clamp(0.0, 1.0);
+    }
+    (s, t)
+}
+
+/// Distance between segments `p0 p1` and `q0 q1`.
+pub fn segment_distance(
+    p0: &Vector3<f64>,
+    p1: &Vector3<f64>,
+    q0: &Vector3<f64>,
+    q1: &Vector3<f64>,
+) -> f64 {
+    let (s, t) = closest_segment_params(p0, p1, q0, q1);
+    ((p0 + (p1 - p0) * s) - (q0 + (q1 - q0) * t)).norm()
+}
+
+/// A capsule: the points within `radius` of the segment `a b`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Capsule {
+    /// One end of the axis.
+    pub a: Vector3<f64>,
+    /// The other end of the axis.
+    pub b: Vector3<f64>,
+    /// Radius.
+    pub radius: f64,
+}
+
+impl Capsule {
+    /// A capsule from two points and a radius.
+    pub fn new(a: Vector3<f64>, b: Vector3<f64>, radius: f64) -> Self {
+        Self { a, b, radius }
+    }
+
+    /// The capsule transformed by a rigid motion.
+    pub fn transformed(&self, t: &nalgebra::Isometry3<f64>) -> Self {
+        Self {
+            a: (t * Point3::from(self.a)).coords,
+            b: (t * Point3::from(self.b)).coords,
+            radius: self.radius,
+        }
+    }
+
+    /// A bounding sphere (centre, radius).
+    pub fn bounding_sphere(&self) -> (Vector3<f64>, f64) {
+        (
+            (self.a + self.b) * 0.5,
+            (self.b - self.a).norm() * 0.5 + self.radius,
+        )
+    }
+}
+
+/// An axis-aligned box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Aabb {
+    /// Minimum corner.
+    pub min: Vector3<f64>,
+    /// Maximum corner.
+    pub max: Vector3<f64>,
+}
+
+impl Aabb {
+    /// The point of the box closest to `p` (p itself when inside).
+    pub fn closest_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::new(
+            p.x.clamp(self.min.x, self.max.x),
+            p.y.clamp(self.min.y, self.max.y),
+            p.z.clamp(self.min.z, self.max.z),
+        )
+    }
+
+    /// Whether `p` is inside (or on) the box.
+    pub fn contains(&self, p: &Vector3<f64>) -> bool {
+        (0..3).all(|k| p[k] >= self.min[k] && p[k] <= self.max[k])
+    }
+}

@@ -1,0 +1,293 @@
+//! Scenarios: initial rope shapes (seeded random, or a polyline file) and the paper's
+//! perturbation protocol (§5: from a given shape, five points uniformly spaced along the rope
+//! are each dragged by d_pert in a random horizontal direction, then the rope settles).
+
+use std::path::Path;
+
+use lfd_cloud::rng::Rng;
+use nalgebra::Vector3;
+
+use crate::error::SimError;
+use crate::geometry::segment_distance;
+use crate::rope::RopeParams;
+use crate::world::{TableParams, World};
+
+/// The region of the table where scenario ropes are laid (reachable by both arms).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Workspace {
+    /// x range (m).
+    pub x: [f64; 2],
+    /// y range (m).
+    pub y: [f64; 2],
+}
+
+impl Default for Workspace {
+    fn default() -> Self {
+        Self {
+            x: [0.5, 0.95],
+            y: [-0.45, 0.45],
+        }
+    }
+}
+
+/// A random smooth rope shape lying flat on the table, without self-contact: the heading is
+/// θ(s) = θ₀ + Σₖ aₖ sin(kπs/L + φₖ) (k = 1..4, random aₖ, φₖ), integrated along the length
+/// and placed at a random point of `ws` so the whole rope lies inside it. Shapes that touch
+/// themselves or leave `ws` are redrawn.
+///
+/// # Errors
+/// [`SimError::BadParameter`] if no shape fits after 200 draws (workspace too small for the
+/// rope).
+///
+/// # Example
+/// ```
+/// use lfd_sim::rope::RopeParams;
+/// use lfd_sim::scenario::{seeded_shape, Workspace};
+/// use lfd_sim::world::TableParams;
+/// let a = seeded_shape(7, &RopeParams::default(), &TableParams::default(), &Workspace::default()).unwrap();
+/// let b = seeded_shape(7, &RopeParams::default(), &TableParams::default(), &Workspace::default()).unwrap();
+/// assert_eq!(a, b);
+/// assert_eq!(a.len(), 81);
+/// ```
+pub fn seeded_shape(
+    seed: u64,
+    rope: &RopeParams,
+    table: &TableParams,
+    ws: &Workspace,
+) -> Result<Vec<[f64; 3]>, SimError> {
+    rope.validate()?;
+    let mut rng = Rng::seed_from_u64(seed);
+    let n = rope.segments;
+    let l = rope.segment_length();
+    let z = table.top + rope.radius;
+    for _ in 0..200 {
+        let theta0 = rng.uniform_range(0.0, 2.0 * std::f64::consts::PI);
+        let terms: Vec<(f64, f64)> = (1..=4)
+            .map(|k| {
+                (
+                    rng.normal() * 1.2 / k as f64,
+                    rng.uniform_range(0.0, 2.0 * std::f64::consts::PI),
+                )
+            })
+            .collect();
+        let mut pts = vec![Vector3::new(0.0, 0.0, z)];
+        for i in 0..n {
+            let s = (i as f64 + 0.5) / n as f64;
+            let th = theta0
+                + terms
+                    .iter()
+                    .enumerate()
+                    .map(|(k, (a, ph))| a * ((k + 1) as f64 * std::f64::consts::PI * s + ph).sin())
+                    .sum::<f64>();
+            let last = pts[pts.len() - 1];
+            pts.push(last + Vector3::new(th.cos(), th.sin(), 0.0) * l);
+        }
+        let (mut lo, mut hi) = (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        );
+        for p in &pts {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        let (w, h) = (hi.x - lo.x, hi.y - lo.y);
+        if w > ws.x[1] - ws.x[0] || h > ws.y[1] - ws.y[0] {
+            continue;
+        }
+        let ox = rng.uniform_range(ws.x[0], ws.x[1] - w) - lo.x;
+        let oy = rng.uniform_range(ws.y[0], ws.y[1] - h) - lo.y;
+        for p in &mut pts {
+            p.x += ox;
+            p.y += oy;
+        }
+        if touches_itself(&pts, 2.4 * rope.radius) {
+            continue;
+        }
+        return Ok(pts.iter().map(|p| [p.x, p.y, p.z]).collect());
+    }
+    Err(SimError::BadParameter {
+        name: "scenario.workspace".into(),
+        value: ws.x[1] - ws.x[0],
+        reason: "no random rope shape of this length fits the workspace".into(),
+    })
+}
+
+fn touches_itself(p: &[Vector3<f64>], min_dist: f64) -> bool {
+    let n = p.len() - 1;
+    (0..n).any(|i| {
+        ((i + 2)..n).any(|j| segment_distance(&p[i], &p[i + 1], &p[j], &p[j + 1]) < min_dist)
+    })
+}
+
+/// Reads a polyline file: one point per line, `x y z` (metres, `base_footprint`), separated
+/// by spaces, tabs or commas; `#` starts a comment; blank lines are skipped.
+///
+/// # Errors
+/// [`SimError::File`] if it cannot be read, [`SimError::Parse`] naming the line of a bad
+/// point, [`SimError::TooFewPoints`] for fewer than 2 points.
+pub fn read_polyline(path: impl AsRef<Path>) -> Result<Vec<[f64; 3]>, SimError> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| SimError::File {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    parse_polyline(&text, &path.display().to_string())
+}
+
+/// Parses polyline text (see [`read_polyline`]); `name` is used in error messages.
+///
+/// # Errors
+/// As [`read_polyline`].
+///
+/// # Example
+/// ```
+/// use lfd_sim::scenario::parse_polyline;
+/// let p = parse_polyline("# rope\n0.6 0 0.755\n0.9, 0.1, 0.755\n", "<input>").unwrap();
+/// assert_eq!(p.len(), 2);
+/// assert!(parse_polyline("0.6 0\n", "<input>").is_err());
+/// ```
+pub fn parse_polyline(text: &str, name: &str) -> Result<Vec<[f64; 3]>, SimError> {
+    let mut out = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        let body = line.split('#').next().unwrap_or("").trim();
+        if body.is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = body
+            .split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|f| !f.is_empty())
+            .collect();
+        let bad = |message: String| SimError::Parse {
+            path: name.to_string(),
+            line: k + 1,
+            message,
+        };
+        if fields.len() != 3 {
+            return Err(bad(format!(
+                "expected 3 numbers (x y z), found {} field(s)",
+                fields.len()
+            )));
+        }
+        let mut p = [0.0; 3];
+        for (c, f) in fields.iter().enumerate() {
+            p[c] = f
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(format!("{f:?} is not a finite number")))?;
+        }
+        out.push(p);
+    }
+    if out.len() < 2 {
+        return Err(SimError::TooFewPoints {
+            what: "polyline file",
+            got: out.len(),
+            need: 2,
+        });
+    }
+    Ok(out)
+}
+
+/// Parameters of the perturbation (paper §5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Perturbation {
+    /// Drag distance d_pert (m).
+    pub distance: f64,
+    /// Number of points dragged (the paper: 5).
+    pub points: usize,
+    /// Seconds the drag takes.
+    pub drag_time: f64,
+    /// Seconds of settling afterwards.
+    pub settle_time: f64,
+}
+
+impl Default for Perturbation {
+    fn default() -> Self {
+        Self {
+            distance: 0.05,
+            points: 5,
+            drag_time: 0.5,
+            settle_time: 1.0,
+        }
+    }
+}
+
+/// Applies the perturbation: `points` nodes uniformly spaced along the rope (at the centres of
+/// equal parts) are each dragged by `distance` in a random horizontal direction (drawn from
+/// `seed`), one after the other, each over `drag_time` (held as a moving pin), then the rope
+/// is left to settle for `settle_time`.
+///
+/// # Returns
+/// The drags, in order.
+///
+/// # Errors
+/// [`SimError::BadParameter`] for a negative or non-finite distance or time, or zero points.
+pub fn perturb(world: &mut World, pert: &Perturbation, seed: u64) -> Result<Vec<Drag>, SimError> {
+    for (name, v) in [
+        ("perturbation.distance", pert.distance),
+        ("perturbation.drag_time", pert.drag_time),
+        ("perturbation.settle_time", pert.settle_time),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(SimError::BadParameter {
+                name: name.into(),
+                value: v,
+                reason: "must be finite and ≥ 0".into(),
+            });
+        }
+    }
+    let nodes = world.rope.x.len();
+    if pert.points == 0 || pert.points > nodes {
+        return Err(SimError::BadParameter {
+            name: "perturbation.points".into(),
+            value: pert.points as f64,
+            reason: format!("must be in 1..={nodes}"),
+        });
+    }
+    let mut rng = Rng::seed_from_u64(seed);
+    let picks: Vec<(usize, f64)> = (0..pert.points)
+        .map(|k| {
+            let i = (((k as f64 + 0.5) / pert.points as f64) * (nodes - 1) as f64).round() as usize;
+            (i, rng.uniform_range(0.0, 2.0 * std::f64::consts::PI))
+        })
+        .collect();
+    let dt = 0.01;
+    let steps = ((pert.drag_time / dt).round() as usize).max(1);
+    let mut out = Vec::with_capacity(picks.len());
+    // One point after the other, as a hand would: a single moving pin never over-constrains
+    // the inextensible rope.
+    for &(i, phi) in &picks {
+        let start = world.rope.x[i];
+        let was = world.rope.pinned[i];
+        world.rope.pinned[i] = true;
+        let dir = Vector3::new(phi.cos(), phi.sin(), 0.0);
+        for k in 1..=steps {
+            let t = k as f64 / steps as f64;
+            let t = t * t * (3.0 - 2.0 * t);
+            world.rope.x[i] = start + dir * (pert.distance * t);
+            world.step(dt);
+        }
+        world.rope.pinned[i] = was;
+        out.push(Drag {
+            node: i,
+            direction: phi,
+            moved: world.rope.x[i] - start,
+        });
+    }
+    let settle = (pert.settle_time / dt).round() as usize;
+    for _ in 0..settle {
+        world.step(dt);
+    }
+    Ok(out)
+}
+
+/// One drag of [`perturb`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drag {
+    /// The node dragged.
+    pub node: usize,
+    /// Direction (radians from +x).
+    pub direction: f64,
+    /// How far it moved during its drag (m, world frame).
+    pub moved: Vector3<f64>,
+}

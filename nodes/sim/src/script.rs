@@ -1,0 +1,253 @@
+//! Scripted gripper motions: sequences of moves, closes, opens and waits, run against a
+//! [`World`] without the arms. Poses may be given outright or relative to where a rope node is
+//! when the step starts, so a script adapts to the rope it finds.
+//!
+//! [`crate::overhand`] uses these steps to tie an overhand knot.
+
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+use crate::world::World;
+
+/// Where a move goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PoseSpec {
+    /// This tool-frame pose.
+    Fixed(Isometry3<f64>),
+    /// The tool frame at rope node `node` (as it is when the step starts) plus `offset`
+    /// (world frame), with orientation `rotation`.
+    AtNode {
+        /// Rope node index.
+        node: usize,
+        /// Offset from the node (m, world frame).
+        offset: Vector3<f64>,
+        /// Tool orientation.
+        rotation: UnitQuaternion<f64>,
+    },
+    /// The gripper's pose when the step starts, moved by `offset` (world frame).
+    Relative(Vector3<f64>),
+    /// Pointing down at rope node `node` plus `offset`, the jaws closing across the rope
+    /// (perpendicular to its horizontal tangent there), the jaw axis on the side of +x.
+    Across {
+        /// Rope node index.
+        node: usize,
+        /// Offset from the node (m, world frame).
+        offset: Vector3<f64>,
+    },
+    /// At the node `back` nodes before the first node (counting from node 0) higher than
+    /// `height`, plus `offset`, with orientation `rotation`: where a rope lying on a table
+    /// starts to rise.
+    BeforeRise {
+        /// Height threshold (m).
+        height: f64,
+        /// Nodes to go back from the first risen node.
+        back: usize,
+        /// Offset (m, world frame).
+        offset: Vector3<f64>,
+        /// Tool orientation.
+        rotation: UnitQuaternion<f64>,
+    },
+}
+
+/// One step of a script.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScriptStep {
+    /// Move gripper `gripper` linearly (translation, and slerp of the orientation) to `to`
+    /// over `duration` seconds.
+    Move {
+        /// 0 = l, 1 = r.
+        gripper: usize,
+        /// The goal pose.
+        to: PoseSpec,
+        /// Seconds.
+        duration: f64,
+    },
+    /// Move both grippers at once.
+    MoveBoth {
+        /// Goals of l and r.
+        to: [PoseSpec; 2],
+        /// Seconds.
+        duration: f64,
+    },
+    /// Close a gripper (capturing the rope between its jaws, if any).
+    Close {
+        /// 0 = l, 1 = r.
+        gripper: usize,
+    },
+    /// Open a gripper to `opening` metres, releasing the rope.
+    Open {
+        /// 0 = l, 1 = r.
+        gripper: usize,
+        /// Jaw opening (m).
+        opening: f64,
+    },
+    /// Move gripper `gripper` straight up or down to height `z` (tool origin) over
+    /// `duration` seconds.
+    MoveToHeight {
+        /// 0 = l, 1 = r.
+        gripper: usize,
+        /// Height (m).
+        z: f64,
+        /// Seconds.
+        duration: f64,
+    },
+    /// Let the world run for `duration` seconds.
+    Wait {
+        /// Seconds.
+        duration: f64,
+    },
+}
+
+fn resolve(world: &World, g: usize, spec: &PoseSpec) -> Isometry3<f64> {
+    match spec {
+        PoseSpec::Fixed(p) => *p,
+        PoseSpec::AtNode {
+            node,
+            offset,
+            rotation,
+        } => {
+            let i = (*node).min(world.rope.x.len() - 1);
+            Isometry3::from_parts(Translation3::from(world.rope.x[i] + offset), *rotation)
+        }
+        PoseSpec::Relative(d) => {
+            let mut p = world.grippers[g].pose;
+            p.translation.vector += d;
+            p
+        }
+        PoseSpec::Across { node, offset } => {
+            let x = &world.rope.x;
+            let i = (*node).min(x.len() - 1);
+            let (a, b) = (x[i.saturating_sub(1)], x[(i + 1).min(x.len() - 1)]);
+            let t = b - a;
+            let mut jaw = Vector3::new(-t.y, t.x, 0.0);
+            if jaw.norm() < 1e-9 {
+                jaw = Vector3::x();
+            }
+            if jaw.x < 0.0 {
+                jaw = -jaw;
+            }
+            Isometry3::from_parts(
+                Translation3::from(x[i] + offset),
+                tool_rotation(-Vector3::z(), jaw),
+            )
+        }
+        PoseSpec::BeforeRise {
+            height,
+            back,
+            offset,
+            rotation,
+        } => {
+            let first = world
+                .rope
+                .x
+                .iter()
+                .position(|p| p.z > *height)
+                .unwrap_or(world.rope.x.len() - 1);
+            let i = first.saturating_sub(*back);
+            Isometry3::from_parts(Translation3::from(world.rope.x[i] + offset), *rotation)
+        }
+    }
+}
+
+/// Runs a script, calling `observe` after every control tick of `tick` seconds.
+///
+/// # Returns
+/// The grasp outcomes of the `Close` steps, in order (node lists; empty = nothing held).
+pub fn run_script(
+    world: &mut World,
+    steps: &[ScriptStep],
+    tick: f64,
+    mut observe: impl FnMut(&World),
+) -> Vec<Vec<usize>> {
+    let mut grasps = Vec::new();
+    let tick = tick.max(world.physics.substep);
+    for step in steps {
+        match step {
+            ScriptStep::Move {
+                gripper,
+                to,
+                duration,
+            } => {
+                let g = (*gripper).min(1);
+                let mut specs: [Option<PoseSpec>; 2] = [None, None];
+                specs[g] = Some(*to);
+                move_grippers(world, specs, *duration, tick, &mut observe);
+            }
+            ScriptStep::MoveBoth { to, duration } => {
+                move_grippers(
+                    world,
+                    [Some(to[0]), Some(to[1])],
+                    *duration,
+                    tick,
+                    &mut observe,
+                );
+            }
+            ScriptStep::MoveToHeight {
+                gripper,
+                z,
+                duration,
+            } => {
+                let g = (*gripper).min(1);
+                let mut p = world.grippers[g].pose;
+                p.translation.vector.z = *z;
+                let mut specs: [Option<PoseSpec>; 2] = [None, None];
+                specs[g] = Some(PoseSpec::Fixed(p));
+                move_grippers(world, specs, *duration, tick, &mut observe);
+            }
+            ScriptStep::Close { gripper } => {
+                let out = world.close_gripper((*gripper).min(1), 0.0, 0.0);
+                grasps.push(out.nodes);
+            }
+            ScriptStep::Open { gripper, opening } => {
+                world.open_gripper((*gripper).min(1), *opening);
+            }
+            ScriptStep::Wait { duration } => {
+                let n = (duration / tick).round().max(1.0) as usize;
+                for _ in 0..n {
+                    world.step(tick);
+                    observe(world);
+                }
+            }
+        }
+    }
+    grasps
+}
+
+fn move_grippers(
+    world: &mut World,
+    specs: [Option<PoseSpec>; 2],
+    duration: f64,
+    tick: f64,
+    observe: &mut impl FnMut(&World),
+) {
+    let starts = [world.grippers[0].pose, world.grippers[1].pose];
+    let goals: [Option<Isometry3<f64>>; 2] = [
+        specs[0].map(|s| resolve(world, 0, &s)),
+        specs[1].map(|s| resolve(world, 1, &s)),
+    ];
+    let n = (duration / tick).round().max(1.0) as usize;
+    for k in 1..=n {
+        let t = k as f64 / n as f64;
+        // Smooth start and stop (cubic ease).
+        let t = t * t * (3.0 - 2.0 * t);
+        for g in 0..2 {
+            if let Some(goal) = goals[g] {
+                let a = starts[g];
+                let tr = a.translation.vector.lerp(&goal.translation.vector, t);
+                let rot = a.rotation.slerp(&goal.rotation, t);
+                world.set_gripper_target(g, Isometry3::from_parts(Translation3::from(tr), rot));
+            }
+        }
+        world.step(tick);
+        observe(world);
+    }
+}
+
+/// A tool orientation from its x (approach) and y (jaw) axes in the world frame.
+pub fn tool_rotation(x: Vector3<f64>, y: Vector3<f64>) -> UnitQuaternion<f64> {
+    let xn = x.normalize();
+    let yn = (y - xn * xn.dot(&y)).normalize();
+    let zn = xn.cross(&yn);
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(
+        &[xn, yn, zn],
+    )))
+}

@@ -1,0 +1,260 @@
+//! Rope physics: hang stretch, loop persistence, bounded grasp tension, gripper contact,
+//! grasping, determinism.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use lfd_sim::judge::{gauss_code, judge_knot, KnotKind};
+use lfd_sim::rope::{Rope, RopeParams};
+use lfd_sim::scenario::{perturb, seeded_shape, Perturbation, Workspace};
+use lfd_sim::script::tool_rotation;
+use lfd_sim::world::{PhysicsParams, TableParams, World};
+use nalgebra::{Isometry3, Translation3, Vector3};
+
+fn world_with(shape: &[[f64; 3]]) -> World {
+    let rope = Rope::from_polyline(RopeParams::default(), shape).unwrap();
+    World::new(
+        rope,
+        PhysicsParams::default(),
+        TableParams::default(),
+        Default::default(),
+        World::parked_poses(),
+    )
+}
+
+fn down_pose(p: Vector3<f64>, jaw: Vector3<f64>) -> Isometry3<f64> {
+    Isometry3::from_parts(Translation3::from(p), tool_rotation(-Vector3::z(), jaw))
+}
+
+#[test]
+fn rope_hung_from_one_end_stretches_less_than_a_tenth_of_a_percent() {
+    // Released horizontal, pinned at one end: it swings down and hangs.
+    let mut w = world_with(&[[0.0, 0.0, 2.0], [1.0, 0.0, 2.0]]);
+    w.table_enabled = false;
+    w.rope.pinned[0] = true;
+    let mut worst: f64 = 0.0;
+    for _ in 0..300 {
+        w.step(0.01);
+        worst = worst.max(w.rope.max_stretch());
+    }
+    assert!(worst < 1e-3, "stretch {worst}");
+    // It hangs down: the free end is about a rope length below the pin.
+    let drop = w.rope.x[0].z - w.rope.x[80].z;
+    assert!(drop > 0.8, "drop {drop}");
+    let len = w.rope.current_length();
+    assert!((len - 1.0).abs() < 1e-3, "length {len}");
+}
+
+#[test]
+fn loop_laid_across_the_rope_persists_through_five_seconds() {
+    // A rope on the table with one loop; the strand that comes back crosses over the other
+    // (lifted by one diameter where it crosses).
+    let z = 0.755;
+    let pts: Vec<[f64; 3]> = (0..=200)
+        .map(|k| {
+            let t =
+                -std::f64::consts::PI - 1.0 + (2.0 * std::f64::consts::PI + 2.0) * k as f64 / 200.0;
+            let x = 0.75 + 0.09 * t.cos();
+            let y = 0.04 * t - 0.1 * t.sin();
+            // The curve crosses itself at t = ±2.13 (0.4 t = sin t): lift the second pass.
+            let lift = if t > 0.0 {
+                0.011 * (-(t - 2.13).powi(2) / 0.1).exp()
+            } else {
+                0.0
+            };
+            [x, y, z + lift]
+        })
+        .collect();
+    let mut w = world_with(&pts);
+    let before = judge_knot(&w.rope.centerline(), [0.0, 0.0, 1.0]).unwrap();
+    assert_eq!(before.crossings, 1, "{before:?}");
+    let code0 = gauss_code(&w.rope.centerline(), [0.0, 0.0, 1.0]).unwrap();
+    let mut min_d = f64::INFINITY;
+    for _ in 0..500 {
+        w.step(0.01);
+        min_d = min_d.min(w.rope.min_nonneighbour_distance());
+    }
+    let after = judge_knot(&w.rope.centerline(), [0.0, 0.0, 1.0]).unwrap();
+    assert_eq!(after.crossings, 1, "the loop opened: {after:?}");
+    let code1 = gauss_code(&w.rope.centerline(), [0.0, 0.0, 1.0]).unwrap();
+    // The same strand is still on top.
+    assert_eq!(code0[0].2, code1[0].2, "{code0:?} vs {code1:?}");
+    assert!(min_d >= 0.009, "strands came within {min_d}");
+    assert!(
+        w.rope.kinetic_energy() < 1e-5,
+        "still moving: {}",
+        w.rope.kinetic_energy()
+    );
+}
+
+#[test]
+fn grasp_tension_stays_bounded_when_two_grippers_pull_apart() {
+    let z = 0.755;
+    let mut w = world_with(&[[0.75, -0.4, z], [0.75, 0.6, z]]);
+    let (a, b) = (w.rope.x[2], w.rope.x[78]);
+    let jaw = Vector3::x();
+    w.teleport_gripper(0, down_pose(a - Vector3::new(0.0, 0.0, 0.012), jaw));
+    w.teleport_gripper(1, down_pose(b - Vector3::new(0.0, 0.0, 0.012), jaw));
+    let ga = w.close_gripper(0, 0.0, 0.0);
+    let gb = w.close_gripper(1, 0.0, 0.0);
+    assert!(!ga.nodes.is_empty() && !gb.nodes.is_empty());
+    let cap = w.grippers[0].params.max_grasp_force;
+    // Lift and pull the grippers 40 cm further apart than the rope is long.
+    let mut worst: f64 = 0.0;
+    let mut worst_stretch: f64 = 0.0;
+    for k in 1..=300 {
+        let t = k as f64 / 300.0;
+        let pa = a + Vector3::new(0.0, -0.2 * t, 0.1 * t) - Vector3::new(0.0, 0.0, 0.012);
+        let pb = b + Vector3::new(0.0, 0.2 * t, 0.1 * t) - Vector3::new(0.0, 0.0, 0.012);
+        w.set_gripper_target(0, down_pose(pa, jaw));
+        w.set_gripper_target(1, down_pose(pb, jaw));
+        w.step(0.01);
+        worst = worst.max(w.stats.max_tension);
+        worst_stretch = worst_stretch.max(w.rope.max_stretch());
+    }
+    assert!(
+        worst <= 1.5 * cap,
+        "tension {worst} N with a {cap} N grasp cap"
+    );
+    assert!(worst > 0.5 * cap, "the rope was not pulled taut: {worst} N");
+    assert!(worst_stretch < 1e-3, "stretch {worst_stretch}");
+}
+
+#[test]
+fn closing_where_there_is_no_rope_grasps_nothing() {
+    let mut w = world_with(&[[0.75, -0.5, 0.755], [0.75, 0.5, 0.755]]);
+    w.teleport_gripper(1, down_pose(Vector3::new(0.9, 0.0, 0.743), Vector3::x()));
+    let out = w.close_gripper(1, 0.0, 0.0);
+    assert!(out.nodes.is_empty());
+    assert_eq!(out.final_opening, 0.0);
+    // Over the rope it grasps the nodes between the jaws and stops at the rope's diameter.
+    w.open_gripper(1, 0.09);
+    w.teleport_gripper(1, down_pose(Vector3::new(0.75, 0.0, 0.743), Vector3::x()));
+    let out = w.close_gripper(1, 0.0, 0.0);
+    assert!(out.nodes.contains(&40), "{:?}", out.nodes);
+    assert!((out.final_opening - 0.01).abs() < 1e-12);
+    // Lifting carries the rope.
+    for k in 1..=50 {
+        let p = Vector3::new(0.75, 0.0, 0.743 + 0.1 * k as f64 / 50.0);
+        w.set_gripper_target(1, down_pose(p, Vector3::x()));
+        w.step(0.01);
+    }
+    assert!(w.rope.x[40].z > 0.83, "node 40 at {}", w.rope.x[40].z);
+    // Opening lets it fall back.
+    w.open_gripper(1, 0.09);
+    for _ in 0..100 {
+        w.step(0.01);
+    }
+    assert!(w.rope.x[40].z < 0.77, "node 40 at {}", w.rope.x[40].z);
+}
+
+#[test]
+fn gripper_body_pushes_the_rope_aside() {
+    let mut w = world_with(&[[0.75, -0.5, 0.755], [0.75, 0.5, 0.755]]);
+    // A closed gripper pointing down, fingertips on the table, sweeps across the rope.
+    let jaw = Vector3::y();
+    let start = Vector3::new(0.65, 0.0, 0.752);
+    w.teleport_gripper(1, down_pose(start, jaw));
+    w.close_gripper(1, 0.0, 0.0);
+    for _ in 0..20 {
+        w.step(0.01);
+    }
+    let mut worst_pen: f64 = 0.0;
+    for k in 1..=100 {
+        let p = start + Vector3::new(0.2 * k as f64 / 100.0, 0.0, 0.0);
+        w.set_gripper_target(1, down_pose(p, jaw));
+        w.step(0.01);
+        let g = &w.grippers[1];
+        for c in g.colliders(&g.pose, g.opening) {
+            for s in w.rope.x.windows(2) {
+                let d = lfd_sim::geometry::segment_distance(&s[0], &s[1], &c.a, &c.b);
+                worst_pen = worst_pen.max(c.radius + w.rope.params.radius - d);
+            }
+        }
+    }
+    assert!(
+        w.rope.x[40].x > 0.8,
+        "the rope was not pushed: node 40 at {:?}",
+        w.rope.x[40]
+    );
+    assert!(worst_pen < 1e-3, "penetration {worst_pen}");
+}
+
+fn perturbed(seed: u64) -> World {
+    let shape = seeded_shape(
+        seed,
+        &RopeParams::default(),
+        &TableParams::default(),
+        &Workspace::default(),
+    )
+    .unwrap();
+    let mut w = world_with(&shape);
+    perturb(&mut w, &Perturbation::default(), seed + 1).unwrap();
+    w
+}
+
+#[test]
+fn simulation_is_deterministic_for_a_seed() {
+    let a = perturbed(11);
+    let b = perturbed(11);
+    assert_eq!(a.rope.x, b.rope.x);
+    let c = perturbed(12);
+    assert_ne!(a.rope.x, c.rope.x);
+}
+
+#[test]
+fn perturbation_drags_five_points_by_d_pert() {
+    let shape = seeded_shape(
+        3,
+        &RopeParams::default(),
+        &TableParams::default(),
+        &Workspace::default(),
+    )
+    .unwrap();
+    let mut w = world_with(&shape);
+    for _ in 0..50 {
+        w.step(0.01);
+    }
+    let before = w.rope.x.clone();
+    let pert = Perturbation {
+        settle_time: 0.0,
+        ..Perturbation::default()
+    };
+    let picks = perturb(&mut w, &pert, 5).unwrap();
+    assert_eq!(picks.len(), 5);
+    assert_eq!(
+        picks.iter().map(|p| p.node).collect::<Vec<_>>(),
+        vec![8, 24, 40, 56, 72]
+    );
+    for p in &picks {
+        let d = p.moved;
+        assert!(
+            (d.norm() - 0.05).abs() < 1e-6,
+            "node {} moved {}",
+            p.node,
+            d.norm()
+        );
+        assert!(d.z.abs() < 1e-6);
+        let err = (d.y.atan2(d.x) - p.direction).rem_euclid(2.0 * std::f64::consts::PI);
+        assert!(
+            !(1e-6..=2.0 * std::f64::consts::PI - 1e-6).contains(&err),
+            "direction off by {err}"
+        );
+    }
+    // The rope as a whole moved.
+    let shift: f64 = w
+        .rope
+        .x
+        .iter()
+        .zip(&before)
+        .map(|(a, b)| (a - b).norm())
+        .sum::<f64>()
+        / 81.0;
+    assert!(shift > 0.01, "mean shift {shift}");
+    // Still on the table, not stretched, not knotted.
+    assert!(w.rope.max_stretch() < 1e-3);
+    assert_eq!(
+        judge_knot(&w.rope.centerline(), [0.0, 0.0, 1.0])
+            .unwrap()
+            .kind,
+        KnotKind::Unknot
+    );
+}
