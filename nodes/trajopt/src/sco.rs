@@ -28,7 +28,7 @@ use rayon::prelude::*;
 use crate::error::TrajoptError;
 use crate::pose_error::{pose_error, pose_error_jacobian};
 use crate::problem::{ArmErrors, Problem, ScoOptions, ScoResult, ScoStatus};
-use crate::qp::QpBuilder;
+use crate::qp::{QpBuilder, QpCache};
 
 /// A linearized signed distance at one step.
 #[derive(Debug, Clone)]
@@ -367,6 +367,7 @@ impl<'a> Ctx<'a> {
         lin: &[StepEval],
         delta: f64,
         rho: f64,
+        cache: &mut QpCache,
     ) -> Result<(Vec<f64>, f64), String> {
         let (k, steps) = (self.k, self.steps);
         let n_arms = self.problem.arms.len();
@@ -445,7 +446,7 @@ impl<'a> Ctx<'a> {
                 hinge += 1;
             }
         }
-        let sol = qp.solve()?;
+        let sol = qp.solve(cache)?;
         let mut x: Vec<f64> = sol[..n_theta].to_vec();
         for t in 0..steps {
             for j in 0..k {
@@ -521,6 +522,7 @@ pub fn optimize(
     let mut status = ScoStatus::Converged;
     let mut last_error: Option<String> = None;
     let mut qp_ok = 0usize;
+    let mut cache = QpCache::default();
     'penalty: for increase in 0..=options.max_merit_coeff_increases {
         'convexify: loop {
             let merit = ctx.merit(&x, &lin, rho);
@@ -530,7 +532,7 @@ pub fn optimize(
                     break 'penalty;
                 }
                 qp_solves += 1;
-                let (x_new, model_merit) = match ctx.solve_qp(&x, &lin, delta, rho) {
+                let (x_new, model_merit) = match ctx.solve_qp(&x, &lin, delta, rho, &mut cache) {
                     Ok(r) => {
                         qp_ok += 1;
                         r
