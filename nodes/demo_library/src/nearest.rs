@@ -11,28 +11,36 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use lfd_registration::{register_prepared, PreparedCloud, RegistrationCost, RpmParams};
+use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
 use crate::error::{DemoError, Result};
 use crate::segment::SegmentKey;
 use crate::store::{IndexRow, Library};
 
-/// Edge of the descriptor's voxel grid, metres.
-pub const DESCRIPTOR_VOXEL: f64 = 0.03;
+/// Edge of the descriptor's voxel grid, in whitened units (the rope's longest principal
+/// axis has standard deviation 1).
+pub const DESCRIPTOR_VOXEL: f64 = 0.25;
+
+/// Squared distances above this count as this (whitened units²): occluded stretches and
+/// outliers do not dominate.
+pub const CHAMFER_CAP: f64 = 0.5;
 
 /// Most prepared segments kept in memory (each holds an n×n basis).
 pub const PREPARED_CACHE: usize = 4096;
 
-/// The shape descriptor of a look cloud: its points centred on their centroid, on a
-/// [`DESCRIPTOR_VOXEL`] grid.
+/// The shape descriptor of a look cloud: the points centred on their coordinate-wise median
+/// (the registration's initial translation), rotated onto their principal axes and scaled by
+/// each axis's standard deviation (floored at 5 % of the largest, for flat ropes) — the
+/// registration's affine part is barely regularized, so the cost is nearly affine-invariant,
+/// and so is this — then voxelized at [`DESCRIPTOR_VOXEL`].
 ///
 /// # Example
 /// ```
-/// let line: Vec<[f64; 3]> = (0..100).map(|i| [i as f64 * 0.003, 5.0, 0.0]).collect();
+/// let line: Vec<[f64; 3]> = (0..100).map(|i| [i as f64 * 0.01, 5.0, 0.0]).collect();
 /// let d = lfd_demo_library::nearest::descriptor(&line);
-/// assert!(d.len() >= 10 && d.len() <= 12);
-/// let c: f64 = d.iter().map(|p| p[1]).sum::<f64>() / d.len() as f64;
-/// assert!(c.abs() < 1e-9);
+/// // Along its one axis the line spans about ±1.7 standard deviations.
+/// assert!(d.len() >= 12 && d.len() <= 16, "{}", d.len());
 /// ```
 pub fn descriptor(cloud: &[[f64; 3]]) -> Vec<[f64; 3]> {
     let finite: Vec<[f64; 3]> = cloud
@@ -43,40 +51,72 @@ pub fn descriptor(cloud: &[[f64; 3]]) -> Vec<[f64; 3]> {
     if finite.is_empty() {
         return Vec::new();
     }
-    let n = finite.len() as f64;
-    let mut c = [0.0; 3];
-    for p in &finite {
-        for k in 0..3 {
-            c[k] += p[k] / n;
-        }
+    let mut m = [0.0; 3];
+    for (k, mk) in m.iter_mut().enumerate() {
+        let mut v: Vec<f64> = finite.iter().map(|p| p[k]).collect();
+        v.sort_by(f64::total_cmp);
+        *mk = v[v.len() / 2];
     }
-    let centred: Vec<[f64; 3]> = finite
+    let d = |p: &[f64; 3]| Vector3::new(p[0] - m[0], p[1] - m[1], p[2] - m[2]);
+    let mut cov = Matrix3::zeros();
+    for p in &finite {
+        let x = d(p);
+        cov += x * x.transpose();
+    }
+    cov /= finite.len() as f64;
+    let e = cov.symmetric_eigen();
+    let mut axes = [0usize, 1, 2];
+    axes.sort_by(|&a, &b| e.eigenvalues[b].total_cmp(&e.eigenvalues[a]));
+    let s_max = e.eigenvalues[axes[0]].max(1e-18).sqrt();
+    let white: Vec<[f64; 3]> = finite
         .iter()
-        .map(|p| [p[0] - c[0], p[1] - c[1], p[2] - c[2]])
+        .map(|p| {
+            let x = d(p);
+            let mut o = [0.0; 3];
+            for (j, &k) in axes.iter().enumerate() {
+                let s = e.eigenvalues[k].max(0.0).sqrt().max(0.05 * s_max);
+                o[j] = e.eigenvectors.column(k).dot(&x) / s;
+            }
+            o
+        })
         .collect();
-    lfd_cloud::voxel_downsample(&centred, DESCRIPTOR_VOXEL).unwrap_or(centred)
+    lfd_cloud::voxel_downsample(&white, DESCRIPTOR_VOXEL).unwrap_or(white)
 }
 
-fn mean_nearest(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+fn mean_nearest(a: &[[f64; 3]], b: &[[f64; 3]], flip: [f64; 3]) -> f64 {
     let mut s = 0.0;
     for p in a {
         let mut best = f64::INFINITY;
         for q in b {
-            let d = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+            let d = (p[0] - flip[0] * q[0]).powi(2)
+                + (p[1] - flip[1] * q[1]).powi(2)
+                + (p[2] - flip[2] * q[2]).powi(2);
             best = best.min(d);
         }
-        s += best;
+        s += best.min(CHAMFER_CAP);
     }
     s / a.len().max(1) as f64
 }
 
-/// Symmetric chamfer distance between two descriptors (mean squared nearest distance, both
-/// ways), metres².
+/// Truncated symmetric chamfer distance between two descriptors, the smallest over the sign
+/// ambiguities of the principal axes (the four proper flips): mean squared nearest distance,
+/// capped at [`CHAMFER_CAP`], both ways.
 pub fn chamfer(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     if a.is_empty() || b.is_empty() {
         return f64::INFINITY;
     }
-    mean_nearest(a, b) + mean_nearest(b, a)
+    [
+        [1.0, 1.0, 1.0],
+        [-1.0, 1.0, -1.0],
+        [1.0, -1.0, -1.0],
+        [-1.0, -1.0, 1.0],
+    ]
+    .into_iter()
+    .map(|f| {
+        let back = f; // the flips are their own inverses
+        mean_nearest(a, b, f) + mean_nearest(b, a, back)
+    })
+    .fold(f64::INFINITY, f64::min)
 }
 
 /// One result of a lookup.

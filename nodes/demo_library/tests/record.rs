@@ -1,0 +1,186 @@
+//! Recording: segmentation at gripper releases, look clouds per segment, state errors.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::temp_dir;
+use lfd_demo_library::synth::scripted_samples;
+use lfd_demo_library::{Library, LookCloud, Recorder, RecorderConfig};
+
+fn look(n: usize, x: f64) -> LookCloud {
+    LookCloud {
+        points: (0..n).map(|i| [x, i as f64 * 0.01, 0.76]).collect(),
+        stamp_ns: 5,
+        rope_cdr: None,
+        raw_cdr: None,
+    }
+}
+
+#[test]
+fn two_grasps_make_two_segments_with_their_own_looks() {
+    let mut r = Recorder::new(RecorderConfig::default()).unwrap();
+    r.look("overhand_knot", "demo-000001".into(), look(50, 0.6))
+        .unwrap();
+    r.start(0).unwrap();
+    // 300 samples, period 150: closed on [50, 100) and [200, 250).
+    let samples = scripted_samples(300, 2, 1_000_000_000);
+    let mut boundaries = Vec::new();
+    for s in samples.clone() {
+        if let Some(b) = r.on_sample(s) {
+            boundaries.push(b);
+        }
+    }
+    assert_eq!(boundaries.len(), 2);
+    assert_eq!(
+        boundaries[0].stamp_ns, samples[100].stamp_ns,
+        "the first open sample after the grasp"
+    );
+    assert_eq!(boundaries[1].stamp_ns, samples[250].stamp_ns);
+    // The look for the second segment; the third (after the last release) is never needed.
+    r.attach_look(0, look(40, 0.7)).unwrap();
+    let rec = r.finish(true, false, "note", 42).unwrap();
+    assert_eq!(
+        rec.segments.len(),
+        2,
+        "the tail after the last release has no grasp"
+    );
+    let (a, b) = (&rec.segments[0], &rec.segments[1]);
+    assert_eq!(a.data.len(), 101, "samples 0..=100");
+    assert_eq!(b.data.len(), 199, "samples 101..=299");
+    assert_eq!(a.data.look_cloud.len(), 50);
+    assert_eq!(b.data.look_cloud.len(), 40);
+    assert_eq!(b.data.look_cloud[0][0], 0.7);
+    assert_eq!(a.info.key.index, 0);
+    assert_eq!(b.info.key.index, 1);
+    assert!(
+        !a.info.is_done && b.info.is_done,
+        "only the last segment is the done state"
+    );
+    assert_eq!(a.info.arms_used, vec!["right".to_string()]);
+    // Gripper values and poses are the samples'.
+    assert_eq!(a.data.gripper_values[50], vec![0.01, 0.08]);
+    assert_eq!(a.data.gripper_values[49], vec![0.08, 0.08]);
+    assert_eq!(b.data.tool_poses[0][0], samples[101].tool_poses[0].unwrap());
+    assert_eq!(
+        b.data.tool_poses[1][198],
+        samples[299].tool_poses[1].unwrap()
+    );
+    assert_eq!(b.data.stamps_ns[0], samples[101].stamp_ns);
+
+    // Stored and read back.
+    let dir = temp_dir("record");
+    let mut lib = Library::open(dir.join("d.db")).unwrap();
+    lib.commit(&rec).unwrap();
+    r.committed(&rec);
+    assert!(
+        r.demo_id().is_none(),
+        "a done segment ends the demonstration"
+    );
+    assert_eq!(lib.get("demo-000001", 1).unwrap(), rec.segments[1]);
+}
+
+#[test]
+fn a_grasp_held_at_stop_is_its_own_segment_and_rounds_continue_the_demo() {
+    let mut r = Recorder::new(RecorderConfig::default()).unwrap();
+    r.look("t", "demo-000007".into(), look(10, 0.6)).unwrap();
+    r.start(0).unwrap();
+    // 1 grasp over 150 samples, then 60 more with the gripper closed from sample 180.
+    let mut s = scripted_samples(210, 1, 0);
+    for x in s.iter_mut().skip(180) {
+        x.positions[4] = 0.0;
+    }
+    s.truncate(210);
+    let mut n = 0;
+    for x in s {
+        if r.on_sample(x).is_some() {
+            n += 1;
+        }
+    }
+    // Closed on [70, 140) → release at 140; closed again from 180.
+    assert_eq!(n, 1);
+    r.attach_look(0, look(12, 0.8)).unwrap();
+    let rec = r.finish(false, true, "", 0).unwrap();
+    assert_eq!(rec.segments.len(), 2);
+    assert_eq!(rec.segments[1].data.len(), 210 - 141);
+    assert!(rec.segments.iter().all(|s| s.info.is_recovery));
+    r.committed(&rec);
+    assert_eq!(r.segments_recorded(), 2);
+    // The next round continues the demonstration (empty task).
+    r.look("", "unused".into(), look(10, 0.5)).unwrap();
+    assert_eq!(r.demo_id(), Some("demo-000007"));
+    r.start(0).unwrap();
+    for x in scripted_samples(20, 0, 0) {
+        r.on_sample(x);
+    }
+    let rec2 = r.finish(false, false, "", 0).unwrap();
+    assert_eq!(rec2.segments[0].info.key.index, 2);
+}
+
+#[test]
+fn commands_in_the_wrong_state_are_refused() {
+    let mut r = Recorder::new(RecorderConfig::default()).unwrap();
+    let e = r.finish(false, false, "", 0).unwrap_err().to_string();
+    assert_eq!(e, "STOP without START: nothing is being recorded");
+    assert_eq!(
+        r.start(0).unwrap_err().to_string(),
+        "START without LOOK: capture the scene first"
+    );
+    assert_eq!(
+        r.cancel().unwrap_err().to_string(),
+        "CANCEL: nothing is being recorded"
+    );
+    let e = r
+        .look("", "x".into(), look(3, 0.0))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "LOOK needs a task name to begin a new demonstration");
+    let e = r
+        .look("t", "x".into(), look(0, 0.0))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "LOOK: the rope cloud has no points");
+    r.look("t", "demo-000001".into(), look(3, 0.0)).unwrap();
+    r.start(0).unwrap();
+    assert_eq!(
+        r.start(0).unwrap_err().to_string(),
+        "START while already recording (START twice?)"
+    );
+    let e = r
+        .look("t", "x".into(), look(3, 0.0))
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("LOOK while recording"), "{e}");
+    let e = r.finish(false, false, "", 0).unwrap_err().to_string();
+    assert!(e.contains("0 joint-state samples recorded"), "{e}");
+    // A release whose look never came.
+    for x in scripted_samples(150, 1, 0) {
+        r.on_sample(x);
+    }
+    assert_eq!(r.missing_looks(), vec![0]);
+    let e = r.finish(false, false, "", 0);
+    assert!(
+        e.is_ok(),
+        "the tail has no grasp: one segment, no look needed"
+    );
+    for x in scripted_samples(150, 1, 10_000_000_000) {
+        r.on_sample(x);
+    }
+    let e = r.finish(false, false, "", 0).unwrap_err().to_string();
+    assert!(e.contains("segment 1 has no look cloud"), "{e}");
+    r.cancel().unwrap();
+    assert!(!r.is_recording());
+    // A sample without a tool pose.
+    r.look("t", "demo-000002".into(), look(3, 0.0)).unwrap();
+    r.start(0).unwrap();
+    let mut s = scripted_samples(10, 0, 0);
+    s[4].tool_poses[1] = None;
+    for x in s {
+        r.on_sample(x);
+    }
+    let e = r.finish(false, false, "", 0).unwrap_err().to_string();
+    assert!(
+        e.contains("no pose of l_gripper_tool_frame (TF) at sample 4 of segment 0"),
+        "{e}"
+    );
+}

@@ -1,0 +1,177 @@
+//! The library on disk: bit-exact round trips, bags that `rosbags` reads, clear errors for
+//! files that are not libraries.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{read_bag_with_rosbags, segment_hash, temp_dir};
+use lfd_demo_library::synth::recording;
+use lfd_demo_library::{DemoError, Library};
+
+fn cloud(n: usize, seed: f64) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|i| {
+            let t = i as f64 * 0.01 + seed;
+            [
+                0.6 + 0.1 * t.sin(),
+                -0.3 + 0.6 * i as f64 / n as f64,
+                0.76 + 1e-9 * t.cos(),
+            ]
+        })
+        .collect()
+}
+
+#[test]
+fn commit_get_list_delete_round_trip() {
+    let dir = temp_dir("roundtrip");
+    let path = dir.join("demos.db");
+    let mut lib = Library::open(&path).unwrap();
+    assert_eq!(lib.next_demo_id().unwrap(), "demo-000001");
+    let rec = recording(
+        "demo-000001",
+        "overhand_knot",
+        0,
+        cloud(180, 0.3),
+        120,
+        false,
+    );
+    let stored = lib.commit(&rec).unwrap();
+    assert_eq!(stored.len(), 1);
+    assert_eq!(stored[0].num_points, 180);
+    assert_eq!(lib.next_demo_id().unwrap(), "demo-000002");
+    let rec2 = recording("demo-000002", "other_task", 0, cloud(90, 1.0), 50, true);
+    lib.commit(&rec2).unwrap();
+    drop(lib);
+
+    let lib = Library::open_existing(&path).unwrap();
+    let got = lib.get("demo-000001", 0).unwrap();
+    assert_eq!(
+        segment_hash(&got),
+        segment_hash(&rec.segments[0]),
+        "bit-identical read back"
+    );
+    assert_eq!(got, rec.segments[0]);
+    assert_eq!(lib.list(None).unwrap().len(), 2);
+    let only = lib.list(Some("other_task")).unwrap();
+    assert_eq!(only.len(), 1);
+    assert!(only[0].is_done);
+    assert!((only[0].duration - 49.0 / 50.0).abs() < 1e-12);
+
+    // The bag, read by an independent reader.
+    let bags = lib.bags_of("demo-000001").unwrap();
+    assert_eq!(bags.len(), 1);
+    let info = read_bag_with_rosbags(&bags[0]);
+    assert_eq!(info["topics"]["/lfd/events"][0], "std_msgs/msg/String");
+    assert_eq!(info["topics"]["/lfd/events"][1], 120);
+    assert_eq!(lib.integrity_check().unwrap(), "ok");
+
+    // Delete.
+    let mut lib = lib;
+    assert_eq!(lib.delete("demo-000001").unwrap(), 1);
+    assert!(!bags[0].exists(), "the bag goes with the demo");
+    let e = lib.get("demo-000001", 0).unwrap_err().to_string();
+    assert_eq!(e, "no demonstration 'demo-000001' in the library");
+    let e = lib.get("demo-000002", 3).unwrap_err().to_string();
+    assert_eq!(e, "demonstration 'demo-000002' has no segment 3 (it has 1)");
+    assert!(matches!(
+        lib.delete("demo-000001"),
+        Err(DemoError::UnknownDemo(_))
+    ));
+    // Ids are never reused.
+    assert_eq!(lib.next_demo_id().unwrap(), "demo-000003");
+}
+
+#[test]
+fn commits_check_their_segments() {
+    let dir = temp_dir("checks");
+    let mut lib = Library::open(dir.join("d.db")).unwrap();
+    let mut bad = recording("demo-000001", "t", 1, cloud(10, 0.0), 10, false);
+    let e = lib.commit(&bad).unwrap_err().to_string();
+    assert!(e.contains("expected demo-000001/0"), "{e}");
+    bad.segments[0].info.key.index = 0;
+    bad.segments[0].data.positions[3][2] = f64::NAN;
+    let e = lib.commit(&bad).unwrap_err().to_string();
+    assert!(e.contains("NaN"), "{e}");
+    bad.segments.clear();
+    assert!(lib.commit(&bad).is_err());
+    lib.commit(&recording("demo-000001", "t", 0, cloud(10, 0.0), 10, false))
+        .unwrap();
+    let e = lib
+        .commit(&recording("demo-000001", "u", 1, cloud(10, 0.0), 10, false))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("is of task 't', not 'u'"), "{e}");
+    // Nothing of the failed commits is left.
+    assert_eq!(lib.list(None).unwrap().len(), 1);
+    assert_eq!(std::fs::read_dir(lib.bags_dir()).unwrap().count(), 1);
+}
+
+#[test]
+fn files_that_are_not_libraries_are_named() {
+    let dir = temp_dir("bad_files");
+    let garbage = dir.join("garbage.db");
+    std::fs::write(&garbage, vec![0x42u8; 8192]).unwrap();
+    let e = Library::open(&garbage).unwrap_err().to_string();
+    assert!(
+        e.starts_with(&format!(
+            "cannot open the demo library {}",
+            garbage.display()
+        )),
+        "{e}"
+    );
+    assert!(e.contains("not a database"), "{e}");
+
+    let e = Library::open(&dir).unwrap_err().to_string();
+    assert!(e.ends_with("it is a directory"), "{e}");
+
+    let e = Library::open_existing(dir.join("missing.db"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.ends_with("no such file"), "{e}");
+
+    let other = dir.join("other.db");
+    {
+        let c = rusqlite::Connection::open(&other).unwrap();
+        c.execute_batch("CREATE TABLE t(x)").unwrap();
+    }
+    let e = Library::open(&other).unwrap_err().to_string();
+    assert!(e.contains("not an lfd demo library"), "{e}");
+
+    let newer = dir.join("newer.db");
+    drop(Library::open(&newer).unwrap());
+    {
+        let c = rusqlite::Connection::open(&newer).unwrap();
+        c.execute("UPDATE meta SET value='99' WHERE key='schema_version'", [])
+            .unwrap();
+    }
+    match Library::open(&newer) {
+        Err(DemoError::SchemaVersion {
+            found: 99,
+            expected: 1,
+            ..
+        }) => {}
+        other => panic!("expected a schema version error, got {other:?}"),
+    }
+}
+
+#[test]
+fn unfinished_recordings_are_removed_at_open() {
+    let dir = temp_dir("orphans");
+    let path = dir.join("d.db");
+    let mut lib = Library::open(&path).unwrap();
+    lib.commit(&recording("demo-000001", "t", 0, cloud(10, 0.0), 10, false))
+        .unwrap();
+    let bags = lib.bags_dir().to_path_buf();
+    drop(lib);
+    std::fs::create_dir(bags.join(".tmp-demo-000002-s0")).unwrap();
+    std::fs::create_dir(bags.join("demo-000002-s0")).unwrap();
+    std::fs::write(bags.join("demo-000002-s0/metadata.yaml"), "x").unwrap();
+    let lib = Library::open(&path).unwrap();
+    let names: Vec<String> = std::fs::read_dir(&bags)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    assert_eq!(names, vec!["demo-000001-s0".to_string()]);
+    assert_eq!(lib.list(None).unwrap().len(), 1);
+}
