@@ -76,8 +76,8 @@ pub fn specs() -> Vec<ParamSpec> {
         .range(0.1, 600.0),
         ParamSpec::new(
             "prefilter",
-            ParamValue::Integer(100),
-            "find_nearest: register only the best this-many segments by shape descriptor (0 = all)",
+            ParamValue::Integer(200),
+            "find_nearest: with more segments than this, register only the best this-many by shape descriptor (0 = register all)",
         )
         .range(0.0, 1e9),
     ]
