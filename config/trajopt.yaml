@@ -12,6 +12,8 @@ trajopt:
     log_level: info
     # URDF file of the robot, relative to the working directory.
     robot_description: urdf/pr2.urdf
+    # A latched std_msgs/String topic whose URDF replaces the file's model ("" = off).
+    robot_description_topic: /robot_description
     # The arm chains run from this link to the tool links (joints above it are not planned).
     arm_base_link: torso_lift_link
     right_tool_link: r_gripper_tool_frame

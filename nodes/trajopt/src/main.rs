@@ -1,7 +1,9 @@
 //! The `trajopt` node: serves `~/plan_follow_trajectory` (lfd_msgs/srv/PlanFollowTrajectory),
 //! keeping the latest robot configuration from `/joint_states` (sensor_msgs/JointState). The
 //! robot model is the URDF file of the `robot_description` parameter (relative paths from
-//! the working directory); the table and other boxes come from parameters.
+//! the working directory), replaced by any URDF that arrives on the latched
+//! `robot_description_topic` (std_msgs/String; empty name = off); the table and other boxes
+//! come from parameters.
 //!
 //! ```text
 //! trajopt_node [--help-params] [--ros-args --params-file config/trajopt.yaml -p name:=value]
@@ -27,6 +29,11 @@ fn specs() -> Vec<ParamSpec> {
             "robot_description",
             ParamValue::String("urdf/pr2.urdf".into()),
             "URDF file of the robot (relative to the working directory)",
+        ),
+        ParamSpec::new(
+            "robot_description_topic",
+            ParamValue::String("/robot_description".into()),
+            "latched std_msgs/String topic with a URDF that replaces the file's model (empty = off)",
         ),
         ParamSpec::new(
             "arm_base_link",
@@ -131,11 +138,15 @@ fn param_err(e: impl std::fmt::Display) -> RuntimeError {
     }
 }
 
-fn planner_from(rt: &NodeRuntime) -> Result<Planner, RuntimeError> {
+/// `std_msgs/msg/String`.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct StringMsg {
+    data: String,
+}
+impl lfd_ros::ros2_client::Message for StringMsg {}
+
+fn planner_from(rt: &NodeRuntime, model: RobotModel) -> Result<Planner, RuntimeError> {
     let p = &rt.params;
-    let path = p.str("robot_description")?;
-    let model = RobotModel::from_urdf_file(&path)
-        .map_err(|e| param_err(format!("robot_description {path:?}: {e}")))?;
     let obstacles = obstacles_from_params(
         &p.f64_array("table_center")?,
         &p.f64_array("table_size")?,
@@ -171,7 +182,29 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             serde_json::to_string(&rt.params).map_err(|e| RuntimeError::Ros(e.to_string()))?;
         println!("parameters: {json}");
     }
-    let planner = planner_from(&rt)?;
+    let path = rt.params.str("robot_description")?;
+    let model = RobotModel::from_urdf_file(&path)
+        .map_err(|e| param_err(format!("robot_description {path:?}: {e}")))?;
+    let mut planner = planner_from(&rt, model)?;
+    let desc_topic_name = rt.params.str("robot_description_topic")?;
+    let descriptions = if desc_topic_name.is_empty() {
+        None
+    } else {
+        let name = rt.name(&desc_topic_name)?;
+        let topic = rt
+            .node
+            .create_topic(
+                &name,
+                MessageTypeName::new("std_msgs", "String"),
+                &qos::latched(),
+            )
+            .map_err(ros_err("cannot create the robot description topic"))?;
+        Some(
+            rt.node
+                .create_subscription::<StringMsg>(&topic, None)
+                .map_err(ros_err("cannot subscribe to the robot description"))?,
+        )
+    };
     let mapping = rt.config.service_mapping;
     let srv_name = rt.private_name("plan_follow_trajectory")?;
     let js_name = rt.name(&rt.params.str("joint_states_topic")?)?;
@@ -204,6 +237,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         planner.obstacles.len()
     );
     let mut js_stream = Box::pin(joint_states.async_stream());
+    let mut desc_stream = descriptions.as_ref().map(|d| Box::pin(d.async_stream()));
     let mut requests = server.receive_request_stream();
     let mut current: Option<Vec<f64>> = None;
     let shutdown = lfd_ros::shutdown::signal();
@@ -220,6 +254,28 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 }
                 Some(Err(e)) => log::warn!("unreadable joint state: {e:?}"),
                 None => break,
+            },
+            desc = async {
+                match desc_stream.as_mut() {
+                    Some(s) => s.next().await,
+                    None => std::future::pending().await,
+                }
+            } => match desc {
+                Some(Ok((msg, _))) => {
+                    match RobotModel::from_urdf_string(&msg.data)
+                        .map_err(|e| e.to_string())
+                        .and_then(|m| planner_from(&rt, m).map_err(|e| e.to_string()))
+                    {
+                        Ok(p) => {
+                            log::info!("robot model {:?} from the robot description topic ({} joints)", p.model.name(), p.model.dof());
+                            planner = p;
+                            current = None;
+                        }
+                        Err(e) => log::warn!("ignoring the robot description: {e}"),
+                    }
+                }
+                Some(Err(e)) => log::warn!("unreadable robot description: {e:?}"),
+                None => desc_stream = None,
             },
             req = requests.next() => match req {
                 Some(Ok((id, req))) => {

@@ -326,10 +326,15 @@ pub fn plan_to_response(
         })
         .collect();
     let summary = format!(
-        "{} points, {:.2} s, {} QPs; {}; smallest obstacle distance {:.4} m",
+        "{} points, {:.2} s, {} QPs ({}); {}; smallest obstacle distance {:.4} m",
         plan.positions.len(),
         plan.times.last().copied().unwrap_or(0.0),
         r.qp_solves,
+        match r.status {
+            crate::ScoStatus::Converged => "converged",
+            crate::ScoStatus::MarginViolated => "margin violated",
+            crate::ScoStatus::IterationLimit => "stopped at the QP limit",
+        },
         errors.join("; "),
         r.min_distance
     );
