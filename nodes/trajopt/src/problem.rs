@@ -104,7 +104,7 @@ impl Default for ScoOptions {
             trust_expand_ratio: 1.5,
             improve_ratio_threshold: 0.25,
             min_approx_improve: 1e-4,
-            min_approx_improve_frac: 3e-3,
+            min_approx_improve_frac: 3e-2,
             initial_merit_coeff: 20.0,
             merit_coeff_increase_ratio: 10.0,
             max_merit_coeff_increases: 5,

@@ -359,6 +359,102 @@ impl<'a> Ctx<'a> {
             + rho * self.violation_sum(evals)
     }
 
+    /// Second-order correction (Nocedal & Wright §15.6) of a step the merit test rejected:
+    /// the minimum-norm joint change per step and arm that cancels the pose error at the
+    /// trial point to first order, `d = −Jᵀ(J Jᵀ + λI)⁻¹ err`, clamped to the limits. It
+    /// removes the curvature error of the pose term that makes long steps along the
+    /// tracking manifold fail (the Maratos effect of exact penalties).
+    fn second_order_correction(&self, x: &[f64], lin: &[StepEval]) -> Vec<f64> {
+        let k = self.k;
+        let mut out = x.to_vec();
+        for (t, e) in lin.iter().enumerate() {
+            if t == 0 && self.problem.start.is_some() {
+                continue;
+            }
+            self.correct_step(&mut out[t * k..(t + 1) * k], e);
+        }
+        out
+    }
+
+    /// The final tightening: Gauss–Seidel sweeps over the steps, each replacing θ_t by its
+    /// pose-error correction `θ_t − J⁺ err_t` when that lowers the step's share of the merit
+    /// (`μ‖err_t‖₁ + ρ Σ hinge_t` plus the velocity terms of its two segments). Reachable
+    /// steps end up tracked to Newton accuracy however loosely the SCO's relative stopping
+    /// test was met; steps blocked by an obstacle or a limit keep their SCO values.
+    fn polish(
+        &self,
+        x: &mut [f64],
+        lin: &mut [StepEval],
+        rho: f64,
+        max_dist: f64,
+    ) -> Result<(), TrajoptError> {
+        let k = self.k;
+        let mu = self.options.pose_weight;
+        let d_safe = self.options.collision_margin;
+        let share = |x: &[f64], t: usize, row: &[f64], e: &StepEval| -> f64 {
+            let mut v = 0.0;
+            if t > 0 {
+                v += (0..k)
+                    .map(|j| (row[j] - x[(t - 1) * k + j]).powi(2))
+                    .sum::<f64>();
+            }
+            if t + 1 < self.steps {
+                v += (0..k)
+                    .map(|j| (x[(t + 1) * k + j] - row[j]).powi(2))
+                    .sum::<f64>();
+            }
+            v + mu * e.err.iter().map(|r| r.abs().sum()).sum::<f64>()
+                + rho
+                    * e.dists
+                        .iter()
+                        .map(|c| (d_safe - c.sd).max(0.0))
+                        .sum::<f64>()
+        };
+        for _sweep in 0..3 {
+            let mut changed = false;
+            for t in 0..self.steps {
+                if t == 0 && self.problem.start.is_some() {
+                    continue;
+                }
+                if lin[t].err.iter().all(|r| r.amax() < 1e-10) {
+                    continue;
+                }
+                let row: Vec<f64> = x[t * k..(t + 1) * k].to_vec();
+                let mut trial = row.clone();
+                self.correct_step(&mut trial, &lin[t]);
+                let e = self.eval_step(t, &trial, true, max_dist)?;
+                if share(x, t, &trial, &e) < share(x, t, &row, &lin[t]) - 1e-12 {
+                    x[t * k..(t + 1) * k].copy_from_slice(&trial);
+                    lin[t] = e;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// `row −= J⁺ err` per arm (minimum norm, `J⁺ = Jᵀ(J Jᵀ + λI)⁻¹`), clamped to limits.
+    fn correct_step(&self, row: &mut [f64], e: &StepEval) {
+        for (a, arm) in self.problem.arms.iter().enumerate() {
+            let (Some(jac), Some(err)) = (e.jerr.get(a), e.err.get(a)) else {
+                continue;
+            };
+            let jjt = jac * jac.transpose() + lfd_robot::nalgebra::Matrix6::identity() * 1e-9;
+            let Some(chol) = jjt.cholesky() else {
+                continue;
+            };
+            let d = jac.transpose() * chol.solve(err);
+            let off = self.arm_offset[a];
+            for c in 0..arm.variables.len() {
+                let j = off + c;
+                row[j] = (row[j] - d[c]).clamp(self.lower[j], self.upper[j]);
+            }
+        }
+    }
+
     /// Builds and solves the QP around `x0`; returns the new point (clamped to the limits)
     /// and the model merit there.
     fn solve_qp(
@@ -561,6 +657,16 @@ pub fn optimize(
                     delta = (delta * options.trust_expand_ratio).min(options.max_trust_box_size);
                     continue 'convexify;
                 }
+                // Rejected: try the second-order correction before shrinking.
+                let x_soc = ctx.second_order_correction(&x_new, &new_lin);
+                let soc_lin = ctx.eval(&x_soc, true, max_dist)?;
+                let soc_merit = ctx.merit(&x_soc, &soc_lin, rho);
+                if (merit - soc_merit) / approx_improve > options.improve_ratio_threshold {
+                    x = x_soc;
+                    lin = soc_lin;
+                    delta = (delta * options.trust_expand_ratio).min(options.max_trust_box_size);
+                    continue 'convexify;
+                }
                 delta *= options.trust_shrink_ratio;
                 if delta < options.min_trust_box_size {
                     break 'convexify;
@@ -576,6 +682,9 @@ pub fn optimize(
         }
         rho *= options.merit_coeff_increase_ratio;
         delta = delta.max(options.min_trust_box_size / options.trust_shrink_ratio * 1.5);
+    }
+    if status != ScoStatus::IterationLimit {
+        ctx.polish(&mut x, &mut lin, rho, max_dist)?;
     }
     if qp_ok == 0 {
         if let Some(e) = last_error {

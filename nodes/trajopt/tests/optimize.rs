@@ -63,6 +63,31 @@ fn tracks_reachable_targets_with_one_arm() {
 }
 
 #[test]
+fn tracks_reachable_targets_long_short_and_far_off() {
+    let m = pr2();
+    // (arm, steps, initial offset): a long trajectory far off, and a coarse one whose
+    // velocity cost dominates the merit (the relative stopping test alone would stop early).
+    for (arm, steps, offset) in [("left", 100, 0.3), ("right", 6, 0.2)] {
+        let (p, _) =
+            scenario::sweep(&m, &[arm], steps, offset, vec![scenario::table().unwrap()]).unwrap();
+        let r = optimize(&m, &p, &ScoOptions::default()).unwrap();
+        let a = &r.arms[0];
+        assert!(
+            a.max_position_error < MM,
+            "{arm} {steps}: {}",
+            a.max_position_error
+        );
+        assert!(
+            a.max_rotation_error < HALF_DEGREE,
+            "{arm} {steps}: {}",
+            a.max_rotation_error
+        );
+        assert!(r.margin_met);
+        assert_within_limits(&m, &p, &r.theta);
+    }
+}
+
+#[test]
 fn tracks_reachable_targets_with_two_arms() {
     let m = pr2();
     let (p, _) = scenario::sweep(
