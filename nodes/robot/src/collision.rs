@@ -84,6 +84,16 @@ impl Primitive {
         }
     }
 
+    /// The radius of a sphere about the primitive's origin that contains it.
+    pub fn bounding_radius(&self) -> f64 {
+        match *self {
+            Primitive::Box { half_extents } => half_extents.norm(),
+            Primitive::Sphere { radius } => radius,
+            Primitive::Cylinder { radius, length } => radius.hypot(0.5 * length),
+            Primitive::Capsule { radius, length } => radius + 0.5 * length,
+        }
+    }
+
     /// A short name for messages (`box`, `sphere`, `cylinder`, `capsule`).
     pub fn kind(&self) -> &'static str {
         match self {
@@ -132,6 +142,15 @@ impl LinkShape {
             shape,
             fix,
         })
+    }
+}
+
+impl LinkShape {
+    /// The centre (root frame) and radius of a sphere containing the primitive, for a cheap
+    /// broad phase before [`signed_distance`] / [`shape_distance`].
+    pub fn bounding_sphere(&self, link_pose: &Isometry3<f64>) -> (Point3<f64>, f64) {
+        let c = link_pose * self.origin * Point3::origin();
+        (c, self.primitive.bounding_radius())
     }
 }
 
@@ -215,6 +234,16 @@ impl Obstacle {
     }
 }
 
+impl Obstacle {
+    /// The centre and radius of a sphere containing the obstacle.
+    pub fn bounding_sphere(&self) -> (Point3<f64>, f64) {
+        (
+            self.pose * Point3::origin(),
+            self.primitive.bounding_radius(),
+        )
+    }
+}
+
 /// The closest points between a link primitive and an obstacle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Contact {
@@ -278,6 +307,47 @@ pub fn signed_distance(
             point_on_link: Point3::new(c.point1.x, c.point1.y, c.point1.z),
             point_on_obstacle: Point3::new(c.point2.x, c.point2.y, c.point2.z),
             normal: n,
+        })
+    }))
+}
+
+/// The signed distance between two link primitives (self-collision), if it is below
+/// `max_distance`. In the returned [`Contact`], `point_on_link` lies on `a`,
+/// `point_on_obstacle` on `b`, and `normal` points from `a` toward `b`.
+///
+/// # Arguments
+/// * `a`, `pose_a` - the first primitive and the pose of its link (root frame).
+/// * `b`, `pose_b` - the second primitive and the pose of its link.
+/// * `max_distance` - contacts farther apart are not reported.
+///
+/// # Errors
+/// [`RobotError::UnsupportedQuery`] if parry cannot compute the pair.
+pub fn shape_distance(
+    a: &LinkShape,
+    pose_a: &Isometry3<f64>,
+    b: &LinkShape,
+    pose_b: &Isometry3<f64>,
+    max_distance: f64,
+) -> Result<Option<Contact>, RobotError> {
+    let p1 = to_parry(&(pose_a * a.origin * a.fix));
+    let p2 = to_parry(&(pose_b * b.origin * b.fix));
+    let c = parry3d_f64::query::contact(
+        &p1,
+        a.shape.as_ref(),
+        &p2,
+        b.shape.as_ref(),
+        max_distance.max(0.0),
+    )
+    .map_err(|_| RobotError::UnsupportedQuery {
+        a: a.primitive.kind().to_string(),
+        b: b.primitive.kind().to_string(),
+    })?;
+    Ok(c.and_then(|c| {
+        (c.dist <= max_distance).then(|| Contact {
+            distance: c.dist,
+            point_on_link: Point3::new(c.point1.x, c.point1.y, c.point1.z),
+            point_on_obstacle: Point3::new(c.point2.x, c.point2.y, c.point2.z),
+            normal: Vector3::new(c.normal1.x, c.normal1.y, c.normal1.z),
         })
     }))
 }

@@ -559,6 +559,66 @@ impl RobotModel {
         self.shapes.iter().filter(move |s| s.link == link)
     }
 
+    /// The pairs of collision primitives (indices into [`RobotModel::collision_shapes`]) worth
+    /// checking for self-collision: those whose links are connected, through their common
+    /// ancestor, by at least `min_joints` distinct configuration variables on *each* side
+    /// (mimic joints count as their leader), e.g. a link of one arm against a link of the
+    /// other arm or of the head with `min_joints = 2`. Pairs on one chain (forearm against
+    /// upper arm), an arm against the body it hangs from and the fingers of one gripper
+    /// (one variable) are left out: their primitives overlap or touch by construction.
+    ///
+    /// # Example
+    /// ```
+    /// # let urdf = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/pr2.urdf")).unwrap();
+    /// let pr2 = lfd_robot::RobotModel::from_urdf_string(&urdf).unwrap();
+    /// let pairs = pr2.self_collision_pairs(2);
+    /// let palm = |side: &str| pr2.link_index(&format!("{side}_gripper_palm_link")).unwrap();
+    /// let shapes = pr2.collision_shapes();
+    /// assert!(pairs.iter().any(|&(a, b)| shapes[a].link == palm("r") && shapes[b].link == palm("l")
+    ///     || shapes[a].link == palm("l") && shapes[b].link == palm("r")));
+    /// ```
+    pub fn self_collision_pairs(&self, min_joints: usize) -> Vec<(usize, usize)> {
+        // Ancestor chains: each ancestor with the distinct configuration variables (mimic
+        // joints counted as their leaders) between it and the link.
+        let chain = |mut l: usize| {
+            let mut out = vec![(l, Vec::new())];
+            let mut vars: Vec<usize> = Vec::new();
+            while let Some(Some(j)) = self.parent_joint.get(l) {
+                if let Motion::Revolute { var, .. } | Motion::Prismatic { var, .. } = j.motion {
+                    if !vars.contains(&var) {
+                        vars.push(var);
+                    }
+                }
+                l = j.parent;
+                out.push((l, vars.clone()));
+            }
+            out
+        };
+        let chains: Vec<Vec<(usize, Vec<usize>)>> = (0..self.link_names.len()).map(chain).collect();
+        let mut pairs = Vec::new();
+        for (i, a) in self.shapes.iter().enumerate() {
+            for (j, b) in self.shapes.iter().enumerate().skip(i + 1) {
+                if a.link == b.link {
+                    continue;
+                }
+                let ca = &chains[a.link];
+                let cb = &chains[b.link];
+                let Some((common, va)) = ca.iter().find(|(l, _)| cb.iter().any(|(m, _)| m == l))
+                else {
+                    continue;
+                };
+                let nb = cb
+                    .iter()
+                    .find(|(l, _)| l == common)
+                    .map_or(0, |(_, v)| v.len());
+                if va.len() >= min_joints && nb >= min_joints {
+                    pairs.push((i, j));
+                }
+            }
+        }
+        pairs
+    }
+
     /// Collision meshes the loader skipped (`link: filename`); only primitives are used.
     pub fn skipped_meshes(&self) -> &[String] {
         &self.skipped_meshes

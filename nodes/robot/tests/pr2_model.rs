@@ -369,3 +369,42 @@ fn bad_input_gives_errors() {
     ));
     assert!(Obstacle::aabb("t", [f64::NAN, 0.0, 0.0], [1.0, 1.0, 1.0]).is_err());
 }
+
+#[test]
+fn self_collision_pairs_and_distances() {
+    let m = pr2();
+    let pairs = m.self_collision_pairs(2);
+    let shapes = m.collision_shapes();
+    let name = |i: usize| m.link_name(shapes[i].link).unwrap().to_string();
+    // Arm against arm and head; never an arm against its own chain or the torso.
+    assert!(!pairs.is_empty());
+    for &(a, b) in &pairs {
+        let (na, nb) = (name(a), name(b));
+        assert!(na != "torso_lift_link" && nb != "torso_lift_link" && na != "base_link");
+        assert!(na[..2] != nb[..2] || na.starts_with("head"), "{na} vs {nb}");
+    }
+    let palm = |s: &str| {
+        let l = m.link_index(&format!("{s}_gripper_palm_link")).unwrap();
+        shapes.iter().position(|x| x.link == l).unwrap()
+    };
+    let (r, l) = (palm("r"), palm("l"));
+    assert!(pairs.contains(&(r.min(l), r.max(l))));
+    let q = m.zero_configuration();
+    let poses = m.forward_kinematics(&q).unwrap();
+    let c = collision::shape_distance(
+        &shapes[r],
+        poses.get(shapes[r].link).unwrap(),
+        &shapes[l],
+        poses.get(shapes[l].link).unwrap(),
+        1.0,
+    )
+    .unwrap()
+    .unwrap();
+    // Palm boxes 0.10 wide at y = ∓0.188.
+    assert!((c.distance - (0.376 - 0.1)).abs() < 1e-9, "{c:?}");
+    assert!((c.normal - Vector3::y()).norm() < 1e-9);
+    // Bounding spheres contain the primitives: never farther apart than the true distance.
+    let (ca, ra) = shapes[r].bounding_sphere(poses.get(shapes[r].link).unwrap());
+    let (cb, rb) = shapes[l].bounding_sphere(poses.get(shapes[l].link).unwrap());
+    assert!((ca - cb).norm() - ra - rb <= c.distance);
+}
