@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Duration;
 
-use futures::StreamExt;
+use futures::{FutureExt, StreamExt};
 use lfd_demo_library::bag::BagMessage;
 use lfd_demo_library::node::{
     handle_delete, handle_find, handle_get, handle_list, specs, MaybeLibrary,
@@ -26,7 +26,7 @@ use lfd_msgs::sensor_msgs::{JointState, PointCloud2};
 use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_registration::RpmParams;
 use lfd_ros::call::call_resending;
-use lfd_ros::ros2_client::{Client, MessageTypeName, Name, ServiceMapping, ServiceTypeName};
+use lfd_ros::ros2_client::{Client, MessageTypeName, Name, ServiceTypeName};
 use lfd_ros::tf_listener::TfListener;
 use lfd_ros::{qos, NodeRuntime, RosArgs, RuntimeError};
 
@@ -120,7 +120,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     }
     let mut index = NearestIndex::new(RpmParams::cost());
     let mapping = rt.config.service_mapping;
-    let tf = TfListener::start(&mut rt.node)?;
+    // Poses are looked up again at STOP for samples whose TF came late: keep an hour.
+    let tf = TfListener::start_with_cache(&mut rt.node, 3_600_000_000_000)?;
 
     macro_rules! server {
         ($name:expr, $req:ty, $resp:ty, $ty:expr) => {{
@@ -178,7 +179,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         .map_err(ros_err("cannot create /joint_states"))?;
     let js_sub = rt
         .node
-        .create_subscription::<JointState>(&js_topic, None)
+        .create_subscription::<JointState>(&js_topic, Some(qos::recording()))
         .map_err(ros_err("cannot subscribe to /joint_states"))?;
     let tf_topic = rt
         .node
@@ -190,7 +191,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         .map_err(ros_err("cannot create /tf"))?;
     let tf_sub = rt
         .node
-        .create_subscription::<TFMessage>(&tf_topic, None)
+        .create_subscription::<TFMessage>(&tf_topic, Some(qos::recording()))
         .map_err(ros_err("cannot subscribe to /tf"))?;
     let camera_sub = if camera_topic.is_empty() {
         None
@@ -210,7 +211,6 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 .map_err(ros_err("cannot subscribe to the camera"))?,
         )
     };
-    let _ = ServiceMapping::Enhanced;
     log::info!("demo_library: serving ~/record, ~/list, ~/get, ~/delete, ~/find_nearest");
 
     let mut js_stream = Box::pin(js_sub.async_stream());
@@ -232,32 +232,11 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             _ = &mut shutdown => break,
             Some(msg) = js_stream.next() => {
                 let Ok((js, _)) = msg else { continue };
-                if !recorder.is_recording() { continue; }
-                let t = stamp_ns(&js.header.stamp);
-                let tool_poses = recorder.config().tool_frames.iter().map(|f| {
-                    tf.lookup(&base_frame, f, Some(t)).or_else(|_| tf.lookup(&base_frame, f, None)).ok().map(|p| iso_to_xyzq(&p))
-                }).collect();
-                if let Ok(cdr) = lfd_msgs::cdr::try_to_cdr(&js) {
-                    recorder.record_raw(BagMessage { topic: "/joint_states".into(), type_name: "sensor_msgs/msg/JointState", log_time_ns: t.max(0) as u64, cdr });
-                }
-                let boundary = recorder.on_sample(Sample { stamp_ns: t, names: js.name, positions: js.position, tool_poses });
-                if let Some(b) = boundary {
-                    log::info!("release at {:.3} s: segment boundary {}; fetching the rope cloud", b.stamp_ns as f64 * 1e-9, b.number);
-                    let (client, tx, raw) = (rope_client.clone(), look_tx.clone(), latest_raw.clone());
-                    tokio::spawn(async move {
-                        let r = fetch_look(client, look_timeout, raw).await;
-                        let _ = tx.send((b.number, r));
-                    });
-                }
+                on_joint_state(&mut recorder, &tf, &base_frame, js, &rope_client, &look_tx, look_timeout, &latest_raw);
             },
             Some(msg) = tf_stream.next() => {
                 if let Ok((m, _)) = msg {
-                    if recorder.is_recording() {
-                        let t = m.transforms.first().map(|x| stamp_ns(&x.header.stamp)).unwrap_or(0);
-                        if let Ok(cdr) = lfd_msgs::cdr::try_to_cdr(&m) {
-                            recorder.record_raw(BagMessage { topic: "/tf".into(), type_name: "tf2_msgs/msg/TFMessage", log_time_ns: t.max(0) as u64, cdr });
-                        }
-                    }
+                    on_tf(&mut recorder, m);
                 }
             },
             Some(msg) = async { match cam_stream.as_mut() { Some(s) => s.next().await, None => std::future::pending().await } } => {
@@ -271,7 +250,17 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             },
             Some(req) = record_reqs.next() => {
                 let Ok((id, req)) = req else { continue };
-                let resp = handle_record(&mut recorder, &mut library, &mut index, &req, &rope_client, look_timeout, latest_raw.clone(), &mut look_rx).await;
+                if req.command == RecordDemoRequest::STOP {
+                    // Everything the robot sent before STOP belongs to the segment: take the
+                    // joint states and transforms already received first.
+                    while let Some(Some(Ok((js, _)))) = js_stream.next().now_or_never() {
+                        on_joint_state(&mut recorder, &tf, &base_frame, js, &rope_client, &look_tx, look_timeout, &latest_raw);
+                    }
+                    while let Some(Some(Ok((m, _)))) = tf_stream.next().now_or_never() {
+                        on_tf(&mut recorder, m);
+                    }
+                }
+                let resp = handle_record(&mut recorder, &mut library, &mut index, &req, &rope_client, &tf, &base_frame, look_timeout, latest_raw.clone(), &mut look_rx).await;
                 if !resp.success { log::warn!("record: {}", resp.message); } else { log::info!("record: {}", resp.message); }
                 if let Err(e) = record_srv.async_send_response(id, resp).await { log::error!("record: cannot reply: {e:?}"); }
             },
@@ -304,6 +293,83 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     Ok(())
 }
 
+fn on_tf(recorder: &mut Recorder, m: TFMessage) {
+    if recorder.is_recording() {
+        let t = m
+            .transforms
+            .first()
+            .map(|x| stamp_ns(&x.header.stamp))
+            .unwrap_or(0);
+        if let Ok(cdr) = lfd_msgs::cdr::try_to_cdr(&m) {
+            recorder.record_raw(BagMessage {
+                topic: "/tf".into(),
+                type_name: "tf2_msgs/msg/TFMessage",
+                log_time_ns: t.max(0) as u64,
+                cdr,
+            });
+        }
+    }
+}
+
+type LookSender = tokio::sync::mpsc::UnboundedSender<(usize, Result<LookCloud, String>)>;
+
+/// A `/joint_states` message: a sample with the tool poses from TF at its stamp (or the
+/// latest), and at a release that ends a segment, a look for the next one.
+#[allow(clippy::too_many_arguments)]
+fn on_joint_state(
+    recorder: &mut Recorder,
+    tf: &TfListener,
+    base_frame: &str,
+    js: JointState,
+    rope_client: &RopeClient,
+    look_tx: &LookSender,
+    look_timeout: f64,
+    latest_raw: &Option<PointCloud2>,
+) {
+    if !recorder.is_recording() {
+        return;
+    }
+    let t = stamp_ns(&js.header.stamp);
+    let tool_poses = recorder
+        .config()
+        .tool_frames
+        .iter()
+        .map(|f| {
+            // Exact (interpolated) poses only; a transform that arrives after its joint
+            // state is looked up again at STOP.
+            tf.lookup(base_frame, f, Some(t))
+                .ok()
+                .map(|p| iso_to_xyzq(&p))
+        })
+        .collect();
+    if let Ok(cdr) = lfd_msgs::cdr::try_to_cdr(&js) {
+        recorder.record_raw(BagMessage {
+            topic: "/joint_states".into(),
+            type_name: "sensor_msgs/msg/JointState",
+            log_time_ns: t.max(0) as u64,
+            cdr,
+        });
+    }
+    let boundary = recorder.on_sample(Sample {
+        stamp_ns: t,
+        names: js.name,
+        positions: js.position,
+        tool_poses,
+    });
+    if let Some(b) = boundary {
+        log::info!(
+            "release at {:.3} s: segment boundary {}; fetching the rope cloud",
+            b.stamp_ns as f64 * 1e-9,
+            b.number
+        );
+        let (client, tx, raw) = (rope_client.clone(), look_tx.clone(), latest_raw.clone());
+        tokio::spawn(async move {
+            let r = fetch_look(client, look_timeout, raw).await;
+            let _ = tx.send((b.number, r));
+        });
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 async fn handle_record(
     recorder: &mut Recorder,
@@ -311,6 +377,8 @@ async fn handle_record(
     index: &mut NearestIndex,
     req: &RecordDemoRequest,
     rope: &RopeClient,
+    tf: &TfListener,
+    base_frame: &str,
     look_timeout: f64,
     raw: Option<PointCloud2>,
     look_rx: &mut tokio::sync::mpsc::UnboundedReceiver<(usize, Result<LookCloud, String>)>,
@@ -382,6 +450,13 @@ async fn handle_record(
                     _ => break,
                 }
             }
+            let frames = recorder.config().tool_frames.clone();
+            recorder.fill_missing_poses(|j, t| {
+                tf.lookup(base_frame, &frames[j], Some(t))
+                    .or_else(|_| tf.lookup(base_frame, &frames[j], None))
+                    .ok()
+                    .map(|p| iso_to_xyzq(&p))
+            });
             let rec = match recorder.finish(req.is_done, req.is_recovery, &req.note, now_ns()) {
                 Ok(r) => r,
                 Err(e) => return reply(recorder, false, e.to_string()),

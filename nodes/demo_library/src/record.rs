@@ -382,6 +382,30 @@ impl Recorder {
         Ok(())
     }
 
+    /// Fills the tool poses that were not available when their sample came in (TF arriving
+    /// after the joint state): `lookup(frame_index, stamp_ns)`.
+    ///
+    /// # Returns
+    /// How many poses are still missing.
+    pub fn fill_missing_poses(
+        &mut self,
+        lookup: impl Fn(usize, i64) -> Option<PoseXyzQuat>,
+    ) -> usize {
+        let State::Recording(t) = &mut self.state else {
+            return 0;
+        };
+        let mut missing = 0;
+        for s in &mut t.samples {
+            for (j, p) in s.tool_poses.iter_mut().enumerate() {
+                if p.is_none() {
+                    *p = lookup(j, s.stamp_ns);
+                    missing += usize::from(p.is_none());
+                }
+            }
+        }
+        missing
+    }
+
     /// Segment boundaries still waiting for their look cloud.
     pub fn missing_looks(&self) -> Vec<usize> {
         match &self.state {
@@ -542,6 +566,13 @@ impl Recorder {
             });
         }
         let mut bag = t.bag.clone();
+        // START was stamped by the recorder's clock; put it at the first sample (robot time).
+        let first = t.samples[0].stamp_ns.max(0) as u64;
+        for m in bag.iter_mut().filter(|m| m.topic == "/lfd/events") {
+            if m.cdr == string_cdr("start") {
+                m.log_time_ns = first;
+            }
+        }
         bag.push(Self::event(t.samples[n - 1].stamp_ns, "stop"));
         bag.sort_by_key(|m| m.log_time_ns);
         Ok(Recording {

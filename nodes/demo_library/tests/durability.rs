@@ -49,10 +49,16 @@ fn child_writer() {
 
 fn spawn_child(path: &Path, crash_at: Option<&str>) -> std::process::Child {
     let mut cmd = Command::new(std::env::current_exe().unwrap());
-    cmd.args(["--exact", "child_writer", "--nocapture", "--test-threads", "1"])
-        .env(CHILD_ENV, path)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null());
+    cmd.args([
+        "--exact",
+        "child_writer",
+        "--nocapture",
+        "--test-threads",
+        "1",
+    ])
+    .env(CHILD_ENV, path)
+    .stdout(Stdio::piped())
+    .stderr(Stdio::null());
     if let Some(c) = crash_at {
         cmd.env("LFD_TEST_CRASH_AT", c);
     }
@@ -73,12 +79,20 @@ fn verify(path: &Path, must: &BTreeMap<String, u64>) -> usize {
     for info in &listed {
         lib.get(&info.key.demo_id, info.key.index).unwrap();
         for b in lib.bags_of(&info.key.demo_id).unwrap() {
-            assert!(b.join("metadata.yaml").is_file(), "{} has no metadata", b.display());
+            assert!(
+                b.join("metadata.yaml").is_file(),
+                "{} has no metadata",
+                b.display()
+            );
             bags.push(b);
         }
     }
     let on_disk = std::fs::read_dir(lib.bags_dir()).unwrap().count();
-    assert_eq!(on_disk, bags.len(), "an unfinished recording was left behind");
+    assert_eq!(
+        on_disk,
+        bags.len(),
+        "an unfinished recording was left behind"
+    );
     listed.len()
 }
 
@@ -104,7 +118,10 @@ fn sigkill_at_random_moments_and_at_every_commit_step() {
         let status = child.wait().unwrap();
         assert!(!status.success(), "{point}: the child should have aborted");
         let after = verify(&path, &must);
-        assert_eq!(after, before, "{point}: the aborted recording must not be stored");
+        assert_eq!(
+            after, before,
+            "{point}: the aborted recording must not be stored"
+        );
     }
     // SIGKILL at random moments: right after "recording" (mid-recording / mid-commit) or
     // after some commits.
@@ -128,7 +145,11 @@ fn sigkill_at_random_moments_and_at_every_commit_step() {
         }
         // The child is now building or committing a recording: kill it within 0–40 ms.
         std::thread::sleep(Duration::from_micros(rng.below(40_000)));
-        Command::new("kill").arg("-9").arg(child.id().to_string()).status().unwrap();
+        Command::new("kill")
+            .arg("-9")
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
         child.wait().unwrap();
         for rest in lines.map_while(Result::ok) {
             if let Some(rest) = rest.strip_prefix("committed ") {
@@ -142,7 +163,11 @@ fn sigkill_at_random_moments_and_at_every_commit_step() {
         }
         let n = verify(&path, &must);
         // The killed recording is either wholly there or wholly absent.
-        assert!(n == must.len() || n == must.len() + 1, "round {round}: {n} stored, {} known", must.len());
+        assert!(
+            n == must.len() || n == must.len() + 1,
+            "round {round}: {n} stored, {} known",
+            must.len()
+        );
         if n == must.len() + 1 {
             // Committed, but killed before it could say so: from now on it must stay.
             kills_mid_commit += 1;
@@ -156,5 +181,8 @@ fn sigkill_at_random_moments_and_at_every_commit_step() {
         }
         assert!(must.len() >= count_before);
     }
-    println!("{} demos stored; {kills_mid_commit} kills landed after a commit's transaction", must.len());
+    println!(
+        "{} demos stored; {kills_mid_commit} kills landed after a commit's transaction",
+        must.len()
+    );
 }

@@ -5,6 +5,29 @@ use std::path::Path;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
+/// The path of another package's binary built into the same target directory as the running
+/// test (`target/<profile>/deps/<test>` → `target/<profile>/<name>`). Tests of one node use it
+/// to start other nodes; `cargo test --workspace` builds every binary.
+///
+/// # Errors
+/// The binary is not there (with the command that builds it).
+pub fn sibling_binary(name: &str, package: &str) -> std::io::Result<std::path::PathBuf> {
+    let exe = std::env::current_exe()?;
+    let mut dir = exe.parent().map(Path::to_path_buf).unwrap_or_default();
+    if dir.file_name().is_some_and(|n| n == "deps") {
+        dir.pop();
+    }
+    let p = dir.join(name);
+    if p.is_file() {
+        Ok(p)
+    } else {
+        Err(std::io::Error::other(format!(
+            "{} is not built; run `cargo build -p {package}` (cargo test --workspace builds it)",
+            p.display()
+        )))
+    }
+}
+
 /// A running node process.
 #[derive(Debug)]
 pub struct NodeProcess {

@@ -47,3 +47,9 @@ pub fn tf_static() -> QosProfile {
 pub fn tf() -> QosProfile {
     reliable().history(History::KeepLast { depth: 100 })
 }
+
+/// Recording subscriptions (`/joint_states` by the demo library): reliable, volatile, keep
+/// last 1000, so a burst is not dropped before the node takes it.
+pub fn recording() -> QosProfile {
+    reliable().history(History::KeepLast { depth: 1000 })
+}

@@ -55,7 +55,18 @@ impl TfListener {
     /// # Errors
     /// Topic or subscription creation failed.
     pub fn start(node: &mut Node) -> Result<Self, RuntimeError> {
-        let me = Self::default();
+        Self::start_with_cache(node, 10_000_000_000)
+    }
+
+    /// As [`TfListener::start`], keeping `cache` nanoseconds of history (a recorder that looks
+    /// up poses at the end of a long recording needs more than tf2's default 10 s).
+    ///
+    /// # Errors
+    /// Topic or subscription creation failed.
+    pub fn start_with_cache(node: &mut Node, cache: Nanos) -> Result<Self, RuntimeError> {
+        let me = Self {
+            buffer: Arc::new(RwLock::new(TfBuffer::new(cache))),
+        };
         for (name, is_static) in [("tf", false), ("tf_static", true)] {
             let profile = if is_static {
                 qos::tf_static()
