@@ -14,9 +14,11 @@ pub mod gripper;
 pub mod judge;
 pub mod overhand;
 pub mod render;
+pub mod robot;
 pub mod rope;
 pub mod scenario;
 pub mod script;
+pub mod sim;
 pub mod world;
 
 pub use error::SimError;
