@@ -35,6 +35,9 @@ pub enum Command {
     /// Write synthetic rope data with ground truth.
     #[command(subcommand)]
     Synth(SynthCommand),
+    /// The demonstration library: list, show, export, import, delete, bench.
+    #[command(subcommand)]
+    Demos(crate::demos::DemosCommand),
 }
 
 /// A registration parameter preset.

@@ -27,6 +27,10 @@ pub enum CliError {
         /// Extra context ("" or a sentence starting with a space).
         note: String,
     },
+    /// A demonstration library operation failed (the message names the library, demo or
+    /// file).
+    #[error("{0}")]
+    Demos(String),
     /// Registration failed for a reason not tied to one file.
     #[error("{0}")]
     Registration(#[from] RegistrationError),

@@ -20,6 +20,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod args;
+pub mod demos;
 pub mod error;
 pub mod files;
 pub mod nearest;
@@ -49,5 +50,6 @@ pub fn run(cli: &Cli) -> Result<Output, CliError> {
         Command::Nearest(a) => nearest::nearest(a).map(Output::Nearest),
         Command::Synth(SynthCommand::Pair(a)) => synth::pair(a).map(Output::SynthPair),
         Command::Synth(SynthCommand::Library(a)) => synth::library(a).map(Output::SynthLibrary),
+        Command::Demos(c) => demos::demos(c).map(Output::Demos),
     }
 }

@@ -28,6 +28,8 @@ pub enum Output {
     SynthPair(SynthPairReport),
     /// `lfd synth library`.
     SynthLibrary(SynthLibraryReport),
+    /// `lfd demos ...`.
+    Demos(crate::demos::DemosReport),
 }
 
 impl Output {
@@ -68,6 +70,7 @@ fn wrote(f: &mut fmt::Formatter<'_>, what: &str, path: &Option<String>) -> fmt::
 impl fmt::Display for Output {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            Self::Demos(d) => write!(f, "{d}"),
             Self::Register(r) => {
                 writeln!(
                     f,

@@ -13,6 +13,7 @@
 pub mod bag;
 mod blob;
 mod error;
+pub mod exchange;
 pub mod nearest;
 #[cfg(feature = "node")]
 pub mod node;

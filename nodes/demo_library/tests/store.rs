@@ -175,3 +175,34 @@ fn unfinished_recordings_are_removed_at_open() {
     assert_eq!(names, vec!["demo-000001-s0".to_string()]);
     assert_eq!(lib.list(None).unwrap().len(), 1);
 }
+
+#[test]
+fn export_and_import_round_trip_exactly() {
+    use lfd_demo_library::exchange::{export_segment, import_segment};
+    use lfd_demo_library::SegmentKey;
+    let dir = temp_dir("exchange");
+    // Look-cloud values exactly representable in float32 (the PCD stores float32).
+    let look: Vec<[f64; 3]> = (0..50)
+        .map(|i| [0.5 + i as f64 / 64.0, 0.25, 0.75])
+        .collect();
+    let rec = recording("demo-000001", "overhand_knot", 0, look, 40, true);
+    let files = export_segment(&rec.segments[0], &dir.join("seg0")).unwrap();
+    assert_eq!(files.len(), 6, "{files:?}");
+    let key = SegmentKey {
+        demo_id: "demo-000009".into(),
+        index: 0,
+    };
+    let back = import_segment(&dir.join("seg0"), key.clone()).unwrap();
+    assert_eq!(
+        back.data, rec.segments[0].data,
+        "CSV numbers round-trip exactly"
+    );
+    assert_eq!(back.info.key, key);
+    assert!(back.info.is_done);
+    // A broken file is named.
+    std::fs::write(dir.join("seg0/joints.csv"), "stamp_ns,a\n1,2,3\n").unwrap();
+    let e = import_segment(&dir.join("seg0"), key)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("joints.csv:2: 2 values, expected 9"), "{e}");
+}
