@@ -63,6 +63,9 @@ pub struct ScoOptions {
     pub collision_margin: f64,
     /// Contacts up to `collision_margin + collision_check_distance` enter the linearization.
     pub collision_check_distance: f64,
+    /// Also keep d_safe between links of the robot on different branches (one arm against
+    /// the other arm or the head; [`lfd_robot::RobotModel::self_collision_pairs`] with 2).
+    pub self_collision: bool,
     /// Initial trust-region half width (rad or m per variable).
     pub trust_box_size: f64,
     /// Largest trust-region half width.
@@ -77,7 +80,8 @@ pub struct ScoOptions {
     pub improve_ratio_threshold: f64,
     /// Converged when the model improvement is below this.
     pub min_approx_improve: f64,
-    /// ... or below this fraction of the merit.
+    /// ... or below this fraction of the objective `Σ‖Δθ‖² + μ Σ‖err‖₁` (the merit without
+    /// the penalty term, which dwarfs it while the margin is violated at a large ρ).
     pub min_approx_improve_frac: f64,
     /// Initial penalty coefficient of the collision hinge.
     pub initial_merit_coeff: f64,
@@ -97,6 +101,7 @@ impl Default for ScoOptions {
             pose_weight: 20.0,
             collision_margin: 0.01,
             collision_check_distance: 0.04,
+            self_collision: true,
             trust_box_size: 0.1,
             max_trust_box_size: 1.0,
             min_trust_box_size: 1e-4,
@@ -153,7 +158,10 @@ pub struct ScoResult {
     /// The smallest signed distance between a moving link and an obstacle over all steps
     /// (`+inf` without obstacles).
     pub min_distance: f64,
-    /// `max(0, d_safe − sd)` over all pairs and steps.
+    /// The smallest signed distance between two robot links of a self-collision pair, where
+    /// it is below `d_safe + collision_check_distance` (`+inf` otherwise).
+    pub min_self_distance: f64,
+    /// `max(0, d_safe − sd)` over all pairs (obstacle and self) and steps.
     pub max_violation: f64,
     /// Whether `max_violation ≤ constraint_tolerance`.
     pub margin_met: bool,

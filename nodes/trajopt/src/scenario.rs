@@ -40,8 +40,23 @@ pub fn pr2_arm(arm: &str) -> Result<(Vec<String>, String), TrajoptError> {
 /// The working posture of a PR2 arm: gripper in front of the robot, pointing down at
 /// about table height.
 pub fn working_posture(arm: &str) -> [f64; 7] {
+    let s = mirror(arm);
+    [
+        -0.6 * s[0],
+        0.4,
+        -0.6 * s[2],
+        -1.4,
+        -0.5 * s[4],
+        -1.0,
+        0.3 * s[6],
+    ]
+}
+
+/// The signs that mirror a right-arm configuration onto the left arm (pan and the roll
+/// joints change sign).
+fn mirror(arm: &str) -> [f64; 7] {
     let s = if arm == "left" { -1.0 } else { 1.0 };
-    [-0.4 * s, 0.4, -0.6 * s, -1.4, -0.5 * s, -1.0, 0.3 * s]
+    [s, 1.0, s, 1.0, s, 1.0, s]
 }
 
 /// The table of the scenarios: top at z = 0.70, x from 0.45 to 1.25 m, y ±0.7 m.
@@ -56,7 +71,9 @@ pub fn table() -> Result<Obstacle, TrajoptError> {
     )?)
 }
 
-/// A sweep problem: `steps` steps for each of `arms`, torso at 0.15 m.
+/// A sweep problem: `steps` steps for each of `arms`, torso at 0.15 m. The left arm's sweep
+/// mirrors the right one's, so two arms sweep symmetrically about y = 0 without meeting;
+/// an arm not planned rests in its working posture.
 ///
 /// # Arguments
 /// * `model` - the PR2.
@@ -82,14 +99,23 @@ pub fn sweep(
     let mut tasks = Vec::new();
     let mut truth = vec![Vec::new(); steps];
     let mut init = vec![Vec::new(); steps];
+    for arm in ["right", "left"] {
+        if let Ok((names, _)) = pr2_arm(arm) {
+            for (j, n) in names.iter().enumerate() {
+                let v = model.joint_index(n)?;
+                q0[v] = model.joints()[v].clamp(working_posture(arm)[j]);
+            }
+        }
+    }
     let mut base = vec![q0.clone(); steps];
-    for (ai, &arm) in arms.iter().enumerate() {
+    for &arm in arms {
         let (names, tool) = pr2_arm(arm)?;
         let vars = names
             .iter()
             .map(|n| model.joint_index(n))
             .collect::<Result<Vec<_>, _>>()?;
         let posture = working_posture(arm);
+        let sign = mirror(arm);
         for t in 0..steps {
             let s = if steps > 1 {
                 t as f64 / (steps - 1) as f64
@@ -98,11 +124,9 @@ pub fn sweep(
             };
             let ph = std::f64::consts::PI * s;
             for (j, &v) in vars.iter().enumerate() {
-                let amp = [0.35, 0.25, 0.3, 0.35, 0.5, 0.3, 0.6][j];
-                let val = model.joints()[v].clamp(
-                    posture[j] + amp * (ph + j as f64 + ai as f64).sin()
-                        - amp * (j as f64 + ai as f64).sin(),
-                );
+                let amp = [-0.35, 0.25, 0.3, 0.35, 0.5, 0.3, 0.6][j];
+                let wave = (ph + j as f64).sin() - (j as f64).sin();
+                let val = model.joints()[v].clamp(posture[j] + sign[j] * amp * wave);
                 truth[t].push(val);
                 let off = offset * (0.7 * ph + 1.3 * j as f64).cos();
                 init[t].push(model.joints()[v].clamp(val + off));

@@ -34,6 +34,8 @@ use crate::qp::{QpBuilder, QpCache};
 #[derive(Debug, Clone)]
 struct DistLin {
     sd: f64,
+    /// Between two links of the robot (not link–obstacle).
+    is_self: bool,
     /// Gradient over the step's optimized variables.
     grad: Vec<f64>,
 }
@@ -60,6 +62,8 @@ struct Ctx<'a> {
     arm_offset: Vec<usize>,
     /// Indices into `model.collision_shapes()` of the shapes the variables move.
     shapes: Vec<usize>,
+    /// Self-collision pairs (shape indices) with at least one shape the variables move.
+    self_pairs: Vec<(usize, usize)>,
     lower: Vec<f64>,
     upper: Vec<f64>,
     k: usize,
@@ -216,13 +220,21 @@ impl<'a> Ctx<'a> {
                 return Err(TrajoptError::NonFinite("start configuration".into()));
             }
         }
-        let shapes = model
+        let moved: Vec<bool> = model
             .collision_shapes()
             .iter()
-            .enumerate()
-            .filter(|(_, s)| model.link_variables(s.link).iter().any(|v| seen[*v]))
-            .map(|(i, _)| i)
+            .map(|s| model.link_variables(s.link).iter().any(|v| seen[*v]))
             .collect();
+        let shapes = (0..moved.len()).filter(|&i| moved[i]).collect();
+        let self_pairs = if options.self_collision {
+            model
+                .self_collision_pairs(2)
+                .into_iter()
+                .filter(|&(a, b)| moved[a] || moved[b])
+                .collect()
+        } else {
+            Vec::new()
+        };
         Ok(Self {
             model,
             problem,
@@ -230,6 +242,7 @@ impl<'a> Ctx<'a> {
             vars,
             arm_offset,
             shapes,
+            self_pairs,
             lower,
             upper,
             k,
@@ -243,6 +256,7 @@ impl<'a> Ctx<'a> {
         theta: &[f64],
         linearize: bool,
         max_dist: f64,
+        self_max_dist: f64,
     ) -> Result<StepEval, TrajoptError> {
         let mut q = self.problem.base[t].clone();
         for (j, &v) in self.vars.iter().enumerate() {
@@ -275,7 +289,12 @@ impl<'a> Ctx<'a> {
             let Some(pose) = poses.get(s.link) else {
                 continue;
             };
+            let (cs, rs) = s.bounding_sphere(pose);
             for o in &self.problem.obstacles {
+                let (co, ro) = o.bounding_sphere();
+                if (cs - co).norm() - rs - ro > max_dist {
+                    continue;
+                }
                 if let Some(c) = collision::signed_distance(s, pose, o, max_dist)? {
                     let grad = if linearize {
                         let jp = self
@@ -290,9 +309,43 @@ impl<'a> Ctx<'a> {
                     };
                     dists.push(DistLin {
                         sd: c.distance,
+                        is_self: false,
                         grad,
                     });
                 }
+            }
+        }
+        for &(ia, ib) in &self.self_pairs {
+            let (a, b) = (&shapes[ia], &shapes[ib]);
+            let (Some(pa), Some(pb)) = (poses.get(a.link), poses.get(b.link)) else {
+                continue;
+            };
+            let (ca, ra) = a.bounding_sphere(pa);
+            let (cb, rb) = b.bounding_sphere(pb);
+            if (ca - cb).norm() - ra - rb > self_max_dist {
+                continue;
+            }
+            if let Some(c) = collision::shape_distance(a, pa, b, pb, self_max_dist)? {
+                // sd changes by nᵀ(δp_b − δp_a), n from a toward b.
+                let grad = if linearize {
+                    let ja = self
+                        .model
+                        .point_jacobian(&poses, a.link, &c.point_on_link)?;
+                    let jb = self
+                        .model
+                        .point_jacobian(&poses, b.link, &c.point_on_obstacle)?;
+                    self.vars
+                        .iter()
+                        .map(|&v| c.normal.dot(&(jb.column(v) - ja.column(v))))
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                dists.push(DistLin {
+                    sd: c.distance,
+                    is_self: true,
+                    grad,
+                });
             }
         }
         Ok(StepEval {
@@ -308,11 +361,20 @@ impl<'a> Ctx<'a> {
         x: &[f64],
         linearize: bool,
         max_dist: f64,
+        self_max_dist: f64,
     ) -> Result<Vec<StepEval>, TrajoptError> {
         let k = self.k;
         (0..self.steps)
             .into_par_iter()
-            .map(|t| self.eval_step(t, &x[t * k..(t + 1) * k], linearize, max_dist))
+            .map(|t| {
+                self.eval_step(
+                    t,
+                    &x[t * k..(t + 1) * k],
+                    linearize,
+                    max_dist,
+                    self_max_dist,
+                )
+            })
             .collect()
     }
 
@@ -422,7 +484,7 @@ impl<'a> Ctx<'a> {
                 let row: Vec<f64> = x[t * k..(t + 1) * k].to_vec();
                 let mut trial = row.clone();
                 self.correct_step(&mut trial, &lin[t]);
-                let e = self.eval_step(t, &trial, true, max_dist)?;
+                let e = self.eval_step(t, &trial, true, max_dist, max_dist)?;
                 if share(x, t, &trial, &e) < share(x, t, &row, &lin[t]) - 1e-12 {
                     x[t * k..(t + 1) * k].copy_from_slice(&trial);
                     lin[t] = e;
@@ -614,7 +676,7 @@ pub fn optimize(
     let mut rho = options.initial_merit_coeff;
     let mut delta = options.trust_box_size;
     let mut qp_solves = 0;
-    let mut lin = ctx.eval(&x, true, max_dist)?;
+    let mut lin = ctx.eval(&x, true, max_dist, max_dist)?;
     let mut status = ScoStatus::Converged;
     let mut last_error: Option<String> = None;
     let mut qp_ok = 0usize;
@@ -622,6 +684,9 @@ pub fn optimize(
     'penalty: for increase in 0..=options.max_merit_coeff_increases {
         'convexify: loop {
             let merit = ctx.merit(&x, &lin, rho);
+            // The relative stopping test scales with the objective, not with the penalty
+            // term (which dwarfs it while the margin is violated at a large ρ).
+            let objective = (merit - rho * ctx.violation_sum(&lin)).abs();
             loop {
                 if qp_solves >= options.max_qp_solves {
                     status = ScoStatus::IterationLimit;
@@ -644,11 +709,11 @@ pub fn optimize(
                 };
                 let approx_improve = merit - model_merit;
                 if approx_improve < options.min_approx_improve
-                    || approx_improve < options.min_approx_improve_frac * merit.abs()
+                    || approx_improve < options.min_approx_improve_frac * objective
                 {
                     break 'convexify;
                 }
-                let new_lin = ctx.eval(&x_new, true, max_dist)?;
+                let new_lin = ctx.eval(&x_new, true, max_dist, max_dist)?;
                 let new_merit = ctx.merit(&x_new, &new_lin, rho);
                 let ratio = (merit - new_merit) / approx_improve;
                 if ratio > options.improve_ratio_threshold {
@@ -659,7 +724,7 @@ pub fn optimize(
                 }
                 // Rejected: try the second-order correction before shrinking.
                 let x_soc = ctx.second_order_correction(&x_new, &new_lin);
-                let soc_lin = ctx.eval(&x_soc, true, max_dist)?;
+                let soc_lin = ctx.eval(&x_soc, true, max_dist, max_dist)?;
                 let soc_merit = ctx.merit(&x_soc, &soc_lin, rho);
                 if (merit - soc_merit) / approx_improve > options.improve_ratio_threshold {
                     x = x_soc;
@@ -681,7 +746,9 @@ pub fn optimize(
             break;
         }
         rho *= options.merit_coeff_increase_ratio;
-        delta = delta.max(options.min_trust_box_size / options.trust_shrink_ratio * 1.5);
+        // A larger penalty changes the problem: start again from the initial trust box so
+        // that deep penetrations can be undone in a few steps.
+        delta = delta.max(options.trust_box_size);
     }
     if status != ScoStatus::IterationLimit {
         ctx.polish(&mut x, &mut lin, rho, max_dist)?;
@@ -691,14 +758,19 @@ pub fn optimize(
             return Err(TrajoptError::Solver(e));
         }
     }
-    // Final report: distances to every obstacle, however far.
-    let report = ctx.eval(&x, false, 1e3)?;
+    // Final report: distances to every obstacle however far; self distances near the margin.
+    let report = ctx.eval(&x, false, 1e3, max_dist)?;
     let max_violation = ctx.max_violation(&report);
-    let min_distance = report
-        .iter()
-        .flat_map(|e| e.dists.iter())
-        .map(|c| c.sd)
-        .fold(f64::INFINITY, f64::min);
+    let min_of = |is_self: bool| {
+        report
+            .iter()
+            .flat_map(|e| e.dists.iter())
+            .filter(|c| c.is_self == is_self)
+            .map(|c| c.sd)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let min_distance = min_of(false);
+    let min_self_distance = min_of(true);
     let margin_met = max_violation <= options.constraint_tolerance;
     if !margin_met && status == ScoStatus::Converged {
         status = ScoStatus::MarginViolated;
@@ -735,6 +807,7 @@ pub fn optimize(
         theta: x.chunks(k.max(1)).map(<[f64]>::to_vec).collect(),
         arms,
         min_distance,
+        min_self_distance,
         max_violation,
         margin_met,
         cost,

@@ -270,3 +270,80 @@ fn inconsistent_problems_are_errors() {
         Err(TrajoptError::BadOption { .. })
     ));
 }
+
+/// Two grippers sent through each other: each starts at its working-posture pose (y ≈ ∓0.24)
+/// and moves sideways across the midline to y ≈ ±0.1, orientation kept. The initial
+/// trajectory is the per-step IK solution, which collides in the middle.
+#[test]
+fn arms_crossing_keep_the_margin_between_them() {
+    use lfd_robot::ik;
+    let m = pr2();
+    let steps = 16;
+    let mut q0 = m.zero_configuration();
+    q0[m.joint_index("torso_lift_joint").unwrap()] = 0.15;
+    let mut arms = Vec::new();
+    let mut init = vec![Vec::new(); steps];
+    let mut base = vec![q0.clone(); steps];
+    for arm in ["right", "left"] {
+        let (names, tool) = scenario::pr2_arm(arm).unwrap();
+        let vars: Vec<usize> = names.iter().map(|n| m.joint_index(n).unwrap()).collect();
+        let posture = scenario::working_posture(arm);
+        let mut q = q0.clone();
+        for (j, &v) in vars.iter().enumerate() {
+            q[v] = m.joints()[v].clamp(posture[j]);
+        }
+        let start = m.link_pose(&q, &tool).unwrap();
+        let y0 = start.translation.y;
+        let mut targets = Vec::new();
+        for t in 0..steps {
+            let s = t as f64 / (steps - 1) as f64;
+            let mut target = start;
+            target.translation.y = y0 - 1.4 * y0 * s;
+            let sol = ik::solve(&m, &tool, &target, &vars, &q, &ik::IkOptions::default()).unwrap();
+            assert!(sol.converged, "{arm} step {t}: {sol:?}");
+            q = sol.q;
+            for &v in &vars {
+                init[t].push(q[v]);
+                base[t][v] = q[v];
+            }
+            targets.push(target);
+        }
+        arms.push(lfd_trajopt::ArmTask {
+            name: arm.into(),
+            tool_link: m.link_index(&tool).unwrap(),
+            variables: vars,
+            targets,
+        });
+    }
+    let p = lfd_trajopt::Problem {
+        arms,
+        base,
+        init,
+        start: None,
+        obstacles: vec![],
+    };
+    let off = ScoOptions {
+        self_collision: false,
+        ..ScoOptions::default()
+    };
+    let free = optimize(&m, &p, &off).unwrap();
+    assert!(
+        free.arms.iter().all(|a| a.max_position_error < MM),
+        "reachable without the other arm"
+    );
+    let r = optimize(&m, &p, &ScoOptions::default()).unwrap();
+    assert!(r.margin_met, "{r:?}");
+    assert!(
+        r.min_self_distance >= 0.01 - 1e-4 && r.min_self_distance < 0.03,
+        "{}",
+        r.min_self_distance
+    );
+    // The grippers cannot both pass: the error is in the middle and reported.
+    let worst = r
+        .arms
+        .iter()
+        .map(|a| a.max_position_error)
+        .fold(0.0, f64::max);
+    assert!(worst > 0.01, "{worst}");
+    assert_within_limits(&m, &p, &r.theta);
+}
