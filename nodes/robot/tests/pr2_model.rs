@@ -408,3 +408,69 @@ fn self_collision_pairs_and_distances() {
     let (cb, rb) = shapes[l].bounding_sphere(poses.get(shapes[l].link).unwrap());
     assert!((ca - cb).norm() - ra - rb <= c.distance);
 }
+
+/// TrajOpt's linearization of the signed distance, ∇sd = −nᵀ J_p(contact) for a link against
+/// an obstacle and nᵀ(J_p,b − J_p,a) between two links, against central differences.
+#[test]
+fn signed_distance_gradients_match_finite_differences() {
+    let m = pr2();
+    let mut q = config(&m, 3);
+    q[m.joint_index("torso_lift_joint").unwrap()] = 0.2;
+    let shapes = m.collision_shapes();
+    let find = |link: &str| {
+        let l = m.link_index(link).unwrap();
+        shapes.iter().position(|s| s.link == l).unwrap()
+    };
+    let table = Obstacle::aabb("table", [0.6, -0.3, 0.3], [1.5, 1.5, 0.2]).unwrap();
+    // GJK/EPA distances are accurate to ~1e-9 m: a step of 1e-4 keeps the difference noise
+    // and the curvature error near 1e-5.
+    let h = 1e-4;
+    // Link against obstacle: the forearm capsule and the palm box (sd may be negative).
+    for link in ["r_forearm_link", "r_gripper_palm_link", "r_elbow_flex_link"] {
+        let s = &shapes[find(link)];
+        let sd = |q: &[f64]| {
+            let p = m.forward_kinematics(q).unwrap();
+            collision::signed_distance(s, p.get(s.link).unwrap(), &table, 10.0)
+                .unwrap()
+                .unwrap()
+        };
+        let poses = m.forward_kinematics(&q).unwrap();
+        let c = sd(&q);
+        let jp = m.point_jacobian(&poses, s.link, &c.point_on_link).unwrap();
+        for v in 0..m.dof() {
+            let g = -c.normal.dot(&jp.column(v));
+            let mut qp = q.clone();
+            let mut qm = q.clone();
+            qp[v] += h;
+            qm[v] -= h;
+            let fd = (sd(&qp).distance - sd(&qm).distance) / (2.0 * h);
+            assert!((g - fd).abs() < 1e-4, "{link} var {v}: {g} vs {fd}");
+        }
+    }
+    // Link against link: right palm against left forearm, both moving.
+    let (a, b) = (
+        &shapes[find("r_gripper_palm_link")],
+        &shapes[find("l_forearm_link")],
+    );
+    let sd = |q: &[f64]| {
+        let p = m.forward_kinematics(q).unwrap();
+        collision::shape_distance(a, p.get(a.link).unwrap(), b, p.get(b.link).unwrap(), 10.0)
+            .unwrap()
+            .unwrap()
+    };
+    let poses = m.forward_kinematics(&q).unwrap();
+    let c = sd(&q);
+    let ja = m.point_jacobian(&poses, a.link, &c.point_on_link).unwrap();
+    let jb = m
+        .point_jacobian(&poses, b.link, &c.point_on_obstacle)
+        .unwrap();
+    for v in 0..m.dof() {
+        let g = c.normal.dot(&(jb.column(v) - ja.column(v)));
+        let mut qp = q.clone();
+        let mut qm = q.clone();
+        qp[v] += h;
+        qm[v] -= h;
+        let fd = (sd(&qp).distance - sd(&qm).distance) / (2.0 * h);
+        assert!((g - fd).abs() < 1e-4, "self var {v}: {g} vs {fd}");
+    }
+}
