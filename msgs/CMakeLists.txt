@@ -23,6 +23,11 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/PlanFollowTrajectory.srv"
   "srv/RecordDemo.srv"
   "srv/RegisterClouds.srv"
+  "srv/SimGetRope.srv"
+  "srv/SimJudgeKnot.srv"
+  "srv/SimPerturb.srv"
+  "srv/SimReset.srv"
+  "srv/SimStep.srv"
   "srv/TransferTrajectory.srv"
   "action/ExecuteTask.action"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs sensor_msgs trajectory_msgs action_msgs

@@ -52,6 +52,7 @@ pub mod geometry_msgs;
 pub mod lfd;
 pub mod point_cloud2;
 pub mod sensor_msgs;
+pub mod sim;
 pub mod std_msgs;
 pub mod std_srvs;
 pub mod tf2_msgs;

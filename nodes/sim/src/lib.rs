@@ -12,6 +12,8 @@ pub mod error;
 pub mod geometry;
 pub mod gripper;
 pub mod judge;
+#[cfg(feature = "node")]
+pub mod node;
 pub mod overhand;
 pub mod render;
 pub mod robot;

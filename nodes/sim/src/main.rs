@@ -1,0 +1,541 @@
+//! The `sim` node: the simulated PR2 stand-in, looking to the rest like a PR2 driver.
+//!
+//! Publishes `/joint_states`, `/tf`, `/tf_static`, `robot_description` (latched), `/clock`
+//! (simulated time) and the head camera's organized XYZRGB cloud (default
+//! `/head_mount_kinect/depth_registered/points`); serves
+//! `control_msgs/action/FollowJointTrajectory` at `/{r,l}_arm_controller/follow_joint_trajectory`
+//! and `control_msgs/action/GripperCommand` at `/{r,l}_gripper_controller/gripper_cmd`; and the
+//! services `~/reset`, `~/perturb`, `~/step`, `~/get_rope`, `~/judge_knot` (lfd_msgs/srv/Sim*)
+//! and `~/pause` (std_srvs/SetBool).
+//!
+//! ```text
+//! sim_node [--help-params] [--ros-args --params-file config/sim.yaml -p name:=value]
+//! ```
+
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+use futures::StreamExt;
+use lfd_msgs::control_msgs::{
+    FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
+    GripperCommandFeedback, GripperCommandGoal, GripperCommandResult,
+};
+use lfd_msgs::sensor_msgs::{JointState, PointCloud2};
+use lfd_msgs::sim::{
+    Clock, SimGetRopeRequest, SimGetRopeResponse, SimJudgeKnotRequest, SimJudgeKnotResponse,
+    SimPerturbRequest, SimPerturbResponse, SimResetRequest, SimResetResponse, SimStepRequest,
+    SimStepResponse, StringMsg,
+};
+use lfd_msgs::std_srvs::{SetBoolRequest, SetBoolResponse};
+use lfd_msgs::tf2_msgs::TFMessage;
+use lfd_robot::RobotModel;
+use lfd_ros::ros2_client::action::{
+    ActionServerQosPolicies, AsyncActionServer, ExecutingGoalHandle, GoalEndStatus,
+};
+use lfd_ros::ros2_client::{
+    ActionTypeName, MessageTypeName, Node, ServiceMapping, ServiceTypeName,
+};
+use lfd_ros::{qos, NodeRuntime, RosArgs, RuntimeError};
+use lfd_sim::node;
+use lfd_sim::robot::ArmStatus;
+use lfd_sim::scenario::read_polyline;
+use lfd_sim::sim::Sim;
+
+fn main() -> ExitCode {
+    lfd_ros::run_node(
+        "sim",
+        "the simulated PR2 stand-in: rope physics, grippers, RGB-D camera, PR2 driver interfaces",
+        &node::specs(),
+        run,
+    )
+}
+
+fn ros_err<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> RuntimeError + '_ {
+    move |e| RuntimeError::Ros(format!("{what}: {e:?}"))
+}
+
+struct Shared {
+    sim: Mutex<Sim>,
+    paused: AtomicBool,
+    stop: AtomicBool,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, Sim> {
+        match self.sim.lock() {
+            Ok(g) => g,
+            Err(poisoned) => poisoned.into_inner(),
+        }
+    }
+}
+
+fn action_qos() -> ActionServerQosPolicies {
+    ActionServerQosPolicies {
+        goal_service: qos::services(),
+        result_service: qos::services(),
+        cancel_service: qos::services(),
+        feedback_publisher: qos::reliable(),
+        status_publisher: qos::latched(),
+    }
+}
+
+async fn run(args: RosArgs) -> Result<(), RuntimeError> {
+    let mut rt = NodeRuntime::start("sim", &node::specs(), &args)?;
+    let params = node::sim_params(&rt.params)?;
+    let urdf_path = rt.params.str("urdf_path")?;
+    let urdf = std::fs::read_to_string(&urdf_path).map_err(|e| RuntimeError::Parameter {
+        message: format!("urdf_path {urdf_path:?}: {e}"),
+    })?;
+    let model = RobotModel::from_urdf_string(&urdf).map_err(|e| RuntimeError::Parameter {
+        message: format!("urdf_path {urdf_path:?}: {e}"),
+    })?;
+    let seed = rt.params.int("seed")?;
+    let polyline = rt.params.str("polyline_file")?;
+    let sim = if polyline.is_empty() {
+        Sim::seeded(params, model, seed as u64)
+    } else {
+        read_polyline(&polyline).and_then(|shape| Sim::new(params, model, &shape, seed as u64))
+    }
+    .map_err(|e| RuntimeError::Parameter {
+        message: e.to_string(),
+    })?;
+    let rtf = rt.params.f64("real_time_factor")?;
+    let js_rate = rt.params.f64("joint_state_rate")?;
+    let cam_rate = rt.params.f64("camera_rate")?;
+    let cam_topic = rt.params.str("camera_topic")?;
+    let perturb_distance = rt.params.f64("perturb_distance")?;
+    let perturb_settle = rt.params.f64("perturb_settle_time")?;
+    let shared = Arc::new(Shared {
+        sim: Mutex::new(sim),
+        paused: AtomicBool::new(rt.params.bool("paused")?),
+        stop: AtomicBool::new(false),
+    });
+    let mapping = rt.config.service_mapping;
+
+    // Topics.
+    let node_ref = &mut rt.node;
+    let js_pub = publisher::<JointState>(
+        node_ref,
+        "/joint_states",
+        "sensor_msgs",
+        "JointState",
+        &qos::reliable(),
+    )?;
+    let tf_pub = publisher::<TFMessage>(node_ref, "/tf", "tf2_msgs", "TFMessage", &qos::tf())?;
+    let tf_static_pub = publisher::<TFMessage>(
+        node_ref,
+        "/tf_static",
+        "tf2_msgs",
+        "TFMessage",
+        &qos::tf_static(),
+    )?;
+    let clock_pub = publisher::<Clock>(
+        node_ref,
+        "/clock",
+        "rosgraph_msgs",
+        "Clock",
+        &qos::reliable(),
+    )?;
+    let desc_pub = publisher::<StringMsg>(
+        node_ref,
+        "/robot_description",
+        "std_msgs",
+        "String",
+        &qos::latched(),
+    )?;
+    let cloud_pub = publisher::<PointCloud2>(
+        node_ref,
+        &cam_topic,
+        "sensor_msgs",
+        "PointCloud2",
+        &qos::sensor_data(),
+    )?;
+    desc_pub
+        .publish(StringMsg { data: urdf })
+        .map_err(ros_err("cannot publish robot_description"))?;
+    {
+        let sim = shared.lock();
+        let (_, fixed) = node::tf_messages(&sim);
+        tf_static_pub
+            .publish(fixed)
+            .map_err(ros_err("cannot publish /tf_static"))?;
+    }
+
+    // The simulation thread: steps in simulated time, paced to the real-time factor, and
+    // publishes joint states, TF and the clock each period and the camera at its rate.
+    let stepper = {
+        let shared = shared.clone();
+        std::thread::Builder::new()
+            .name("sim-step".into())
+            .spawn(move || {
+                let period = 1.0 / js_rate;
+                let cam_period = if cam_rate > 0.0 {
+                    1.0 / cam_rate
+                } else {
+                    f64::INFINITY
+                };
+                let mut next_cam = 0.0;
+                let mut deadline = Instant::now();
+                while !shared.stop.load(Ordering::Relaxed) {
+                    if shared.paused.load(Ordering::Relaxed) {
+                        std::thread::sleep(Duration::from_millis(5));
+                        deadline = Instant::now();
+                        continue;
+                    }
+                    let (js, tf, clock, frame) = {
+                        let mut sim = shared.lock();
+                        sim.step(period);
+                        let (tf, _) = node::tf_messages(&sim);
+                        let t = sim.time();
+                        let frame = if t + 1e-9 >= next_cam {
+                            next_cam = t + cam_period;
+                            Some((sim.render(), t))
+                        } else {
+                            None
+                        };
+                        (
+                            node::joint_state(&sim),
+                            tf,
+                            Clock {
+                                clock: node::sim_time(t),
+                            },
+                            frame,
+                        )
+                    };
+                    let _ = clock_pub.publish(clock);
+                    let _ = js_pub.publish(js);
+                    let _ = tf_pub.publish(tf);
+                    if let Some((f, t)) = frame {
+                        let msg = node::cloud_message(
+                            &f,
+                            "head_mount_kinect_rgb_optical_frame",
+                            node::sim_time(t),
+                        );
+                        if let Err(e) = cloud_pub.publish(msg) {
+                            log::warn!("cannot publish the camera cloud: {e:?}");
+                        }
+                    }
+                    if rtf > 0.0 {
+                        deadline += Duration::from_secs_f64(period / rtf);
+                        let now = Instant::now();
+                        if deadline > now {
+                            std::thread::sleep(deadline - now);
+                        } else if now - deadline > Duration::from_secs(1) {
+                            deadline = now;
+                        }
+                    }
+                }
+            })
+            .map_err(|e| RuntimeError::Ros(format!("cannot start the simulation thread: {e}")))?
+    };
+
+    // Action servers.
+    let mut tasks = Vec::new();
+    for (arm, side) in [(0usize, "l"), (1usize, "r")] {
+        let name = rt.name(&format!("/{side}_arm_controller/follow_joint_trajectory"))?;
+        let server = rt
+            .node
+            .create_action_server::<FollowJointTrajectoryGoal, FollowJointTrajectoryResult, FollowJointTrajectoryFeedback>(
+                mapping,
+                &name,
+                &ActionTypeName::new("control_msgs", "FollowJointTrajectory"),
+                action_qos(),
+            )
+            .map_err(ros_err("cannot create a FollowJointTrajectory server"))?;
+        tasks.push(tokio::spawn(arm_server(
+            AsyncActionServer::new(server),
+            shared.clone(),
+            arm,
+        )));
+        let name = rt.name(&format!("/{side}_gripper_controller/gripper_cmd"))?;
+        let server = rt
+            .node
+            .create_action_server::<GripperCommandGoal, GripperCommandResult, GripperCommandFeedback>(
+                mapping,
+                &name,
+                &ActionTypeName::new("control_msgs", "GripperCommand"),
+                action_qos(),
+            )
+            .map_err(ros_err("cannot create a GripperCommand server"))?;
+        tasks.push(tokio::spawn(gripper_server(
+            AsyncActionServer::new(server),
+            shared.clone(),
+            arm,
+        )));
+    }
+
+    // Services.
+    let reset =
+        service::<SimResetRequest, SimResetResponse>(&mut rt, mapping, "reset", "SimReset")?;
+    let perturb = service::<SimPerturbRequest, SimPerturbResponse>(
+        &mut rt,
+        mapping,
+        "perturb",
+        "SimPerturb",
+    )?;
+    let step = service::<SimStepRequest, SimStepResponse>(&mut rt, mapping, "step", "SimStep")?;
+    let get_rope = service::<SimGetRopeRequest, SimGetRopeResponse>(
+        &mut rt,
+        mapping,
+        "get_rope",
+        "SimGetRope",
+    )?;
+    let judge = service::<SimJudgeKnotRequest, SimJudgeKnotResponse>(
+        &mut rt,
+        mapping,
+        "judge_knot",
+        "SimJudgeKnot",
+    )?;
+    let pause_name = rt.private_name("pause")?;
+    let pause = rt
+        .node
+        .create_server::<SetBoolRequest, SetBoolResponse>(
+            mapping,
+            &pause_name,
+            &ServiceTypeName::new("std_srvs", "SetBool"),
+            qos::services(),
+            qos::services(),
+        )
+        .map_err(ros_err("cannot create ~/pause"))?;
+    log::info!("simulating (real-time factor {rtf}, camera on {cam_topic} at {cam_rate} Hz)");
+
+    let mut reset_rq = reset.receive_request_stream();
+    let mut perturb_rq = perturb.receive_request_stream();
+    let mut step_rq = step.receive_request_stream();
+    let mut rope_rq = get_rope.receive_request_stream();
+    let mut judge_rq = judge.receive_request_stream();
+    let mut pause_rq = pause.receive_request_stream();
+    let shutdown = lfd_ros::shutdown::signal();
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            Some(Ok((id, req))) = reset_rq.next() => {
+                let resp = tokio::task::block_in_place(|| node::handle_reset(&mut shared.lock(), &req));
+                if !resp.success { log::warn!("reset: {}", resp.message); }
+                let _ = reset.async_send_response(id, resp).await;
+            }
+            Some(Ok((id, req))) = perturb_rq.next() => {
+                let resp = tokio::task::block_in_place(|| node::handle_perturb(&mut shared.lock(), &req, perturb_distance, perturb_settle));
+                if !resp.success { log::warn!("perturb: {}", resp.message); }
+                let _ = perturb.async_send_response(id, resp).await;
+            }
+            Some(Ok((id, req))) = step_rq.next() => {
+                let resp = tokio::task::block_in_place(|| {
+                    if !(req.duration.is_finite() && req.duration > 0.0 && req.duration <= 600.0) {
+                        return SimStepResponse { success: false, message: format!("duration {} s must be in (0, 600]", req.duration), ..SimStepResponse::default() };
+                    }
+                    let t0 = Instant::now();
+                    let mut sim = shared.lock();
+                    sim.step(req.duration);
+                    SimStepResponse { success: true, message: String::new(), sim_time: sim.time(), wall_time: t0.elapsed().as_secs_f64() }
+                });
+                let _ = step.async_send_response(id, resp).await;
+            }
+            Some(Ok((id, _))) = rope_rq.next() => {
+                let resp = tokio::task::block_in_place(|| node::handle_get_rope(&shared.lock()));
+                let _ = get_rope.async_send_response(id, resp).await;
+            }
+            Some(Ok((id, _))) = judge_rq.next() => {
+                let resp = tokio::task::block_in_place(|| node::handle_judge(&shared.lock()));
+                let _ = judge.async_send_response(id, resp).await;
+            }
+            Some(Ok((id, req))) = pause_rq.next() => {
+                shared.paused.store(req.data, Ordering::Relaxed);
+                let resp = SetBoolResponse { success: true, message: if req.data { "paused".into() } else { "running".into() } };
+                let _ = pause.async_send_response(id, resp).await;
+            }
+        }
+    }
+    shared.stop.store(true, Ordering::Relaxed);
+    for t in tasks {
+        t.abort();
+    }
+    let _ = stepper.join();
+    log::info!("sim node stopped");
+    Ok(())
+}
+
+fn publisher<M: lfd_msgs::RosMessage + lfd_ros::ros2_client::Message>(
+    node: &mut Node,
+    topic: &str,
+    package: &str,
+    type_name: &str,
+    qos: &lfd_ros::ros2_client::QosProfile,
+) -> Result<lfd_ros::ros2_client::Publisher<M>, RuntimeError> {
+    let name = lfd_ros::ros2_client::Name::parse(topic).map_err(|e| RuntimeError::Parameter {
+        message: format!("invalid topic {topic:?}: {e:?}"),
+    })?;
+    let t = node
+        .create_topic(&name, MessageTypeName::new(package, type_name), qos)
+        .map_err(ros_err("cannot create a topic"))?;
+    node.create_publisher::<M>(&t, None)
+        .map_err(ros_err("cannot create a publisher"))
+}
+
+fn service<Q, P>(
+    rt: &mut NodeRuntime,
+    mapping: ServiceMapping,
+    base: &str,
+    type_name: &str,
+) -> Result<lfd_ros::ros2_client::Server<Q, P>, RuntimeError>
+where
+    Q: lfd_ros::ros2_client::Message + Clone + 'static,
+    P: lfd_ros::ros2_client::Message + 'static,
+{
+    let name = rt.private_name(base)?;
+    rt.node
+        .create_server::<Q, P>(
+            mapping,
+            &name,
+            &ServiceTypeName::new("lfd_msgs", type_name),
+            qos::services(),
+            qos::services(),
+        )
+        .map_err(ros_err("cannot create a service"))
+}
+
+type FjtServer = AsyncActionServer<
+    FollowJointTrajectoryGoal,
+    FollowJointTrajectoryResult,
+    FollowJointTrajectoryFeedback,
+>;
+type GripServer =
+    AsyncActionServer<GripperCommandGoal, GripperCommandResult, GripperCommandFeedback>;
+
+/// Sends a result, bounded in time (the client may never ask for it).
+async fn finish<G, R, F>(
+    server: &AsyncActionServer<G, R, F>,
+    handle: ExecutingGoalHandle<G>,
+    status: GoalEndStatus,
+    result: R,
+) where
+    G: lfd_ros::ros2_client::Message + Clone + 'static,
+    R: lfd_ros::ros2_client::Message + Clone + 'static,
+    F: lfd_ros::ros2_client::Message + 'static,
+{
+    match tokio::time::timeout(
+        Duration::from_secs(30),
+        server.send_result_response(handle, status, result),
+    )
+    .await
+    {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => log::warn!("cannot send an action result: {e:?}"),
+        Err(_) => log::warn!("no client asked for an action result within 30 s"),
+    }
+}
+
+async fn arm_server(server: FjtServer, shared: Arc<Shared>, arm: usize) {
+    let mut active: Option<ExecutingGoalHandle<FollowJointTrajectoryGoal>> = None;
+    let mut tick = tokio::time::interval(Duration::from_millis(10));
+    loop {
+        tokio::select! {
+            new = server.receive_new_goal() => {
+                let Ok(handle) = new else { continue };
+                let Some(goal) = server.get_new_goal(handle.clone()) else { continue };
+                let checked = {
+                    let sim = shared.lock();
+                    node::trajectory_from_goal(&sim, arm, &goal)
+                };
+                let Ok(accepted) = server.accept_goal(handle).await else { continue };
+                let Ok(exec) = server.start_executing_goal(accepted).await else { continue };
+                match checked {
+                    Err(e) => {
+                        log::warn!("arm {arm}: goal rejected ({}): {}", e.code, e.message);
+                        finish(&server, exec, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: e.code, error_string: e.message }).await;
+                    }
+                    Ok(prepared) => {
+                        if let Some(old) = active.take() {
+                            finish(&server, old, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: FollowJointTrajectoryResult::SUCCESSFUL, error_string: "preempted by a new goal".into() }).await;
+                        }
+                        {
+                            shared.lock().robot.start(prepared);
+                        }
+                        active = Some(exec);
+                    }
+                }
+            }
+            cancel = server.receive_cancel_request() => {
+                let Ok(cancel) = cancel else { continue };
+                let ours: Vec<_> = active.iter().map(|h| h.goal_id()).filter(|id| cancel.contains_goal(id)).collect();
+                let _ = server.respond_to_cancel_requests(&cancel, ours.clone().into_iter()).await;
+                if !ours.is_empty() {
+                    {
+                        shared.lock().robot.cancel(arm);
+                    }
+                    if let Some(h) = active.take() {
+                        finish(&server, h, GoalEndStatus::Canceled, FollowJointTrajectoryResult { error_code: FollowJointTrajectoryResult::SUCCESSFUL, error_string: "canceled".into() }).await;
+                    }
+                }
+            }
+            _ = tick.tick(), if active.is_some() => {
+                let done = {
+                    let mut sim = shared.lock();
+                    match sim.robot.status(arm) {
+                        ArmStatus::Done(_) => sim.robot.take_result(arm),
+                        _ => None,
+                    }
+                };
+                if let Some(r) = done {
+                    let Some(h) = active.take() else { continue };
+                    match r {
+                        Ok(()) => finish(&server, h, GoalEndStatus::Succeeded, FollowJointTrajectoryResult::default()).await,
+                        Err(e) => finish(&server, h, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: e.code, error_string: e.message }).await,
+                    }
+                }
+            }
+        }
+    }
+}
+
+async fn gripper_server(server: GripServer, shared: Arc<Shared>, g: usize) {
+    let mut active: Option<(ExecutingGoalHandle<GripperCommandGoal>, f64)> = None;
+    let mut tick = tokio::time::interval(Duration::from_millis(10));
+    loop {
+        tokio::select! {
+            new = server.receive_new_goal() => {
+                let Ok(handle) = new else { continue };
+                let Some(goal) = server.get_new_goal(handle) else { continue };
+                let Ok(accepted) = server.accept_goal(handle).await else { continue };
+                let Ok(exec) = server.start_executing_goal(accepted).await else { continue };
+                let c = goal.command;
+                if !(c.position.is_finite() && c.max_effort.is_finite()) {
+                    let r = node::gripper_result(&shared.lock(), g, c.position);
+                    finish(&server, exec, GoalEndStatus::Aborted, r).await;
+                    continue;
+                }
+                let out = {
+                    shared.lock().command_gripper(g, c.position, c.max_effort)
+                };
+                if let Some(grasp) = &out.grasp {
+                    if grasp.nodes.is_empty() {
+                        log::info!("gripper {g}: closed on nothing");
+                    } else {
+                        log::info!("gripper {g}: holding rope nodes {:?}", grasp.nodes);
+                    }
+                }
+                if let Some((old, pos)) = active.take() {
+                    let r = node::gripper_result(&shared.lock(), g, pos);
+                    finish(&server, old, GoalEndStatus::Aborted, r).await;
+                }
+                active = Some((exec, c.position));
+            }
+            _ = tick.tick(), if active.is_some() => {
+                let settled = {
+                    let sim = shared.lock();
+                    let gr = &sim.world.grippers[g];
+                    (gr.opening - gr.target_opening).abs() < 1e-6
+                };
+                if settled {
+                    if let Some((h, pos)) = active.take() {
+                        let r = node::gripper_result(&shared.lock(), g, pos);
+                        finish(&server, h, GoalEndStatus::Succeeded, r).await;
+                    }
+                }
+            }
+        }
+    }
+}
