@@ -6,7 +6,7 @@ use std::collections::HashSet;
 use lfd_robot::nalgebra::Isometry3;
 use lfd_robot::{Obstacle, RobotModel};
 
-use crate::problem::{ArmTask, Problem, ScoOptions, ScoResult};
+use crate::problem::{ArmTask, Problem, ScoOptions, ScoResult, LIMIT_TOLERANCE};
 use crate::resample::{
     arc_length_samples, interp_pose, interp_row, interp_scalar, unwrap_continuous,
 };
@@ -182,7 +182,9 @@ pub fn plan(model: &RobotModel, input: &PlanInput) -> Result<Plan, TrajoptError>
             })?;
         for (n, &v) in input.joint_names.iter().zip(p) {
             if let Ok(j) = model.joint(n) {
-                if !j.is_continuous() && (v < j.lower - 1e-6 || v > j.upper + 1e-6) {
+                if !j.is_continuous()
+                    && (v < j.lower - LIMIT_TOLERANCE || v > j.upper + LIMIT_TOLERANCE)
+                {
                     return Err(TrajoptError::OutsideLimits {
                         step: i,
                         joint: n.clone(),

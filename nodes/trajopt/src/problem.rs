@@ -4,6 +4,10 @@
 use lfd_robot::nalgebra::Isometry3;
 use lfd_robot::Obstacle;
 
+/// How far (rad or m) an initial value may lie outside its joint limits before it is an
+/// error; values within this are clamped (encoder readings at a hard stop overshoot a little).
+pub const LIMIT_TOLERANCE: f64 = 1e-3;
+
 /// One arm to plan for: its tool link, the configuration variables it moves and one target
 /// pose of the tool per time step.
 #[derive(Debug, Clone)]

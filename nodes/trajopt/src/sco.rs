@@ -27,7 +27,7 @@ use rayon::prelude::*;
 
 use crate::error::TrajoptError;
 use crate::pose_error::{pose_error, pose_error_jacobian};
-use crate::problem::{ArmErrors, Problem, ScoOptions, ScoResult, ScoStatus};
+use crate::problem::{ArmErrors, Problem, ScoOptions, ScoResult, ScoStatus, LIMIT_TOLERANCE};
 use crate::qp::{QpBuilder, QpCache};
 
 /// A linearized signed distance at one step.
@@ -197,7 +197,7 @@ impl<'a> Ctx<'a> {
                         joints[vars[j]].name
                     )));
                 }
-                if v < lower[j] - 1e-6 || v > upper[j] + 1e-6 {
+                if v < lower[j] - LIMIT_TOLERANCE || v > upper[j] + LIMIT_TOLERANCE {
                     return Err(TrajoptError::OutsideLimits {
                         step: t,
                         joint: joints[vars[j]].name.clone(),

@@ -345,3 +345,21 @@ fn obstacle_parameters_are_checked() {
     assert_eq!(o.len(), 2);
     assert_eq!(o[1].name, "box 1");
 }
+
+#[test]
+fn initial_values_just_past_a_limit_are_clamped() {
+    let p = planner();
+    let mut req = request(&p, &["right"], 6, 0.0);
+    // Elbow flex: upper limit 0; 0.5 mrad past it is accepted (and clamped), 0.1 rad is not.
+    req.initial.points[2].positions[3] = 5e-4;
+    let r = handle_plan(&p, None, &req);
+    assert!(r.success, "{}", r.message);
+    assert!(r.trajectory.points.iter().all(|pt| pt.positions[3] <= 0.0));
+    req.initial.points[2].positions[3] = 0.1;
+    let r = handle_plan(&p, None, &req);
+    assert!(
+        !r.success && r.message.contains("outside its limits"),
+        "{}",
+        r.message
+    );
+}
