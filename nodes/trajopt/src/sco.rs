@@ -440,7 +440,8 @@ impl<'a> Ctx<'a> {
 
     /// The final tightening: Gauss–Seidel sweeps over the steps, each replacing θ_t by its
     /// pose-error correction `θ_t − J⁺ err_t` when that lowers the step's share of the merit
-    /// (`μ‖err_t‖₁ + ρ Σ hinge_t` plus the velocity terms of its two segments). Reachable
+    /// (`μ‖err_t‖₁ + ρ Σ hinge_t` plus the velocity terms of its two segments) and does not
+    /// push the step's worst margin violation past the tolerance. Reachable
     /// steps end up tracked to Newton accuracy however loosely the SCO's relative stopping
     /// test was met; steps blocked by an obstacle or a limit keep their SCO values.
     fn polish(
@@ -485,7 +486,14 @@ impl<'a> Ctx<'a> {
                 let mut trial = row.clone();
                 self.correct_step(&mut trial, &lin[t]);
                 let e = self.eval_step(t, &trial, true, max_dist, max_dist)?;
-                if share(x, t, &trial, &e) < share(x, t, &row, &lin[t]) - 1e-12 {
+                // Never trade margin for tracking: the step's worst violation may not grow
+                // past the tolerance.
+                let worst =
+                    |e: &StepEval| e.dists.iter().map(|c| d_safe - c.sd).fold(0.0, f64::max);
+                let allowed = worst(&lin[t]).max(self.options.constraint_tolerance);
+                if worst(&e) <= allowed
+                    && share(x, t, &trial, &e) < share(x, t, &row, &lin[t]) - 1e-12
+                {
                     x[t * k..(t + 1) * k].copy_from_slice(&trial);
                     lin[t] = e;
                     changed = true;

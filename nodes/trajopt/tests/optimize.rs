@@ -347,3 +347,29 @@ fn arms_crossing_keep_the_margin_between_them() {
     assert!(worst > 0.01, "{worst}");
     assert_within_limits(&m, &p, &r.theta);
 }
+
+#[test]
+fn the_margin_holds_over_push_depths_margins_and_arms() {
+    let m = pr2();
+    for arm in ["right", "left"] {
+        for depth in [0.2, 0.3, 0.45] {
+            for d_safe in [0.005, 0.02] {
+                let (mut p, _) =
+                    scenario::sweep(&m, &[arm], 20, 0.1, vec![scenario::table().unwrap()]).unwrap();
+                scenario::push_down(&mut p, 0, depth);
+                let opts = ScoOptions {
+                    collision_margin: d_safe,
+                    ..ScoOptions::default()
+                };
+                let r = optimize(&m, &p, &opts).unwrap();
+                assert!(
+                    r.margin_met && r.min_distance >= d_safe - 1e-4,
+                    "{arm} depth {depth} d_safe {d_safe}: {} ({:?})",
+                    r.min_distance,
+                    r.status
+                );
+                assert_within_limits(&m, &p, &r.theta);
+            }
+        }
+    }
+}
