@@ -368,7 +368,7 @@ fn client() {
         assert!(rope.held_left.is_empty());
 
         // 4. Grasp the rope and lift it with the arm: the rope follows.
-        let node36 = rope.nodes[36].clone();
+        let node36 = rope.nodes[36];
         let p36 = Vector3::new(node36.x, node36.y, node36.z);
         let rot = tool_rotation(-Vector3::z(), Vector3::x());
         let vars = arm_idx.clone();
