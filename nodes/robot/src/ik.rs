@@ -184,3 +184,61 @@ pub fn solve(
         iterations,
     })
 }
+
+/// [`solve`] from `q0`, then, while not converged, from up to `restarts` deterministic
+/// pseudo-random configurations of `variables` within their limits (continuous joints in
+/// ±π); returns the first converged solution, or the one with the smallest error.
+///
+/// # Errors
+/// As [`solve`].
+///
+/// # Example
+/// ```
+/// # let urdf = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/pr2.urdf")).unwrap();
+/// use lfd_robot::{ik, RobotModel};
+/// let pr2 = RobotModel::from_urdf_string(&urdf).unwrap();
+/// let arm = pr2.chain("torso_lift_link", "r_gripper_tool_frame").unwrap();
+/// let goal = lfd_robot::nalgebra::Isometry3::translation(0.6, -0.25, 0.8);
+/// let q0 = pr2.zero_configuration();
+/// let sol = ik::solve_with_restarts(&pr2, "r_gripper_tool_frame", &goal, &arm.variables, &q0, &ik::IkOptions::default(), 20).unwrap();
+/// assert!(sol.converged);
+/// ```
+pub fn solve_with_restarts(
+    model: &RobotModel,
+    tip: &str,
+    target: &Isometry3<f64>,
+    variables: &[usize],
+    q0: &[f64],
+    options: &IkOptions,
+    restarts: usize,
+) -> Result<IkSolution, RobotError> {
+    let mut best = solve(model, tip, target, variables, q0, options)?;
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut uniform = move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let err = |s: &IkSolution| s.position_error + options.rotation_weight * s.rotation_error;
+    for _ in 0..restarts {
+        if best.converged {
+            break;
+        }
+        let mut q = q0.to_vec();
+        for &v in variables {
+            let j = &model.joints()[v];
+            let u = uniform();
+            q[v] = if j.is_continuous() {
+                std::f64::consts::PI * (2.0 * u - 1.0)
+            } else {
+                j.lower + (j.upper - j.lower) * u
+            };
+        }
+        let sol = solve(model, tip, target, variables, &q, options)?;
+        if sol.converged || err(&sol) < err(&best) {
+            best = sol;
+        }
+    }
+    Ok(best)
+}

@@ -474,3 +474,34 @@ fn signed_distance_gradients_match_finite_differences() {
         assert!((g - fd).abs() < 1e-4, "self var {v}: {g} vs {fd}");
     }
 }
+
+#[test]
+fn ik_restarts_escape_a_poor_start() {
+    let m = pr2();
+    let arm = m.chain("torso_lift_link", "r_gripper_tool_frame").unwrap();
+    let mut q0 = m.zero_configuration();
+    q0[m.joint_index("torso_lift_joint").unwrap()] = 0.15;
+    // Gripper pointing forward, close to the body: from the working posture plain DLS
+    // stalls at the joint limits.
+    let posture = [-0.6, 0.4, -0.6, -1.4, -0.5, -1.0, 0.3];
+    for (j, &v) in arm.variables.iter().enumerate() {
+        q0[v] = m.joints()[v].clamp(posture[j]);
+    }
+    let goal = Isometry3::translation(0.6, -0.25, 0.95);
+    let opts = ik::IkOptions::default();
+    let sol = ik::solve_with_restarts(
+        &m,
+        "r_gripper_tool_frame",
+        &goal,
+        &arm.variables,
+        &q0,
+        &opts,
+        30,
+    )
+    .unwrap();
+    assert!(sol.converged, "{sol:?}");
+    assert!(m.within_limits(&sol.q, 0.0));
+    let reached = m.link_pose(&sol.q, "r_gripper_tool_frame").unwrap();
+    assert!((reached.translation.vector - goal.translation.vector).norm() < 1e-5);
+    assert!(reached.rotation.angle() < 1e-5);
+}
