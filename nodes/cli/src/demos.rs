@@ -103,7 +103,7 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 1000)]
     pub segments: usize,
     /// Points per look cloud.
-    #[arg(long, default_value_t = 120)]
+    #[arg(long, default_value_t = 200)]
     pub points: usize,
     /// Prefilter size of the prefiltered lookups.
     #[arg(long, default_value_t = 200)]

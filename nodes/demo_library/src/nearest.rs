@@ -20,7 +20,7 @@ use crate::store::{IndexRow, Library};
 
 /// Edge of the descriptor's voxel grid, in whitened units (the rope's longest principal
 /// axis has standard deviation 1).
-pub const DESCRIPTOR_VOXEL: f64 = 0.25;
+pub const DESCRIPTOR_VOXEL: f64 = 0.4;
 
 /// Squared distances above this count as this (whitened units²): occluded stretches and
 /// outliers do not dominate.
@@ -39,8 +39,8 @@ pub const PREPARED_CACHE: usize = 4096;
 /// ```
 /// let line: Vec<[f64; 3]> = (0..100).map(|i| [i as f64 * 0.01, 5.0, 0.0]).collect();
 /// let d = lfd_demo_library::nearest::descriptor(&line);
-/// // Along its one axis the line spans about ±1.7 standard deviations.
-/// assert!(d.len() >= 12 && d.len() <= 16, "{}", d.len());
+/// // Along its one axis the line spans about ±1.7 standard deviations: ~9 voxels.
+/// assert!(d.len() >= 7 && d.len() <= 10, "{}", d.len());
 /// ```
 pub fn descriptor(cloud: &[[f64; 3]]) -> Vec<[f64; 3]> {
     let finite: Vec<[f64; 3]> = cloud

@@ -1,0 +1,18 @@
+# Parameters of the demo_library node (demo_library_node --help-params lists them all).
+demo_library:
+  ros__parameters:
+    # The library file (SQLite); raw recordings go to <library>.bags/.
+    library: lfd_demos.db
+    rope_service: /perception/get_rope_cloud
+    # Raw camera cloud kept with each look in the bag ("" = do not keep).
+    camera_topic: /head_mount_kinect/depth_registered/points
+    base_frame: base_footprint
+    tool_frames: [r_gripper_tool_frame, l_gripper_tool_frame]
+    gripper_joints: [r_gripper_joint, l_gripper_joint]
+    arms: [right, left]
+    arm_prefixes: [r_, l_]
+    gripper_closed_below: 0.04
+    max_record_rate: 50.0
+    look_timeout: 5.0
+    # With more segments than this, register only the best this-many by shape descriptor.
+    prefilter: 200
