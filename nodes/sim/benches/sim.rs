@@ -76,5 +76,46 @@ fn camera(c: &mut Criterion) {
     c.bench_function("camera_frame_640x480", |b| b.iter(|| cam.render(&w, &pose)));
 }
 
-criterion_group!(benches, rope_alone, camera);
+/// The whole simulated robot as the node runs it: robot controllers + FK + grippers + arm
+/// obstacles + rope physics, and the camera at 10 Hz of simulated time (render + the organized
+/// PointCloud2 encoding), for one simulated second.
+fn pipeline(c: &mut Criterion) {
+    let model = lfd_robot::RobotModel::from_urdf_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../urdf/pr2.urdf"
+    ))
+    .unwrap();
+    let base = lfd_sim::sim::Sim::seeded(lfd_sim::sim::SimParams::default(), model, 1).unwrap();
+    c.bench_function("whole_sim_1s_simulated_camera_10hz", |b| {
+        b.iter_batched(
+            || base.clone(),
+            |mut s| {
+                let mut bytes = 0;
+                for _ in 0..10 {
+                    for _ in 0..5 {
+                        s.step(0.02);
+                    }
+                    let f = s.render();
+                    #[cfg(feature = "node")]
+                    {
+                        let m = lfd_sim::node::cloud_message(
+                            &f,
+                            "head_mount_kinect_rgb_optical_frame",
+                            lfd_sim::node::sim_time(s.time()),
+                        );
+                        bytes += m.data.len();
+                    }
+                    #[cfg(not(feature = "node"))]
+                    {
+                        bytes += f.points.len();
+                    }
+                }
+                (s, bytes)
+            },
+            criterion::BatchSize::SmallInput,
+        )
+    });
+}
+
+criterion_group!(benches, rope_alone, camera, pipeline);
 criterion_main!(benches);
