@@ -11,6 +11,7 @@ use lfd_msgs::control_msgs::*;
 use lfd_msgs::geometry_msgs::*;
 use lfd_msgs::lfd::*;
 use lfd_msgs::sensor_msgs::*;
+use lfd_msgs::sim::*;
 use lfd_msgs::std_msgs::{ColorRGBA, Empty, Header};
 use lfd_msgs::std_srvs::*;
 use lfd_msgs::tf2_msgs::TFMessage;
@@ -817,6 +818,80 @@ pub fn all() -> Vec<Sample> {
             segments_deleted: 0,
         }],
     );
+    // lfd_msgs: the simulator's services (and the standard Clock / String it publishes).
+    add(
+        o,
+        vec![
+            SimResetRequest {
+                seed: -3,
+                polyline_file: s("/tmp/rope.txt"),
+                shape: vec![point(1.0), point(-2.0)],
+            },
+            SimResetRequest::default(),
+        ],
+    );
+    add(
+        o,
+        vec![SimResetResponse {
+            success: true,
+            message: s(UNI),
+        }],
+    );
+    add(
+        o,
+        vec![SimPerturbRequest {
+            distance: 0.05,
+            points: 5,
+            seed: i64::MAX,
+            settle_time: 1.5,
+        }],
+    );
+    add(
+        o,
+        vec![SimPerturbResponse {
+            success: false,
+            message: s("bad"),
+        }],
+    );
+    add(o, vec![SimStepRequest { duration: 2.5 }]);
+    add(
+        o,
+        vec![SimStepResponse {
+            success: true,
+            message: s(""),
+            sim_time: 12.25,
+            wall_time: -0.0,
+        }],
+    );
+    add(o, vec![SimGetRopeRequest::default()]);
+    add(
+        o,
+        vec![
+            SimGetRopeResponse {
+                success: true,
+                message: s(UNI),
+                nodes: vec![point(3.0), point(4.0), point(5.0)],
+                radius: 0.005,
+                held_left: vec![1, 2, u32::MAX],
+                held_right: vec![],
+                sim_time: 3.5,
+            },
+            SimGetRopeResponse::default(),
+        ],
+    );
+    add(o, vec![SimJudgeKnotRequest::default()]);
+    add(
+        o,
+        vec![SimJudgeKnotResponse {
+            success: true,
+            message: s(""),
+            kind: s("trefoil"),
+            crossings: 7,
+            determinant: u64::MAX,
+        }],
+    );
+    add(o, vec![Clock { clock: time(9) }]);
+    add(o, vec![StringMsg { data: s(UNI) }, StringMsg::default()]);
     add(
         o,
         vec![
