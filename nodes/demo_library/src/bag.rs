@@ -82,8 +82,7 @@ pub fn write_bag(dir: &Path, name: &str, messages: &[BagMessage]) -> Result<()> 
     let mut w = opts.create(BufWriter::new(file)).map_err(mcap_err)?;
     let mut schemas: BTreeMap<&str, u16> = BTreeMap::new();
     let mut channels: BTreeMap<(&str, &str), (u16, u64)> = BTreeMap::new();
-    let mut seq = 0u32;
-    for m in messages {
+    for (seq, m) in messages.iter().enumerate() {
         let schema_id = match schemas.get(m.type_name) {
             Some(id) => *id,
             None => {
@@ -113,11 +112,10 @@ pub fn write_bag(dir: &Path, name: &str, messages: &[BagMessage]) -> Result<()> 
                 id
             }
         };
-        seq += 1;
         w.write_to_known_channel(
             &mcap::records::MessageHeader {
                 channel_id: channel,
-                sequence: seq,
+                sequence: seq as u32 + 1,
                 log_time: m.log_time_ns,
                 publish_time: m.log_time_ns,
             },

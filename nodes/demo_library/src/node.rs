@@ -121,15 +121,13 @@ pub fn segment_to_msg(s: &Segment, base_frame: &str) -> GetDemoResponse {
         stamp: ns_to_time(t0),
         frame_id: base_frame.to_string(),
     };
-    let look_cloud = match encode(
+    let look_cloud = encode(
         header.clone(),
         &d.look_cloud,
         None,
         EncodeOptions::default(),
-    ) {
-        Ok(c) => c,
-        Err(_) => Default::default(),
-    };
+    )
+    .unwrap_or_default();
     let joint_trajectory = JointTrajectory {
         header: header.clone(),
         joint_names: d.joint_names.clone(),

@@ -31,7 +31,7 @@ pub const RATE_HZ: f64 = 50.0;
 /// # Returns
 /// The samples, each with both tool poses.
 pub fn scripted_samples(n: usize, grasps: usize, t0_ns: i64) -> Vec<Sample> {
-    let period = if grasps > 0 { n / grasps } else { usize::MAX };
+    let period = n.checked_div(grasps).unwrap_or(usize::MAX);
     (0..n)
         .map(|i| {
             let t = i as f64 / RATE_HZ;
@@ -55,9 +55,9 @@ pub fn scripted_samples(n: usize, grasps: usize, t0_ns: i64) -> Vec<Sample> {
                 -0.2 + 0.05 * t,
                 0.80,
                 0.0,
-                0.7071067811865476,
+                std::f64::consts::FRAC_1_SQRT_2,
                 0.0,
-                0.7071067811865476,
+                std::f64::consts::FRAC_1_SQRT_2,
             ];
             let lp = [0.6, 0.3, 0.85, 0.0, 0.0, 0.0, 1.0];
             Sample {

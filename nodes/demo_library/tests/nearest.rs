@@ -72,12 +72,11 @@ fn bench_library_148_finds_the_true_demo_with_and_without_prefilter() {
     println!("descriptor rank of the true demo: {desc_rank} of 148");
     assert!(desc_rank < 100, "{desc_rank}");
     // The default prefilter (100) keeps the answer.
-    for k in [100] {
-        let (top, stats) = index.find(&lib, &scene, 3, None, k).unwrap();
-        assert_eq!(stats.registered, k);
-        assert_eq!(top[0].key.index, want, "prefilter {k}");
-        assert_eq!(top[0].cost, all[0].cost, "same cost with prefilter {k}");
-    }
+    let k = 100;
+    let (top, stats) = index.find(&lib, &scene, 3, None, k).unwrap();
+    assert_eq!(stats.registered, k);
+    assert_eq!(top[0].key.index, want, "prefilter {k}");
+    assert_eq!(top[0].cost, all[0].cost, "same cost with prefilter {k}");
     // Task filter and errors.
     let e = index
         .find(&lib, &scene, 3, Some("laundry"), 0)
