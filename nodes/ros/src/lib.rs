@@ -8,6 +8,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod call;
+pub mod action;
 pub mod cloud2;
 pub mod convert;
 pub mod error;

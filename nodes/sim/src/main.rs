@@ -31,9 +31,7 @@ use lfd_msgs::sim::{
 use lfd_msgs::std_srvs::{SetBoolRequest, SetBoolResponse};
 use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_robot::RobotModel;
-use lfd_ros::ros2_client::action::{
-    ActionServerQosPolicies, AsyncActionServer, ExecutingGoalHandle, GoalEndStatus,
-};
+use lfd_ros::ros2_client::action::{AsyncActionServer, ExecutingGoalHandle, GoalEndStatus};
 use lfd_ros::ros2_client::{
     ActionTypeName, MessageTypeName, Node, ServiceMapping, ServiceTypeName,
 };
@@ -68,16 +66,6 @@ impl Shared {
             Ok(g) => g,
             Err(poisoned) => poisoned.into_inner(),
         }
-    }
-}
-
-fn action_qos() -> ActionServerQosPolicies {
-    ActionServerQosPolicies {
-        goal_service: qos::services(),
-        result_service: qos::services(),
-        cancel_service: qos::services(),
-        feedback_publisher: qos::reliable(),
-        status_publisher: qos::latched(),
     }
 }
 
@@ -241,7 +229,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 mapping,
                 &name,
                 &ActionTypeName::new("control_msgs", "FollowJointTrajectory"),
-                action_qos(),
+                lfd_ros::action::server_qos(),
             )
             .map_err(ros_err("cannot create a FollowJointTrajectory server"))?;
         tasks.push(tokio::spawn(arm_server(
@@ -256,7 +244,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 mapping,
                 &name,
                 &ActionTypeName::new("control_msgs", "GripperCommand"),
-                action_qos(),
+                lfd_ros::action::server_qos(),
             )
             .map_err(ros_err("cannot create a GripperCommand server"))?;
         tasks.push(tokio::spawn(gripper_server(
@@ -405,7 +393,7 @@ type FjtServer = AsyncActionServer<
 type GripServer =
     AsyncActionServer<GripperCommandGoal, GripperCommandResult, GripperCommandFeedback>;
 
-/// Sends a result, bounded in time (the client may never ask for it).
+/// Sends a result, waiting at most 30 s for the client to ask for it.
 async fn finish<G, R, F>(
     server: &AsyncActionServer<G, R, F>,
     handle: ExecutingGoalHandle<G>,
@@ -416,15 +404,10 @@ async fn finish<G, R, F>(
     R: lfd_ros::ros2_client::Message + Clone + 'static,
     F: lfd_ros::ros2_client::Message + 'static,
 {
-    match tokio::time::timeout(
-        Duration::from_secs(30),
-        server.send_result_response(handle, status, result),
-    )
-    .await
+    if let Err(e) =
+        lfd_ros::action::send_result(server, handle, status, result, Duration::from_secs(30)).await
     {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => log::warn!("cannot send an action result: {e:?}"),
-        Err(_) => log::warn!("no client asked for an action result within 30 s"),
+        log::warn!("action result: {e}");
     }
 }
 

@@ -21,7 +21,7 @@ use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 use lfd_robot::ik::{solve, IkOptions};
 use lfd_robot::RobotModel;
-use lfd_ros::ros2_client::action::{ActionClient, ActionClientQosPolicies, GoalStatusEnum};
+use lfd_ros::ros2_client::action::{ActionClient, GoalStatusEnum};
 use lfd_ros::ros2_client::{
     ActionTypeName, MessageTypeName, Name, Node, ServiceMapping, ServiceTypeName,
 };
@@ -64,16 +64,6 @@ type Fjt = ActionClient<
 >;
 type Grip = ActionClient<GripperCommandGoal, GripperCommandResult, GripperCommandFeedback>;
 
-fn action_qos() -> ActionClientQosPolicies {
-    ActionClientQosPolicies {
-        goal_service: qos::services(),
-        result_service: qos::services(),
-        cancel_service: qos::services(),
-        feedback_subscription: qos::reliable(),
-        status_subscription: qos::latched(),
-    }
-}
-
 fn dur(t: f64) -> RosDuration {
     RosDuration {
         sec: t.floor() as i32,
@@ -103,15 +93,15 @@ async fn run_goal(
     c: &Fjt,
     goal: FollowJointTrajectoryGoal,
 ) -> (GoalStatusEnum, FollowJointTrajectoryResult) {
-    let (id, resp) = tokio::time::timeout(Duration::from_secs(20), c.async_send_goal(goal))
-        .await
-        .expect("goal response")
-        .unwrap();
-    assert!(resp.accepted);
-    tokio::time::timeout(Duration::from_secs(60), c.async_request_result(id))
-        .await
-        .expect("result")
-        .unwrap()
+    let (_, status, result) = lfd_ros::action::send_goal_and_wait(
+        c,
+        goal,
+        Duration::from_secs(20),
+        Duration::from_secs(60),
+    )
+    .await
+    .unwrap();
+    (status, result)
 }
 
 async fn grip(c: &Grip, position: f64) -> (GoalStatusEnum, GripperCommandResult) {
@@ -121,15 +111,15 @@ async fn grip(c: &Grip, position: f64) -> (GoalStatusEnum, GripperCommandResult)
             max_effort: 50.0,
         },
     };
-    let (id, resp) = tokio::time::timeout(Duration::from_secs(20), c.async_send_goal(goal))
-        .await
-        .expect("goal response")
-        .unwrap();
-    assert!(resp.accepted);
-    tokio::time::timeout(Duration::from_secs(30), c.async_request_result(id))
-        .await
-        .expect("result")
-        .unwrap()
+    let (_, status, result) = lfd_ros::action::send_goal_and_wait(
+        c,
+        goal,
+        Duration::from_secs(20),
+        Duration::from_secs(30),
+    )
+    .await
+    .unwrap();
+    (status, result)
 }
 
 fn client() {
@@ -178,7 +168,7 @@ fn client() {
                 mapping,
                 &Name::parse(&format!("/{side}_arm_controller/follow_joint_trajectory")).unwrap(),
                 &ActionTypeName::new("control_msgs", "FollowJointTrajectory"),
-                action_qos(),
+                lfd_ros::action::client_qos(),
             )
             .unwrap()
         };
@@ -187,7 +177,7 @@ fn client() {
                 mapping,
                 &Name::parse(&format!("/{side}_gripper_controller/gripper_cmd")).unwrap(),
                 &ActionTypeName::new("control_msgs", "GripperCommand"),
-                action_qos(),
+                lfd_ros::action::client_qos(),
             )
             .unwrap()
         };
@@ -220,21 +210,13 @@ fn client() {
         tokio::time::timeout(wait, get_rope.wait_for_service(node))
             .await
             .expect("get_rope service");
-        for c in [r_arm.goal_client()] {
-            tokio::time::timeout(wait, c.wait_for_service(node))
-                .await
-                .expect("arm goal service");
-        }
-        tokio::time::timeout(wait, r_arm.result_client().wait_for_service(node))
+        lfd_ros::action::wait_for_server(&r_arm, node, wait)
             .await
-            .expect("arm result service");
+            .unwrap();
         for g in [&r_grip, &l_grip] {
-            tokio::time::timeout(wait, g.goal_client().wait_for_service(node))
+            lfd_ros::action::wait_for_server(g, node, wait)
                 .await
-                .expect("gripper goal service");
-            tokio::time::timeout(wait, g.result_client().wait_for_service(node))
-                .await
-                .expect("gripper result service");
+                .unwrap();
         }
         // A straight rope along y in front of the robot.
         let shape = vec![
