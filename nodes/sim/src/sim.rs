@@ -204,6 +204,27 @@ impl Sim {
         Ok(())
     }
 
+    /// Puts the robot back in its start pose at once (trajectories stopped, grippers at the
+    /// new tool frames).
+    pub fn reset_robot(&mut self) {
+        for arm in 0..2 {
+            self.robot.cancel(arm);
+        }
+        let q0 = RobotSim::default_configuration(&self.robot.model, self.params.head_tilt);
+        let names: Vec<String> = self
+            .robot
+            .model
+            .joints()
+            .iter()
+            .map(|j| j.name.clone())
+            .collect();
+        if self.robot.set_joints(&names, &q0).is_ok() {
+            self.robot.obstacles();
+            self.robot.obstacles();
+        }
+        self.sync_grippers();
+    }
+
     /// The paper's perturbation (§5) of the rope as it lies now.
     ///
     /// # Errors
