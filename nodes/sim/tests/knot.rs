@@ -69,9 +69,10 @@ fn tie(lay: OverhandLayout) {
         "strands came within {min_d} m (diameter {diameter})"
     );
     assert!(worst_stretch < 1e-3, "stretch {worst_stretch}");
+    println!("{lay:?}: max tension while pulling {max_tension:.2} N, min distance {min_d:.5} m");
     assert!(
-        max_tension > 0.1,
-        "the knot was not pulled: {max_tension} N"
+        max_tension >= 2.0,
+        "the knot was not pulled tight (2 N, as the prototype did): {max_tension} N"
     );
     assert!(w.grippers.iter().all(|g| g.held.is_empty()));
 }
