@@ -166,6 +166,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 };
                 let mut next_cam = 0.0;
                 let mut deadline = Instant::now();
+                let wall0 = Instant::now();
+                let sim0 = shared.lock().time();
                 while !shared.stop.load(Ordering::Relaxed) {
                     if shared.paused.load(Ordering::Relaxed) {
                         std::thread::sleep(Duration::from_millis(5));
@@ -215,6 +217,12 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                         }
                     }
                 }
+                let wall = wall0.elapsed().as_secs_f64();
+                let simulated = shared.lock().time() - sim0;
+                log::info!(
+                    "simulated {simulated:.2} s in {wall:.2} s of wall time ({:.2}x real time)",
+                    simulated / wall.max(1e-9)
+                );
             })
             .map_err(|e| RuntimeError::Ros(format!("cannot start the simulation thread: {e}")))?
     };
