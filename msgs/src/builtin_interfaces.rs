@@ -34,6 +34,30 @@ impl Time {
     pub fn as_secs_f64(&self) -> f64 {
         f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
     }
+
+    /// Nanoseconds since the epoch.
+    ///
+    /// # Example
+    /// ```
+    /// use lfd_msgs::builtin_interfaces::Time;
+    /// let t = Time { sec: -2, nanosec: 500_000_000 };
+    /// assert_eq!(t.as_nanos(), -1_500_000_000);
+    /// assert_eq!(Time::from_nanos(t.as_nanos()), t);
+    /// ```
+    pub fn as_nanos(&self) -> i64 {
+        i64::from(self.sec) * 1_000_000_000 + i64::from(self.nanosec)
+    }
+
+    /// The time `ns` nanoseconds after the epoch (seconds saturate at the i32 range).
+    pub fn from_nanos(ns: i64) -> Self {
+        let sec = ns
+            .div_euclid(1_000_000_000)
+            .clamp(i64::from(i32::MIN), i64::from(i32::MAX));
+        Self {
+            sec: sec as i32,
+            nanosec: ns.rem_euclid(1_000_000_000) as u32,
+        }
+    }
 }
 
 impl Duration {
@@ -46,6 +70,15 @@ impl Duration {
     /// The duration in seconds.
     pub fn as_secs_f64(&self) -> f64 {
         f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
+    }
+
+    /// A duration of `ns` nanoseconds (seconds saturate at the i32 range).
+    pub fn from_nanos(ns: i64) -> Self {
+        let t = Time::from_nanos(ns);
+        Self {
+            sec: t.sec,
+            nanosec: t.nanosec,
+        }
     }
 }
 

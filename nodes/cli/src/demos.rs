@@ -236,7 +236,7 @@ pub fn demos(cmd: &DemosCommand) -> Result<DemosReport, CliError> {
         }
         DemosCommand::Import(a) => {
             let mut lib = Library::open(&a.library).map_err(lib_err)?;
-            let id = lib.next_demo_id().map_err(lib_err)?;
+            let id = lib.reserve_demo_id().map_err(lib_err)?;
             let mut segments = Vec::new();
             for (k, d) in a.dirs.iter().enumerate() {
                 segments.push(

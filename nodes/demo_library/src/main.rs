@@ -64,10 +64,9 @@ async fn fetch_look(
         return Err(format!("perception: {}", resp.message));
     }
     let pts = lfd_ros::cloud2::decode(&resp.cloud).map_err(|e| format!("rope cloud: {e}"))?;
-    let st = resp.cloud.header.stamp;
     Ok(LookCloud {
         points: pts.points,
-        stamp_ns: i64::from(st.sec) * 1_000_000_000 + i64::from(st.nanosec),
+        stamp_ns: resp.cloud.header.stamp.as_nanos(),
         rope_cdr: lfd_msgs::cdr::try_to_cdr(&resp.cloud).ok(),
         raw_cdr: raw.and_then(|r| lfd_msgs::cdr::try_to_cdr(&r).ok()),
     })
@@ -87,7 +86,7 @@ fn iso_to_xyzq(t: &nalgebra::Isometry3<f64>) -> [f64; 7] {
 }
 
 fn stamp_ns(t: &lfd_msgs::builtin_interfaces::Time) -> i64 {
-    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nanosec)
+    t.as_nanos()
 }
 
 async fn run(args: RosArgs) -> Result<(), RuntimeError> {
@@ -222,7 +221,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let mut delete_reqs = delete_srv.receive_request_stream();
     let mut find_reqs = find_srv.receive_request_stream();
     let (look_tx, mut look_rx) =
-        tokio::sync::mpsc::unbounded_channel::<(usize, Result<LookCloud, String>)>();
+        tokio::sync::mpsc::unbounded_channel::<(u64, usize, Result<LookCloud, String>)>();
     let mut latest_raw: Option<PointCloud2> = None;
     let shutdown = lfd_ros::shutdown::signal();
     tokio::pin!(shutdown);
@@ -242,9 +241,9 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             Some(msg) = async { match cam_stream.as_mut() { Some(s) => s.next().await, None => std::future::pending().await } } => {
                 if let Ok((c, _)) = msg { latest_raw = Some(c); }
             },
-            Some((number, r)) = look_rx.recv() => {
+            Some((take, number, r)) = look_rx.recv() => {
                 match r {
-                    Ok(look) => if let Err(e) = recorder.attach_look(number, look) { log::warn!("{e}"); },
+                    Ok(look) => if let Err(e) = recorder.attach_look(take, number, look) { log::warn!("{e}"); },
                     Err(e) => log::warn!("look after release {number}: {e}"),
                 }
             },
@@ -311,7 +310,7 @@ fn on_tf(recorder: &mut Recorder, m: TFMessage) {
     }
 }
 
-type LookSender = tokio::sync::mpsc::UnboundedSender<(usize, Result<LookCloud, String>)>;
+type LookSender = tokio::sync::mpsc::UnboundedSender<(u64, usize, Result<LookCloud, String>)>;
 
 /// A `/joint_states` message: a sample with the tool poses from TF at its stamp (or the
 /// latest), and at a release that ends a segment, a look for the next one.
@@ -365,7 +364,7 @@ fn on_joint_state(
         let (client, tx, raw) = (rope_client.clone(), look_tx.clone(), latest_raw.clone());
         tokio::spawn(async move {
             let r = fetch_look(client, look_timeout, raw).await;
-            let _ = tx.send((b.number, r));
+            let _ = tx.send((b.take, b.number, r));
         });
     }
 }
@@ -381,7 +380,7 @@ async fn handle_record(
     base_frame: &str,
     look_timeout: f64,
     raw: Option<PointCloud2>,
-    look_rx: &mut tokio::sync::mpsc::UnboundedReceiver<(usize, Result<LookCloud, String>)>,
+    look_rx: &mut tokio::sync::mpsc::UnboundedReceiver<(u64, usize, Result<LookCloud, String>)>,
 ) -> RecordDemoResponse {
     let lib = match library {
         Ok(l) => l,
@@ -412,7 +411,12 @@ async fn handle_record(
                 Ok(l) => l,
                 Err(e) => return reply(recorder, false, format!("LOOK: {e}")),
             };
-            let new_id = match lib.next_demo_id() {
+            let new_id = if req.task.is_empty() {
+                Ok(String::new())
+            } else {
+                lib.reserve_demo_id()
+            };
+            let new_id = match new_id {
                 Ok(id) => id,
                 Err(e) => return reply(recorder, false, e.to_string()),
             };
@@ -437,23 +441,46 @@ async fn handle_record(
                     "STOP without START: nothing is being recorded".into(),
                 );
             }
-            // Looks after releases still on their way.
+            // Looks after releases still on their way (a failed one only matters if its
+            // segment exists: `finish` says so).
             let deadline = tokio::time::Instant::now() + Duration::from_secs_f64(look_timeout);
-            while !recorder.missing_looks().is_empty() {
+            let mut failed: Vec<usize> = Vec::new();
+            while recorder.missing_looks().iter().any(|n| !failed.contains(n)) {
                 match tokio::time::timeout_at(deadline, look_rx.recv()).await {
-                    Ok(Some((number, Ok(look)))) => {
-                        let _ = recorder.attach_look(number, look);
+                    Ok(Some((take, number, Ok(look)))) => {
+                        let _ = recorder.attach_look(take, number, look);
                     }
-                    Ok(Some((number, Err(e)))) => {
-                        return reply(recorder, false, format!("STOP: the look after release {number} failed: {e}; CANCEL and record the segment again"));
+                    Ok(Some((take, number, Err(e)))) => {
+                        if Some(take) == recorder.current_take() {
+                            log::warn!("the look after release {number} failed: {e}");
+                            failed.push(number);
+                        }
                     }
                     _ => break,
                 }
             }
             let frames = recorder.config().tool_frames.clone();
-            recorder.fill_missing_poses(|j, t| {
+            // Poses whose transforms came after their joint state: the TF listener may still be
+            // taking them in, so retry exact lookups for up to a second.
+            let exact = |j: usize, t: i64| {
                 tf.lookup(base_frame, &frames[j], Some(t))
-                    .or_else(|_| tf.lookup(base_frame, &frames[j], None))
+                    .ok()
+                    .map(|p| iso_to_xyzq(&p))
+            };
+            for _ in 0..50 {
+                if recorder.fill_missing_poses(exact) == 0 {
+                    break;
+                }
+                tokio::time::sleep(Duration::from_millis(20)).await;
+            }
+            // The newest transform stands in only for the last 100 ms of the take; elsewhere a
+            // missing pose is an error.
+            let tail_from = recorder.last_sample_stamp().unwrap_or(0) - 100_000_000;
+            recorder.fill_missing_poses(|j, t| {
+                if t < tail_from {
+                    return None;
+                }
+                tf.lookup(base_frame, &frames[j], None)
                     .ok()
                     .map(|p| iso_to_xyzq(&p))
             });

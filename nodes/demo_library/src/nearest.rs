@@ -3,9 +3,8 @@
 //! cached until it is deleted, all segments in parallel.
 //!
 //! For large libraries a cheap prefilter ranks the segments first by a shape descriptor (the
-//! look cloud centred on its centroid on a 3 cm voxel grid, compared by the symmetric chamfer
-//! distance — registration starts from the median translation, so the cost is nearly
-//! translation-invariant too) and registers only the best `prefilter` of them.
+//! look cloud normalized for translation, rotation and scale, [`descriptor`], compared by a
+//! truncated chamfer distance, [`chamfer`]) and registers only the best `prefilter` of them.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -17,6 +16,10 @@ use rayon::prelude::*;
 use crate::error::{DemoError, Result};
 use crate::segment::SegmentKey;
 use crate::store::{IndexRow, Library};
+
+/// Version of [`descriptor`]: libraries store descriptors; one written with another version
+/// has them recomputed when it is opened.
+pub const DESCRIPTOR_VERSION: i64 = 2;
 
 /// Edge of the descriptor's voxel grid, in whitened units (the rope's longest principal
 /// axis has standard deviation 1).
@@ -286,6 +289,15 @@ impl NearestIndex {
                 })
             })
             .collect::<std::result::Result<Vec<_>, _>>()?;
+        // The cache holds at most PREPARED_CACHE segments (a full scan of a larger library
+        // keeps the first ones by key).
+        if self.prepared.len() > PREPARED_CACHE {
+            let mut keys: Vec<SegmentKey> = self.prepared.keys().cloned().collect();
+            keys.sort();
+            for k in keys.into_iter().skip(PREPARED_CACHE) {
+                self.prepared.remove(&k);
+            }
+        }
         out.sort_by(|a, b| {
             a.cost
                 .total

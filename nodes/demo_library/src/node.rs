@@ -100,17 +100,11 @@ pub fn info_to_msg(i: &SegmentInfo) -> DemoSegment {
 
 /// Nanoseconds as a ROS time.
 pub fn ns_to_time(ns: i64) -> Time {
-    Time {
-        sec: ns.div_euclid(1_000_000_000) as i32,
-        nanosec: ns.rem_euclid(1_000_000_000) as u32,
-    }
+    Time::from_nanos(ns)
 }
 
 fn ns_to_duration(ns: i64) -> Duration {
-    Duration {
-        sec: ns.div_euclid(1_000_000_000) as i32,
-        nanosec: ns.rem_euclid(1_000_000_000) as u32,
-    }
+    Duration::from_nanos(ns)
 }
 
 /// A stored segment as the `GetDemo` reply.

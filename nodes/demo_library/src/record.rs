@@ -108,7 +108,10 @@ pub struct Sample {
 /// a fresh look cloud ([`Recorder::attach_look`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SegmentBoundary {
-    /// Which boundary of the recording (0 = the first release).
+    /// Which take (START … STOP/CANCEL) it belongs to: a look that arrives after its take
+    /// ended is refused by [`Recorder::attach_look`].
+    pub take: u64,
+    /// Which boundary of the take (0 = the first release).
     pub number: usize,
     /// The stamp of the release sample, nanoseconds.
     pub stamp_ns: i64,
@@ -146,6 +149,7 @@ pub struct Recorder {
     config: RecorderConfig,
     demo: Option<Demo>,
     state: State,
+    take: u64,
 }
 
 fn string_cdr(s: &str) -> Vec<u8> {
@@ -167,6 +171,7 @@ impl Recorder {
             config,
             demo: None,
             state: State::Idle,
+            take: 0,
         })
     }
 
@@ -183,6 +188,11 @@ impl Recorder {
     /// Segments of the current demonstration stored so far.
     pub fn segments_recorded(&self) -> u32 {
         self.demo.as_ref().map_or(0, |d| d.next_index)
+    }
+
+    /// The take being recorded (counts STARTs), if recording.
+    pub fn current_take(&self) -> Option<u64> {
+        self.is_recording().then_some(self.take)
     }
 
     /// True between *start* and *stop*.
@@ -261,6 +271,7 @@ impl Recorder {
                     });
                 }
                 bag.push(Self::event(stamp_ns, "start"));
+                self.take += 1;
                 self.state = State::Recording(Box::new(Take {
                     look,
                     samples: Vec::new(),
@@ -297,6 +308,7 @@ impl Recorder {
     /// A segment boundary when this sample is the release that completes a grasp.
     pub fn on_sample(&mut self, s: Sample) -> Option<SegmentBoundary> {
         let cfg = &self.config;
+        let take = self.take;
         let State::Recording(t) = &mut self.state else {
             return None;
         };
@@ -352,20 +364,31 @@ impl Recorder {
                 stamp_ns,
                 &format!("release {number}: segment boundary"),
             ));
-            Some(SegmentBoundary { number, stamp_ns })
+            Some(SegmentBoundary {
+                take,
+                number,
+                stamp_ns,
+            })
         } else {
             None
         }
     }
 
-    /// Gives the segment that begins at boundary `number` its look cloud.
+    /// Gives the segment that begins at boundary `number` of take `take` its look cloud.
     ///
     /// # Errors
-    /// Not recording, or no such boundary.
-    pub fn attach_look(&mut self, number: usize, cloud: LookCloud) -> Result<()> {
+    /// Not recording, a look of an earlier take (cancelled or stopped since), or no such
+    /// boundary.
+    pub fn attach_look(&mut self, take: u64, number: usize, cloud: LookCloud) -> Result<()> {
+        let current = self.take;
         let State::Recording(t) = &mut self.state else {
             return Err(DemoError::Recording("attach_look: not recording".into()));
         };
+        if take != current {
+            return Err(DemoError::Recording(format!(
+                "a look of take {take} arrived during take {current}; dropped"
+            )));
+        }
         let n = t.boundaries.len();
         let slot = t.boundaries.get_mut(number).ok_or_else(|| {
             DemoError::Recording(format!("no segment boundary {number} (there are {n})"))
@@ -609,6 +632,14 @@ impl Recorder {
                 self.state = State::Idle;
                 Ok(())
             }
+        }
+    }
+
+    /// The stamp of the last sample of the take, if any.
+    pub fn last_sample_stamp(&self) -> Option<i64> {
+        match &self.state {
+            State::Recording(t) => t.samples.last().map(|s| s.stamp_ns),
+            _ => None,
         }
     }
 

@@ -10,12 +10,12 @@
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use rusqlite::{params, Connection, OpenFlags, OptionalExtension};
+use rusqlite::{params, Connection, OpenFlags, OptionalExtension, TransactionBehavior};
 
 use crate::bag::{sync_dir, write_bag, BagMessage};
 use crate::blob::{blob_to_data, blob_to_points, data_to_blob, points_to_blob};
 use crate::error::{io, DemoError, Result};
-use crate::nearest::descriptor;
+use crate::nearest::{descriptor, DESCRIPTOR_VERSION};
 use crate::segment::{Segment, SegmentInfo, SegmentKey};
 
 /// The schema version this build reads and writes.
@@ -168,8 +168,8 @@ impl Library {
             let tx = conn.unchecked_transaction()?;
             tx.execute_batch(SCHEMA)?;
             tx.execute(
-                "INSERT INTO meta(key, value) VALUES ('schema_version', ?1), ('next_demo', '1'), ('created_ns', ?2)",
-                params![SCHEMA_VERSION.to_string(), now_ns().to_string()],
+                "INSERT INTO meta(key, value) VALUES ('schema_version', ?1), ('next_demo', '1'), ('created_ns', ?2), ('descriptor_version', ?3)",
+                params![SCHEMA_VERSION.to_string(), now_ns().to_string(), DESCRIPTOR_VERSION.to_string()],
             )?;
             tx.commit()?;
         }
@@ -200,7 +200,9 @@ impl Library {
             bags: PathBuf::from(bags),
         };
         std::fs::create_dir_all(&lib.bags).map_err(io("cannot create", &lib.bags))?;
+        let mut lib = lib;
         lib.remove_orphans()?;
+        lib.update_descriptors()?;
         Ok(lib)
     }
 
@@ -214,12 +216,58 @@ impl Library {
         &self.bags
     }
 
+    /// Recomputes the stored shape descriptors if they were made by another version of
+    /// [`descriptor`] (one transaction).
+    fn update_descriptors(&mut self) -> Result<()> {
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let v: Option<String> = tx
+            .query_row(
+                "SELECT value FROM meta WHERE key='descriptor_version'",
+                [],
+                |r| r.get(0),
+            )
+            .optional()?;
+        if v.as_deref() == Some(DESCRIPTOR_VERSION.to_string().as_str()) {
+            return Ok(());
+        }
+        let rows: Vec<(String, u32, Vec<u8>)> = {
+            let mut stmt = tx.prepare("SELECT demo_id, idx, look_cloud FROM segments")?;
+            let v = stmt
+                .query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))?
+                .collect::<rusqlite::Result<Vec<_>>>()?;
+            v
+        };
+        for (demo, idx, cloud) in rows {
+            let pts = blob_to_points(&format!("{demo}/{idx}"), &cloud)?;
+            tx.execute(
+                "UPDATE segments SET descriptor=?1 WHERE demo_id=?2 AND idx=?3",
+                params![points_to_blob(&descriptor(&pts)), demo, idx],
+            )?;
+        }
+        tx.execute(
+            "INSERT OR REPLACE INTO meta(key, value) VALUES ('descriptor_version', ?1)",
+            [DESCRIPTOR_VERSION.to_string()],
+        )?;
+        tx.commit()?;
+        Ok(())
+    }
+
     /// Removes bag directories no recording refers to (left by a crash during a commit).
-    fn remove_orphans(&self) -> Result<()> {
-        let mut stmt = self.conn.prepare("SELECT bag FROM recordings")?;
-        let known: std::collections::BTreeSet<String> = stmt
-            .query_map([], |r| r.get::<_, String>(0))?
-            .collect::<rusqlite::Result<_>>()?;
+    /// Holds SQLite's write lock meanwhile, so a commit in another process (which holds it
+    /// from writing its bag to inserting its rows) is never mistaken for a crash.
+    fn remove_orphans(&mut self) -> Result<()> {
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let known: std::collections::BTreeSet<String> = {
+            let mut stmt = tx.prepare("SELECT bag FROM recordings")?;
+            let v = stmt
+                .query_map([], |r| r.get::<_, String>(0))?
+                .collect::<rusqlite::Result<_>>()?;
+            v
+        };
         let entries = std::fs::read_dir(&self.bags).map_err(io("cannot list", &self.bags))?;
         for e in entries {
             let e = e.map_err(io("cannot list", &self.bags))?;
@@ -234,6 +282,7 @@ impl Library {
                 r.map_err(io("cannot remove the unfinished recording", &p))?;
             }
         }
+        tx.commit()?;
         Ok(())
     }
 
@@ -265,6 +314,30 @@ impl Library {
         Ok(format!("demo-{n:06}"))
     }
 
+    /// Reserves the id of a new demonstration (`demo-000001`, ...) in its own transaction, so
+    /// two writers never get the same one. An id reserved but never committed is skipped.
+    ///
+    /// # Errors
+    /// A database error.
+    pub fn reserve_demo_id(&mut self) -> Result<String> {
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let n: String = tx.query_row("SELECT value FROM meta WHERE key='next_demo'", [], |r| {
+            r.get(0)
+        })?;
+        let n: u64 = n.parse().map_err(|_| DemoError::Corrupt {
+            what: "meta.next_demo".into(),
+            reason: format!("{n:?} is not a number"),
+        })?;
+        tx.execute(
+            "UPDATE meta SET value=?1 WHERE key='next_demo'",
+            [(n + 1).to_string()],
+        )?;
+        tx.commit()?;
+        Ok(format!("demo-{n:06}"))
+    }
+
     /// Number of segments the demonstration has (0 if it does not exist).
     ///
     /// # Errors
@@ -292,9 +365,18 @@ impl Library {
                 "a recording needs at least one segment".into(),
             ));
         }
-        let existing = self.segment_count(&rec.demo_id)?;
-        let stored_task: Option<String> = self
+        let bags = self.bags.clone();
+        // SQLite's write lock from here to the end: no other writer (and no orphan cleanup in
+        // another process) runs between writing the bag and inserting its rows.
+        let tx = self
             .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let existing: u32 = tx.query_row(
+            "SELECT count(*) FROM segments WHERE demo_id=?1",
+            [&rec.demo_id],
+            |r| r.get(0),
+        )?;
+        let stored_task: Option<String> = tx
             .query_row("SELECT task FROM demos WHERE id=?1", [&rec.demo_id], |r| {
                 r.get(0)
             })
@@ -320,35 +402,44 @@ impl Library {
                 .map_err(|e| DemoError::Invalid(format!("segment {want}: {e}")))?;
         }
         let bag_name = format!("{}-s{existing}", rec.demo_id);
-        let tmp = self.bags.join(format!(".tmp-{bag_name}"));
+        let tmp = bags.join(format!(".tmp-{bag_name}"));
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).map_err(io("cannot remove", &tmp))?;
         }
         write_bag(&tmp, &bag_name, &rec.bag)?;
         crash_point("bag-written");
-        let final_dir = self.bags.join(&bag_name);
+        let final_dir = bags.join(&bag_name);
         if final_dir.exists() {
             // Left by a crash before its transaction: not referenced, safe to replace.
             std::fs::remove_dir_all(&final_dir).map_err(io("cannot remove", &final_dir))?;
         }
         std::fs::rename(&tmp, &final_dir).map_err(io("cannot move the bag into", &final_dir))?;
-        sync_dir(&self.bags)?;
+        sync_dir(&bags)?;
         crash_point("bag-renamed");
-        let result = self.insert(rec, &bag_name, stored_task.is_none());
+        let result = Self::insert(&tx, rec, &bag_name, stored_task.is_none()).and_then(|out| {
+            crash_point("in-transaction");
+            tx.commit()?;
+            Ok(out)
+        });
         if result.is_err() {
             let _ = std::fs::remove_dir_all(&final_dir);
         }
         result
     }
 
-    fn insert(&mut self, rec: &Recording, bag: &str, new_demo: bool) -> Result<Vec<SegmentInfo>> {
+    fn insert(
+        tx: &rusqlite::Transaction<'_>,
+        rec: &Recording,
+        bag: &str,
+        new_demo: bool,
+    ) -> Result<Vec<SegmentInfo>> {
         let now = now_ns();
-        let tx = self.conn.transaction()?;
         if new_demo {
             tx.execute(
                 "INSERT INTO demos(id, task, created_ns) VALUES (?1, ?2, ?3)",
                 params![rec.demo_id, rec.task, now],
             )?;
+            // Ids are normally reserved first; one given directly still moves the counter.
             let next: String =
                 tx.query_row("SELECT value FROM meta WHERE key='next_demo'", [], |r| {
                     r.get(0)
@@ -359,10 +450,12 @@ impl Library {
                 .strip_prefix("demo-")
                 .and_then(|s| s.parse().ok())
                 .unwrap_or(0);
-            tx.execute(
-                "UPDATE meta SET value=?1 WHERE key='next_demo'",
-                [(n.max(id_n) + 1).to_string()],
-            )?;
+            if id_n >= n {
+                tx.execute(
+                    "UPDATE meta SET value=?1 WHERE key='next_demo'",
+                    [(id_n + 1).to_string()],
+                )?;
+            }
         }
         let mut out = Vec::new();
         for s in &rec.segments {
@@ -399,8 +492,6 @@ impl Library {
             "INSERT INTO recordings(bag, demo_id, created_ns) VALUES (?1, ?2, ?3)",
             params![bag, rec.demo_id, now],
         )?;
-        crash_point("in-transaction");
-        tx.commit()?;
         Ok(out)
     }
 

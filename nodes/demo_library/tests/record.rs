@@ -38,7 +38,11 @@ fn two_grasps_make_two_segments_with_their_own_looks() {
     );
     assert_eq!(boundaries[1].stamp_ns, samples[250].stamp_ns);
     // The look for the second segment; the third (after the last release) is never needed.
-    r.attach_look(0, look(40, 0.7)).unwrap();
+    // A look of another take is refused.
+    assert!(r
+        .attach_look(boundaries[0].take + 1, 0, look(5, 0.1))
+        .is_err());
+    r.attach_look(boundaries[0].take, 0, look(40, 0.7)).unwrap();
     let rec = r.finish(true, false, "note", 42).unwrap();
     assert_eq!(
         rec.segments.len(),
@@ -99,7 +103,8 @@ fn a_grasp_held_at_stop_is_its_own_segment_and_rounds_continue_the_demo() {
     }
     // Closed on [70, 140) → release at 140; closed again from 180.
     assert_eq!(n, 1);
-    r.attach_look(0, look(12, 0.8)).unwrap();
+    r.attach_look(r.current_take().unwrap(), 0, look(12, 0.8))
+        .unwrap();
     let rec = r.finish(false, true, "", 0).unwrap();
     assert_eq!(rec.segments.len(), 2);
     assert_eq!(rec.segments[1].data.len(), 210 - 141);

@@ -206,3 +206,25 @@ fn export_and_import_round_trip_exactly() {
         .to_string();
     assert!(e.contains("joints.csv:2: 2 values, expected 9"), "{e}");
 }
+
+#[test]
+fn two_writers_get_distinct_ids_and_both_commits_stay() {
+    let dir = temp_dir("two_writers");
+    let path = dir.join("d.db");
+    let mut a = Library::open(&path).unwrap();
+    let mut b = Library::open(&path).unwrap();
+    let ia = a.reserve_demo_id().unwrap();
+    let ib = b.reserve_demo_id().unwrap();
+    assert_ne!(ia, ib);
+    b.commit(&recording(&ib, "t", 0, cloud(10, 0.0), 10, false))
+        .unwrap();
+    // Opening the library (which removes unreferenced bags) does not touch b's recording.
+    drop(Library::open(&path).unwrap());
+    a.commit(&recording(&ia, "t", 0, cloud(10, 1.0), 10, false))
+        .unwrap();
+    let c = Library::open(&path).unwrap();
+    assert_eq!(c.list(None).unwrap().len(), 2);
+    assert_eq!(c.bags_of(&ib).unwrap().len(), 1);
+    assert!(c.bags_of(&ib).unwrap()[0].join("metadata.yaml").is_file());
+    assert_eq!(c.next_demo_id().unwrap(), "demo-000003");
+}

@@ -93,8 +93,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             frame = frame_stream.next() => match frame {
                 Some(Ok((cloud, _))) => {
                     frames_seen += 1;
-                    let stamp = cloud.header.stamp;
-                    let at = i64::from(stamp.sec) * 1_000_000_000 + i64::from(stamp.nanosec);
+                    let at = cloud.header.stamp.as_nanos();
                     let source = cloud.header.frame_id.clone();
                     let t = match tf.lookup(&base_frame, &source, (at > 0).then_some(at)) {
                         Ok(t) => Ok(t),
