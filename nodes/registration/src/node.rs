@@ -15,7 +15,7 @@ use lfd_msgs::lfd::{
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::std_msgs::{ColorRGBA, Header};
 use lfd_msgs::visualization_msgs::{Marker, MarkerArray};
-use nalgebra::{Isometry3, Quaternion as NQuat, Translation3, UnitQuaternion};
+use nalgebra::Isometry3;
 
 use crate::correspondence::CorrKernel;
 use crate::rpm::{register, Registration, RegistrationCost, RpmParams};
@@ -265,40 +265,7 @@ pub fn handle_register(
 }
 
 fn pose_to_iso(p: &Pose, arm: usize, index: usize) -> Result<Isometry3<f64>, String> {
-    let q = &p.orientation;
-    let n = (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt();
-    if !n.is_finite() || (n - 1.0).abs() > 1e-3 {
-        return Err(format!(
-            "trajectory {arm} pose {index}: orientation is not a unit quaternion (norm {n})"
-        ));
-    }
-    let t = &p.position;
-    if ![t.x, t.y, t.z].iter().all(|v| v.is_finite()) {
-        return Err(format!(
-            "trajectory {arm} pose {index}: position is not finite"
-        ));
-    }
-    Ok(Isometry3::from_parts(
-        Translation3::new(t.x, t.y, t.z),
-        UnitQuaternion::from_quaternion(NQuat::new(q.w, q.x, q.y, q.z)),
-    ))
-}
-
-fn iso_to_pose(t: &Isometry3<f64>) -> Pose {
-    let q = t.rotation.quaternion();
-    Pose {
-        position: Point {
-            x: t.translation.x,
-            y: t.translation.y,
-            z: t.translation.z,
-        },
-        orientation: Quaternion {
-            x: q.i,
-            y: q.j,
-            z: q.k,
-            w: q.w,
-        },
-    }
+    lfd_ros::convert::pose_to_iso(p).map_err(|e| format!("trajectory {arm} pose {index}: {e}"))
 }
 
 /// Serves `TransferTrajectory`: registers (or uses the given map) and warps every pose
@@ -363,7 +330,7 @@ pub fn handle_transfer(
         match transfer_poses(&f, &poses) {
             Ok(moved) => out.push(PoseArray {
                 header: traj.header.clone(),
-                poses: moved.iter().map(iso_to_pose).collect(),
+                poses: moved.iter().map(lfd_ros::convert::iso_to_pose).collect(),
             }),
             Err(e) => return fail(format!("trajectory {arm}: {e}")),
         }
