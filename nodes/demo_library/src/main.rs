@@ -28,7 +28,7 @@ use lfd_registration::RpmParams;
 use lfd_ros::call::call_resending;
 use lfd_ros::ros2_client::{Client, MessageTypeName, Name, ServiceTypeName};
 use lfd_ros::tf_listener::TfListener;
-use lfd_ros::{qos, NodeRuntime, RosArgs, RuntimeError};
+use lfd_ros::{qos, ros_err, NodeRuntime, RosArgs, RuntimeError};
 
 fn main() -> ExitCode {
     lfd_ros::run_node(
@@ -37,10 +37,6 @@ fn main() -> ExitCode {
         &specs(),
         run,
     )
-}
-
-fn ros_err(what: &str) -> impl Fn(lfd_ros::ros2_client::CreateError) -> RuntimeError + '_ {
-    move |e| RuntimeError::Ros(format!("{what}: {e:?}"))
 }
 
 type RopeClient = Arc<Client<GetRopeCloudRequest, GetRopeCloudResponse>>;

@@ -24,33 +24,13 @@ use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_perception::synth::{render_frame, SceneSpec};
 use lfd_ros::call::{call, call_resending};
 use lfd_ros::process::NodeProcess;
-use lfd_ros::ros2_client::{
-    Client, Message, MessageTypeName, Name, Node, ServiceMapping, ServiceTypeName,
-};
-use lfd_ros::{qos, NodeRuntime, RosArgs};
+use lfd_ros::ros2_client::{Client, Message, MessageTypeName, Name, Node};
+use lfd_ros::{qos, testing};
 
 const T: Duration = Duration::from_secs(60);
 
-fn ros_args(domain: u32) -> Vec<String> {
-    [
-        "--ros-args",
-        "-p",
-        "loopback_only:=true",
-        "-p",
-        &format!("domain_id:={domain}"),
-        "-p",
-        "log_level:=warn",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect()
-}
-
 fn spawn(bin: &str, domain: u32, extra: &[String]) -> NodeProcess {
-    let mut a = ros_args(domain);
-    a.extend(extra.iter().cloned());
-    let refs: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
-    NodeProcess::spawn(Path::new(bin), &refs, &[]).unwrap()
+    testing::spawn_node(Path::new(bin), domain, extra).unwrap()
 }
 
 fn client<Q: Message + Clone + 'static, R: Message + 'static>(
@@ -58,22 +38,11 @@ fn client<Q: Message + Clone + 'static, R: Message + 'static>(
     name: &str,
     ty: &str,
 ) -> Client<Q, R> {
-    let (ns, base) = name.rsplit_once('/').unwrap();
-    node.create_client::<Q, R>(
-        ServiceMapping::Enhanced,
-        &Name::new(ns, base).unwrap(),
-        &ServiceTypeName::new("lfd_msgs", ty),
-        qos::services(),
-        qos::services(),
-    )
-    .unwrap()
+    testing::client(node, name, "lfd_msgs", ty).unwrap()
 }
 
 fn time(ns: i64) -> Time {
-    Time {
-        sec: (ns / 1_000_000_000) as i32,
-        nanosec: (ns % 1_000_000_000) as u32,
-    }
+    Time::from_nanos(ns)
 }
 
 fn tf_of(parent: &str, child: &str, p: &[f64; 7], stamp: Time) -> TransformStamped {
@@ -122,8 +91,7 @@ async fn record_a_demonstration_over_dds() {
         domain,
         &["-p".into(), format!("library:={}", lib_path.display())],
     );
-    let args = RosArgs::parse(ros_args(domain)).unwrap();
-    let mut rt = NodeRuntime::start("demo_test_robot", &[], &args).unwrap();
+    let mut rt = testing::test_node("demo_test_robot", domain).unwrap();
 
     // The head camera: latched pose, frames every 50 ms.
     let frame = render_frame(&SceneSpec::default());
@@ -566,8 +534,7 @@ async fn find_nearest_over_dds_and_bad_scenes() {
             "__node:=broken_library".into(),
         ],
     );
-    let args = RosArgs::parse(ros_args(domain)).unwrap();
-    let mut rt = NodeRuntime::start("demo_test_client", &[], &args).unwrap();
+    let mut rt = testing::test_node("demo_test_client", domain).unwrap();
     let find: Client<FindNearestDemoRequest, FindNearestDemoResponse> = client(
         &mut rt.node,
         "/demo_library/find_nearest",

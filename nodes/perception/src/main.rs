@@ -16,7 +16,7 @@ use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_perception::node::{params_from, process_frame, specs, FrameResult};
 use lfd_ros::ros2_client::{MessageTypeName, RmwRequestId, ServiceTypeName};
 use lfd_ros::tf_listener::TfListener;
-use lfd_ros::{qos, NodeRuntime, RosArgs, RuntimeError};
+use lfd_ros::{qos, ros_err, NodeRuntime, RosArgs, RuntimeError};
 
 fn main() -> ExitCode {
     lfd_ros::run_node(
@@ -25,10 +25,6 @@ fn main() -> ExitCode {
         &specs(),
         run,
     )
-}
-
-fn ros_err(what: &str) -> impl Fn(lfd_ros::ros2_client::CreateError) -> RuntimeError + '_ {
-    move |e| RuntimeError::Ros(format!("{what}: {e:?}"))
 }
 
 struct Waiter {

@@ -16,26 +16,8 @@ use lfd_msgs::std_msgs::Header;
 use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_perception::synth::{render_frame, SceneSpec};
 use lfd_ros::call::call_resending;
-use lfd_ros::process::NodeProcess;
 use lfd_ros::ros2_client::{MessageTypeName, Name, ServiceMapping, ServiceTypeName};
-use lfd_ros::{qos, NodeRuntime, RosArgs};
-
-fn test_node(domain: u32) -> NodeRuntime {
-    let args = RosArgs::parse(
-        [
-            "--ros-args",
-            "-p",
-            "loopback_only:=true",
-            "-p",
-            &format!("domain_id:={domain}"),
-            "-p",
-            "log_level:=warn",
-        ]
-        .map(String::from),
-    )
-    .unwrap();
-    NodeRuntime::start("perception_test_client", &[], &args).unwrap()
-}
+use lfd_ros::{qos, testing};
 
 fn dist_to(p: &[f64; 3], lines: &[Vec<[f64; 3]>]) -> f64 {
     lines
@@ -48,21 +30,9 @@ fn dist_to(p: &[f64; 3], lines: &[Vec<[f64; 3]>]) -> f64 {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn rope_cloud_over_dds() {
     let domain = 61;
-    let _node = NodeProcess::spawn(
-        Path::new(env!("CARGO_BIN_EXE_perception_node")),
-        &[
-            "--ros-args",
-            "-p",
-            "loopback_only:=true",
-            "-p",
-            &format!("domain_id:={domain}"),
-            "-p",
-            "log_level:=warn",
-        ],
-        &[],
-    )
-    .unwrap();
-    let mut rt = test_node(domain);
+    let _node =
+        testing::spawn_node(Path::new(env!("CARGO_BIN_EXE_perception_node")), domain, &[]).unwrap();
+    let mut rt = testing::test_node("perception_test_client", domain).unwrap();
     let frame = render_frame(&SceneSpec::default());
     let stamp = Time {
         sec: 1000,

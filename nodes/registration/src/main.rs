@@ -18,7 +18,7 @@ use lfd_msgs::visualization_msgs::MarkerArray;
 use lfd_registration::node::{handle_register, handle_transfer, markers, RegistrationRecord};
 use lfd_ros::pace::Pacer;
 use lfd_ros::ros2_client::{MessageTypeName, ServiceTypeName};
-use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
+use lfd_ros::{qos, ros_err, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 
 fn specs() -> Vec<ParamSpec> {
     vec![
@@ -42,10 +42,6 @@ fn main() -> ExitCode {
         &specs(),
         run,
     )
-}
-
-fn ros_err(what: &str) -> impl Fn(lfd_ros::ros2_client::CreateError) -> RuntimeError + '_ {
-    move |e| RuntimeError::Ros(format!("{what}: {e:?}"))
 }
 
 async fn run(args: RosArgs) -> Result<(), RuntimeError> {

@@ -31,3 +31,9 @@ pub enum RuntimeError {
     #[error(transparent)]
     Tf(#[from] crate::tf::TfError),
 }
+
+/// Maps an entity-creation error to [`RuntimeError::Ros`] with what was being created, for
+/// `map_err`: `node.create_topic(..).map_err(ros_err("cannot create ~/markers"))?`.
+pub fn ros_err<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> RuntimeError + '_ {
+    move |e| RuntimeError::Ros(format!("{what}: {e:?}"))
+}

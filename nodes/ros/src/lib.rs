@@ -20,10 +20,11 @@ pub mod params;
 pub mod process;
 pub mod qos;
 pub mod shutdown;
+pub mod testing;
 pub mod tf;
 pub mod tf_listener;
 
-pub use error::RuntimeError;
+pub use error::{ros_err, RuntimeError};
 pub use main_loop::run_node;
 pub use node::{common_specs, NodeConfig, NodeRuntime};
 pub use params::{Constraint, ParamSpec, ParamValue, Params, RosArgs};
