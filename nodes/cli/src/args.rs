@@ -38,6 +38,9 @@ pub enum Command {
     /// The demonstration library: list, show, export, import, delete, bench.
     #[command(subcommand)]
     Demos(crate::demos::DemosCommand),
+    /// Run a simulated rope scenario headless (optionally tie the scripted overhand knot or
+    /// perturb), write PNGs of it and print the knot judge's verdict.
+    Sim(lfd_sim::cli::Args),
 }
 
 /// A registration parameter preset.

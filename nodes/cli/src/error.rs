@@ -31,6 +31,9 @@ pub enum CliError {
     /// file).
     #[error("{0}")]
     Demos(String),
+    /// A simulation run failed (bad argument, unreadable polyline, unwritable picture).
+    #[error("{0}")]
+    Sim(String),
     /// Registration failed for a reason not tied to one file.
     #[error("{0}")]
     Registration(#[from] RegistrationError),

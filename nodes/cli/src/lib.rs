@@ -51,5 +51,8 @@ pub fn run(cli: &Cli) -> Result<Output, CliError> {
         Command::Synth(SynthCommand::Pair(a)) => synth::pair(a).map(Output::SynthPair),
         Command::Synth(SynthCommand::Library(a)) => synth::library(a).map(Output::SynthLibrary),
         Command::Demos(c) => demos::demos(c).map(Output::Demos),
+        Command::Sim(a) => lfd_sim::cli::run(a)
+            .map(Output::Sim)
+            .map_err(|e| CliError::Sim(e.to_string())),
     }
 }

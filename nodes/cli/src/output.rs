@@ -30,6 +30,8 @@ pub enum Output {
     SynthLibrary(SynthLibraryReport),
     /// `lfd demos ...`.
     Demos(crate::demos::DemosReport),
+    /// `lfd sim`.
+    Sim(lfd_sim::cli::Summary),
 }
 
 impl Output {
@@ -71,6 +73,14 @@ impl fmt::Display for Output {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Demos(d) => write!(f, "{d}"),
+            Self::Sim(r) => write!(
+                f,
+                "simulated {:.1} s; knot judge: {} ({} crossings); wrote {}",
+                r.sim_time,
+                r.knot,
+                r.crossings,
+                r.pictures.join(", ")
+            ),
             Self::Register(r) => {
                 writeln!(
                     f,
