@@ -32,8 +32,9 @@ trajopt:
     # Fraction of the URDF velocity limits the retimed trajectory may use.
     velocity_scale: 1.0
     # The table as a box (centre, size; base_footprint frame, m); table_size [] = no table.
-    table_center: [0.85, 0.0, 0.675]
-    table_size: [0.8, 1.4, 0.05]
+    # The simulated PR2's table (config/sim.yaml): x 0.45-1.1, y -0.6-0.6, top at 0.75 m.
+    table_center: [0.775, 0.0, 0.725]
+    table_size: [0.65, 1.2, 0.05]
     # Further boxes: flat centre and size triples.
     obstacle_centers: []
     obstacle_sizes: []
