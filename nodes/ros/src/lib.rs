@@ -7,8 +7,8 @@
 #![warn(missing_docs)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
-pub mod call;
 pub mod action;
+pub mod call;
 pub mod cloud2;
 pub mod convert;
 pub mod error;

@@ -60,7 +60,12 @@ fn split(full: &str) -> Result<Name, RuntimeError> {
 ///
 /// # Errors
 /// An invalid name or the client cannot be created.
-pub fn client<Q, R>(node: &mut Node, full_name: &str, package: &str, ty: &str) -> Result<Client<Q, R>, RuntimeError>
+pub fn client<Q, R>(
+    node: &mut Node,
+    full_name: &str,
+    package: &str,
+    ty: &str,
+) -> Result<Client<Q, R>, RuntimeError>
 where
     Q: Message + Clone + 'static,
     R: Message + 'static,
