@@ -63,6 +63,19 @@ pub enum TrajoptError {
         /// Upper limit.
         upper: f64,
     },
+    /// The current joint state (the fixed start) is past a joint limit by more than
+    /// [`crate::problem::LIMIT_TOLERANCE`].
+    #[error("current joint state: joint {joint:?} = {value} is outside its limits [{lower}, {upper}] (by more than the 1 mrad tolerance)")]
+    StartOutsideLimits {
+        /// The joint.
+        joint: String,
+        /// Its value.
+        value: f64,
+        /// Lower limit.
+        lower: f64,
+        /// Upper limit.
+        upper: f64,
+    },
     /// An invalid option or weight.
     #[error("invalid option {name}: {message}")]
     BadOption {

@@ -27,5 +27,7 @@ pub mod scenario;
 pub mod sco;
 
 pub use error::TrajoptError;
-pub use problem::{ArmErrors, ArmTask, Problem, ScoOptions, ScoResult, ScoStatus};
+pub use problem::{
+    ArmErrors, ArmTask, ClosestContact, ContactKind, Problem, ScoOptions, ScoResult, ScoStatus,
+};
 pub use sco::optimize;

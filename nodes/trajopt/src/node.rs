@@ -287,6 +287,59 @@ fn failure(message: String) -> PlanFollowTrajectoryResponse {
     }
 }
 
+/// Which part of the robot a link belongs to: `right arm` / `left arm` (moved by one of
+/// the planner's arms), `head` (moved by a `head_*` joint), else `body`.
+fn body_part(planner: &Planner, link: &str) -> String {
+    let model = &planner.model;
+    let Ok(i) = model.link_index(link) else {
+        return "body".into();
+    };
+    let names: Vec<&str> = model
+        .link_variables(i)
+        .into_iter()
+        .filter_map(|v| model.joints().get(v).map(|j| j.name.as_str()))
+        .collect();
+    if let Some(a) = planner
+        .arms
+        .iter()
+        .find(|a| a.joints.iter().any(|j| names.contains(&j.as_str())))
+    {
+        return format!("{} arm", a.name);
+    }
+    if names.iter().any(|n| n.starts_with("head")) {
+        return "head".into();
+    }
+    "body".into()
+}
+
+/// `link … comes within d m of …` for the closest pair of a plan, naming the pair's kind
+/// (obstacle, or self-collision arm–arm / arm–head) and where on the trajectory.
+fn describe_contact(planner: &Planner, c: &crate::ClosestContact) -> String {
+    let at = if c.fraction > 0.0 {
+        format!(
+            "between trajectory points {} and {} (at {:.2} of the way)",
+            c.step,
+            c.step + 1,
+            c.fraction
+        )
+    } else {
+        format!("at trajectory point {}", c.step)
+    };
+    match c.kind {
+        crate::ContactKind::Obstacle => format!(
+            "link {} comes within {:.4} m of obstacle {:?} {at}",
+            c.link, c.distance, c.other
+        ),
+        crate::ContactKind::SelfCollision => {
+            let (pa, pb) = (body_part(planner, &c.link), body_part(planner, &c.other));
+            format!(
+                "self-collision ({pa}–{pb}): link {} comes within {:.4} m of link {} {at}",
+                c.link, c.distance, c.other
+            )
+        }
+    }
+}
+
 /// The response for a plan.
 pub fn plan_to_response(
     planner: &Planner,
@@ -325,8 +378,21 @@ pub fn plan_to_response(
             )
         })
         .collect();
+    let self_part = if r.min_self_distance.is_finite() {
+        format!(
+            ", smallest self-collision distance {:.4} m",
+            r.min_self_distance
+        )
+    } else {
+        String::new()
+    };
+    let obstacle_part = if r.min_distance.is_finite() {
+        format!("{:.4} m", r.min_distance)
+    } else {
+        "none (no obstacles)".to_string()
+    };
     let summary = format!(
-        "{} points, {:.2} s, {} QPs ({}); {}; smallest obstacle distance {:.4} m",
+        "{} points, {:.2} s, {} QPs ({}); {}; smallest obstacle distance {obstacle_part}{self_part}",
         plan.positions.len(),
         plan.times.last().copied().unwrap_or(0.0),
         r.qp_solves,
@@ -336,17 +402,17 @@ pub fn plan_to_response(
             crate::ScoStatus::IterationLimit => "stopped at the QP limit",
         },
         errors.join("; "),
-        r.min_distance
     );
     let (success, message) = if r.margin_met {
         (true, summary)
     } else {
+        let what = r.closest_contact.as_ref().map_or_else(
+            || format!("a link comes within {:.4} m of an obstacle", r.min_distance),
+            |c| describe_contact(planner, c),
+        );
         (
             false,
-            format!(
-                "cannot keep the collision margin {d_safe} m: a link comes within {:.4} m of an obstacle ({summary})",
-                r.min_distance
-            ),
+            format!("cannot keep the collision margin {d_safe} m: {what} ({summary})"),
         )
     };
     PlanFollowTrajectoryResponse {

@@ -104,7 +104,9 @@ pub struct Plan {
 /// [`TrajoptError`] for every inconsistency of the request: no arms, duplicate arms,
 /// unknown or duplicate joint names, missing arm joints, wrong point lengths, empty
 /// trajectory, wrong target counts, non-finite values, an initial trajectory outside the
-/// limits, no current state when `use_current_state` is set, bad options.
+/// limits, no current state when `use_current_state` is set, a current state more than
+/// [`LIMIT_TOLERANCE`] outside the limits of an arm joint when `use_current_state` is set
+/// ([`TrajoptError::StartOutsideLimits`]), bad options.
 pub fn plan(model: &RobotModel, input: &PlanInput) -> Result<Plan, TrajoptError> {
     if input.arms.is_empty() {
         return Err(TrajoptError::NoArms);
@@ -218,11 +220,25 @@ pub fn plan(model: &RobotModel, input: &PlanInput) -> Result<Plan, TrajoptError>
         .collect();
     let start = if input.use_current_state {
         let c = input.current.as_ref().ok_or(TrajoptError::NoJointState)?;
-        Some(
-            vars.iter()
-                .map(|&v| model.joints()[v].clamp(c[v]))
-                .collect::<Vec<f64>>(),
-        )
+        // Encoder overshoot at a hard stop (within LIMIT_TOLERANCE) is clamped; a reading
+        // further out is a bad state (calibration, wrong model), not something to hide.
+        let mut s = Vec::with_capacity(vars.len());
+        for &v in &vars {
+            let j = &model.joints()[v];
+            let value = c[v];
+            if !j.is_continuous()
+                && (value < j.lower - LIMIT_TOLERANCE || value > j.upper + LIMIT_TOLERANCE)
+            {
+                return Err(TrajoptError::StartOutsideLimits {
+                    joint: j.name.clone(),
+                    value,
+                    lower: j.lower,
+                    upper: j.upper,
+                });
+            }
+            s.push(j.clamp(value));
+        }
+        Some(s)
     } else {
         None
     };

@@ -67,6 +67,16 @@ pub struct ScoOptions {
     pub collision_margin: f64,
     /// Contacts up to `collision_margin + collision_check_distance` enter the linearization.
     pub collision_check_distance: f64,
+    /// Interior points checked on the straight joint-space segment between consecutive
+    /// steps (at `s = i / (n + 1)`, `i = 1..n`), as a controller interpolating linearly in
+    /// joint space passes through them: the closest sub-step of every pair enters the
+    /// linearization (through the interpolated Jacobian) and the final report. 0 checks the
+    /// waypoints only.
+    pub collision_substeps: usize,
+    /// Largest joint change (rad) between checked configurations on a segment: a segment
+    /// whose largest joint change exceeds `(collision_substeps + 1) ·` this gets more
+    /// interior points (at most 100). 0 = always `collision_substeps`.
+    pub collision_substep_size: f64,
     /// Also keep d_safe between links of the robot on different branches (one arm against
     /// the other arm or the head; [`lfd_robot::RobotModel::self_collision_pairs`] with 2).
     pub self_collision: bool,
@@ -105,6 +115,8 @@ impl Default for ScoOptions {
             pose_weight: 20.0,
             collision_margin: 0.01,
             collision_check_distance: 0.04,
+            collision_substeps: 3,
+            collision_substep_size: 0.025,
             self_collision: true,
             trust_box_size: 0.1,
             max_trust_box_size: 1.0,
@@ -160,12 +172,15 @@ pub struct ScoResult {
     /// Tracking errors per arm.
     pub arms: Vec<ArmErrors>,
     /// The smallest signed distance between a moving link and an obstacle over all steps
-    /// (`+inf` without obstacles).
+    /// and the interpolated sub-steps between them (`+inf` without obstacles).
     pub min_distance: f64,
     /// The smallest signed distance between two robot links of a self-collision pair, where
     /// it is below `d_safe + collision_check_distance` (`+inf` otherwise).
     pub min_self_distance: f64,
-    /// `max(0, d_safe − sd)` over all pairs (obstacle and self) and steps.
+    /// The pair that comes closest (obstacle or self-collision, waypoints and sub-steps):
+    /// the one that breaks the margin first. `None` when no pair was within range.
+    pub closest_contact: Option<ClosestContact>,
+    /// `max(0, d_safe − sd)` over all pairs (obstacle and self), steps and sub-steps.
     pub max_violation: f64,
     /// Whether `max_violation ≤ constraint_tolerance`.
     pub margin_met: bool,
@@ -177,4 +192,30 @@ pub struct ScoResult {
     pub merit_coeff: f64,
     /// Why it stopped.
     pub status: ScoStatus,
+}
+
+/// What a contact is between.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactKind {
+    /// A link of the robot and an obstacle.
+    Obstacle,
+    /// Two links of the robot on different branches (arm–arm, arm–head).
+    SelfCollision,
+}
+
+/// The closest pair of a trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosestContact {
+    /// Obstacle or self-collision.
+    pub kind: ContactKind,
+    /// The (moving) link.
+    pub link: String,
+    /// The obstacle's name, or the other link for a self-collision.
+    pub other: String,
+    /// The signed distance, metres.
+    pub distance: f64,
+    /// The step (waypoint) index; with `fraction > 0` the segment from it to the next.
+    pub step: usize,
+    /// Where on the segment `step → step + 1` (0 = at the waypoint).
+    pub fraction: f64,
 }

@@ -21,23 +21,151 @@
 //! and every constraint row touches one step only, so the KKT system Clarabel factorizes is
 //! banded up to its ordering.
 
-use lfd_robot::nalgebra::{Isometry3, Matrix6xX, Vector6};
-use lfd_robot::{collision, RobotModel};
+use lfd_robot::nalgebra::{Isometry3, Matrix6xX, Point3, Vector6};
+use lfd_robot::{collision, Obstacle, Primitive, RobotModel};
 use rayon::prelude::*;
 
 use crate::error::TrajoptError;
 use crate::pose_error::{pose_error, pose_error_jacobian};
-use crate::problem::{ArmErrors, Problem, ScoOptions, ScoResult, ScoStatus, LIMIT_TOLERANCE};
+use crate::problem::{
+    ArmErrors, ClosestContact, ContactKind, Problem, ScoOptions, ScoResult, ScoStatus,
+    LIMIT_TOLERANCE,
+};
 use crate::qp::{QpBuilder, QpCache};
 
-/// A linearized signed distance at one step.
+/// A linearized signed distance at one step (or at one interpolated sub-step).
 #[derive(Debug, Clone)]
 struct DistLin {
     sd: f64,
     /// Between two links of the robot (not link–obstacle).
     is_self: bool,
-    /// Gradient over the step's optimized variables.
+    /// The moving shape (index into `model.collision_shapes()`).
+    shape: usize,
+    /// The obstacle index (`!is_self`) or the other shape's index (`is_self`).
+    other: usize,
+    /// Gradient over the optimized variables of the (interpolated) configuration.
     grad: Vec<f64>,
+}
+
+/// The worst contact of one pair on the straight joint-space segment between steps `t` and
+/// `t + 1`, at the interior sub-step `θ(s) = (1 − s) θ_t + s θ_{t+1}`. Its gradient is over
+/// θ(s); the chain rule gives `(1 − s)·grad` for θ_t and `s·grad` for θ_{t+1}.
+#[derive(Debug, Clone)]
+struct SegDist {
+    d: DistLin,
+    /// The sub-step's fraction `s ∈ (0, 1)`.
+    frac: f64,
+}
+
+/// A contact before linearization.
+struct RawContact {
+    is_self: bool,
+    shape: usize,
+    other: usize,
+    c: collision::Contact,
+}
+
+/// A pair: `(is_self, shape, other)` as in [`RawContact`].
+type PairKey = (bool, usize, usize);
+
+/// The pairs in range at either end of a segment.
+fn end_pairs(a: &StepEval, b: &StepEval) -> Vec<PairKey> {
+    let mut keys: Vec<PairKey> = a
+        .dists
+        .iter()
+        .chain(&b.dists)
+        .map(|c| (c.is_self, c.shape, c.other))
+        .collect();
+    keys.sort_unstable();
+    keys.dedup();
+    keys
+}
+
+/// The distance from a point to an obstacle (exact for boxes, through the bounding sphere
+/// otherwise); negative inside.
+fn point_obstacle_distance(p: &Point3<f64>, o: &Obstacle) -> f64 {
+    match o.primitive {
+        Primitive::Box { half_extents: h } => {
+            let l = o.pose.inverse_transform_point(p);
+            let q = l.coords.abs() - h;
+            let outside = q.map(|v| v.max(0.0)).norm();
+            outside + q.max().min(0.0)
+        }
+        _ => {
+            let (c, r) = o.bounding_sphere();
+            (p - c).norm() - r
+        }
+    }
+}
+
+/// [`Ctx::reach`] of every collision shape of `model` for the variables `vars`.
+fn shape_reach(model: &RobotModel, vars: &[usize]) -> Result<Vec<f64>, TrajoptError> {
+    let poses = model.forward_kinematics(&model.zero_configuration())?;
+    let joints = model.joints();
+    let n_links = model.link_names().len();
+    let mut var_child = vec![false; n_links];
+    for &v in vars {
+        if let Some(c) = var_child.get_mut(joints[v].child_link) {
+            *c = true;
+        }
+    }
+    let prismatic = |link: usize| {
+        model
+            .parent_joint_name(link)
+            .and_then(|n| model.joint(n).ok())
+            .is_some_and(|j| j.kind == lfd_robot::JointKind::Prismatic)
+    };
+    Ok(model
+        .collision_shapes()
+        .iter()
+        .map(|sh| {
+            let (c, _) = sh.bounding_sphere(&Isometry3::identity());
+            let mut acc = c.coords.norm();
+            let mut reach = 0.0;
+            let mut cur = sh.link;
+            let mut guard = 0;
+            loop {
+                if var_child.get(cur).copied().unwrap_or(false) {
+                    reach = acc;
+                }
+                let Some(p) = model.parent_link(cur) else {
+                    break;
+                };
+                if prismatic(cur) {
+                    acc = f64::INFINITY;
+                }
+                match (poses.get(cur), poses.get(p)) {
+                    (Some(a), Some(b)) => {
+                        acc += (a.translation.vector - b.translation.vector).norm();
+                    }
+                    _ => acc = f64::INFINITY,
+                }
+                cur = p;
+                guard += 1;
+                if guard > n_links {
+                    return f64::INFINITY;
+                }
+            }
+            reach
+        })
+        .collect())
+}
+
+/// The evaluation of a whole trajectory: the steps and the segments between them.
+#[derive(Debug, Clone)]
+struct Evals {
+    steps: Vec<StepEval>,
+    /// Per segment `t → t + 1` (empty without sub-steps).
+    segs: Vec<Vec<SegDist>>,
+}
+
+impl Evals {
+    fn dists(&self) -> impl Iterator<Item = &DistLin> + '_ {
+        self.steps
+            .iter()
+            .flat_map(|e| e.dists.iter())
+            .chain(self.segs.iter().flat_map(|v| v.iter().map(|c| &c.d)))
+    }
 }
 
 /// The evaluation of one step.
@@ -51,6 +179,8 @@ struct StepEval {
     dists: Vec<DistLin>,
     /// Tool poses per arm.
     tool: Vec<Isometry3<f64>>,
+    /// All link poses.
+    poses: lfd_robot::LinkPoses,
 }
 
 struct Ctx<'a> {
@@ -68,6 +198,13 @@ struct Ctx<'a> {
     upper: Vec<f64>,
     k: usize,
     steps: usize,
+    /// Interior points checked per segment (`ScoOptions::collision_substeps`).
+    substeps: usize,
+    /// Per collision shape: a bound on the distance from its bounding-sphere centre to the
+    /// axis of any optimized joint that moves it (the chain length from the shape up to
+    /// the most proximal such joint; 0 for shapes the variables do not move, `inf` where a
+    /// prismatic joint makes the chain length configuration dependent).
+    reach: Vec<f64>,
 }
 
 fn check_positive(name: &str, v: f64, allow_zero: bool) -> Result<(), TrajoptError> {
@@ -95,6 +232,7 @@ impl<'a> Ctx<'a> {
         check_positive("pose_weight", o.pose_weight, false)?;
         check_positive("collision_margin", o.collision_margin, true)?;
         check_positive("collision_check_distance", o.collision_check_distance, true)?;
+        check_positive("collision_substep_size", o.collision_substep_size, true)?;
         check_positive("trust_box_size", o.trust_box_size, false)?;
         check_positive("min_trust_box_size", o.min_trust_box_size, false)?;
         check_positive("max_trust_box_size", o.max_trust_box_size, false)?;
@@ -219,6 +357,16 @@ impl<'a> Ctx<'a> {
             if s.iter().any(|v| !v.is_finite()) {
                 return Err(TrajoptError::NonFinite("start configuration".into()));
             }
+            for (j, &v) in s.iter().enumerate() {
+                if v < lower[j] - LIMIT_TOLERANCE || v > upper[j] + LIMIT_TOLERANCE {
+                    return Err(TrajoptError::StartOutsideLimits {
+                        joint: joints[vars[j]].name.clone(),
+                        value: v,
+                        lower: lower[j],
+                        upper: upper[j],
+                    });
+                }
+            }
         }
         let moved: Vec<bool> = model
             .collision_shapes()
@@ -235,10 +383,12 @@ impl<'a> Ctx<'a> {
         } else {
             Vec::new()
         };
+        let reach = shape_reach(model, &vars)?;
         Ok(Self {
             model,
             problem,
             options,
+            reach,
             vars,
             arm_offset,
             shapes,
@@ -247,6 +397,11 @@ impl<'a> Ctx<'a> {
             upper,
             k,
             steps,
+            substeps: if steps > 1 {
+                options.collision_substeps
+            } else {
+                0
+            },
         })
     }
 
@@ -282,7 +437,42 @@ impl<'a> Ctx<'a> {
                 jerr.push(pose_error_jacobian(target, &cur, &jac));
             }
         }
-        let mut dists = Vec::new();
+        let dists = self
+            .raw_contacts(&poses, max_dist, self_max_dist)?
+            .into_iter()
+            .map(|rc| {
+                let grad = if linearize {
+                    self.gradient(&poses, &rc)?
+                } else {
+                    Vec::new()
+                };
+                Ok(DistLin {
+                    sd: rc.c.distance,
+                    is_self: rc.is_self,
+                    shape: rc.shape,
+                    other: rc.other,
+                    grad,
+                })
+            })
+            .collect::<Result<Vec<_>, TrajoptError>>()?;
+        Ok(StepEval {
+            err,
+            jerr,
+            dists,
+            tool,
+            poses,
+        })
+    }
+
+    /// Every link–obstacle pair closer than `max_dist` and every self-collision pair closer
+    /// than `self_max_dist` at the link poses `poses`.
+    fn raw_contacts(
+        &self,
+        poses: &lfd_robot::LinkPoses,
+        max_dist: f64,
+        self_max_dist: f64,
+    ) -> Result<Vec<RawContact>, TrajoptError> {
+        let mut out = Vec::new();
         let shapes = self.model.collision_shapes();
         for &si in &self.shapes {
             let s = &shapes[si];
@@ -290,27 +480,17 @@ impl<'a> Ctx<'a> {
                 continue;
             };
             let (cs, rs) = s.bounding_sphere(pose);
-            for o in &self.problem.obstacles {
+            for (oi, o) in self.problem.obstacles.iter().enumerate() {
                 let (co, ro) = o.bounding_sphere();
                 if (cs - co).norm() - rs - ro > max_dist {
                     continue;
                 }
                 if let Some(c) = collision::signed_distance(s, pose, o, max_dist)? {
-                    let grad = if linearize {
-                        let jp = self
-                            .model
-                            .point_jacobian(&poses, s.link, &c.point_on_link)?;
-                        self.vars
-                            .iter()
-                            .map(|&v| -c.normal.dot(&jp.column(v)))
-                            .collect()
-                    } else {
-                        Vec::new()
-                    };
-                    dists.push(DistLin {
-                        sd: c.distance,
+                    out.push(RawContact {
                         is_self: false,
-                        grad,
+                        shape: si,
+                        other: oi,
+                        c,
                     });
                 }
             }
@@ -326,37 +506,249 @@ impl<'a> Ctx<'a> {
                 continue;
             }
             if let Some(c) = collision::shape_distance(a, pa, b, pb, self_max_dist)? {
-                // sd changes by nᵀ(δp_b − δp_a), n from a toward b.
-                let grad = if linearize {
-                    let ja = self
-                        .model
-                        .point_jacobian(&poses, a.link, &c.point_on_link)?;
-                    let jb = self
-                        .model
-                        .point_jacobian(&poses, b.link, &c.point_on_obstacle)?;
-                    self.vars
-                        .iter()
-                        .map(|&v| c.normal.dot(&(jb.column(v) - ja.column(v))))
-                        .collect()
-                } else {
-                    Vec::new()
-                };
-                dists.push(DistLin {
-                    sd: c.distance,
+                out.push(RawContact {
                     is_self: true,
-                    grad,
+                    shape: ia,
+                    other: ib,
+                    c,
                 });
             }
         }
-        Ok(StepEval {
-            err,
-            jerr,
-            dists,
-            tool,
-        })
+        Ok(out)
     }
 
-    fn eval(
+    /// The contacts of the given pairs only (`(is_self, shape, other)` as in
+    /// [`RawContact`]) closer than their cutoff.
+    fn pair_contacts(
+        &self,
+        poses: &lfd_robot::LinkPoses,
+        pairs: &[PairKey],
+        max_dist: f64,
+        self_max_dist: f64,
+    ) -> Result<Vec<RawContact>, TrajoptError> {
+        let shapes = self.model.collision_shapes();
+        let mut out = Vec::new();
+        for &(is_self, si, oi) in pairs {
+            let a = &shapes[si];
+            let Some(pa) = poses.get(a.link) else {
+                continue;
+            };
+            let c = if is_self {
+                let b = &shapes[oi];
+                let Some(pb) = poses.get(b.link) else {
+                    continue;
+                };
+                collision::shape_distance(a, pa, b, pb, self_max_dist)?
+            } else {
+                let Some(o) = self.problem.obstacles.get(oi) else {
+                    continue;
+                };
+                collision::signed_distance(a, pa, o, max_dist)?
+            };
+            if let Some(c) = c {
+                out.push(RawContact {
+                    is_self,
+                    shape: si,
+                    other: oi,
+                    c,
+                });
+            }
+        }
+        Ok(out)
+    }
+
+    /// The gradient of a contact's signed distance over the optimized variables:
+    /// `−nᵀ J_p` against an obstacle, `nᵀ(J_p,b − J_p,a)` between two links (`n` from a
+    /// toward b).
+    fn gradient(
+        &self,
+        poses: &lfd_robot::LinkPoses,
+        rc: &RawContact,
+    ) -> Result<Vec<f64>, TrajoptError> {
+        let shapes = self.model.collision_shapes();
+        let c = &rc.c;
+        let ja = self
+            .model
+            .point_jacobian(poses, shapes[rc.shape].link, &c.point_on_link)?;
+        if !rc.is_self {
+            return Ok(self
+                .vars
+                .iter()
+                .map(|&v| -c.normal.dot(&ja.column(v)))
+                .collect());
+        }
+        let jb = self
+            .model
+            .point_jacobian(poses, shapes[rc.other].link, &c.point_on_obstacle)?;
+        Ok(self
+            .vars
+            .iter()
+            .map(|&v| c.normal.dot(&(jb.column(v) - ja.column(v))))
+            .collect())
+    }
+
+    /// The contacts on the straight joint-space segment from step `t` (values `xa`) to step
+    /// `t + 1` (`xb`), at `substeps` evenly spaced interior points: per pair the sub-step
+    /// where it comes closest (linearized there when asked).
+    ///
+    /// With `pairs`, only those pairs are checked (during the SCO: the candidates of
+    /// [`Ctx::candidate_pairs`]); without, every pair (the final report).
+    #[allow(clippy::too_many_arguments)]
+    fn eval_segment(
+        &self,
+        t: usize,
+        xa: &[f64],
+        xb: &[f64],
+        pairs: Option<&[PairKey]>,
+        linearize: bool,
+        max_dist: f64,
+        self_max_dist: f64,
+    ) -> Result<Vec<SegDist>, TrajoptError> {
+        let n = if pairs.is_some_and(<[PairKey]>::is_empty) {
+            0
+        } else {
+            self.substeps_of(xa, xb)
+        };
+        let (ba, bb) = (&self.problem.base[t], &self.problem.base[t + 1]);
+        // (sub-step, contact) with the smallest distance per pair.
+        let mut best: Vec<(usize, RawContact)> = Vec::new();
+        let mut all_poses = Vec::with_capacity(n);
+        for i in 0..n {
+            let s = (i + 1) as f64 / (n + 1) as f64;
+            let mut q: Vec<f64> = ba
+                .iter()
+                .zip(bb)
+                .map(|(a, b)| (1.0 - s) * a + s * b)
+                .collect();
+            for (j, &v) in self.vars.iter().enumerate() {
+                q[v] = (1.0 - s) * xa[j] + s * xb[j];
+            }
+            let poses = self.model.forward_kinematics(&q)?;
+            let found = match pairs {
+                Some(p) => self.pair_contacts(&poses, p, max_dist, self_max_dist)?,
+                None => self.raw_contacts(&poses, max_dist, self_max_dist)?,
+            };
+            for rc in found {
+                let same = |b: &(usize, RawContact)| {
+                    b.1.is_self == rc.is_self && b.1.shape == rc.shape && b.1.other == rc.other
+                };
+                match best.iter_mut().find(|b| same(b)) {
+                    Some(b) if b.1.c.distance <= rc.c.distance => {}
+                    Some(b) => *b = (i, rc),
+                    None => best.push((i, rc)),
+                }
+            }
+            all_poses.push(poses);
+        }
+        best.into_iter()
+            .map(|(i, rc)| {
+                let grad = if linearize {
+                    self.gradient(&all_poses[i], &rc)?
+                } else {
+                    Vec::new()
+                };
+                Ok(SegDist {
+                    d: DistLin {
+                        sd: rc.c.distance,
+                        is_self: rc.is_self,
+                        shape: rc.shape,
+                        other: rc.other,
+                        grad,
+                    },
+                    frac: (i + 1) as f64 / (n + 1) as f64,
+                })
+            })
+            .collect()
+    }
+
+    /// The pairs to check on the segment `t → t + 1`: those within range at either end,
+    /// and those whose bounding spheres may come within `d_safe` at a sub-step. The latter
+    /// test is conservative: along the straight joint-space path a point of a link deviates
+    /// from the straight line between its end positions by at most
+    /// `s(1 − s)/2 · max‖p''‖ ≤ 1.5 s(1 − s) L² R` (`L = Σ_j |Δθ_j|`, `R` the shape's reach:
+    /// `‖p''‖ ≤ 3 L² R` for a serial chain of revolute joints). `None` (check every pair)
+    /// when joints other than the variables change along the segment.
+    fn candidate_pairs(
+        &self,
+        t: usize,
+        a: &StepEval,
+        b: &StepEval,
+        xa: &[f64],
+        xb: &[f64],
+    ) -> Option<Vec<PairKey>> {
+        if self.problem.base[t] != self.problem.base[t + 1] {
+            return None;
+        }
+        let mut keys = end_pairs(a, b);
+        let l: f64 = xa.iter().zip(xb).map(|(p, q)| (q - p).abs()).sum();
+        let d_safe = self.options.collision_margin;
+        let shapes = self.model.collision_shapes();
+        let n = self.substeps_of(xa, xb);
+        let sphere = |si: usize, e: &StepEval| {
+            let sh = &shapes[si];
+            e.poses.get(sh.link).map(|p| sh.bounding_sphere(p))
+        };
+        // Centre on the chord, radius grown by the deviation bound, at sub-step s.
+        let swept = |si: usize, s: f64| {
+            let (ca, r) = sphere(si, a)?;
+            let (cb, _) = sphere(si, b)?;
+            let c = ca + (cb - ca) * s;
+            let e = 1.5 * s * (1.0 - s) * l * l * self.reach[si];
+            Some((c, r + e))
+        };
+        let mut extra = Vec::new();
+        for &si in &self.shapes {
+            for (oi, o) in self.problem.obstacles.iter().enumerate() {
+                let near = (1..=n).any(|i| {
+                    let s = i as f64 / (n + 1) as f64;
+                    swept(si, s).is_none_or(|(c, r)| point_obstacle_distance(&c, o) - r <= d_safe)
+                });
+                if near {
+                    extra.push((false, si, oi));
+                }
+            }
+        }
+        for &(ia, ib) in &self.self_pairs {
+            let near = (1..=n).any(|i| {
+                let s = i as f64 / (n + 1) as f64;
+                match (swept(ia, s), swept(ib, s)) {
+                    (Some((ca, ra)), Some((cb, rb))) => (ca - cb).norm() - ra - rb <= d_safe,
+                    _ => true,
+                }
+            });
+            if near {
+                extra.push((true, ia, ib));
+            }
+        }
+        if !extra.is_empty() {
+            keys.extend(extra);
+            keys.sort_unstable();
+            keys.dedup();
+        }
+        Some(keys)
+    }
+
+    /// The interior points of the segment `xa → xb`: `collision_substeps`, more where the
+    /// largest joint change exceeds `(n + 1) · collision_substep_size` (at most 100).
+    fn substeps_of(&self, xa: &[f64], xb: &[f64]) -> usize {
+        if self.substeps == 0 {
+            return 0;
+        }
+        let h = self.options.collision_substep_size;
+        let dmax = xa
+            .iter()
+            .zip(xb)
+            .map(|(p, q)| (q - p).abs())
+            .fold(0.0, f64::max);
+        let by_size = if h > 0.0 {
+            ((dmax / h).ceil() as usize).saturating_sub(1)
+        } else {
+            0
+        };
+        self.substeps.max(by_size.min(100))
+    }
+
+    fn eval_steps(
         &self,
         x: &[f64],
         linearize: bool,
@@ -378,6 +770,51 @@ impl<'a> Ctx<'a> {
             .collect()
     }
 
+    /// The segments' sub-step contacts; with `steps`, only the candidate pairs of each
+    /// segment, else every pair.
+    fn eval_segs(
+        &self,
+        x: &[f64],
+        steps: Option<&[StepEval]>,
+        linearize: bool,
+        max_dist: f64,
+        self_max_dist: f64,
+    ) -> Result<Vec<Vec<SegDist>>, TrajoptError> {
+        if self.substeps == 0 {
+            return Ok(Vec::new());
+        }
+        let k = self.k;
+        (0..self.steps - 1)
+            .into_par_iter()
+            .map(|t| {
+                let (xa, xb) = (&x[t * k..(t + 1) * k], &x[(t + 1) * k..(t + 2) * k]);
+                let keys = steps.and_then(|e| self.candidate_pairs(t, &e[t], &e[t + 1], xa, xb));
+                self.eval_segment(
+                    t,
+                    xa,
+                    xb,
+                    keys.as_deref(),
+                    linearize,
+                    max_dist,
+                    self_max_dist,
+                )
+            })
+            .collect()
+    }
+
+    /// Steps and segments (the segments' pairs from [`Ctx::candidate_pairs`]).
+    fn eval(
+        &self,
+        x: &[f64],
+        linearize: bool,
+        max_dist: f64,
+        self_max_dist: f64,
+    ) -> Result<Evals, TrajoptError> {
+        let steps = self.eval_steps(x, linearize, max_dist, self_max_dist)?;
+        let segs = self.eval_segs(x, Some(&steps), linearize, max_dist, self_max_dist)?;
+        Ok(Evals { steps, segs })
+    }
+
     fn velocity_cost(&self, x: &[f64]) -> f64 {
         let k = self.k;
         (1..self.steps)
@@ -389,6 +826,50 @@ impl<'a> Ctx<'a> {
             .sum()
     }
 
+    /// The pair with the smallest signed distance in `evals` (steps and sub-steps).
+    fn closest_contact(&self, evals: &Evals) -> Option<ClosestContact> {
+        let at_steps = evals
+            .steps
+            .iter()
+            .enumerate()
+            .flat_map(|(t, e)| e.dists.iter().map(move |c| (t, 0.0, c)));
+        let at_segs = evals
+            .segs
+            .iter()
+            .enumerate()
+            .flat_map(|(t, v)| v.iter().map(move |c| (t, c.frac, &c.d)));
+        let (step, fraction, c) = at_steps
+            .chain(at_segs)
+            .min_by(|a, b| a.2.sd.total_cmp(&b.2.sd))?;
+        let shapes = self.model.collision_shapes();
+        let link_name = |shape: usize| {
+            shapes
+                .get(shape)
+                .and_then(|s| self.model.link_name(s.link))
+                .unwrap_or("?")
+                .to_string()
+        };
+        let (kind, other) = if c.is_self {
+            (ContactKind::SelfCollision, link_name(c.other))
+        } else {
+            (
+                ContactKind::Obstacle,
+                self.problem
+                    .obstacles
+                    .get(c.other)
+                    .map_or_else(|| "?".to_string(), |o| o.name.clone()),
+            )
+        };
+        Some(ClosestContact {
+            kind,
+            link: link_name(c.shape),
+            other,
+            distance: c.sd,
+            step,
+            fraction,
+        })
+    }
+
     fn pose_l1(evals: &[StepEval]) -> f64 {
         evals
             .iter()
@@ -397,27 +878,22 @@ impl<'a> Ctx<'a> {
             .sum()
     }
 
-    fn violation_sum(&self, evals: &[StepEval]) -> f64 {
+    fn violation_sum(&self, evals: &Evals) -> f64 {
         let d = self.options.collision_margin;
-        evals
-            .iter()
-            .flat_map(|e| e.dists.iter())
-            .map(|c| (d - c.sd).max(0.0))
-            .sum()
+        evals.dists().map(|c| (d - c.sd).max(0.0)).sum()
     }
 
-    fn max_violation(&self, evals: &[StepEval]) -> f64 {
+    fn max_violation(&self, evals: &Evals) -> f64 {
         let d = self.options.collision_margin;
         evals
-            .iter()
-            .flat_map(|e| e.dists.iter())
+            .dists()
             .map(|c| (d - c.sd).max(0.0))
             .fold(0.0, f64::max)
     }
 
-    fn merit(&self, x: &[f64], evals: &[StepEval], rho: f64) -> f64 {
+    fn merit(&self, x: &[f64], evals: &Evals, rho: f64) -> f64 {
         self.velocity_cost(x)
-            + self.options.pose_weight * Self::pose_l1(evals)
+            + self.options.pose_weight * Self::pose_l1(&evals.steps)
             + rho * self.violation_sum(evals)
     }
 
@@ -426,10 +902,10 @@ impl<'a> Ctx<'a> {
     /// trial point to first order, `d = −Jᵀ(J Jᵀ + λI)⁻¹ err`, clamped to the limits. It
     /// removes the curvature error of the pose term that makes long steps along the
     /// tracking manifold fail (the Maratos effect of exact penalties).
-    fn second_order_correction(&self, x: &[f64], lin: &[StepEval]) -> Vec<f64> {
+    fn second_order_correction(&self, x: &[f64], lin: &Evals) -> Vec<f64> {
         let k = self.k;
         let mut out = x.to_vec();
-        for (t, e) in lin.iter().enumerate() {
+        for (t, e) in lin.steps.iter().enumerate() {
             if t == 0 && self.problem.start.is_some() {
                 continue;
             }
@@ -440,21 +916,24 @@ impl<'a> Ctx<'a> {
 
     /// The final tightening: Gauss–Seidel sweeps over the steps, each replacing θ_t by its
     /// pose-error correction `θ_t − J⁺ err_t` when that lowers the step's share of the merit
-    /// (`μ‖err_t‖₁ + ρ Σ hinge_t` plus the velocity terms of its two segments) and does not
-    /// push the step's worst margin violation past the tolerance. Reachable
+    /// (`μ‖err_t‖₁ + ρ Σ hinge` over the step and its two adjacent segments, plus the
+    /// velocity terms of those segments) and does not push the worst margin violation of the
+    /// step or of an adjacent segment's sub-steps past the tolerance. Reachable
     /// steps end up tracked to Newton accuracy however loosely the SCO's relative stopping
     /// test was met; steps blocked by an obstacle or a limit keep their SCO values.
     fn polish(
         &self,
         x: &mut [f64],
-        lin: &mut [StepEval],
+        lin: &mut Evals,
         rho: f64,
         max_dist: f64,
     ) -> Result<(), TrajoptError> {
         let k = self.k;
         let mu = self.options.pose_weight;
         let d_safe = self.options.collision_margin;
-        let share = |x: &[f64], t: usize, row: &[f64], e: &StepEval| -> f64 {
+        let hinge = |d: &[&DistLin]| d.iter().map(|c| (d_safe - c.sd).max(0.0)).sum::<f64>();
+        let worst = |d: &[&DistLin]| d.iter().map(|c| d_safe - c.sd).fold(0.0, f64::max);
+        let share = |x: &[f64], t: usize, row: &[f64], e: &StepEval, d: &[&DistLin]| -> f64 {
             let mut v = 0.0;
             if t > 0 {
                 v += (0..k)
@@ -466,36 +945,90 @@ impl<'a> Ctx<'a> {
                     .map(|j| (x[(t + 1) * k + j] - row[j]).powi(2))
                     .sum::<f64>();
             }
-            v + mu * e.err.iter().map(|r| r.abs().sum()).sum::<f64>()
-                + rho
-                    * e.dists
-                        .iter()
-                        .map(|c| (d_safe - c.sd).max(0.0))
-                        .sum::<f64>()
+            v + mu * e.err.iter().map(|r| r.abs().sum()).sum::<f64>() + rho * hinge(d)
         };
+        let subs = self.substeps > 0;
         for _sweep in 0..3 {
             let mut changed = false;
             for t in 0..self.steps {
                 if t == 0 && self.problem.start.is_some() {
                     continue;
                 }
-                if lin[t].err.iter().all(|r| r.amax() < 1e-10) {
+                if lin.steps[t].err.iter().all(|r| r.amax() < 1e-10) {
                     continue;
                 }
                 let row: Vec<f64> = x[t * k..(t + 1) * k].to_vec();
                 let mut trial = row.clone();
-                self.correct_step(&mut trial, &lin[t]);
+                self.correct_step(&mut trial, &lin.steps[t]);
                 let e = self.eval_step(t, &trial, true, max_dist, max_dist)?;
-                // Never trade margin for tracking: the step's worst violation may not grow
-                // past the tolerance.
-                let worst =
-                    |e: &StepEval| e.dists.iter().map(|c| d_safe - c.sd).fold(0.0, f64::max);
-                let allowed = worst(&lin[t]).max(self.options.constraint_tolerance);
-                if worst(&e) <= allowed
-                    && share(x, t, &trial, &e) < share(x, t, &row, &lin[t]) - 1e-12
-                {
+                // The adjacent segments with the trial values.
+                let before = if subs && t > 0 {
+                    let xp = &x[(t - 1) * k..t * k];
+                    let keys = self.candidate_pairs(t - 1, &lin.steps[t - 1], &e, xp, &trial);
+                    Some(self.eval_segment(
+                        t - 1,
+                        xp,
+                        &trial,
+                        keys.as_deref(),
+                        false,
+                        max_dist,
+                        max_dist,
+                    )?)
+                } else {
+                    None
+                };
+                let after = if subs && t + 1 < self.steps {
+                    let xn = &x[(t + 1) * k..(t + 2) * k];
+                    let keys = self.candidate_pairs(t, &e, &lin.steps[t + 1], &trial, xn);
+                    Some(self.eval_segment(
+                        t,
+                        &trial,
+                        xn,
+                        keys.as_deref(),
+                        false,
+                        max_dist,
+                        max_dist,
+                    )?)
+                } else {
+                    None
+                };
+                let old_d: Vec<&DistLin> = lin.steps[t]
+                    .dists
+                    .iter()
+                    .chain(
+                        (subs && t > 0)
+                            .then(|| lin.segs[t - 1].iter().map(|c| &c.d))
+                            .into_iter()
+                            .flatten(),
+                    )
+                    .chain(
+                        (subs && t + 1 < self.steps)
+                            .then(|| lin.segs[t].iter().map(|c| &c.d))
+                            .into_iter()
+                            .flatten(),
+                    )
+                    .collect();
+                let new_d: Vec<&DistLin> = e
+                    .dists
+                    .iter()
+                    .chain(before.iter().flatten().map(|c| &c.d))
+                    .chain(after.iter().flatten().map(|c| &c.d))
+                    .collect();
+                // Never trade margin for tracking: the worst violation of the step and its
+                // segments may not grow past the tolerance.
+                let allowed = worst(&old_d).max(self.options.constraint_tolerance);
+                let accept = worst(&new_d) <= allowed
+                    && share(x, t, &trial, &e, &new_d)
+                        < share(x, t, &row, &lin.steps[t], &old_d) - 1e-12;
+                if accept {
                     x[t * k..(t + 1) * k].copy_from_slice(&trial);
-                    lin[t] = e;
+                    lin.steps[t] = e;
+                    if let Some(b) = before {
+                        lin.segs[t - 1] = b;
+                    }
+                    if let Some(a) = after {
+                        lin.segs[t] = a;
+                    }
                     changed = true;
                 }
             }
@@ -530,7 +1063,7 @@ impl<'a> Ctx<'a> {
     fn solve_qp(
         &self,
         x0: &[f64],
-        lin: &[StepEval],
+        lin: &Evals,
         delta: f64,
         rho: f64,
         cache: &mut QpCache,
@@ -539,7 +1072,7 @@ impl<'a> Ctx<'a> {
         let n_arms = self.problem.arms.len();
         let n_theta = steps * k;
         let n_slack = steps * n_arms * 6;
-        let n_dist: usize = lin.iter().map(|e| e.dists.len()).sum();
+        let n_dist: usize = lin.dists().count();
         let n = n_theta + n_slack + n_dist;
         let mu = self.options.pose_weight;
         let d_safe = self.options.collision_margin;
@@ -583,7 +1116,7 @@ impl<'a> Ctx<'a> {
             }
         }
         let mut hinge = n_theta + n_slack;
-        for (t, e) in lin.iter().enumerate() {
+        for (t, e) in lin.steps.iter().enumerate() {
             let x0t = &x0[t * k..(t + 1) * k];
             for (a, arm) in self.problem.arms.iter().enumerate() {
                 let off = self.arm_offset[a];
@@ -612,6 +1145,23 @@ impl<'a> Ctx<'a> {
                 hinge += 1;
             }
         }
+        // Sub-step contacts: sd(θ(s)) with θ(s) = (1 − s) θ_t + s θ_{t+1}.
+        for (t, seg) in lin.segs.iter().enumerate() {
+            for c in seg {
+                let (wa, wb) = (1.0 - c.frac, c.frac);
+                let g = &c.d.grad;
+                let gx0: f64 = (0..k)
+                    .map(|j| g[j] * (wa * x0[t * k + j] + wb * x0[(t + 1) * k + j]))
+                    .sum();
+                qp.le([(hinge, -1.0)], 0.0);
+                let row = (0..k)
+                    .map(|j| (t * k + j, -wa * g[j]))
+                    .chain((0..k).map(|j| ((t + 1) * k + j, -wb * g[j])))
+                    .chain(std::iter::once((hinge, -1.0)));
+                qp.le(row, c.d.sd - gx0 - d_safe);
+                hinge += 1;
+            }
+        }
         let sol = qp.solve(cache)?;
         let mut x: Vec<f64> = sol[..n_theta].to_vec();
         for t in 0..steps {
@@ -625,7 +1175,20 @@ impl<'a> Ctx<'a> {
         }
         // The model merit at x.
         let mut model = self.velocity_cost(&x);
-        for (t, e) in lin.iter().enumerate() {
+        for (t, seg) in lin.segs.iter().enumerate() {
+            for c in seg {
+                let sd: f64 = c.d.sd
+                    + (0..k)
+                        .map(|j| {
+                            c.d.grad[j]
+                                * ((1.0 - c.frac) * (x[t * k + j] - x0[t * k + j])
+                                    + c.frac * (x[(t + 1) * k + j] - x0[(t + 1) * k + j]))
+                        })
+                        .sum::<f64>();
+                model += rho * (d_safe - sd).max(0.0);
+            }
+        }
+        for (t, e) in lin.steps.iter().enumerate() {
             let dx: Vec<f64> = (0..k).map(|j| x[t * k + j] - x0[t * k + j]).collect();
             for (a, arm) in self.problem.arms.iter().enumerate() {
                 let off = self.arm_offset[a];
@@ -766,19 +1329,32 @@ pub fn optimize(
             return Err(TrajoptError::Solver(e));
         }
     }
-    // Final report: distances to every obstacle however far; self distances near the margin.
-    let report = ctx.eval(&x, false, 1e3, max_dist)?;
+    // Final report: distances to every obstacle however far; self distances near the margin;
+    // the interpolated sub-steps between the waypoints (what a controller interpolating in
+    // joint space passes through) wherever they come closer than the waypoints.
+    let steps_report = ctx.eval_steps(&x, false, 1e3, max_dist)?;
+    let wp_min = steps_report
+        .iter()
+        .flat_map(|e| e.dists.iter())
+        .filter(|c| !c.is_self)
+        .map(|c| c.sd)
+        .fold(f64::INFINITY, f64::min);
+    let seg_cutoff = wp_min.clamp(max_dist, 1e3);
+    let report = Evals {
+        segs: ctx.eval_segs(&x, None, false, seg_cutoff, max_dist)?,
+        steps: steps_report,
+    };
     let max_violation = ctx.max_violation(&report);
     let min_of = |is_self: bool| {
         report
-            .iter()
-            .flat_map(|e| e.dists.iter())
+            .dists()
             .filter(|c| c.is_self == is_self)
             .map(|c| c.sd)
             .fold(f64::INFINITY, f64::min)
     };
     let min_distance = min_of(false);
     let min_self_distance = min_of(true);
+    let closest_contact = ctx.closest_contact(&report);
     let margin_met = max_violation <= options.constraint_tolerance;
     if !margin_met && status == ScoStatus::Converged {
         status = ScoStatus::MarginViolated;
@@ -789,6 +1365,7 @@ pub fn optimize(
         .enumerate()
         .map(|(a, arm)| {
             let position_errors: Vec<f64> = report
+                .steps
                 .iter()
                 .enumerate()
                 .map(|(t, e)| {
@@ -796,13 +1373,14 @@ pub fn optimize(
                 })
                 .collect();
             let rotation_errors: Vec<f64> = report
+                .steps
                 .iter()
                 .enumerate()
                 .map(|(t, e)| e.tool[a].rotation.angle_to(&arm.targets[t].rotation))
                 .collect();
             ArmErrors {
                 name: arm.name.clone(),
-                l1: report.iter().map(|e| e.err[a].abs().sum()).sum(),
+                l1: report.steps.iter().map(|e| e.err[a].abs().sum()).sum(),
                 max_position_error: position_errors.iter().copied().fold(0.0, f64::max),
                 max_rotation_error: rotation_errors.iter().copied().fold(0.0, f64::max),
                 position_errors,
@@ -810,12 +1388,13 @@ pub fn optimize(
             }
         })
         .collect();
-    let cost = ctx.velocity_cost(&x) + options.pose_weight * Ctx::pose_l1(&report);
+    let cost = ctx.velocity_cost(&x) + options.pose_weight * Ctx::pose_l1(&report.steps);
     Ok(ScoResult {
         theta: x.chunks(k.max(1)).map(<[f64]>::to_vec).collect(),
         arms,
         min_distance,
         min_self_distance,
+        closest_contact,
         max_violation,
         margin_met,
         cost,

@@ -363,3 +363,98 @@ fn initial_values_just_past_a_limit_are_clamped() {
         r.message
     );
 }
+
+#[test]
+fn a_current_state_past_a_limit_is_an_error_not_clamped() {
+    let mut p = planner();
+    // Only the limits matter here (a straight elbow would reach into the table).
+    p.obstacles.clear();
+    let mut req = request(&p, &["right"], 6, 0.0);
+    req.use_current_state = true;
+    let names = req.initial.joint_names.clone();
+    let state = |elbow: f64| {
+        let mut position = req.initial.points[0].positions.clone();
+        position[3] = elbow; // r_elbow_flex_joint, upper limit 0
+        let js = JointState {
+            name: names.clone(),
+            position,
+            ..Default::default()
+        };
+        configuration_from_joint_state(&p.model, None, &js).unwrap()
+    };
+    // Within the 1 mrad tolerance: clamped onto the limit.
+    let r = handle_plan(&p, Some(&state(5e-4)), &req);
+    assert!(r.success, "{}", r.message);
+    assert_eq!(r.trajectory.points[0].positions[3], 0.0);
+    // 20 mrad past it: refused, naming the joint and the value.
+    let r = handle_plan(&p, Some(&state(0.02)), &req);
+    assert!(!r.success);
+    assert!(
+        r.message.contains(
+            "current joint state: joint \"r_elbow_flex_joint\" = 0.02 is outside its limits"
+        ),
+        "{}",
+        r.message
+    );
+    assert!(r.trajectory.points.is_empty());
+}
+
+/// Both arms start (fixed, `use_current_state`) with the grippers inside each other, no
+/// obstacles: the failure names the self-collision pair and its distance, not an obstacle
+/// at `inf`.
+#[test]
+fn a_self_collision_failure_names_the_links() {
+    use lfd_robot::ik;
+    let mut p = planner();
+    p.obstacles.clear();
+    let req0 = request(&p, &["right", "left"], 6, 0.0);
+    let mut q = p.model.zero_configuration();
+    q[p.model.joint_index("torso_lift_joint").unwrap()] = 0.15;
+    for arm in ["right", "left"] {
+        let (names, tool) = scenario::pr2_arm(arm).unwrap();
+        let vars: Vec<usize> = names
+            .iter()
+            .map(|n| p.model.joint_index(n).unwrap())
+            .collect();
+        for (j, &v) in vars.iter().enumerate() {
+            q[v] = p.model.joints()[v].clamp(scenario::working_posture(arm)[j]);
+        }
+        // The gripper on the midline, both at the same place.
+        let mut target = p.model.link_pose(&q, &tool).unwrap();
+        target.translation.y = 0.0;
+        let sol = ik::solve(
+            &p.model,
+            &tool,
+            &target,
+            &vars,
+            &q,
+            &ik::IkOptions::default(),
+        )
+        .unwrap();
+        assert!(sol.converged, "{arm}");
+        q = sol.q;
+    }
+    let mut req = req0;
+    req.use_current_state = true;
+    let r = handle_plan(&p, Some(&q), &req);
+    assert!(!r.success && !r.collision_margin_reached, "{}", r.message);
+    assert!(r.min_distance.is_infinite());
+    assert!(!r.message.contains("inf"), "{}", r.message);
+    assert!(
+        r.message.contains("self-collision (right arm–left arm)")
+            || r.message.contains("self-collision (left arm–right arm)"),
+        "{}",
+        r.message
+    );
+    assert!(
+        r.message.contains("link r_gripper") && r.message.contains("link l_gripper"),
+        "{}",
+        r.message
+    );
+    assert!(r.message.contains("at trajectory point 0"), "{}", r.message);
+    assert!(
+        r.message.contains("smallest self-collision distance -"),
+        "{}",
+        r.message
+    );
+}

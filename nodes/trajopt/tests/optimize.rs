@@ -273,9 +273,10 @@ fn inconsistent_problems_are_errors() {
 
 /// Two grippers sent through each other: each starts at its working-posture pose (y ≈ ∓0.24)
 /// and moves sideways across the midline to y ≈ ±0.1, orientation kept. The initial
-/// trajectory is the per-step IK solution, which collides in the middle.
+/// trajectory is the per-step IK solution, which collides in the middle. The margin is
+/// checked along the interpolated path, not only at the waypoints.
 #[test]
-fn arms_crossing_keep_the_margin_between_them() {
+fn arms_crossing_keep_the_margin_between_them_or_say_so() {
     use lfd_robot::ik;
     let m = pr2();
     let steps = 16;
@@ -331,20 +332,82 @@ fn arms_crossing_keep_the_margin_between_them() {
         free.arms.iter().all(|a| a.max_position_error < MM),
         "reachable without the other arm"
     );
+    let vars = p.variables();
+    // The smallest self-collision distance along the straight joint-space path.
+    let dense_self = |theta: &[Vec<f64>]| {
+        let pairs = m.self_collision_pairs(2);
+        let shapes = m.collision_shapes();
+        let mut d = f64::INFINITY;
+        for (t, w) in theta.windows(2).enumerate() {
+            for i in 0..=40 {
+                let s = f64::from(i) / 40.0;
+                let mut q = p.base[t].clone();
+                for (j, &v) in vars.iter().enumerate() {
+                    q[v] = (1.0 - s) * w[0][j] + s * w[1][j];
+                }
+                let poses = m.forward_kinematics(&q).unwrap();
+                for &(a, b) in &pairs {
+                    let (sa, sb) = (&shapes[a], &shapes[b]);
+                    let c = lfd_robot::collision::shape_distance(
+                        sa,
+                        poses.get(sa.link).unwrap(),
+                        sb,
+                        poses.get(sb.link).unwrap(),
+                        0.1,
+                    )
+                    .unwrap();
+                    if let Some(c) = c {
+                        d = d.min(c.distance);
+                    }
+                }
+            }
+        }
+        d
+    };
+    // Checking the waypoints alone claimed the margin while the optimizer had swung the
+    // left elbow 0.7 rad in one step, the fingers passing through each other in between.
+    let waypoints_only = ScoOptions {
+        collision_substeps: 0,
+        ..ScoOptions::default()
+    };
+    let old = optimize(&m, &p, &waypoints_only).unwrap();
+    assert!(old.margin_met);
+    let dense_old = dense_self(&old.theta);
+    assert!(dense_old < 0.0, "{dense_old}");
+    // With the sub-steps the report is the path's: either the margin holds along it, or
+    // the reply says it does not and names the self-collision pair.
     let r = optimize(&m, &p, &ScoOptions::default()).unwrap();
-    assert!(r.margin_met, "{r:?}");
-    assert!(
-        r.min_self_distance >= 0.01 - 1e-4 && r.min_self_distance < 0.03,
-        "{}",
-        r.min_self_distance
-    );
-    // The grippers cannot both pass: the error is in the middle and reported.
-    let worst = r
-        .arms
-        .iter()
-        .map(|a| a.max_position_error)
-        .fold(0.0, f64::max);
-    assert!(worst > 0.01, "{worst}");
+    let dense = dense_self(&r.theta);
+    if r.margin_met {
+        assert!(dense >= 0.01 - 1e-3, "{dense}");
+        assert!(
+            r.min_self_distance >= 0.01 - 1e-4 && r.min_self_distance < 0.03,
+            "{}",
+            r.min_self_distance
+        );
+        // The grippers cannot both pass: the error is in the middle and reported.
+        let worst = r
+            .arms
+            .iter()
+            .map(|a| a.max_position_error)
+            .fold(0.0, f64::max);
+        assert!(worst > 0.01, "{worst}");
+    } else {
+        assert_eq!(r.status, ScoStatus::MarginViolated);
+        assert!(r.min_self_distance < 0.01 - 2e-5, "{}", r.min_self_distance);
+        assert!(
+            r.min_self_distance <= dense + 5e-3,
+            "{} {dense}",
+            r.min_self_distance
+        );
+        let c = r.closest_contact.as_ref().unwrap();
+        assert_eq!(c.kind, lfd_trajopt::ContactKind::SelfCollision);
+        assert!(
+            c.link.contains("gripper") && c.other.contains("gripper"),
+            "{c:?}"
+        );
+        assert!(r.min_distance.is_infinite());
+    }
     assert_within_limits(&m, &p, &r.theta);
 }
 
