@@ -188,6 +188,20 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         .node
         .create_subscription::<TFMessage>(&tf_topic, Some(qos::recording()))
         .map_err(ros_err("cannot subscribe to /tf"))?;
+    // The static transforms (latched), copied into every recording's bag so that its frame tree
+    // is complete.
+    let tf_static_topic = rt
+        .node
+        .create_topic(
+            &Name::new("/", "tf_static").map_err(|e| RuntimeError::Ros(format!("{e:?}")))?,
+            MessageTypeName::new("tf2_msgs", "TFMessage"),
+            &qos::tf_static(),
+        )
+        .map_err(ros_err("cannot create /tf_static"))?;
+    let tf_static_sub = rt
+        .node
+        .create_subscription::<TFMessage>(&tf_static_topic, None)
+        .map_err(ros_err("cannot subscribe to /tf_static"))?;
     let camera_sub = if camera_topic.is_empty() {
         None
     } else {
@@ -210,6 +224,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
 
     let mut js_stream = Box::pin(js_sub.async_stream());
     let mut tf_stream = Box::pin(tf_sub.async_stream());
+    let mut tf_static_stream = Box::pin(tf_static_sub.async_stream());
+    let mut statics: Vec<TFMessage> = Vec::new();
     let mut cam_stream = camera_sub.as_ref().map(|s| Box::pin(s.async_stream()));
     let mut record_reqs = record_srv.receive_request_stream();
     let mut list_reqs = list_srv.receive_request_stream();
@@ -234,6 +250,11 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     on_tf(&mut recorder, m);
                 }
             },
+            Some(msg) = tf_static_stream.next() => {
+                if let Ok((m, _)) = msg {
+                    statics.push(m);
+                }
+            },
             Some(msg) = async { match cam_stream.as_mut() { Some(s) => s.next().await, None => std::future::pending().await } } => {
                 if let Ok((c, _)) = msg { latest_raw = Some(c); }
             },
@@ -256,6 +277,14 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     }
                 }
                 let resp = handle_record(&mut recorder, &mut library, &mut index, &req, &rope_client, &tf, &base_frame, look_timeout, latest_raw.clone(), &mut look_rx).await;
+                if req.command == RecordDemoRequest::START && resp.success {
+                    for m in &statics {
+                        let t = m.transforms.first().map(|x| stamp_ns(&x.header.stamp)).unwrap_or(0);
+                        if let Ok(cdr) = lfd_msgs::cdr::try_to_cdr(m) {
+                            recorder.record_raw(BagMessage { topic: "/tf_static".into(), type_name: "tf2_msgs/msg/TFMessage", log_time_ns: t.max(0) as u64, cdr });
+                        }
+                    }
+                }
                 if !resp.success { log::warn!("record: {}", resp.message); } else { log::info!("record: {}", resp.message); }
                 if let Err(e) = record_srv.async_send_response(id, resp).await { log::error!("record: cannot reply: {e:?}"); }
             },

@@ -482,6 +482,11 @@ async fn record_a_demonstration_over_dds() {
     assert!(bag["topics"]["/tf"][1].as_u64().unwrap() >= 300);
     assert!(bag["topics"]["/lfd/look/rope_cloud"][1].as_u64().unwrap() >= 2);
     assert_eq!(bag["topics"]["/lfd/look/camera_points"][1], 1);
+    assert_eq!(bag["topics"]["/tf_static"][0], "tf2_msgs/msg/TFMessage");
+    assert_eq!(
+        bag["topics"]["/tf_static"][1], 1,
+        "the camera's static transform"
+    );
     assert_eq!(bag["first_joint_state"]["position"][4], 0.08);
     assert!(bag["first_rope_cloud_points"].as_u64().unwrap() > 80);
     let events: Vec<String> = serde_json::from_value(bag["events"].clone()).unwrap();
