@@ -179,8 +179,8 @@ struct StepEval {
     dists: Vec<DistLin>,
     /// Tool poses per arm.
     tool: Vec<Isometry3<f64>>,
-    /// All link poses.
-    poses: lfd_robot::LinkPoses,
+    /// The bounding sphere of every collision shape (`None` where its link is missing).
+    spheres: Vec<Option<(Point3<f64>, f64)>>,
 }
 
 struct Ctx<'a> {
@@ -205,6 +205,8 @@ struct Ctx<'a> {
     /// the most proximal such joint; 0 for shapes the variables do not move, `inf` where a
     /// prismatic joint makes the chain length configuration dependent).
     reach: Vec<f64>,
+    /// Per configuration variable of the model: optimized.
+    is_var: Vec<bool>,
 }
 
 fn check_positive(name: &str, v: f64, allow_zero: bool) -> Result<(), TrajoptError> {
@@ -389,6 +391,7 @@ impl<'a> Ctx<'a> {
             problem,
             options,
             reach,
+            is_var: seen,
             vars,
             arm_offset,
             shapes,
@@ -455,12 +458,18 @@ impl<'a> Ctx<'a> {
                 })
             })
             .collect::<Result<Vec<_>, TrajoptError>>()?;
+        let spheres = self
+            .model
+            .collision_shapes()
+            .iter()
+            .map(|sh| poses.get(sh.link).map(|p| sh.bounding_sphere(p)))
+            .collect();
         Ok(StepEval {
             err,
             jerr,
             dists,
             tool,
-            poses,
+            spheres,
         })
     }
 
@@ -676,22 +685,18 @@ impl<'a> Ctx<'a> {
         xa: &[f64],
         xb: &[f64],
     ) -> Option<Vec<PairKey>> {
-        if self.problem.base[t] != self.problem.base[t + 1] {
+        let (ba, bb) = (&self.problem.base[t], &self.problem.base[t + 1]);
+        if (0..ba.len()).any(|i| !self.is_var[i] && ba[i] != bb[i]) {
             return None;
         }
         let mut keys = end_pairs(a, b);
         let l: f64 = xa.iter().zip(xb).map(|(p, q)| (q - p).abs()).sum();
         let d_safe = self.options.collision_margin;
-        let shapes = self.model.collision_shapes();
         let n = self.substeps_of(xa, xb);
-        let sphere = |si: usize, e: &StepEval| {
-            let sh = &shapes[si];
-            e.poses.get(sh.link).map(|p| sh.bounding_sphere(p))
-        };
+        let ends = |si: usize| Some((a.spheres.get(si).copied()??, b.spheres.get(si).copied()??));
         // Centre on the chord, radius grown by the deviation bound, at sub-step s.
         let swept = |si: usize, s: f64| {
-            let (ca, r) = sphere(si, a)?;
-            let (cb, _) = sphere(si, b)?;
+            let ((ca, r), (cb, _)) = ends(si)?;
             let c = ca + (cb - ca) * s;
             let e = 1.5 * s * (1.0 - s) * l * l * self.reach[si];
             Some((c, r + e))
@@ -708,14 +713,24 @@ impl<'a> Ctx<'a> {
                 }
             }
         }
+        // Two moving spheres: the smallest distance between their chord points over the
+        // whole segment, less the largest deviation (at s = 1/2).
         for &(ia, ib) in &self.self_pairs {
-            let near = (1..=n).any(|i| {
-                let s = i as f64 / (n + 1) as f64;
-                match (swept(ia, s), swept(ib, s)) {
-                    (Some((ca, ra)), Some((cb, rb))) => (ca - cb).norm() - ra - rb <= d_safe,
-                    _ => true,
+            let near = match (ends(ia), ends(ib)) {
+                (Some(((a0, ra), (a1, _))), Some(((b0, rb), (b1, _)))) => {
+                    let d0 = b0 - a0;
+                    let dd = (b1 - a1) - d0;
+                    let den = dd.norm_squared();
+                    let s = if den > 0.0 {
+                        (-d0.dot(&dd) / den).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    let e = 0.375 * l * l * (self.reach[ia] + self.reach[ib]);
+                    (d0 + dd * s).norm() - ra - rb - e <= d_safe
                 }
-            });
+                _ => true,
+            };
             if near {
                 extra.push((true, ia, ib));
             }
@@ -1331,18 +1346,12 @@ pub fn optimize(
     }
     // Final report: distances to every obstacle however far; self distances near the margin;
     // the interpolated sub-steps between the waypoints (what a controller interpolating in
-    // joint space passes through) wherever they come closer than the waypoints.
-    let steps_report = ctx.eval_steps(&x, false, 1e3, max_dist)?;
-    let wp_min = steps_report
-        .iter()
-        .flat_map(|e| e.dists.iter())
-        .filter(|c| !c.is_self)
-        .map(|c| c.sd)
-        .fold(f64::INFINITY, f64::min);
-    let seg_cutoff = wp_min.clamp(max_dist, 1e3);
+    // joint space passes through) for every pair that comes within range at a waypoint or
+    // may come within the margin in between (`lin.segs`, kept current by the SCO and the
+    // polish).
     let report = Evals {
-        segs: ctx.eval_segs(&x, None, false, seg_cutoff, max_dist)?,
-        steps: steps_report,
+        steps: ctx.eval_steps(&x, false, 1e3, max_dist)?,
+        segs: std::mem::take(&mut lin.segs),
     };
     let max_violation = ctx.max_violation(&report);
     let min_of = |is_self: bool| {
