@@ -172,7 +172,8 @@ pub struct ScoResult {
     /// Tracking errors per arm.
     pub arms: Vec<ArmErrors>,
     /// The smallest signed distance between a moving link and an obstacle over all steps
-    /// and the interpolated sub-steps between them (`+inf` without obstacles).
+    /// (any distance) and the interpolated sub-steps between them (where a pair comes
+    /// within `d_safe + collision_check_distance`); `+inf` without obstacles.
     pub min_distance: f64,
     /// The smallest signed distance between two robot links of a self-collision pair, where
     /// it is below `d_safe + collision_check_distance` (`+inf` otherwise).

@@ -17,9 +17,14 @@
 //! penalty ρ is raised ×10 (the paper's own code used a fixed soft cost of 10, which let
 //! the gripper sink 24 mm into the table).
 //!
+//! Between the waypoints (a controller interpolates linearly in joint space) every segment
+//! is checked at interior sub-steps `θ(s) = (1 − s) θ_t + s θ_{t+1}`; per pair the closest
+//! sub-step is linearized with the interpolated Jacobian (`(1 − s)∇sd` for θ_t, `s∇sd` for
+//! θ_{t+1}) and enters the hinge, the merit and the final report.
+//!
 //! The Hessian of the velocity cost is block tridiagonal (per joint, `2·[1 −1; −1 2 −1; …]`)
-//! and every constraint row touches one step only, so the KKT system Clarabel factorizes is
-//! banded up to its ordering.
+//! and every constraint row touches one step or two consecutive ones, so the KKT system
+//! Clarabel factorizes is banded up to its ordering.
 
 use lfd_robot::nalgebra::{Isometry3, Matrix6xX, Point3, Vector6};
 use lfd_robot::{collision, Obstacle, Primitive, RobotModel};
