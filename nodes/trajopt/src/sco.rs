@@ -1417,3 +1417,71 @@ pub fn optimize(
         status,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The deviation bound behind [`Ctx::candidate_pairs`]: on a straight joint-space
+    /// segment a shape's bounding-sphere centre stays within `1.5 s(1 − s) L² R` of the
+    /// straight line between its end positions (pseudo-random segments, fixed seed).
+    #[test]
+    fn sphere_centres_stay_within_the_deviation_bound() {
+        let m =
+            RobotModel::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/pr2.urdf"))
+                .unwrap();
+        let (names, _) = crate::scenario::pr2_arm("right").unwrap();
+        let vars: Vec<usize> = names.iter().map(|n| m.joint_index(n).unwrap()).collect();
+        let reach = shape_reach(&m, &vars).unwrap();
+        let moved: Vec<usize> = (0..m.collision_shapes().len())
+            .filter(|&i| {
+                m.link_variables(m.collision_shapes()[i].link)
+                    .iter()
+                    .any(|v| vars.contains(v))
+            })
+            .collect();
+        assert!(moved.len() > 5);
+        assert!(moved.iter().all(|&i| reach[i] > 0.0 && reach[i] < 2.0));
+        let mut seed = 12345u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut q0 = m.zero_configuration();
+        q0[m.joint_index("torso_lift_joint").unwrap()] = 0.15;
+        let posture = crate::scenario::working_posture("right");
+        let mut worst_ratio: f64 = 0.0;
+        for _ in 0..200 {
+            let xa: Vec<f64> = (0..7)
+                .map(|j| m.joints()[vars[j]].clamp(posture[j] + (rnd() - 0.5)))
+                .collect();
+            let xb: Vec<f64> = xa.iter().map(|x| x + 0.6 * (rnd() - 0.5)).collect();
+            let l: f64 = xa.iter().zip(&xb).map(|(a, b)| (b - a).abs()).sum();
+            let at = |s: f64| {
+                let mut q = q0.clone();
+                for (j, &v) in vars.iter().enumerate() {
+                    q[v] = (1.0 - s) * xa[j] + s * xb[j];
+                }
+                m.forward_kinematics(&q).unwrap()
+            };
+            let (pa, pb) = (at(0.0), at(1.0));
+            for s in [0.25, 0.5, 0.75] {
+                let ps = at(s);
+                for &i in &moved {
+                    let sh = &m.collision_shapes()[i];
+                    let (ca, _) = sh.bounding_sphere(pa.get(sh.link).unwrap());
+                    let (cb, _) = sh.bounding_sphere(pb.get(sh.link).unwrap());
+                    let (cs, _) = sh.bounding_sphere(ps.get(sh.link).unwrap());
+                    let dev = (cs - (ca + (cb - ca) * s)).norm();
+                    let bound = 1.5 * s * (1.0 - s) * l * l * reach[i];
+                    assert!(dev <= bound + 1e-12, "{dev} > {bound}");
+                    worst_ratio = worst_ratio.max(dev / bound);
+                }
+            }
+        }
+        // Conservative, not absurdly so.
+        assert!(worst_ratio > 0.01, "{worst_ratio}");
+    }
+}
