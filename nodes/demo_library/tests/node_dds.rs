@@ -24,7 +24,7 @@ use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_perception::synth::{render_frame, SceneSpec};
 use lfd_ros::call::{call, call_resending};
 use lfd_ros::process::NodeProcess;
-use lfd_ros::ros2_client::{Client, Message, MessageTypeName, Name, Node};
+use lfd_ros::ros2_client::{Client, Message, Node};
 use lfd_ros::{qos, testing};
 
 const T: Duration = Duration::from_secs(60);
@@ -95,18 +95,14 @@ async fn record_a_demonstration_over_dds() {
 
     // The head camera: latched pose, frames every 50 ms.
     let frame = render_frame(&SceneSpec::default());
-    let tf_static_topic = rt
-        .node
-        .create_topic(
-            &Name::new("/", "tf_static").unwrap(),
-            MessageTypeName::new("tf2_msgs", "TFMessage"),
-            &qos::tf_static(),
-        )
-        .unwrap();
-    let tf_static = rt
-        .node
-        .create_publisher::<TFMessage>(&tf_static_topic, None)
-        .unwrap();
+    let tf_static = testing::publisher::<TFMessage>(
+        &mut rt.node,
+        "/tf_static",
+        "tf2_msgs",
+        "TFMessage",
+        &qos::tf_static(),
+    )
+    .unwrap();
     let cam_pose = lfd_ros::convert::iso_to_transform(&frame.base_from_camera);
     tf_static
         .async_publish(TFMessage {
@@ -122,18 +118,14 @@ async fn record_a_demonstration_over_dds() {
         .await
         .unwrap();
     let current: Arc<Mutex<PointCloud2>> = Arc::new(Mutex::new(frame.cloud.clone()));
-    let cam_topic = rt
-        .node
-        .create_topic(
-            &Name::new("/head_mount_kinect/depth_registered", "points").unwrap(),
-            MessageTypeName::new("sensor_msgs", "PointCloud2"),
-            &qos::sensor_data(),
-        )
-        .unwrap();
-    let cam_pub = rt
-        .node
-        .create_publisher::<PointCloud2>(&cam_topic, None)
-        .unwrap();
+    let cam_pub = testing::publisher::<PointCloud2>(
+        &mut rt.node,
+        "/head_mount_kinect/depth_registered/points",
+        "sensor_msgs",
+        "PointCloud2",
+        &qos::sensor_data(),
+    )
+    .unwrap();
     let cur = current.clone();
     let camera = tokio::spawn(async move {
         loop {
@@ -244,30 +236,22 @@ async fn record_a_demonstration_over_dds() {
         (false, "START while already recording (START twice?)")
     );
 
-    let js_topic = rt
-        .node
-        .create_topic(
-            &Name::new("/", "joint_states").unwrap(),
-            MessageTypeName::new("sensor_msgs", "JointState"),
-            &qos::recording(),
-        )
-        .unwrap();
-    let js_pub = rt
-        .node
-        .create_publisher::<JointState>(&js_topic, None)
-        .unwrap();
-    let tf_topic = rt
-        .node
-        .create_topic(
-            &Name::new("/", "tf").unwrap(),
-            MessageTypeName::new("tf2_msgs", "TFMessage"),
-            &qos::tf(),
-        )
-        .unwrap();
-    let tf_pub = rt
-        .node
-        .create_publisher::<TFMessage>(&tf_topic, Some(qos::recording()))
-        .unwrap();
+    let js_pub = testing::publisher::<JointState>(
+        &mut rt.node,
+        "/joint_states",
+        "sensor_msgs",
+        "JointState",
+        &qos::recording(),
+    )
+    .unwrap();
+    let tf_pub = testing::publisher::<TFMessage>(
+        &mut rt.node,
+        "/tf",
+        "tf2_msgs",
+        "TFMessage",
+        &qos::recording(),
+    )
+    .unwrap();
     // Publish only once the node's readers have matched (volatile topics drop what is sent
     // before).
     tokio::time::timeout(T, js_pub.wait_for_subscription(&rt.node))

@@ -16,7 +16,7 @@ use lfd_msgs::std_msgs::Header;
 use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_perception::synth::{render_frame, SceneSpec};
 use lfd_ros::call::call_resending;
-use lfd_ros::ros2_client::{MessageTypeName, Name, ServiceMapping, ServiceTypeName};
+use lfd_ros::ros2_client::{Name, ServiceMapping, ServiceTypeName};
 use lfd_ros::{qos, testing};
 
 fn dist_to(p: &[f64; 3], lines: &[Vec<[f64; 3]>]) -> f64 {
@@ -44,18 +44,14 @@ async fn rope_cloud_over_dds() {
     };
 
     // The camera's pose, latched on /tf_static.
-    let tf_topic = rt
-        .node
-        .create_topic(
-            &Name::new("/", "tf_static").unwrap(),
-            MessageTypeName::new("tf2_msgs", "TFMessage"),
-            &qos::tf_static(),
-        )
-        .unwrap();
-    let tf_pub = rt
-        .node
-        .create_publisher::<TFMessage>(&tf_topic, None)
-        .unwrap();
+    let tf_pub = testing::publisher::<TFMessage>(
+        &mut rt.node,
+        "/tf_static",
+        "tf2_msgs",
+        "TFMessage",
+        &qos::tf_static(),
+    )
+    .unwrap();
     tf_pub
         .async_publish(TFMessage {
             transforms: vec![TransformStamped {
@@ -74,18 +70,14 @@ async fn rope_cloud_over_dds() {
     let mut good = frame.cloud.clone();
     good.header.stamp = stamp;
     let current = Arc::new(Mutex::new(Some(good.clone())));
-    let cam_topic = rt
-        .node
-        .create_topic(
-            &Name::new("/head_mount_kinect/depth_registered", "points").unwrap(),
-            MessageTypeName::new("sensor_msgs", "PointCloud2"),
-            &qos::sensor_data(),
-        )
-        .unwrap();
-    let cam_pub = rt
-        .node
-        .create_publisher::<PointCloud2>(&cam_topic, None)
-        .unwrap();
+    let cam_pub = testing::publisher::<PointCloud2>(
+        &mut rt.node,
+        "/head_mount_kinect/depth_registered/points",
+        "sensor_msgs",
+        "PointCloud2",
+        &qos::sensor_data(),
+    )
+    .unwrap();
     let cur = current.clone();
     let camera = tokio::spawn(async move {
         loop {
