@@ -8,7 +8,7 @@ use std::time::Instant;
 use clap::{Args, Subcommand};
 use lfd_cloud::synth::make_library;
 use lfd_demo_library::exchange::{export_segment, import_segment};
-use lfd_demo_library::synth::recording;
+use lfd_demo_library::synth::multi_segment_recording;
 use lfd_demo_library::{Library, NearestIndex, Recording, SegmentInfo, SegmentKey};
 use lfd_registration::RpmParams;
 use serde::Serialize;
@@ -299,29 +299,8 @@ fn bench(a: &BenchArgs) -> Result<DemosReport, CliError> {
     let data = make_library(2026, a.segments, a.points, truth);
     let gen_s = t.elapsed().as_secs_f64();
     let mut lib = Library::open(&path).map_err(lib_err)?;
-    let mut rec = recording(
-        "demo-000001",
-        "overhand_knot",
-        0,
-        data.demos[0].points.clone(),
-        2,
-        false,
-    );
-    rec.bag.clear();
-    for (i, d) in data.demos.iter().enumerate().skip(1) {
-        let mut s = recording(
-            "demo-000001",
-            "overhand_knot",
-            i as u32,
-            d.points.clone(),
-            2,
-            false,
-        )
-        .segments
-        .remove(0);
-        s.info.key.index = i as u32;
-        rec.segments.push(s);
-    }
+    let clouds: Vec<Vec<[f64; 3]>> = data.demos.iter().map(|d| d.points.clone()).collect();
+    let rec = multi_segment_recording("demo-000001", "overhand_knot", &clouds, 2);
     let t = Instant::now();
     lib.commit(&rec).map_err(lib_err)?;
     let store_s = t.elapsed().as_secs_f64();

@@ -131,3 +131,37 @@ pub fn recording(
         bag,
     }
 }
+
+/// One demonstration whose segment `i` has look cloud `clouds[i]` (each with `samples`
+/// scripted samples; the last segment is the done state) and no bag messages: a synthetic
+/// library in one commit.
+///
+/// # Example
+/// ```
+/// let clouds = vec![vec![[0.0, 0.0, 0.0]; 3], vec![[1.0, 0.0, 0.0]; 4]];
+/// let rec = lfd_demo_library::synth::multi_segment_recording("demo-000001", "t", &clouds, 2);
+/// assert_eq!(rec.segments.len(), 2);
+/// assert_eq!(rec.segments[1].info.key.index, 1);
+/// assert!(rec.segments[1].info.is_done && !rec.segments[0].info.is_done);
+/// ```
+pub fn multi_segment_recording(
+    demo_id: &str,
+    task: &str,
+    clouds: &[Vec<[f64; 3]>],
+    samples: usize,
+) -> Recording {
+    let n = clouds.len();
+    let segments = clouds
+        .iter()
+        .enumerate()
+        .flat_map(|(i, c)| {
+            recording(demo_id, task, i as u32, c.clone(), samples, i + 1 == n).segments
+        })
+        .collect();
+    Recording {
+        demo_id: demo_id.into(),
+        task: task.into(),
+        segments,
+        bag: Vec::new(),
+    }
+}

@@ -5,49 +5,20 @@
 
 mod common;
 
-use common::{read_pcd, registration_data, temp_dir};
+use common::{library148, temp_dir};
 use lfd_cloud::synth::{make_library, make_near_duplicate_library, NearDuplicateOptions};
 use lfd_demo_library::nearest::{chamfer, descriptor};
-use lfd_demo_library::synth::recording;
+use lfd_demo_library::synth::multi_segment_recording;
 use lfd_demo_library::{Library, NearestIndex, Recording};
 use lfd_registration::RpmParams;
 
-/// One demonstration whose segment i has look cloud `clouds[i]`.
 fn many(demo: &str, clouds: &[Vec<[f64; 3]>], samples: usize) -> Recording {
-    let mut rec = recording(demo, "overhand_knot", 0, clouds[0].clone(), samples, false);
-    for (i, c) in clouds.iter().enumerate().skip(1) {
-        let mut s = recording(
-            demo,
-            "overhand_knot",
-            i as u32,
-            c.clone(),
-            samples,
-            i == clouds.len() - 1,
-        )
-        .segments
-        .remove(0);
-        s.info.key.index = i as u32;
-        rec.segments.push(s);
-    }
-    rec.bag.clear();
-    rec
+    multi_segment_recording(demo, "overhand_knot", clouds, samples)
 }
 
 #[test]
 fn bench_library_148_finds_the_true_demo_with_and_without_prefilter() {
-    let dir = registration_data().join("library148");
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap();
-    let want: u32 = truth["true"]
-        .as_str()
-        .unwrap()
-        .trim_start_matches("demo")
-        .parse()
-        .unwrap();
-    let clouds: Vec<Vec<[f64; 3]>> = (0..148)
-        .map(|i| read_pcd(&dir.join(format!("demos/demo{i:03}.pcd"))))
-        .collect();
-    let scene = read_pcd(&dir.join("scene.pcd"));
+    let (clouds, scene, want) = library148();
     let tmp = temp_dir("nearest148");
     let mut lib = Library::open(tmp.join("d.db")).unwrap();
     lib.commit(&many("demo-000001", &clouds, 5)).unwrap();

@@ -12,7 +12,7 @@ use std::path::Path;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use common::{read_bag_with_rosbags, read_pcd, registration_data, temp_dir};
+use common::{library148, read_bag_with_rosbags, temp_dir};
 use lfd_demo_library::synth::{recording, scripted_samples};
 use lfd_demo_library::Library;
 use lfd_msgs::builtin_interfaces::Time;
@@ -482,22 +482,13 @@ async fn record_a_demonstration_over_dds() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn find_nearest_over_dds_and_bad_scenes() {
     let domain = 63;
-    let data = registration_data().join("library148");
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(data.join("truth.json")).unwrap()).unwrap();
-    let want: u32 = truth["true"]
-        .as_str()
-        .unwrap()
-        .trim_start_matches("demo")
-        .parse()
-        .unwrap();
+    let (clouds, scene, want) = library148();
     let dir = temp_dir("dds_nearest");
     let lib_path = dir.join("demos.db");
     {
         let mut lib = Library::open(&lib_path).unwrap();
-        for i in 0..148u32 {
+        for (i, c) in clouds.into_iter().enumerate() {
             let id = lib.next_demo_id().unwrap();
-            let c = read_pcd(&data.join(format!("demos/demo{i:03}.pcd")));
             lib.commit(&recording(&id, "overhand_knot", 0, c, 3, i == 3))
                 .unwrap();
         }
@@ -529,7 +520,6 @@ async fn find_nearest_over_dds_and_bad_scenes() {
         "/demo_library/find_nearest",
         "FindNearestDemo",
     );
-    let scene = read_pcd(&data.join("scene.pcd"));
     let cloud = |pts: &[[f64; 3]]| {
         lfd_ros::cloud2::encode(
             Header {

@@ -24,6 +24,27 @@ pub fn read_pcd(path: &std::path::Path) -> Vec<[f64; 3]> {
         .points
 }
 
+/// A list of points.
+pub type Cloud = Vec<[f64; 3]>;
+
+/// The 148-demo bench library: the demos' clouds, the scene, and the index of the demo the
+/// scene was made from.
+pub fn library148() -> (Vec<Cloud>, Cloud, u32) {
+    let dir = registration_data().join("library148");
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap();
+    let want: u32 = truth["true"]
+        .as_str()
+        .unwrap()
+        .trim_start_matches("demo")
+        .parse()
+        .unwrap();
+    let clouds = (0..148)
+        .map(|i| read_pcd(&dir.join(format!("demos/demo{i:03}.pcd"))))
+        .collect();
+    (clouds, read_pcd(&dir.join("scene.pcd")), want)
+}
+
 /// FNV-1a over every bit of a segment (numbers by their bit patterns).
 pub fn segment_hash(s: &Segment) -> u64 {
     let mut h: u64 = 0xcbf29ce484222325;
