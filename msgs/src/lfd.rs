@@ -587,10 +587,24 @@ pub struct ExecuteTaskFeedback {
     pub segment_index: u32,
     /// Its registration cost.
     pub cost: f64,
-    /// `"look"`, `"select"`, `"transfer"`, `"plan"` or `"execute"`.
+    /// `"look"`, `"select"`, `"transfer"`, `"plan"`, `"execute"` or `"done"`.
     pub phase: String,
-    /// The planned joint trajectory of this step.
+    /// The planned joint trajectory of the mini-segment being planned or executed.
     pub planned: JointTrajectory,
+    /// The mini-segment being worked on (0-based) ...
+    pub mini_segment: u32,
+    /// ... of this many.
+    pub mini_segments: u32,
+    /// Seconds this step spent getting the rope cloud.
+    pub perception_time: f64,
+    /// Seconds this step spent finding the nearest demonstration.
+    pub lookup_time: f64,
+    /// Seconds this step spent transferring the tool poses.
+    pub transfer_time: f64,
+    /// Seconds this step spent planning joint trajectories.
+    pub planning_time: f64,
+    /// Seconds this step spent executing on the robot.
+    pub execution_time: f64,
 }
 
 ros_action!(

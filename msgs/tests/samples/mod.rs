@@ -987,6 +987,13 @@ pub fn all() -> Vec<Sample> {
                 cost: 0.75,
                 phase: s("plan"),
                 planned: jt(2, 3),
+                mini_segment: 1,
+                mini_segments: 4,
+                perception_time: 0.0035,
+                lookup_time: 0.41,
+                transfer_time: 0.12,
+                planning_time: 0.05,
+                execution_time: 7.5,
             },
             ExecuteTaskFeedback {
                 phase: s(UNI),

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# A recording session (paper §5): perception and the demo library, so a demonstrator can call
+# /demo_library/record with LOOK / START / STOP while guiding the arms. With --sim the
+# simulated PR2 is started too and the simulated demonstrator records --demos K overhand knots.
+#
+#   launch_scripts/record.sh [--library FILE] [--sim [--demos K] [--seed N]] [--robot-network] [--no-build]
+#
+# Runs on loopback in a private network namespace unless --robot-network (a real PR2).
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+source "$here/common.sh"
+loopback=true
+for a in "$@"; do [[ $a == --robot-network ]] && { loopback=false; export LFD_NETNS=host; }; done
+in_private_netns "$@"
+cd "$here/.."
+
+library=lfd_demos.db sim=0 demos=1 seed=1 build=1
+while [[ $# -gt 0 ]]; do
+    case $1 in
+        --library) library=$2; shift 2 ;;
+        --sim) sim=1; shift ;;
+        --demos) demos=$2; shift 2 ;;
+        --seed) seed=$2; shift 2 ;;
+        --robot-network) shift ;;
+        --no-build) build=0; shift ;;
+        -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+        *) echo "record.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
+    esac
+done
+logs=${LFD_LOG_DIR:-out/record/logs}
+if [[ $build == 1 ]]; then
+    cargo build --release -p lfd_perception -p lfd_demo_library -p lfd_cli $([[ $sim == 1 ]] && echo -p lfd_sim -p lfd_demonstrator)
+fi
+trap stop_all EXIT
+echo "==> starting a recording session (library $library, logs in $logs/)"
+if [[ $sim == 1 ]]; then
+    start sim sim_node --ros-args --params-file config/sim.yaml -p loopback_only:=true -p real_time_factor:=0.0
+fi
+start perception perception_node --ros-args --params-file config/perception.yaml -p loopback_only:=$loopback
+start demo_library demo_library_node --ros-args --params-file config/demo_library.yaml -p loopback_only:=$loopback -p library:="$library"
+if [[ $sim == 1 ]]; then
+    "$bin/demonstrator" --demos "$demos" --seed "$seed" --ros-args --params-file config/demonstrator.yaml -p loopback_only:=true
+    "$bin/lfd" demos list --library "$library"
+else
+    echo "==> recording: call /demo_library/record (lfd_msgs/srv/RecordDemo). Ctrl-C stops."
+    wait
+fi

@@ -1,0 +1,173 @@
+//! Shared set-up of the end-to-end tests: the simulated PR2 and every pipeline node as separate
+//! processes on a private DDS domain (loopback only — the tests run inside a private network
+//! namespace, see the README), the simulated demonstrator, and a trial client.
+#![warn(missing_docs)]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::{Mutex, MutexGuard};
+use std::time::Duration;
+
+use lfd_ros::process::{sibling_binary, NodeProcess};
+use lfd_ros::testing::{ros_args, test_node};
+use lfd_trial::{Trial, TrialNames};
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ sits in the repository")
+        .to_path_buf()
+}
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+/// One end-to-end scenario at a time (each starts seven processes on a 2-core machine).
+pub fn serial() -> MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// A fresh scratch directory for `name`.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lfd_e2e_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The nodes of the loop: binary and package of each.
+pub const NODES: [(&str, &str, &str); 6] = [
+    ("sim", "sim_node", "lfd_sim"),
+    ("perception", "perception_node", "lfd_perception"),
+    ("registration", "registration_node", "lfd_registration"),
+    ("demo_library", "demo_library_node", "lfd_demo_library"),
+    ("trajopt", "trajopt_node", "lfd_trajopt"),
+    ("executor", "executor_node", "lfd_executor"),
+];
+
+/// The running pipeline; every process is stopped when it is dropped.
+pub struct Pipeline {
+    /// DDS domain.
+    pub domain: u32,
+    /// The demonstration library file.
+    pub library: PathBuf,
+    /// Extra `-p` overrides per node name.
+    pub overrides: BTreeMap<&'static str, Vec<String>>,
+    procs: BTreeMap<&'static str, NodeProcess>,
+}
+
+fn config(node: &str) -> String {
+    root()
+        .join("config")
+        .join(format!("{node}.yaml"))
+        .display()
+        .to_string()
+}
+
+impl Pipeline {
+    /// Starts every node on `domain` with the library at `library`, the simulator as fast as
+    /// it can go; `overrides` adds `-p name:=value` per node.
+    pub fn start(domain: u32, library: &Path, overrides: &[(&'static str, &str)]) -> Self {
+        let mut map: BTreeMap<&'static str, Vec<String>> = BTreeMap::new();
+        for (n, kv) in overrides {
+            map.entry(n).or_default().push(kv.to_string());
+        }
+        let mut p = Self {
+            domain,
+            library: library.to_path_buf(),
+            overrides: map,
+            procs: BTreeMap::new(),
+        };
+        for (name, _, _) in NODES {
+            p.spawn(name);
+        }
+        p
+    }
+
+    /// Starts (or restarts) node `name`.
+    pub fn spawn(&mut self, name: &'static str) {
+        let (_, bin, package) = NODES
+            .iter()
+            .find(|(n, _, _)| *n == name)
+            .copied()
+            .expect("a node of NODES");
+        let exe = sibling_binary(bin, package).unwrap();
+        let urdf = root().join("urdf/pr2.urdf").display().to_string();
+        let mut args: Vec<String> = vec!["--params-file".into(), config(name)];
+        let mut p = |kv: String| {
+            args.push("-p".into());
+            args.push(kv);
+        };
+        match name {
+            "sim" => {
+                p(format!("urdf_path:={urdf}"));
+                p("real_time_factor:=0.0".into());
+            }
+            "trajopt" => p(format!("robot_description:={urdf}")),
+            "demo_library" => p(format!("library:={}", self.library.display())),
+            _ => {}
+        }
+        for kv in self.overrides.get(name).cloned().unwrap_or_default() {
+            p(kv);
+        }
+        // The params file first, then ros_args' loopback/domain/log overrides win.
+        let mut all = vec!["--ros-args".to_string()];
+        all.extend(args);
+        all.extend(ros_args(self.domain).into_iter().skip(1));
+        let refs: Vec<&str> = all.iter().map(String::as_str).collect();
+        let proc = NodeProcess::spawn(&exe, &refs, &[]).unwrap();
+        self.procs.insert(name, proc);
+    }
+
+    /// Kills node `name` with SIGKILL (a crash), waiting until it is gone.
+    pub fn kill(&mut self, name: &str) {
+        if let Some(mut p) = self.procs.remove(name) {
+            p.signal(9).unwrap();
+            p.wait().unwrap();
+        }
+    }
+}
+
+/// Runs the simulated demonstrator to completion: `demos` demonstrations from seed `seed`.
+///
+/// # Returns
+/// Its standard output (one line per demonstration).
+pub fn record(domain: u32, extra: &[&str]) -> String {
+    let exe = sibling_binary("demonstrator", "lfd_demonstrator").unwrap();
+    let mut cmd = Command::new(exe);
+    cmd.args(extra);
+    cmd.args(["--ros-args", "--params-file", &config("demonstrator")]);
+    cmd.args(ros_args(domain).into_iter().skip(1));
+    let out = cmd.output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        out.status.success(),
+        "the demonstrator failed ({}):\n{stdout}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
+/// A trial client on `domain`.
+pub fn trial(domain: u32) -> Trial {
+    Trial::new(
+        test_node("e2e_trial", domain).unwrap(),
+        TrialNames::default(),
+    )
+    .unwrap()
+}
+
+/// A tokio runtime for the test's client side.
+pub fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap()
+}
+
+/// Generous bound for waiting on the simulator and nodes to appear.
+pub const WAIT: Duration = Duration::from_secs(60);

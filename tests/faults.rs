@@ -1,0 +1,209 @@
+//! Faults over real DDS, every node a separate process: cancelling an `ExecuteTask` goal
+//! stops the arms; killing trajopt or registration mid-task aborts the goal with an error that
+//! names the missing service (within the executor's timeout for that call), leaves the robot
+//! stopped, and once the node is restarted the next goal finishes the task.
+//!
+//! Run inside a private network namespace (the README's test command does).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::time::Duration;
+
+use futures::StreamExt;
+use lfd_e2e::{record, runtime, scratch, serial, trial, Pipeline, WAIT};
+use lfd_msgs::lfd::{ExecuteTaskGoal, ExecuteTaskResult};
+use lfd_msgs::sensor_msgs::JointState;
+use lfd_ros::ros2_client::action::{GoalId, GoalStatusEnum};
+use lfd_ros::ros2_client::{MessageTypeName, Name};
+use lfd_trial::{Execution, Trial};
+
+fn goal() -> ExecuteTaskGoal {
+    ExecuteTaskGoal {
+        task: "overhand_knot".into(),
+        step_limit: 6,
+    }
+}
+
+/// Waits until goal `id` reports phase `phase` at step `step`, then runs `action` once; returns
+/// the goal's end.
+async fn when_phase(
+    t: &Trial,
+    id: GoalId,
+    step: u32,
+    phase: &str,
+    action: impl FnOnce(),
+) -> Execution {
+    let mut action = Some(action);
+    t.wait(id, Duration::from_secs(600), |f| {
+        if f.step == step && f.phase == phase {
+            if let Some(a) = action.take() {
+                a();
+            }
+        }
+    })
+    .await
+    .unwrap()
+}
+
+/// The arm joints of two `/joint_states` messages at least one simulated second apart.
+async fn arms_over_one_second(t: &mut Trial) -> (Vec<f64>, Vec<f64>) {
+    let node = &mut t.runtime().node;
+    let topic = node
+        .create_topic(
+            &Name::new("/", "joint_states").unwrap(),
+            MessageTypeName::new("sensor_msgs", "JointState"),
+            &lfd_ros::qos::reliable(),
+        )
+        .unwrap();
+    let sub = node
+        .create_subscription::<JointState>(&topic, None)
+        .unwrap();
+    let mut stream = Box::pin(sub.async_stream());
+    let arm = |m: &JointState| -> Vec<f64> {
+        m.name
+            .iter()
+            .zip(&m.position)
+            .filter(|(n, _)| (n.starts_with("r_") || n.starts_with("l_")) && !n.contains("gripper"))
+            .map(|(_, p)| *p)
+            .collect()
+    };
+    let first = loop {
+        if let Some(Ok((m, _))) = stream.next().await {
+            break m;
+        }
+    };
+    let t0 = first.header.stamp.as_secs_f64();
+    loop {
+        if let Some(Ok((m, _))) = stream.next().await {
+            if m.header.stamp.as_secs_f64() >= t0 + 1.0 {
+                return (arm(&first), arm(&m));
+            }
+        }
+    }
+}
+
+fn assert_still(a: &[f64], b: &[f64], what: &str) {
+    assert_eq!(a.len(), 14, "{what}: 7 joints per arm");
+    let moved = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        moved < 1e-6,
+        "{what}: the arms moved {moved} rad in a simulated second"
+    );
+}
+
+#[test]
+fn cancel_and_killed_nodes_stop_the_robot_and_a_restart_recovers() {
+    let _g = serial();
+    let dir = scratch("faults");
+    let domain = 62;
+    let mut p = Pipeline::start(
+        domain,
+        &dir.join("demos.db"),
+        &[
+            ("executor", "plan_timeout:=4.0"),
+            ("executor", "transfer_timeout:=4.0"),
+            ("executor", "resend_interval:=1.0"),
+        ],
+    );
+    let out = record(domain, &["--demos", "1", "--seed", "1"]);
+    assert!(out.contains("trefoil"), "{out}");
+    let rt = runtime();
+    let mut t = trial(domain);
+
+    // 1. Cancel while the arms execute: CANCELED, and the arms stand still.
+    let exec = rt.block_on(async {
+        t.reset_straight(3, WAIT).await.unwrap();
+        t.perturb(0.03, 5, 3, WAIT).await.unwrap();
+        let id = t.send_goal(goal(), WAIT).await.unwrap();
+        let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
+        let wait = when_phase(&t, id, 0, "execute", move || {
+            let _ = tx.send(());
+        });
+        tokio::pin!(wait);
+        let mut sent = false;
+        let exec = loop {
+            tokio::select! {
+                e = &mut wait => break e,
+                Some(()) = rx.recv(), if !sent => {
+                    t.cancel(id, WAIT).await.unwrap();
+                    sent = true;
+                }
+            }
+        };
+        exec
+    });
+    assert_eq!(exec.status, GoalStatusEnum::Canceled, "{:?}", exec.result);
+    assert_eq!(exec.result.error_code, ExecuteTaskResult::CANCELED);
+    let (a, b) = rt.block_on(arms_over_one_second(&mut t));
+    assert_still(&a, &b, "after cancel");
+
+    // 2. Kill trajopt while the arms execute step 0: the next plan gets no reply, the goal
+    //    aborts naming the service, the robot is stopped.
+    let exec = kill_during(&rt, &mut t, &mut p, "trajopt");
+    assert_eq!(exec.status, GoalStatusEnum::Aborted, "{:?}", exec.result);
+    assert_eq!(exec.result.error_code, ExecuteTaskResult::PLANNING_FAILED);
+    assert!(
+        exec.result
+            .error_string
+            .contains("/trajopt/plan_follow_trajectory did not answer: no reply within 4 s"),
+        "{}",
+        exec.result.error_string
+    );
+    let (a, b) = rt.block_on(arms_over_one_second(&mut t));
+    assert_still(&a, &b, "after trajopt died");
+
+    // 3. Restart trajopt: the next goal finishes the task from where the rope lies.
+    p.spawn("trajopt");
+    let exec = rt.block_on(async {
+        let id = t.send_goal(goal(), WAIT).await.unwrap();
+        t.wait(id, Duration::from_secs(600), |_| {}).await.unwrap()
+    });
+    assert_eq!(exec.status, GoalStatusEnum::Succeeded, "{:?}", exec.result);
+    assert!(exec.result.success);
+
+    // 4. The same with registration (the transfer of the next step gets no reply).
+    let exec = kill_during(&rt, &mut t, &mut p, "registration");
+    assert_eq!(exec.status, GoalStatusEnum::Aborted, "{:?}", exec.result);
+    assert_eq!(exec.result.error_code, ExecuteTaskResult::PLANNING_FAILED);
+    assert!(
+        exec.result
+            .error_string
+            .contains("/registration/transfer_trajectory did not answer: no reply within 4 s"),
+        "{}",
+        exec.result.error_string
+    );
+    let (a, b) = rt.block_on(arms_over_one_second(&mut t));
+    assert_still(&a, &b, "after registration died");
+    p.spawn("registration");
+    let exec = rt.block_on(async {
+        let id = t.send_goal(goal(), WAIT).await.unwrap();
+        t.wait(id, Duration::from_secs(600), |_| {}).await.unwrap()
+    });
+    assert_eq!(exec.status, GoalStatusEnum::Succeeded, "{:?}", exec.result);
+    assert!(exec.result.success);
+}
+
+/// Resets and perturbs the rope, sends a goal and kills `node` as soon as step 0 executes;
+/// returns the goal's end.
+fn kill_during(
+    rt: &tokio::runtime::Runtime,
+    t: &mut Trial,
+    p: &mut Pipeline,
+    node: &'static str,
+) -> Execution {
+    rt.block_on(async {
+        t.reset_straight(3, WAIT).await.unwrap();
+        t.perturb(0.03, 5, 3, WAIT).await.unwrap();
+        let id = t.send_goal(goal(), WAIT).await.unwrap();
+        let mut p = Some(p);
+        when_phase(t, id, 0, "execute", || {
+            if let Some(p) = p.take() {
+                p.kill(node);
+            }
+        })
+        .await
+    })
+}

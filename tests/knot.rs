@@ -1,0 +1,88 @@
+//! The whole loop over real DDS, every node a separate process (paper §4–5): the simulated
+//! demonstrator records overhand knots through `RecordDemo`; the rope is laid out in the
+//! demonstration's initial configuration and perturbed by the paper's protocol (five points
+//! dragged d_pert = 3 cm, fixed seed); `ExecuteTask` looks, picks the nearest segment by
+//! registration cost, transfers, plans and executes until a "done" segment; the simulator's
+//! judge must see a trefoil.
+//!
+//! Run inside a private network namespace (the README's test command does).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::time::Duration;
+
+use lfd_e2e::{record, runtime, scratch, serial, trial, Pipeline, WAIT};
+use lfd_msgs::lfd::{ExecuteTaskGoal, ExecuteTaskResult};
+use lfd_ros::ros2_client::action::GoalStatusEnum;
+use lfd_trial::{median_times, steps, StepReport};
+
+/// Runs one trial: straight start, perturbation, ExecuteTask; returns the steps, the result and
+/// the judge's verdict.
+fn run_trial(
+    domain: u32,
+    d_pert: f64,
+    seed: i64,
+) -> (Vec<StepReport>, GoalStatusEnum, ExecuteTaskResult, String) {
+    let rt = runtime();
+    let t = trial(domain);
+    rt.block_on(async {
+        t.reset_straight(seed, WAIT).await.unwrap();
+        t.perturb(d_pert, 5, seed, WAIT).await.unwrap();
+        let id = t
+            .send_goal(
+                ExecuteTaskGoal {
+                    task: "overhand_knot".into(),
+                    step_limit: 6,
+                },
+                WAIT,
+            )
+            .await
+            .unwrap();
+        let exec = t
+            .wait(id, Duration::from_secs(900), |_| {})
+            .await
+            .unwrap();
+        let verdict = t.judge(WAIT).await.unwrap();
+        let s = steps(&exec.feedback);
+        for r in &s {
+            println!("{r}");
+        }
+        let m = median_times(&s);
+        println!(
+            "median per step: perception {:.3} s, lookup {:.3} s, transfer {:.3} s, planning {:.3} s, execution {:.3} s",
+            m[0], m[1], m[2], m[3], m[4]
+        );
+        println!("result {:?} {:?}; verdict {} ({} crossings)", exec.status, exec.result, verdict.kind, verdict.crossings);
+        (s, exec.status, exec.result, verdict.kind)
+    })
+}
+
+#[test]
+fn one_demonstration_ties_an_overhand_knot_on_a_perturbed_rope() {
+    let _g = serial();
+    let dir = scratch("one_demo");
+    let domain = 61;
+    let _p = Pipeline::start(domain, &dir.join("demos.db"), &[]);
+    let out = record(domain, &["--demos", "1", "--seed", "1"]);
+    println!("{out}");
+    assert!(out.contains("trefoil"), "{out}");
+
+    let (s, status, result, verdict) = run_trial(domain, 0.03, 3);
+    assert_eq!(status, GoalStatusEnum::Succeeded, "{result:?}");
+    assert!(result.success);
+    assert_eq!(result.error_code, ExecuteTaskResult::SUCCESSFUL);
+    // The paper's knot: three segments, in order, the last one "done".
+    assert_eq!(result.steps, 3, "{s:?}");
+    assert_eq!(
+        s.iter().map(|r| r.segment_index).collect::<Vec<_>>(),
+        vec![0, 1, 2]
+    );
+    // Every step reports its timing.
+    for r in &s {
+        assert!(
+            r.times[0] > 0.0 && r.times[1] > 0.0 && r.times[2] > 0.0,
+            "{r}"
+        );
+        assert!(r.times[3] > 0.0 && r.times[4] > 0.0, "{r}");
+    }
+    assert_eq!(verdict, "trefoil");
+}
