@@ -1,0 +1,208 @@
+//! What the demonstrator needs from a robot: its joint positions, the rope as a person sees
+//! it, joint trajectories on one or both arms, gripper commands, time passing, and the knot
+//! judge. [`SimBackend`] implements it over an in-process [`lfd_sim::sim::Sim`]; the `node`
+//! feature adds one over DDS (`crate::node::DdsBackend`).
+
+use lfd_sim::robot::{ArmStatus, JointTrajectory};
+use lfd_sim::sim::Sim;
+use lfd_sim::KnotKind;
+use nalgebra::Vector3;
+
+use crate::error::DemoError;
+
+/// The rope as it lies now.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RopeState {
+    /// Node positions, one end to the other (m, base_footprint).
+    pub nodes: Vec<Vector3<f64>>,
+    /// Radius (m).
+    pub radius: f64,
+    /// Nodes held by the left (0) and right (1) gripper.
+    pub held: [Vec<usize>; 2],
+}
+
+/// The knot judge's verdict.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Verdict {
+    /// "unknot", "trefoil", "figure_eight" or "other".
+    pub kind: String,
+    /// Crossings of the diagram.
+    pub crossings: usize,
+    /// Knot determinant.
+    pub determinant: u64,
+}
+
+impl Verdict {
+    /// Whether the judge called it a trefoil (an overhand knot).
+    pub fn is_trefoil(&self) -> bool {
+        self.kind == KnotKind::Trefoil.name()
+    }
+}
+
+/// A joint trajectory for one arm (0 = l, 1 = r).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmTrajectory {
+    /// 0 = l, 1 = r.
+    pub arm: usize,
+    /// The trajectory (controller joint names, times from the start).
+    pub trajectory: JointTrajectory,
+}
+
+/// A robot the demonstrator can drive.
+pub trait RobotBackend {
+    /// The configuration now, one entry per joint of the robot model ([`lfd_robot::RobotModel::joints`]).
+    ///
+    /// # Errors
+    /// The backend failed.
+    fn joint_positions(&mut self) -> Result<Vec<f64>, DemoError>;
+    /// The rope now.
+    ///
+    /// # Errors
+    /// The backend failed.
+    fn rope(&mut self) -> Result<RopeState, DemoError>;
+    /// Executes the trajectories (at most one per arm, started together) and waits for all.
+    ///
+    /// # Errors
+    /// A goal failed ([`DemoError::Trajectory`]), timed out, or the backend failed.
+    fn follow(&mut self, trajectories: &[ArmTrajectory]) -> Result<(), DemoError>;
+    /// Moves gripper `gripper` (0 = l, 1 = r) to jaw opening `position` (m; narrower than now
+    /// closes on whatever lies between the jaws) and waits until the jaws stop.
+    ///
+    /// # Errors
+    /// The command failed or timed out.
+    fn gripper(&mut self, gripper: usize, position: f64) -> Result<(), DemoError>;
+    /// Lets `seconds` of (simulated) time pass.
+    ///
+    /// # Errors
+    /// The backend failed.
+    fn wait(&mut self, seconds: f64) -> Result<(), DemoError>;
+    /// Judges the rope's knot.
+    ///
+    /// # Errors
+    /// The backend failed.
+    fn judge(&mut self) -> Result<Verdict, DemoError>;
+}
+
+/// [`RobotBackend`] over an in-process simulator, stepping it in its control period.
+#[derive(Debug, Clone)]
+pub struct SimBackend {
+    /// The simulator.
+    pub sim: Sim,
+    /// Longest a trajectory may run past its end before it counts as failed (s of sim time).
+    pub timeout: f64,
+}
+
+impl SimBackend {
+    /// A backend over `sim`.
+    pub fn new(sim: Sim) -> Self {
+        Self { sim, timeout: 5.0 }
+    }
+}
+
+impl RobotBackend for SimBackend {
+    fn joint_positions(&mut self) -> Result<Vec<f64>, DemoError> {
+        Ok(self.sim.robot.q.clone())
+    }
+
+    fn rope(&mut self) -> Result<RopeState, DemoError> {
+        let w = &self.sim.world;
+        let held = |g: usize| {
+            let mut v: Vec<usize> = w.grippers[g].held.iter().map(|h| h.node).collect();
+            v.sort_unstable();
+            v
+        };
+        Ok(RopeState {
+            nodes: w.rope.x.clone(),
+            radius: w.rope.params.radius,
+            held: [held(0), held(1)],
+        })
+    }
+
+    fn follow(&mut self, trajectories: &[ArmTrajectory]) -> Result<(), DemoError> {
+        let mut arms = Vec::new();
+        let mut longest: f64 = 0.0;
+        for t in trajectories {
+            let prepared = self.sim.robot.validate(t.arm, &t.trajectory).map_err(|e| {
+                DemoError::Trajectory {
+                    arm: t.arm,
+                    code: e.code,
+                    message: e.message,
+                }
+            })?;
+            longest = longest.max(t.trajectory.points.last().map_or(0.0, |p| p.time));
+            self.sim.robot.start(prepared);
+            arms.push(t.arm);
+        }
+        let period = self.sim.params.control_period;
+        let limit = longest + self.timeout;
+        let mut t = 0.0;
+        let mut pending = arms.clone();
+        while !pending.is_empty() {
+            if t > limit {
+                return Err(DemoError::Timeout {
+                    what: format!("trajectories of arms {pending:?}"),
+                    seconds: limit,
+                });
+            }
+            self.sim.step(period);
+            t += period;
+            let mut still = Vec::new();
+            for &arm in &pending {
+                match self.sim.robot.status(arm) {
+                    ArmStatus::Running { .. } => still.push(arm),
+                    ArmStatus::Done(r) => {
+                        self.sim.robot.take_result(arm);
+                        r.map_err(|e| DemoError::Trajectory {
+                            arm,
+                            code: e.code,
+                            message: e.message,
+                        })?;
+                    }
+                    ArmStatus::Idle => {}
+                }
+            }
+            pending = still;
+        }
+        Ok(())
+    }
+
+    fn gripper(&mut self, gripper: usize, position: f64) -> Result<(), DemoError> {
+        let g = gripper.min(1);
+        self.sim.command_gripper(g, position, 0.0);
+        let period = self.sim.params.control_period;
+        let mut t = 0.0;
+        loop {
+            let gr = &self.sim.world.grippers[g];
+            if (gr.opening - gr.target_opening).abs() < 1e-6 {
+                return Ok(());
+            }
+            if t > self.timeout {
+                return Err(DemoError::Timeout {
+                    what: format!("gripper {g} to {position} m"),
+                    seconds: self.timeout,
+                });
+            }
+            self.sim.step(period);
+            t += period;
+        }
+    }
+
+    fn wait(&mut self, seconds: f64) -> Result<(), DemoError> {
+        if seconds > 0.0 {
+            self.sim.step(seconds);
+        }
+        Ok(())
+    }
+
+    fn judge(&mut self) -> Result<Verdict, DemoError> {
+        let r = self
+            .sim
+            .judge()
+            .map_err(|e| DemoError::Backend(e.to_string()))?;
+        Ok(Verdict {
+            kind: r.kind.name().to_string(),
+            crossings: r.crossings,
+            determinant: r.determinant,
+        })
+    }
+}

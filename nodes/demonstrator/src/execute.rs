@@ -1,0 +1,362 @@
+//! Runs scripted gripper steps ([`lfd_sim::script::ScriptStep`]) through the arms: every move
+//! is resolved against the rope and the tool poses as they are when it starts, planned by the
+//! [`Planner`] and sent to the backend as joint trajectories; opens and closes are gripper
+//! commands, and every close must take rope nodes.
+
+use lfd_sim::script::{tool_rotation, PoseSpec, ScriptStep};
+use nalgebra::{Isometry3, Translation3, Vector3};
+
+use crate::backend::{RobotBackend, RopeState};
+use crate::error::DemoError;
+use crate::motion::{ArmMove, Planner};
+
+/// A script made of phases, each computed from the rope as it lies when the phase starts.
+pub trait Script {
+    /// The steps of the next phase; `None` when the script is done.
+    ///
+    /// # Errors
+    /// [`DemoError::Script`] when the rope is not as the script needs it.
+    fn next_phase(&mut self, rope: &RopeState) -> Result<Option<Vec<ScriptStep>>, DemoError>;
+    /// A short name for messages.
+    fn name(&self) -> &str;
+}
+
+/// One close of a gripper and what it took.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Grasp {
+    /// Phase of the script.
+    pub phase: usize,
+    /// 0 = l, 1 = r.
+    pub gripper: usize,
+    /// Rope nodes held after the close.
+    pub nodes: Vec<usize>,
+}
+
+/// What running a script did.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RunReport {
+    /// Every close, in order.
+    pub grasps: Vec<Grasp>,
+    /// Phases run.
+    pub phases: usize,
+    /// Trajectories sent (one per arm per move).
+    pub trajectories: usize,
+    /// Trajectory points sent, all together.
+    pub points: usize,
+    /// Grasps tried again after a miss.
+    pub retries: usize,
+}
+
+/// The demonstrator's hands: a backend and a planner.
+#[derive(Debug)]
+pub struct Demonstrator<B> {
+    /// The robot.
+    pub backend: B,
+    /// IK planning of the moves.
+    pub planner: Planner,
+    /// Jaw opening of an open gripper (m).
+    pub open_width: f64,
+    /// How often a missed grasp is tried again.
+    pub grasp_retries: usize,
+    /// Moves of empty hands between tool heights above this (m) are planned in joint space.
+    pub transit_height: f64,
+}
+
+fn resolve(
+    rope: &RopeState,
+    tool: &[Isometry3<f64>; 2],
+    g: usize,
+    spec: &PoseSpec,
+) -> Result<Isometry3<f64>, DemoError> {
+    let x = &rope.nodes;
+    if x.len() < 2 {
+        return Err(DemoError::Script(format!(
+            "the rope has {} node(s)",
+            x.len()
+        )));
+    }
+    let last = x.len() - 1;
+    Ok(match spec {
+        PoseSpec::Fixed(p) => *p,
+        PoseSpec::AtNode {
+            node,
+            offset,
+            rotation,
+        } => Isometry3::from_parts(Translation3::from(x[(*node).min(last)] + offset), *rotation),
+        PoseSpec::Relative(d) => {
+            let mut p = tool[g];
+            p.translation.vector += d;
+            p
+        }
+        PoseSpec::Across { node, offset } => {
+            let i = (*node).min(last);
+            let t = x[(i + 1).min(last)] - x[i.saturating_sub(1)];
+            let mut jaw = Vector3::new(-t.y, t.x, 0.0);
+            if jaw.norm() < 1e-9 {
+                jaw = Vector3::x();
+            }
+            if jaw.x < 0.0 {
+                jaw = -jaw;
+            }
+            Isometry3::from_parts(
+                Translation3::from(x[i] + offset),
+                tool_rotation(-Vector3::z(), jaw),
+            )
+        }
+        PoseSpec::BeforeRise {
+            height,
+            back,
+            offset,
+            rotation,
+        } => {
+            let first = x.iter().position(|p| p.z > *height).unwrap_or(last);
+            let i = first.saturating_sub(*back);
+            Isometry3::from_parts(Translation3::from(x[i] + offset), *rotation)
+        }
+    })
+}
+
+/// A step in a few words, for messages.
+pub fn step_name(step: &ScriptStep) -> String {
+    match step {
+        ScriptStep::Move { gripper, .. } => format!("move gripper {gripper}"),
+        ScriptStep::MoveBoth { .. } => "move both grippers".into(),
+        ScriptStep::MoveToHeight { gripper, z, .. } => format!("gripper {gripper} to z = {z:.3}"),
+        ScriptStep::Close { gripper } => format!("close gripper {gripper}"),
+        ScriptStep::Open { gripper, .. } => format!("open gripper {gripper}"),
+        ScriptStep::Wait { duration } => format!("wait {duration} s"),
+    }
+}
+
+impl<B: RobotBackend> Demonstrator<B> {
+    /// Hands for `backend`, planning with `planner`.
+    pub fn new(backend: B, planner: Planner) -> Self {
+        Self {
+            backend,
+            planner,
+            open_width: 0.06,
+            grasp_retries: 2,
+            transit_height: 0.80,
+        }
+    }
+
+    fn tool_poses(&mut self) -> Result<(Vec<f64>, [Isometry3<f64>; 2]), DemoError> {
+        let q = self.backend.joint_positions()?;
+        let t = [
+            self.planner.tool_pose(&q, 0)?,
+            self.planner.tool_pose(&q, 1)?,
+        ];
+        Ok((q, t))
+    }
+
+    fn move_arms(
+        &mut self,
+        specs: &[(usize, PoseSpec)],
+        duration: f64,
+        report: &mut RunReport,
+    ) -> Result<(), DemoError> {
+        let rope = self.backend.rope()?;
+        let (q, tool) = self.tool_poses()?;
+        let moves = specs
+            .iter()
+            .map(|(g, s)| {
+                Ok(ArmMove {
+                    arm: *g,
+                    goal: resolve(&rope, &tool, *g, s)?,
+                })
+            })
+            .collect::<Result<Vec<_>, DemoError>>()?;
+        // Transit moves (nothing held, high above the table at both ends) go in joint space
+        // to the goal's configuration farthest from the joint limits, leaving the arm room for
+        // the straight moves that follow.
+        let high = |z: f64| z > self.transit_height;
+        let transit = moves.iter().all(|m| {
+            rope.held[m.arm].is_empty()
+                && high(m.goal.translation.z)
+                && high(tool[m.arm].translation.z)
+        });
+        if transit {
+            if let Ok(trajs) = self.planner.plan_joint(&q, &moves, duration) {
+                report.trajectories += trajs.len();
+                report.points += trajs
+                    .iter()
+                    .map(|t| t.trajectory.points.len())
+                    .sum::<usize>();
+                return self.backend.follow(&trajs);
+            }
+        }
+        let trajs = match self.planner.plan(&q, &moves, duration) {
+            Ok(t) => t,
+            // A hand holding nothing may take another way there.
+            Err(e @ (DemoError::Unreachable { .. } | DemoError::Discontinuous { .. })) => {
+                if moves.iter().any(|m| !rope.held[m.arm].is_empty()) {
+                    return Err(e);
+                }
+                self.planner.plan_joint(&q, &moves, duration)?
+            }
+            Err(e) => return Err(e),
+        };
+        report.trajectories += trajs.len();
+        report.points += trajs
+            .iter()
+            .map(|t| t.trajectory.points.len())
+            .sum::<usize>();
+        self.backend.follow(&trajs)
+    }
+
+    /// Runs one list of steps (phase `phase` of a script, for the report and messages).
+    ///
+    /// # Errors
+    /// Planning, backend and grasp failures ([`DemoError::MissedGrasp`] for a close on
+    /// nothing).
+    pub fn run_steps(
+        &mut self,
+        steps: &[ScriptStep],
+        phase: usize,
+        report: &mut RunReport,
+    ) -> Result<(), DemoError> {
+        let mut last_move: [Option<ScriptStep>; 2] = [None, None];
+        for (k, step) in steps.iter().enumerate() {
+            let mut result = self.run_step(step, phase, k, report);
+            // A missed grasp is tried again: open, back up, the approach re-aimed at the
+            // rope as it lies now, close.
+            if let (ScriptStep::Close { gripper }, Err(DemoError::MissedGrasp { .. })) =
+                (step, &result)
+            {
+                let g = (*gripper).min(1);
+                if let Some(approach) = last_move[g].clone() {
+                    for _ in 0..self.grasp_retries {
+                        report.retries += 1;
+                        result = self.retry_grasp(g, &approach, phase, k, report);
+                        if result.is_ok() {
+                            break;
+                        }
+                    }
+                }
+            }
+            match step {
+                ScriptStep::Move { gripper, .. } => {
+                    last_move[(*gripper).min(1)] = Some(step.clone())
+                }
+                ScriptStep::MoveToHeight { gripper, .. } => last_move[(*gripper).min(1)] = None,
+                ScriptStep::MoveBoth { .. } => last_move = [None, None],
+                _ => {}
+            }
+            result
+                .map_err(|e| (k, step_name(step), e))
+                .map_err(|(k, what, e)| DemoError::Step {
+                    script: String::new(),
+                    phase,
+                    step: k,
+                    what,
+                    source: Box::new(e),
+                })?;
+        }
+        Ok(())
+    }
+
+    fn retry_grasp(
+        &mut self,
+        g: usize,
+        approach: &ScriptStep,
+        phase: usize,
+        k: usize,
+        report: &mut RunReport,
+    ) -> Result<(), DemoError> {
+        self.backend.gripper(g, self.open_width)?;
+        self.move_arms(
+            &[(g, PoseSpec::Relative(Vector3::new(0.0, 0.0, 0.03)))],
+            0.3,
+            report,
+        )?;
+        self.run_step(approach, phase, k, report)?;
+        self.run_step(&ScriptStep::Close { gripper: g }, phase, k, report)
+    }
+
+    fn run_step(
+        &mut self,
+        step: &ScriptStep,
+        phase: usize,
+        k: usize,
+        report: &mut RunReport,
+    ) -> Result<(), DemoError> {
+        {
+            match step {
+                ScriptStep::Move {
+                    gripper,
+                    to,
+                    duration,
+                } => self.move_arms(&[((*gripper).min(1), *to)], *duration, report)?,
+                ScriptStep::MoveBoth { to, duration } => {
+                    self.move_arms(&[(0, to[0]), (1, to[1])], *duration, report)?
+                }
+                ScriptStep::MoveToHeight {
+                    gripper,
+                    z,
+                    duration,
+                } => {
+                    let g = (*gripper).min(1);
+                    let (_, tool) = self.tool_poses()?;
+                    let mut p = tool[g];
+                    p.translation.vector.z = *z;
+                    self.move_arms(&[(g, PoseSpec::Fixed(p))], *duration, report)?;
+                }
+                ScriptStep::Close { gripper } => {
+                    let g = (*gripper).min(1);
+                    self.backend.gripper(g, 0.0)?;
+                    let nodes = self.backend.rope()?.held[g].clone();
+                    if nodes.is_empty() {
+                        return Err(DemoError::MissedGrasp {
+                            gripper: g,
+                            step: format!("phase {phase}, step {k}"),
+                        });
+                    }
+                    report.grasps.push(Grasp {
+                        phase,
+                        gripper: g,
+                        nodes,
+                    });
+                }
+                ScriptStep::Open { gripper, opening } => {
+                    self.backend.gripper((*gripper).min(1), *opening)?;
+                }
+                ScriptStep::Wait { duration } => self.backend.wait(*duration)?,
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs every phase of `script`, each computed from the rope as it lies when it starts.
+    ///
+    /// # Errors
+    /// As [`Demonstrator::run_steps`], and the script's own errors.
+    pub fn run(&mut self, script: &mut dyn Script) -> Result<RunReport, DemoError> {
+        let mut report = RunReport::default();
+        loop {
+            let rope = self.backend.rope()?;
+            let Some(steps) = script.next_phase(&rope)? else {
+                break;
+            };
+            let phase = report.phases;
+            self.run_steps(&steps, phase, &mut report)
+                .map_err(|e| match e {
+                    DemoError::Step {
+                        phase,
+                        step,
+                        what,
+                        source,
+                        ..
+                    } => DemoError::Step {
+                        script: script.name().to_string(),
+                        phase,
+                        step,
+                        what,
+                        source,
+                    },
+                    other => other,
+                })?;
+            report.phases += 1;
+        }
+        Ok(report)
+    }
+}

@@ -1,0 +1,28 @@
+//! # lfd_demonstrator
+//!
+//! The simulated human demonstrator: it ties the overhand knot on the simulated PR2 *through
+//! its arms* — every scripted gripper move becomes a joint trajectory by IK with the robot
+//! model — from whatever start state the rope is in, lays a displaced rope back straight as a
+//! recovery, and (feature `node`) records the demonstrations over DDS with the demo library.
+//!
+//! - [`backend`]: what a robot offers the demonstrator ([`backend::RobotBackend`]) and its
+//!   in-process implementation over [`lfd_sim::sim::Sim`];
+//! - [`motion`]: tool-pose moves → joint trajectories (dense IK, continuity, limits, timing);
+//! - [`execute`]: scripted steps run through the arms; [`overhand`]: the knot script;
+//!   [`recovery`]: laying the rope back into the standard start state;
+//! - [`scenes`]: start states (the standard straight rope, shifted, rotated, perturbed).
+#![warn(missing_docs)]
+#![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
+
+pub mod backend;
+pub mod error;
+pub mod execute;
+pub mod motion;
+pub mod overhand;
+pub mod scenes;
+
+pub use backend::{RobotBackend, RopeState, SimBackend, Verdict};
+pub use error::DemoError;
+pub use execute::{Demonstrator, RunReport, Script};
+pub use motion::{Planner, PlannerParams};
+pub use overhand::{KnotParams, OverhandScript};

@@ -1,0 +1,2 @@
+//! The `demonstrator` binary (placeholder until the DDS backend lands).
+fn main() {}

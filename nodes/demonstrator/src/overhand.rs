@@ -1,0 +1,430 @@
+//! The overhand knot of [`lfd_sim::overhand`], for the PR2's arms and for a rope wherever it
+//! lies: the script's frame is derived from the rope (its chord gives the along-rope axis `u`,
+//! `v` = `u` turned −90° about z, away from the robot for a rope running left to right), the
+//! rope's nodes are counted from the end that makes `u` point to the robot's left (so the
+//! loop is laid away from the robot), and the arm nearest the rope's free end carries it.
+//!
+//! 1. one hand pins the rope at the future crossing, the other carries the end round (away
+//!    from the robot) and lays it across the rope beside the pin: a loop, end on top;
+//! 2. the pinning hand lifts the loop's strand beside the crossing (a tunnel), the other drags
+//!    the end under it into the loop, then lifts it over the far arc and lays it outside;
+//! 3. both take the rope (standing part and end) and pull apart; 4. both let go.
+
+use lfd_sim::script::{tool_rotation, PoseSpec, ScriptStep};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+use crate::backend::RopeState;
+use crate::error::DemoError;
+use crate::execute::Script;
+
+/// Height of the held rope axis above the fingertips (m), as in [`lfd_sim::overhand`].
+pub const GRIP_DEPTH: f64 = 0.012;
+
+/// Settings of the knot script.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KnotParams {
+    /// Table top height (m).
+    pub table_top: f64,
+    /// Node (counted from the standing end) the end hand holds the rope by.
+    pub end_node: usize,
+    /// Node the pinning hand holds while the loop is laid.
+    pub pin_node: usize,
+    /// Node of the standing part taken for pulling tight.
+    pub pull_node: usize,
+    /// How far each hand pulls (m).
+    pub pull: f64,
+    /// Scale of the loop's offsets across the rope (1 = the free-gripper script's; the PR2's
+    /// reach across the table is shorter than its free grippers').
+    pub loop_scale: f64,
+    /// How far beyond the loop's far arc the end is laid in the tunnel phase (m).
+    pub exit_margin: f64,
+    /// The end hand takes the end for pulling tight at the node nearest its shoulder among
+    /// this many nodes before `end_node`.
+    pub pull_end_window: usize,
+    /// Direction the end hand pulls in, (across, along) the rope, in units of `pull`.
+    pub pull_end: [f64; 2],
+    /// Downward tilt of the end hand's approach axis through the tunnel (rad; 0 = pointing
+    /// straight down as the free-gripper script does).
+    pub tunnel_tilt: f64,
+}
+
+/// The PR2's shoulder pan axes (x, y in base_footprint, m): the arm of a hand reaches from
+/// there.
+pub const SHOULDERS: [[f64; 2]; 2] = [[-0.05, 0.188], [-0.05, -0.188]];
+
+impl Default for KnotParams {
+    fn default() -> Self {
+        Self {
+            table_top: 0.75,
+            end_node: 78,
+            pin_node: 32,
+            pull_node: 20,
+            pull: 0.15,
+            loop_scale: 0.75,
+            exit_margin: 0.03,
+            pull_end_window: 8,
+            pull_end: [0.0, 1.0],
+            tunnel_tilt: 0.3,
+        }
+    }
+}
+
+/// The rope's frame and node order as the script sees them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RopeFrame {
+    /// Along the rope (unit, horizontal), from the standing end to the free end.
+    pub u: Vector3<f64>,
+    /// `u` turned −90° about z (the side the loop is laid on).
+    pub v: Vector3<f64>,
+    /// Whether script node k is rope node n − k.
+    pub reversed: bool,
+    /// Number of nodes.
+    pub nodes: usize,
+}
+
+impl RopeFrame {
+    /// The frame of `nodes` (at least 2): the chord from one end to the other, counted so that
+    /// `u` has y ≥ 0.
+    pub fn of(nodes: &[Vector3<f64>]) -> Option<Self> {
+        let (a, b) = (nodes.first()?, nodes.last()?);
+        let mut u = Vector3::new(b.x - a.x, b.y - a.y, 0.0);
+        if nodes.len() < 2 || u.norm() < 1e-6 {
+            return None;
+        }
+        u.normalize_mut();
+        let reversed = u.y < 0.0;
+        if reversed {
+            u = -u;
+        }
+        Some(Self {
+            u,
+            v: Vector3::new(u.y, -u.x, 0.0),
+            reversed,
+            nodes: nodes.len(),
+        })
+    }
+
+    /// The rope node of script node `k`.
+    pub fn node(&self, k: usize) -> usize {
+        let k = k.min(self.nodes - 1);
+        if self.reversed {
+            self.nodes - 1 - k
+        } else {
+            k
+        }
+    }
+
+    /// The rope's nodes in script order.
+    pub fn ordered(&self, nodes: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+        let mut v = nodes.to_vec();
+        if self.reversed {
+            v.reverse();
+        }
+        v
+    }
+}
+
+/// The crossing of a loop in the top view: (earlier segment, later segment), the later one
+/// as far along the rope as possible, as [`lfd_sim::overhand::find_loop_crossing`].
+pub fn find_loop_crossing(x: &[Vector3<f64>]) -> Option<(usize, usize)> {
+    let n = x.len().checked_sub(1)?;
+    for j in (0..n).rev() {
+        for i in 0..j.saturating_sub(2) {
+            let (a, b, c, d) = (x[i], x[i + 1], x[j], x[j + 1]);
+            let r = [b.x - a.x, b.y - a.y];
+            let s = [d.x - c.x, d.y - c.y];
+            let den = r[0] * s[1] - r[1] * s[0];
+            if den.abs() < 1e-15 {
+                continue;
+            }
+            let q = [c.x - a.x, c.y - a.y];
+            let t = (q[0] * s[1] - q[1] * s[0]) / den;
+            let w = (q[0] * r[1] - q[1] * r[0]) / den;
+            if (0.0..1.0).contains(&t) && (0.0..1.0).contains(&w) {
+                return Some((i, j));
+            }
+        }
+    }
+    None
+}
+
+/// Pointing down, jaws closing along `jaw`.
+pub fn down(jaw: Vector3<f64>) -> UnitQuaternion<f64> {
+    tool_rotation(-Vector3::z(), jaw)
+}
+
+fn at(p: Vector3<f64>, rot: UnitQuaternion<f64>) -> PoseSpec {
+    PoseSpec::Fixed(Isometry3::from_parts(Translation3::from(p), rot))
+}
+
+/// Picks rope node `node` from above with gripper `g`, the jaws across the rope: open,
+/// approach, descend, close, lift by `lift`.
+pub fn pick(g: usize, node: usize, lift: f64, open: f64) -> Vec<ScriptStep> {
+    vec![
+        ScriptStep::Open {
+            gripper: g,
+            opening: open,
+        },
+        ScriptStep::Move {
+            gripper: g,
+            to: PoseSpec::Across {
+                node,
+                offset: Vector3::new(0.0, 0.0, 0.08),
+            },
+            duration: 0.6,
+        },
+        ScriptStep::Move {
+            gripper: g,
+            to: PoseSpec::Across {
+                node,
+                offset: Vector3::new(0.0, 0.0, -GRIP_DEPTH),
+            },
+            duration: 0.5,
+        },
+        ScriptStep::Close { gripper: g },
+        ScriptStep::Wait { duration: 0.1 },
+        ScriptStep::Move {
+            gripper: g,
+            to: PoseSpec::Relative(Vector3::new(0.0, 0.0, lift)),
+            duration: 0.4,
+        },
+    ]
+}
+
+/// Lowers gripper `g` to just above the table, opens it and moves it up by 12 cm.
+pub fn place(g: usize, table_top: f64, radius: f64, open: f64) -> Vec<ScriptStep> {
+    vec![
+        ScriptStep::MoveToHeight {
+            gripper: g,
+            z: table_top + 4.0 * radius,
+            duration: 0.5,
+        },
+        ScriptStep::Open {
+            gripper: g,
+            opening: open,
+        },
+        ScriptStep::Wait { duration: 0.2 },
+        ScriptStep::Move {
+            gripper: g,
+            to: PoseSpec::Relative(Vector3::new(0.0, 0.0, 0.12)),
+            duration: 0.5,
+        },
+    ]
+}
+
+/// The overhand-knot script (see the module documentation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OverhandScript {
+    /// Settings.
+    pub params: KnotParams,
+    /// Jaw opening of an open gripper (m).
+    pub open: f64,
+    phase: usize,
+    frame: Option<RopeFrame>,
+    arms: (usize, usize),
+}
+
+impl OverhandScript {
+    /// The script with `params`.
+    pub fn new(params: KnotParams) -> Self {
+        Self {
+            params,
+            open: 0.06,
+            phase: 0,
+            frame: None,
+            arms: (0, 1),
+        }
+    }
+
+    /// The rope frame found at the start (after the first phase was computed).
+    pub fn frame(&self) -> Option<RopeFrame> {
+        self.frame
+    }
+
+    /// (pinning arm, end arm): 0 = l, 1 = r.
+    pub fn arms(&self) -> (usize, usize) {
+        self.arms
+    }
+}
+
+impl Script for OverhandScript {
+    fn name(&self) -> &str {
+        "overhand knot"
+    }
+
+    fn next_phase(&mut self, rope: &RopeState) -> Result<Option<Vec<ScriptStep>>, DemoError> {
+        let p = self.params;
+        let r = rope.radius;
+        let zt = p.table_top + r;
+        let open = self.open;
+        if self.phase == 0 {
+            let f = RopeFrame::of(&rope.nodes)
+                .ok_or_else(|| DemoError::Script("the rope's ends coincide".into()))?;
+            self.frame = Some(f);
+            // The arm on the side of the free end carries it.
+            let end = rope.nodes[f.node(p.end_node)];
+            let pin = rope.nodes[f.node(p.pin_node)];
+            self.arms = if end.y >= pin.y { (1, 0) } else { (0, 1) };
+        }
+        let Some(f) = self.frame else {
+            return Err(DemoError::Script("no rope frame".into()));
+        };
+        let (pa, ea) = self.arms;
+        let x = f.ordered(&rope.nodes);
+        let (u, v) = (f.u, f.v);
+        let phase = self.phase;
+        self.phase += 1;
+        let node = |k: usize| f.node(k);
+        Ok(match phase {
+            0 => {
+                let c = x[p.pin_node.min(x.len() - 1)];
+                let base = Vector3::new(c.x, c.y, zt + 0.08 - GRIP_DEPTH);
+                let mut s = pick(pa, node(p.pin_node), 0.0, open);
+                s.extend(pick(ea, node(p.end_node), 0.08, open));
+                let rot = down(v);
+                for (a, b) in [
+                    (0.10, 0.3),
+                    (0.14, 0.1),
+                    (0.08, -0.02),
+                    (0.0, -0.05),
+                    (-0.08, -0.06),
+                    (-0.14, -0.07),
+                ] {
+                    s.push(ScriptStep::Move {
+                        gripper: ea,
+                        to: at(base + v * (a * p.loop_scale) + u * b, rot),
+                        duration: 0.7,
+                    });
+                }
+                s.extend(place(ea, p.table_top, r, open));
+                s.extend(place(pa, p.table_top, r, open));
+                s.push(ScriptStep::Wait { duration: 0.5 });
+                Some(s)
+            }
+            1 => {
+                let (i, j) = find_loop_crossing(&x)
+                    .ok_or_else(|| DemoError::Script("the loop has no crossing".into()))?;
+                let lift_node = (i + 4).min(x.len() - 1);
+                let xs = x[lift_node];
+                let mut s = pick(ea, node(p.end_node), 0.0, open);
+                s.extend(pick(pa, node(lift_node), 0.12, open));
+                let far = x[i..=(j + 1).min(x.len() - 1)]
+                    .iter()
+                    .filter(|q| (*q - xs).dot(&u).abs() < 0.03)
+                    .map(|q| (q - xs).dot(&v))
+                    .fold(0.0, f64::max);
+                // Through the tunnel the end hand points along it, tilted down by `tunnel_tilt`
+                // (0 = straight down): its wrist and arm then stay low behind it, under the
+                // lifted strand, instead of standing up through it.
+                let rot = if p.tunnel_tilt > 0.0 {
+                    let (c, sn) = (p.tunnel_tilt.cos(), p.tunnel_tilt.sin());
+                    tool_rotation(v * c - Vector3::z() * sn, u)
+                } else {
+                    down(u)
+                };
+                let low = zt - GRIP_DEPTH;
+                let high = zt + 0.05 - GRIP_DEPTH;
+                let flat = |d: f64, z: f64| {
+                    let q = xs + v * d;
+                    at(Vector3::new(q.x, q.y, z), rot)
+                };
+                let tilted = p.tunnel_tilt > 0.0;
+                s.extend([
+                    ScriptStep::Move {
+                        gripper: ea,
+                        to: flat(-0.08, low + 0.02),
+                        duration: 0.8,
+                    },
+                    ScriptStep::MoveToHeight {
+                        gripper: ea,
+                        z: low,
+                        duration: 0.3,
+                    },
+                    ScriptStep::Move {
+                        gripper: ea,
+                        to: flat(0.03, low),
+                        duration: 1.0,
+                    },
+                ]);
+                if !tilted {
+                    // Lay the strand back down over the end, then lift the end over the
+                    // loop's far arc and put it down outside.
+                    s.extend(place(pa, p.table_top, r, open));
+                }
+                s.extend([
+                    ScriptStep::MoveToHeight {
+                        gripper: ea,
+                        z: high,
+                        duration: 0.4,
+                    },
+                    ScriptStep::Move {
+                        gripper: ea,
+                        to: flat(far.max(0.04) + p.exit_margin, high),
+                        duration: 0.8,
+                    },
+                ]);
+                if tilted {
+                    // The hand lies under the lifted strand: lay the end down outside, let
+                    // go, slide back out of the tunnel the way it came and rise; then the
+                    // strand is laid down over the end.
+                    let z = p.table_top + 4.0 * r;
+                    s.extend([
+                        ScriptStep::MoveToHeight {
+                            gripper: ea,
+                            z,
+                            duration: 0.5,
+                        },
+                        ScriptStep::Open {
+                            gripper: ea,
+                            opening: open,
+                        },
+                        ScriptStep::Wait { duration: 0.2 },
+                        ScriptStep::Move {
+                            gripper: ea,
+                            to: flat(-0.09, z),
+                            duration: 1.0,
+                        },
+                        ScriptStep::Move {
+                            gripper: ea,
+                            to: {
+                                let q = xs - v * 0.09;
+                                at(Vector3::new(q.x, q.y, z + 0.12), down(u))
+                            },
+                            duration: 0.6,
+                        },
+                    ]);
+                    s.extend(place(pa, p.table_top, r, open));
+                } else {
+                    s.extend(place(ea, p.table_top, r, open));
+                }
+                s.push(ScriptStep::Wait { duration: 0.5 });
+                Some(s)
+            }
+            2 => {
+                let sh = Vector3::new(SHOULDERS[ea][0], SHOULDERS[ea][1], 0.0);
+                let reach = |k: usize| {
+                    let q = x[k.min(x.len() - 1)] - sh;
+                    q.x.hypot(q.y)
+                };
+                let end_pick = (p.end_node.saturating_sub(p.pull_end_window)..=p.end_node)
+                    .min_by(|a, b| reach(*a).total_cmp(&reach(*b)))
+                    .unwrap_or(p.end_node);
+                let mut s = pick(pa, node(p.pull_node), 0.03, open);
+                s.extend(pick(ea, node(end_pick), 0.03, open));
+                let mut to = [PoseSpec::Relative(Vector3::zeros()); 2];
+                to[pa] = PoseSpec::Relative(-u * p.pull);
+                to[ea] = PoseSpec::Relative((v * p.pull_end[0] + u * p.pull_end[1]) * p.pull);
+                s.push(ScriptStep::MoveBoth { to, duration: 2.0 });
+                s.push(ScriptStep::Wait { duration: 0.5 });
+                Some(s)
+            }
+            3 => {
+                let mut s = place(pa, p.table_top, r, open);
+                s.extend(place(ea, p.table_top, r, open));
+                s.push(ScriptStep::Wait { duration: 1.0 });
+                Some(s)
+            }
+            _ => None,
+        })
+    }
+}
