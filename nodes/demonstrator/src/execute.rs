@@ -60,6 +60,9 @@ pub struct Demonstrator<B> {
     pub grasp_retries: usize,
     /// Moves of empty hands between tool heights above this (m) are planned in joint space.
     pub transit_height: f64,
+    /// Where the arms rest between scripts (a full configuration; `None`: where they were
+    /// when the first script started).
+    pub home: Option<Vec<f64>>,
 }
 
 fn resolve(
@@ -137,6 +140,7 @@ impl<B: RobotBackend> Demonstrator<B> {
             open_width: 0.06,
             grasp_retries: 2,
             transit_height: 0.80,
+            home: None,
         }
     }
 
@@ -332,6 +336,9 @@ impl<B: RobotBackend> Demonstrator<B> {
     /// As [`Demonstrator::run_steps`], and the script's own errors.
     pub fn run(&mut self, script: &mut dyn Script) -> Result<RunReport, DemoError> {
         let mut report = RunReport::default();
+        if self.home.is_none() {
+            self.home = Some(self.backend.joint_positions()?);
+        }
         loop {
             let rope = self.backend.rope()?;
             let Some(steps) = script.next_phase(&rope)? else {
@@ -357,6 +364,28 @@ impl<B: RobotBackend> Demonstrator<B> {
                 })?;
             report.phases += 1;
         }
+        self.park()?;
         Ok(report)
+    }
+
+    /// Moves both arms back to [`Demonstrator::home`] (the hands should hold nothing), so
+    /// that every script starts from the same arm configuration.
+    ///
+    /// # Errors
+    /// The backend failed.
+    pub fn park(&mut self) -> Result<(), DemoError> {
+        let Some(home) = self.home.clone() else {
+            return Ok(());
+        };
+        let q = self.backend.joint_positions()?;
+        if q.len() != home.len() {
+            return Err(DemoError::Backend(format!(
+                "home has {} joints, the robot {}",
+                home.len(),
+                q.len()
+            )));
+        }
+        let trajs = self.planner.plan_home(&q, &home, 1.0);
+        self.backend.follow(&trajs)
     }
 }

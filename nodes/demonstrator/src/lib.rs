@@ -19,6 +19,7 @@ pub mod error;
 pub mod execute;
 pub mod motion;
 pub mod overhand;
+pub mod recovery;
 pub mod scenes;
 
 pub use backend::{RobotBackend, RopeState, SimBackend, Verdict};

@@ -257,6 +257,41 @@ impl Planner {
         Ok(self.timed(moves, &samples, duration))
     }
 
+    /// Joint trajectories taking both arms from `q` to their configuration in `home` (eased,
+    /// timed to the velocity limits, about `duration` seconds at least).
+    pub fn plan_home(&self, q: &[f64], home: &[f64], duration: f64) -> Vec<ArmTrajectory> {
+        let moves = [0, 1].map(|arm| ArmMove {
+            arm,
+            goal: Isometry3::identity(),
+        });
+        let ends: Vec<(Vec<f64>, Vec<f64>)> = [0, 1]
+            .iter()
+            .map(|&arm| {
+                (
+                    self.vars[arm].iter().map(|&i| q[i]).collect(),
+                    self.vars[arm].iter().map(|&i| home[i]).collect(),
+                )
+            })
+            .collect();
+        let big = ends
+            .iter()
+            .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+            .fold(0.0, f64::max);
+        let n = ((duration / self.params.max_dt).ceil() as usize)
+            .max((big / (0.5 * self.params.max_joint_jump)).ceil() as usize)
+            .max(1);
+        let samples: Vec<Vec<Vec<f64>>> = (0..=n)
+            .map(|k| {
+                let t = k as f64 / n as f64;
+                let t = t * t * (3.0 - 2.0 * t);
+                ends.iter()
+                    .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x + t * (y - x)).collect())
+                    .collect()
+            })
+            .collect();
+        self.timed(&moves, &samples, duration)
+    }
+
     /// How close configuration `q` of arm `arm` is to its joint limits (lower is better):
     /// Σ 1 / (margin + 0.05) over the limited joints, margins as fractions of the range.
     pub fn limit_penalty(&self, arm: usize, q: &[f64]) -> f64 {
