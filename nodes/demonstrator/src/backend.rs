@@ -90,12 +90,19 @@ pub struct SimBackend {
     pub sim: Sim,
     /// Longest a trajectory may run past its end before it counts as failed (s of sim time).
     pub timeout: f64,
+    /// Simulated seconds that pass before every trajectory and gripper command (0: none), as
+    /// over DDS where the simulator runs on while the demonstrator plans and calls.
+    pub latency: f64,
 }
 
 impl SimBackend {
     /// A backend over `sim`.
     pub fn new(sim: Sim) -> Self {
-        Self { sim, timeout: 5.0 }
+        Self {
+            sim,
+            timeout: 5.0,
+            latency: 0.0,
+        }
     }
 }
 
@@ -119,6 +126,9 @@ impl RobotBackend for SimBackend {
     }
 
     fn follow(&mut self, trajectories: &[ArmTrajectory]) -> Result<(), DemoError> {
+        if self.latency > 0.0 {
+            self.sim.step(self.latency);
+        }
         let mut arms = Vec::new();
         let mut longest: f64 = 0.0;
         for t in trajectories {
@@ -168,6 +178,9 @@ impl RobotBackend for SimBackend {
 
     fn gripper(&mut self, gripper: usize, position: f64) -> Result<(), DemoError> {
         let g = gripper.min(1);
+        if self.latency > 0.0 {
+            self.sim.step(self.latency);
+        }
         self.sim.command_gripper(g, position, 0.0);
         let period = self.sim.params.control_period;
         let mut t = 0.0;

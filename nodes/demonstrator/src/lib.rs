@@ -18,6 +18,8 @@ pub mod backend;
 pub mod error;
 pub mod execute;
 pub mod motion;
+#[cfg(feature = "node")]
+pub mod node;
 pub mod overhand;
 pub mod recovery;
 pub mod scenes;

@@ -1,1 +1,117 @@
-//! Placeholder (being written).
+//! The demonstrator over real DDS, every node a separate process: `sim_node` (as fast as
+//! possible), `perception_node`, `demo_library_node` (library in a temporary directory) and
+//! the `demonstrator` binary recording one overhand knot, then a recovery demonstration. The
+//! library must hold one knot demonstration of 3 segments (the last is_done), every look
+//! cloud non-empty, the judge's verdict trefoil, and one recovery segment.
+//!
+//! The test re-runs itself inside a private network namespace (`unshare -n`, only `lo` up) so
+//! no DDS traffic leaves loopback.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use lfd_ros::process::{sibling_binary, NodeProcess};
+use lfd_ros::testing::{ros_args, spawn_node};
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+const DOMAIN: u32 = 71;
+
+fn temp_dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("lfd_demonstrator_dds_{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn spawn(name: &str, package: &str, extra: &[String]) -> NodeProcess {
+    let bin = sibling_binary(name, package).unwrap();
+    spawn_node(&bin, DOMAIN, extra).unwrap()
+}
+
+#[test]
+fn records_a_knot_and_a_recovery_over_dds() {
+    if std::env::var("LFD_DEMONSTRATOR_DDS_INNER").is_err() {
+        let exe = std::env::current_exe().unwrap();
+        let script = format!(
+            "LFD_DEMONSTRATOR_DDS_INNER=1 timeout 300 {} records_a_knot_and_a_recovery_over_dds --exact --nocapture --test-threads=1",
+            exe.display()
+        );
+        let out = lfd_ros::netns::run_in_private_netns(&script)
+            .expect("unshare -n must be available");
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        println!("{stdout}");
+        assert!(
+            out.status.success() && stdout.contains("node_dds: all checks passed"),
+            "status {:?}\nstdout: {stdout}\nstderr: {stderr}",
+            out.status
+        );
+        return;
+    }
+    inner();
+}
+
+fn inner() {
+    let dir = temp_dir();
+    let lib_path = dir.join("demos.db");
+    let p = |s: &str| vec!["-p".to_string(), s.to_string()];
+    let mut sim_args = p(&format!("urdf_path:={ROOT}/urdf/pr2.urdf"));
+    let rtf = std::env::var("LFD_DEMONSTRATOR_RTF").unwrap_or_else(|_| "1.0".into());
+    sim_args.extend(p(&format!("real_time_factor:={rtf}")));
+    sim_args.extend(p("camera_rate:=1.0"));
+    sim_args.extend(p("seed:=1"));
+    let mut sim = spawn("sim_node", "lfd_sim", &sim_args);
+    let mut perception = spawn("perception_node", "lfd_perception", &[]);
+    let mut library = spawn(
+        "demo_library_node",
+        "lfd_demo_library",
+        &p(&format!("library:={}", lib_path.display())),
+    );
+    let t0 = Instant::now();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_demonstrator"));
+    cmd.args(["--demos", "1", "--seed", "1", "--recovery"]);
+    cmd.args(["--ros-args", "--params-file", &format!("{ROOT}/config/demonstrator.yaml")]);
+    cmd.args(ros_args(DOMAIN).into_iter().skip(1));
+    cmd.args(["-p", &format!("urdf_path:={ROOT}/urdf/pr2.urdf")]);
+    cmd.env("LFD_DEMO_DEBUG", "1");
+    let out = cmd.output().unwrap();
+    let elapsed = t0.elapsed().as_secs_f64();
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    println!("demonstrator ({elapsed:.1} s):\n{stdout}");
+    assert!(out.status.success(), "demonstrator failed: {:?}\n{stdout}\n{stderr}", out.status);
+    let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("demo ")).collect();
+    assert_eq!(lines.len(), 2, "{stdout}");
+    assert!(lines[0].contains(": 3 segments, trefoil"), "{}", lines[0]);
+    assert!(lines[1].contains(": 1 segments, recovery"), "{}", lines[1]);
+    for n in [&mut sim, &mut perception, &mut library] {
+        n.stop(std::time::Duration::from_secs(10)).unwrap();
+    }
+    check_library(&lib_path);
+    println!("node_dds: all checks passed ({elapsed:.1} s for the demonstrator)");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn check_library(path: &Path) {
+    let lib = lfd_demo_library::Library::open_existing(path).unwrap();
+    let segs = lib.list(Some("overhand_knot")).unwrap();
+    let mut demos: Vec<String> = segs.iter().map(|s| s.key.demo_id.clone()).collect();
+    demos.dedup();
+    assert_eq!(demos.len(), 2, "{segs:?}");
+    let knot: Vec<_> = segs.iter().filter(|s| s.key.demo_id == demos[0]).collect();
+    let rec: Vec<_> = segs.iter().filter(|s| s.key.demo_id == demos[1]).collect();
+    assert_eq!(knot.len(), 3, "{knot:?}");
+    assert_eq!(
+        knot.iter().map(|s| s.is_done).collect::<Vec<_>>(),
+        [false, false, true]
+    );
+    assert!(knot.iter().all(|s| !s.is_recovery && s.num_points > 10));
+    assert_eq!(rec.len(), 1, "{rec:?}");
+    assert!(rec[0].is_recovery && !rec[0].is_done);
+    for s in segs.iter() {
+        let cloud = lib.look_cloud(&s.key).unwrap();
+        println!("{:?}: {} points, look cloud {} points", s.key, s.num_points, cloud.len());
+        assert!(cloud.len() > 20, "{:?}: look cloud of {} points", s.key, cloud.len());
+    }
+}

@@ -1,0 +1,856 @@
+//! The demonstrator over DDS (feature `node`): [`DdsBackend`] drives `sim_node` as a PR2
+//! driver's client does (FollowJointTrajectory and GripperCommand goals, `/joint_states`) and
+//! sees the rope as a person would (`/sim/get_rope`); [`Session`] sets start states up
+//! (`/sim/reset`, `/sim/perturb`), records through `/demo_library/record` (LOOK, START, the
+//! script, then STOP or CANCEL) and asks the judge (`/sim/judge_knot`).
+
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use futures::StreamExt;
+use lfd_msgs::builtin_interfaces::Duration as RosDuration;
+use lfd_msgs::control_msgs::{
+    FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
+    GripperCommand, GripperCommandFeedback, GripperCommandGoal, GripperCommandResult,
+};
+use lfd_msgs::geometry_msgs::Point;
+use lfd_msgs::lfd::{ListDemosRequest, ListDemosResponse, RecordDemoRequest, RecordDemoResponse};
+use lfd_msgs::sensor_msgs::JointState;
+use lfd_msgs::sim::{
+    SimGetRopeRequest, SimGetRopeResponse, SimJudgeKnotRequest, SimJudgeKnotResponse,
+    SimPerturbRequest, SimPerturbResponse, SimResetRequest, SimResetResponse,
+};
+use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
+use lfd_robot::RobotModel;
+use lfd_ros::ros2_client::action::{ActionClient, GoalStatusEnum};
+use lfd_ros::ros2_client::{Client, MessageTypeName};
+use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, Params, RuntimeError};
+use nalgebra::Vector3;
+
+use crate::backend::{ArmTrajectory, RobotBackend, RopeState, Verdict};
+use crate::error::DemoError;
+
+type Fjt = ActionClient<
+    FollowJointTrajectoryGoal,
+    FollowJointTrajectoryResult,
+    FollowJointTrajectoryFeedback,
+>;
+type Grip = ActionClient<GripperCommandGoal, GripperCommandResult, GripperCommandFeedback>;
+
+/// The demonstrator's parameters (`config/demonstrator.yaml`).
+pub fn specs() -> Vec<ParamSpec> {
+    let s = |v: &str| ParamValue::String(v.into());
+    vec![
+        ParamSpec::new("demos", ParamValue::Integer(1), "K, the knot demonstrations to record (--demos)")
+            .range(0.0, 1000.0),
+        ParamSpec::new("seed", ParamValue::Integer(1), "seed of the start-state variation and the camera (--seed)"),
+        ParamSpec::new("variation", s("moved"), "start states after the first (standard) one: none, moved (≤ 2 cm / 3 cm / 8°), perturbed (the paper's protocol) (--variation)")
+            .one_of(&["none", "moved", "perturbed"]),
+        ParamSpec::new("perturb_distance", ParamValue::Double(0.02), "d_pert (m) of variation perturbed")
+            .range(0.0, 0.2),
+        ParamSpec::new("record_recovery", ParamValue::Bool(false), "also record one recovery demonstration (--recovery)"),
+        ParamSpec::new("max_attempts", ParamValue::Integer(3), "attempts per demonstration (a failed knot is cancelled and tried again from a new start state)")
+            .range(1.0, 100.0),
+        ParamSpec::new("task", s("overhand_knot"), "task name given to LOOK"),
+        ParamSpec::new("urdf_path", s("urdf/pr2.urdf"), "the robot model (relative to the working directory)"),
+        ParamSpec::new("sim_namespace", s("/sim"), "the sim node's services: <ns>/reset, perturb, get_rope, judge_knot"),
+        ParamSpec::new("record_service", s("/demo_library/record"), "lfd_msgs/srv/RecordDemo"),
+        ParamSpec::new("list_service", s("/demo_library/list"), "lfd_msgs/srv/ListDemos (first contact with the library)"),
+        ParamSpec::new("joint_states_topic", s("/joint_states"), "sensor_msgs/JointState"),
+        ParamSpec::new("arm_actions", ParamValue::StringArray(vec!["/l_arm_controller/follow_joint_trajectory".into(), "/r_arm_controller/follow_joint_trajectory".into()]), "FollowJointTrajectory of the left and right arm")
+            .length(2),
+        ParamSpec::new("gripper_actions", ParamValue::StringArray(vec!["/l_gripper_controller/gripper_cmd".into(), "/r_gripper_controller/gripper_cmd".into()]), "GripperCommand of the left and right gripper")
+            .length(2),
+        ParamSpec::new("discovery_timeout", ParamValue::Double(30.0), "seconds to wait for each service and action server at start")
+            .range(0.1, 3600.0),
+        ParamSpec::new("service_timeout", ParamValue::Double(30.0), "seconds for a service reply (reset, perturb, get_rope, judge, record)")
+            .range(0.1, 3600.0),
+        ParamSpec::new("resend_interval", ParamValue::Double(1.0), "seconds between resends of idempotent queries")
+            .range(0.01, 60.0),
+        ParamSpec::new("goal_timeout", ParamValue::Double(10.0), "seconds for an action server to accept a goal")
+            .range(0.1, 3600.0),
+        ParamSpec::new("trajectory_timeout", ParamValue::Double(30.0), "seconds a trajectory's result may come after its nominal duration (wall clock)")
+            .range(0.1, 3600.0),
+        ParamSpec::new("gripper_timeout", ParamValue::Double(20.0), "seconds for a gripper command's result")
+            .range(0.1, 3600.0),
+        ParamSpec::new("joint_state_timeout", ParamValue::Double(10.0), "seconds to wait for a fresh /joint_states message")
+            .range(0.1, 3600.0),
+        ParamSpec::new("settle_time", ParamValue::Double(0.5), "simulated seconds the rope settles after a reset or perturbation")
+            .range(0.0, 60.0),
+    ]
+}
+
+/// Timeouts of the DDS calls.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timeouts {
+    /// Discovery of each server.
+    pub discovery: Duration,
+    /// A service reply.
+    pub service: Duration,
+    /// Between resends of idempotent queries.
+    pub resend: Duration,
+    /// Goal acceptance.
+    pub goal: Duration,
+    /// A trajectory result beyond its duration.
+    pub trajectory: Duration,
+    /// A gripper result.
+    pub gripper: Duration,
+    /// A fresh joint state.
+    pub joint_state: Duration,
+}
+
+fn secs(p: &Params, name: &str) -> Result<Duration, RuntimeError> {
+    Ok(Duration::from_secs_f64(p.f64(name)?))
+}
+
+impl Timeouts {
+    /// From the parameters.
+    ///
+    /// # Errors
+    /// A missing parameter.
+    pub fn from_params(p: &Params) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            discovery: secs(p, "discovery_timeout")?,
+            service: secs(p, "service_timeout")?,
+            resend: secs(p, "resend_interval")?,
+            goal: secs(p, "goal_timeout")?,
+            trajectory: secs(p, "trajectory_timeout")?,
+            gripper: secs(p, "gripper_timeout")?,
+            joint_state: secs(p, "joint_state_timeout")?,
+        })
+    }
+}
+
+fn ros(what: &str) -> impl Fn(RuntimeError) -> DemoError + '_ {
+    move |e| DemoError::Backend(format!("{what}: {e}"))
+}
+
+fn dur(t: f64) -> RosDuration {
+    let t = t.max(0.0);
+    RosDuration {
+        sec: t.floor() as i32,
+        nanosec: ((t - t.floor()) * 1e9).min(999_999_999.0) as u32,
+    }
+}
+
+#[derive(Debug, Default)]
+struct Latest {
+    count: u64,
+    msg: Option<JointState>,
+}
+
+/// [`RobotBackend`] over DDS. Its methods block on the runtime handle it was made with, so it
+/// must be used from a thread outside the runtime (e.g. `tokio::task::spawn_blocking`).
+pub struct DdsBackend {
+    handle: tokio::runtime::Handle,
+    model: RobotModel,
+    latest: Arc<Mutex<Latest>>,
+    arms: [Fjt; 2],
+    grippers: [Grip; 2],
+    get_rope: Client<SimGetRopeRequest, SimGetRopeResponse>,
+    judge: Client<SimJudgeKnotRequest, SimJudgeKnotResponse>,
+    /// The configuration after the last successful trajectories (the arms hold their goal
+    /// there): used instead of waiting for the next /joint_states message.
+    known: Option<Vec<f64>>,
+    /// Timeouts.
+    pub timeouts: Timeouts,
+}
+
+impl std::fmt::Debug for DdsBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DdsBackend")
+            .field("timeouts", &self.timeouts)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The services the session uses besides the backend's.
+pub struct Services {
+    reset: Client<SimResetRequest, SimResetResponse>,
+    perturb: Client<SimPerturbRequest, SimPerturbResponse>,
+    record: Client<RecordDemoRequest, RecordDemoResponse>,
+    list: Client<ListDemosRequest, ListDemosResponse>,
+}
+
+fn lock(m: &Mutex<Latest>) -> std::sync::MutexGuard<'_, Latest> {
+    match m.lock() {
+        Ok(g) => g,
+        Err(p) => p.into_inner(),
+    }
+}
+
+/// Creates the backend and the session's clients on `rt`'s node, subscribes to the joint
+/// states and waits (bounded) for every server.
+///
+/// # Errors
+/// A client cannot be created or a server is not found within `discovery_timeout`.
+pub async fn connect(
+    rt: &mut NodeRuntime,
+    model: RobotModel,
+) -> Result<(DdsBackend, Services), RuntimeError> {
+    let p = &rt.params;
+    let timeouts = Timeouts::from_params(p)?;
+    let ns = p.str("sim_namespace")?;
+    let ns = ns.trim_end_matches('/').to_string();
+    let record_name = p.str("record_service")?;
+    let list_name = p.str("list_service")?;
+    let js_name = p.str("joint_states_topic")?;
+    let arm_names = p.str_array("arm_actions")?;
+    let grip_names = p.str_array("gripper_actions")?;
+    let node = &mut rt.node;
+    use lfd_ros::testing::client;
+    let reset = client(node, &format!("{ns}/reset"), "lfd_msgs", "SimReset")?;
+    let perturb = client(node, &format!("{ns}/perturb"), "lfd_msgs", "SimPerturb")?;
+    let get_rope = client(node, &format!("{ns}/get_rope"), "lfd_msgs", "SimGetRope")?;
+    let judge = client(node, &format!("{ns}/judge_knot"), "lfd_msgs", "SimJudgeKnot")?;
+    let record = lfd_ros::testing::client(node, &record_name, "lfd_msgs", "RecordDemo")?;
+    let list = lfd_ros::testing::client(node, &list_name, "lfd_msgs", "ListDemos")?;
+    let mapping = rt.config.service_mapping;
+    let mut arms = Vec::new();
+    for n in &arm_names {
+        let name = rt.name(n)?;
+        arms.push(
+            rt.node
+                .create_action_client(
+                    mapping,
+                    &name,
+                    &lfd_ros::ros2_client::ActionTypeName::new(
+                        "control_msgs",
+                        "FollowJointTrajectory",
+                    ),
+                    lfd_ros::action::client_qos(),
+                )
+                .map_err(lfd_ros::ros_err("cannot create a FollowJointTrajectory client"))?,
+        );
+    }
+    let mut grippers = Vec::new();
+    for n in &grip_names {
+        let name = rt.name(n)?;
+        grippers.push(
+            rt.node
+                .create_action_client(
+                    mapping,
+                    &name,
+                    &lfd_ros::ros2_client::ActionTypeName::new("control_msgs", "GripperCommand"),
+                    lfd_ros::action::client_qos(),
+                )
+                .map_err(lfd_ros::ros_err("cannot create a GripperCommand client"))?,
+        );
+    }
+    let js_topic = rt
+        .node
+        .create_topic(
+            &rt.name(&js_name)?,
+            MessageTypeName::new("sensor_msgs", "JointState"),
+            &qos::reliable(),
+        )
+        .map_err(lfd_ros::ros_err("cannot create the joint states topic"))?;
+    let sub = rt
+        .node
+        .create_subscription::<JointState>(&js_topic, None)
+        .map_err(lfd_ros::ros_err("cannot subscribe to the joint states"))?;
+    let latest = Arc::new(Mutex::new(Latest::default()));
+    let l2 = latest.clone();
+    tokio::spawn(async move {
+        let mut stream = Box::pin(sub.async_stream());
+        while let Some(m) = stream.next().await {
+            if let Ok((msg, _)) = m {
+                let mut g = lock(&l2);
+                g.count += 1;
+                g.msg = Some(msg);
+            }
+        }
+    });
+    let [l_arm, r_arm]: [Fjt; 2] = arms
+        .try_into()
+        .map_err(|_| RuntimeError::Parameter { message: "arm_actions needs 2 names".into() })?;
+    let [l_grip, r_grip]: [Grip; 2] = grippers.try_into().map_err(|_| RuntimeError::Parameter {
+        message: "gripper_actions needs 2 names".into(),
+    })?;
+    let wait = |what: String| {
+        move |_| RuntimeError::Ros(format!("{what} was not found within {:.0} s", timeouts.discovery.as_secs_f64()))
+    };
+    for (c, n) in [(&l_arm, &arm_names[0]), (&r_arm, &arm_names[1])] {
+        lfd_ros::action::wait_for_server(c, &rt.node, timeouts.discovery)
+            .await
+            .map_err(wait(format!("the action server {n}")))?;
+    }
+    for (c, n) in [(&l_grip, &grip_names[0]), (&r_grip, &grip_names[1])] {
+        lfd_ros::action::wait_for_server(c, &rt.node, timeouts.discovery)
+            .await
+            .map_err(wait(format!("the action server {n}")))?;
+    }
+    // First contact by idempotent queries (discovery is asymmetric).
+    lfd_ros::call::call_resending(&get_rope, SimGetRopeRequest::default(), timeouts.discovery, timeouts.resend)
+        .await
+        .map_err(wait(format!("{ns}/get_rope")))?;
+    lfd_ros::call::call_resending(&list, ListDemosRequest::default(), timeouts.discovery, timeouts.resend)
+        .await
+        .map_err(wait(list_name.clone()))?;
+    let backend = DdsBackend {
+        handle: tokio::runtime::Handle::current(),
+        model,
+        latest,
+        arms: [l_arm, r_arm],
+        grippers: [l_grip, r_grip],
+        get_rope,
+        judge,
+        known: None,
+        timeouts,
+    };
+    Ok((
+        backend,
+        Services {
+            reset,
+            perturb,
+            record,
+            list,
+        },
+    ))
+}
+
+impl DdsBackend {
+    /// Forgets the configuration the arms were left in (after a reset moved them).
+    pub fn forget(&mut self) {
+        self.known = None;
+    }
+
+    /// The rope as the sim node reports it (with its simulated time).
+    ///
+    /// # Errors
+    /// No reply within the service timeout.
+    pub fn rope_now(&self) -> Result<SimGetRopeResponse, DemoError> {
+        self.handle
+            .block_on(lfd_ros::call::call_resending(
+                &self.get_rope,
+                SimGetRopeRequest::default(),
+                self.timeouts.service,
+                self.timeouts.resend,
+            ))
+            .map_err(ros("get_rope"))
+    }
+}
+
+impl RobotBackend for DdsBackend {
+    fn joint_positions(&mut self) -> Result<Vec<f64>, DemoError> {
+        if let Some(q) = &self.known {
+            return Ok(q.clone());
+        }
+        // A message that arrived after this call: the state after whatever came before.
+        let seen = lock(&self.latest).count;
+        let t0 = Instant::now();
+        loop {
+            {
+                let g = lock(&self.latest);
+                if g.count > seen {
+                    if let Some(m) = &g.msg {
+                        let base = self.model.zero_configuration();
+                        return self
+                            .model
+                            .configuration_from_names(&base, &m.name, &m.position)
+                            .map_err(|e| DemoError::Backend(format!("/joint_states: {e}")));
+                    }
+                }
+            }
+            if t0.elapsed() > self.timeouts.joint_state {
+                return Err(DemoError::Timeout {
+                    what: "a /joint_states message".into(),
+                    seconds: self.timeouts.joint_state.as_secs_f64(),
+                });
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    fn rope(&mut self) -> Result<RopeState, DemoError> {
+        let r = self.rope_now()?;
+        Ok(RopeState {
+            nodes: r.nodes.iter().map(|p| Vector3::new(p.x, p.y, p.z)).collect(),
+            radius: r.radius,
+            held: [
+                r.held_left.iter().map(|&i| i as usize).collect(),
+                r.held_right.iter().map(|&i| i as usize).collect(),
+            ],
+        })
+    }
+
+    fn follow(&mut self, trajectories: &[ArmTrajectory]) -> Result<(), DemoError> {
+        // Where the arms will hold: the start configuration with each goal's last point.
+        let start = self.joint_positions()?;
+        self.known = None;
+        let mut end = start;
+        for tr in trajectories {
+            if let Some(last) = tr.trajectory.points.last() {
+                end = self
+                    .model
+                    .configuration_from_names(&end, &tr.trajectory.joint_names, &last.positions)
+                    .map_err(|e| DemoError::Backend(e.to_string()))?;
+            }
+        }
+        let t = self.timeouts;
+        let arms = &self.arms;
+        self.handle.block_on(async {
+            let goals = trajectories.iter().map(|tr| {
+                let longest = tr.trajectory.points.last().map_or(0.0, |p| p.time);
+                let goal = FollowJointTrajectoryGoal {
+                    trajectory: JointTrajectory {
+                        joint_names: tr.trajectory.joint_names.clone(),
+                        points: tr
+                            .trajectory
+                            .points
+                            .iter()
+                            .map(|p| JointTrajectoryPoint {
+                                positions: p.positions.clone(),
+                                velocities: p.velocities.clone(),
+                                time_from_start: dur(p.time),
+                                ..JointTrajectoryPoint::default()
+                            })
+                            .collect(),
+                        ..JointTrajectory::default()
+                    },
+                    ..FollowJointTrajectoryGoal::default()
+                };
+                let arm = tr.arm.min(1);
+                async move {
+                    let r = lfd_ros::action::send_goal_and_wait(
+                        &arms[arm],
+                        goal,
+                        t.goal,
+                        t.trajectory + Duration::from_secs_f64(longest),
+                    )
+                    .await;
+                    (arm, r)
+                }
+            });
+            for (arm, r) in futures::future::join_all(goals).await {
+                let (_, status, result) = r.map_err(|e| DemoError::Trajectory {
+                    arm,
+                    code: -100,
+                    message: e.to_string(),
+                })?;
+                if status != GoalStatusEnum::Succeeded || result.error_code != 0 {
+                    return Err(DemoError::Trajectory {
+                        arm,
+                        code: result.error_code,
+                        message: format!("{status:?}: {}", result.error_string),
+                    });
+                }
+            }
+            Ok(())
+        })?;
+        self.known = Some(end);
+        Ok(())
+    }
+
+    fn gripper(&mut self, gripper: usize, position: f64) -> Result<(), DemoError> {
+        let g = gripper.min(1);
+        let goal = GripperCommandGoal {
+            command: GripperCommand {
+                position,
+                max_effort: 0.0,
+            },
+        };
+        let (_, status, _) = self
+            .handle
+            .block_on(lfd_ros::action::send_goal_and_wait(
+                &self.grippers[g],
+                goal,
+                self.timeouts.goal,
+                self.timeouts.gripper,
+            ))
+            .map_err(ros("gripper command"))?;
+        if status != GoalStatusEnum::Succeeded {
+            return Err(DemoError::Backend(format!(
+                "gripper {g} to {position} m ended {status:?}"
+            )));
+        }
+        Ok(())
+    }
+
+    fn wait(&mut self, seconds: f64) -> Result<(), DemoError> {
+        if seconds <= 0.0 {
+            return Ok(());
+        }
+        // Simulated time, as the sim node reports it.
+        let t0 = self.rope_now()?.sim_time;
+        let start = Instant::now();
+        let limit = self.timeouts.service + Duration::from_secs_f64(seconds * 10.0);
+        loop {
+            if self.rope_now()?.sim_time >= t0 + seconds {
+                return Ok(());
+            }
+            if start.elapsed() > limit {
+                return Err(DemoError::Timeout {
+                    what: format!("{seconds} s of simulated time"),
+                    seconds: limit.as_secs_f64(),
+                });
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    fn judge(&mut self) -> Result<Verdict, DemoError> {
+        let r = self
+            .handle
+            .block_on(lfd_ros::call::call_resending(
+                &self.judge,
+                SimJudgeKnotRequest::default(),
+                self.timeouts.service,
+                self.timeouts.resend,
+            ))
+            .map_err(ros("judge_knot"))?;
+        if !r.success {
+            return Err(DemoError::Backend(format!("judge_knot: {}", r.message)));
+        }
+        Ok(Verdict {
+            kind: r.kind,
+            crossings: r.crossings as usize,
+            determinant: r.determinant,
+        })
+    }
+}
+
+impl Services {
+    fn record(
+        &self,
+        handle: &tokio::runtime::Handle,
+        t: &Timeouts,
+        command: u8,
+        task: &str,
+        is_done: bool,
+        is_recovery: bool,
+        note: &str,
+    ) -> Result<RecordDemoResponse, DemoError> {
+        let req = RecordDemoRequest {
+            command,
+            task: task.into(),
+            is_done,
+            is_recovery,
+            note: note.into(),
+        };
+        let what = ["LOOK", "START", "STOP", "CANCEL"]
+            .get(command as usize)
+            .copied()
+            .unwrap_or("?");
+        // Not idempotent: sent once (first contact was made by a ListDemos query).
+        let r = handle
+            .block_on(lfd_ros::call::call(&self.record, req, t.service))
+            .map_err(|e| DemoError::Backend(format!("record {what}: {e}")))?;
+        if !r.success {
+            return Err(DemoError::Backend(format!("record {what}: {}", r.message)));
+        }
+        Ok(r)
+    }
+
+    /// Resets the scene with the rope along `shape` and `seed`.
+    ///
+    /// # Errors
+    /// No reply, or the sim refused.
+    pub fn reset(
+        &self,
+        handle: &tokio::runtime::Handle,
+        t: &Timeouts,
+        shape: &[[f64; 3]],
+        seed: i64,
+    ) -> Result<(), DemoError> {
+        let req = SimResetRequest {
+            seed,
+            polyline_file: String::new(),
+            shape: shape.iter().map(|p| Point { x: p[0], y: p[1], z: p[2] }).collect(),
+        };
+        let r = handle
+            .block_on(lfd_ros::call::call_resending(&self.reset, req, t.service, t.resend))
+            .map_err(ros("reset"))?;
+        if !r.success {
+            return Err(DemoError::Backend(format!("reset: {}", r.message)));
+        }
+        Ok(())
+    }
+
+    /// The paper's perturbation (sent once: it is not idempotent).
+    ///
+    /// # Errors
+    /// No reply, or the sim refused.
+    pub fn perturb(
+        &self,
+        handle: &tokio::runtime::Handle,
+        t: &Timeouts,
+        distance: f64,
+        seed: i64,
+    ) -> Result<(), DemoError> {
+        let req = SimPerturbRequest {
+            distance,
+            points: 5,
+            seed,
+            settle_time: 0.0,
+        };
+        let r = handle
+            .block_on(lfd_ros::call::call(&self.perturb, req, t.service))
+            .map_err(ros("perturb"))?;
+        if !r.success {
+            return Err(DemoError::Backend(format!("perturb: {}", r.message)));
+        }
+        Ok(())
+    }
+
+    /// The segments the library holds of demonstration `id`.
+    ///
+    /// # Errors
+    /// No reply.
+    pub fn segments_of(
+        &self,
+        handle: &tokio::runtime::Handle,
+        t: &Timeouts,
+        id: &str,
+    ) -> Result<Vec<lfd_msgs::lfd::DemoSegment>, DemoError> {
+        let r = handle
+            .block_on(lfd_ros::call::call_resending(
+                &self.list,
+                ListDemosRequest::default(),
+                t.service,
+                t.resend,
+            ))
+            .map_err(ros("list"))?;
+        Ok(r.segments.into_iter().filter(|s| s.id == id).collect())
+    }
+}
+
+/// One recorded (or dropped) demonstration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoOutcome {
+    /// The library's id ("" if none was given).
+    pub id: String,
+    /// Segments stored.
+    pub segments: u32,
+    /// The judge's verdict, or "recovery".
+    pub verdict: String,
+    /// Whether it was kept.
+    pub kept: bool,
+    /// Attempt number (1-based).
+    pub attempt: usize,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// Why it was dropped, if it was.
+    pub note: String,
+}
+
+/// Records one demonstration: LOOK, START, `script` through `hands`, then `decide` (on the
+/// script's result) says whether to STOP (with is_done, is_recovery) or CANCEL.
+///
+/// # Errors
+/// Recording calls that fail (a failed script is a CANCEL, not an error).
+#[allow(clippy::too_many_arguments)]
+pub fn record_demo(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    task: &str,
+    script: &mut dyn crate::execute::Script,
+    recovery: bool,
+    attempt: usize,
+    decide: &mut dyn FnMut(&mut DdsBackend, &Result<crate::execute::RunReport, DemoError>) -> Result<(bool, String), DemoError>,
+) -> Result<DemoOutcome, DemoError> {
+    let t0 = Instant::now();
+    let handle = hands.backend.handle.clone();
+    let t = hands.backend.timeouts;
+    let look = services.record(&handle, &t, RecordDemoRequest::LOOK, task, false, false, "")?;
+    services.record(&handle, &t, RecordDemoRequest::START, "", false, false, "")?;
+    let run = hands.run(script);
+    let (keep, verdict) = decide(&mut hands.backend, &run)?;
+    if keep {
+        let note = if recovery { "simulated demonstrator: recovery" } else { "simulated demonstrator: overhand knot" };
+        let r = services.record(&handle, &t, RecordDemoRequest::STOP, "", !recovery, recovery, note)?;
+        Ok(DemoOutcome {
+            id: r.demo_id,
+            segments: r.segments_recorded,
+            verdict,
+            kept: true,
+            attempt,
+            seconds: t0.elapsed().as_secs_f64(),
+            note: String::new(),
+        })
+    } else {
+        services.record(&handle, &t, RecordDemoRequest::CANCEL, "", false, false, "")?;
+        // The arms may have stopped anywhere: back home for the next attempt.
+        let note = match &run {
+            Err(e) => e.to_string(),
+            Ok(_) => String::new(),
+        };
+        let _ = hands.park();
+        Ok(DemoOutcome {
+            id: look.demo_id,
+            segments: 0,
+            verdict,
+            kept: false,
+            attempt,
+            seconds: t0.elapsed().as_secs_f64(),
+            note,
+        })
+    }
+}
+
+/// What a session records.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionConfig {
+    /// Knot demonstrations to record.
+    pub demos: usize,
+    /// Seed of the start states.
+    pub seed: u64,
+    /// "none", "moved" or "perturbed".
+    pub variation: String,
+    /// d_pert of "perturbed" (m).
+    pub perturb_distance: f64,
+    /// Also record one recovery demonstration.
+    pub record_recovery: bool,
+    /// Attempts per demonstration.
+    pub max_attempts: usize,
+    /// Task name.
+    pub task: String,
+    /// Simulated seconds of settling after a reset or perturbation.
+    pub settle_time: f64,
+}
+
+impl SessionConfig {
+    /// From the parameters.
+    ///
+    /// # Errors
+    /// A missing parameter.
+    pub fn from_params(p: &Params) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            demos: p.int("demos")?.max(0) as usize,
+            seed: p.int("seed")? as u64,
+            variation: p.str("variation")?,
+            perturb_distance: p.f64("perturb_distance")?,
+            record_recovery: p.bool("record_recovery")?,
+            max_attempts: p.int("max_attempts")?.max(1) as usize,
+            task: p.str("task")?,
+            settle_time: p.f64("settle_time")?,
+        })
+    }
+}
+
+/// The failure state the recovery demonstration starts from: the standard rope moved 5 cm to
+/// the left, turned −0.12 rad and bunched by 8 cm drags (seed 2), as in the in-process test.
+pub const RECOVERY_FAILURE: (crate::scenes::StartState, f64, i64) = (
+    crate::scenes::StartState::Moved {
+        dx: 0.0,
+        dy: 0.05,
+        angle: -0.12,
+    },
+    0.08,
+    2,
+);
+
+fn set_up(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    start: &crate::scenes::StartState,
+    extra_perturbation: Option<(f64, i64)>,
+    seed: i64,
+    settle: f64,
+) -> Result<(), DemoError> {
+    let handle = hands.backend.handle.clone();
+    let t = hands.backend.timeouts;
+    let rope = hands.backend.rope_now()?;
+    let length: f64 = rope
+        .nodes
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (&w[0], &w[1]);
+            ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt()
+        })
+        .sum();
+    let shape = start.shape(&crate::scenes::StartLayout::default(), length, rope.radius);
+    services.reset(&handle, &t, &shape, seed)?;
+    hands.backend.forget();
+    if let Some((p, s)) = start.perturbation() {
+        services.perturb(&handle, &t, p.distance, s as i64)?;
+    }
+    if let Some((d, s)) = extra_perturbation {
+        services.perturb(&handle, &t, d, s)?;
+    }
+    hands.backend.wait(settle)
+}
+
+/// Records the session: `demos` knot demonstrations (each from the next start state of the
+/// series; a knot the judge does not call a trefoil is cancelled and tried again from a new
+/// start, up to `max_attempts`), then optionally one recovery demonstration. `report` is
+/// called after every attempt.
+///
+/// # Errors
+/// A recording call failed, or a demonstration had no success in `max_attempts`.
+pub fn run_session(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    cfg: &SessionConfig,
+    report: &mut dyn FnMut(&DemoOutcome),
+) -> Result<Vec<DemoOutcome>, DemoError> {
+    use crate::execute::RunReport;
+    let mut kept = Vec::new();
+    for k in 0..cfg.demos {
+        let mut done = false;
+        for attempt in 1..=cfg.max_attempts {
+            let index = k + cfg.demos * (attempt - 1);
+            let start = crate::scenes::StartState::series(
+                &cfg.variation,
+                index,
+                cfg.seed,
+                cfg.perturb_distance,
+            )
+            .map_err(|reason| DemoError::BadParameter {
+                name: "variation".into(),
+                reason,
+            })?;
+            set_up(hands, services, &start, None, cfg.seed as i64, cfg.settle_time)?;
+            let mut script = crate::overhand::OverhandScript::new(Default::default());
+            let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemoError>| {
+                if run.is_err() {
+                    return Ok((false, "failed".to_string()));
+                }
+                let v = b.judge()?;
+                Ok((v.is_trefoil(), v.kind))
+            };
+            let out = record_demo(hands, services, &cfg.task, &mut script, false, attempt, &mut decide)?;
+            report(&out);
+            if out.kept {
+                kept.push(out);
+                done = true;
+                break;
+            }
+        }
+        if !done {
+            return Err(DemoError::Script(format!(
+                "demonstration {} was not tied in {} attempt(s)",
+                k + 1,
+                cfg.max_attempts
+            )));
+        }
+    }
+    if cfg.record_recovery {
+        let (start, d, s) = RECOVERY_FAILURE;
+        set_up(hands, services, &start, Some((d, s)), cfg.seed as i64, cfg.settle_time)?;
+        let layout = crate::scenes::StartLayout::default();
+        let mut script = crate::recovery::RecoveryScript::new(layout);
+        let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemoError>| {
+            if run.is_err() {
+                return Ok((false, "failed".to_string()));
+            }
+            let rope = b.rope()?;
+            let off = rope
+                .nodes
+                .iter()
+                .map(|p| (p.x - layout.start[0]).abs())
+                .fold(0.0, f64::max);
+            Ok((off < 0.03, "recovery".to_string()))
+        };
+        let out = record_demo(hands, services, &cfg.task, &mut script, true, 1, &mut decide)?;
+        report(&out);
+        if !out.kept {
+            return Err(DemoError::Script(format!(
+                "the recovery did not lay the rope back: {}",
+                out.note
+            )));
+        }
+        kept.push(out);
+    }
+    Ok(kept)
+}
