@@ -363,11 +363,6 @@ impl<B: RobotBackend> Demonstrator<B> {
                     other => other,
                 })?;
             report.phases += 1;
-            if std::env::var("LFD_DEMO_DEBUG").is_ok() {
-                let v = self.backend.judge();
-                let r = self.backend.rope().map(|r| r.held);
-                eprintln!("DEBUG {} phase {phase}: {v:?} held {r:?} grasps {:?}", script.name(), report.grasps);
-            }
         }
         self.park()?;
         Ok(report)

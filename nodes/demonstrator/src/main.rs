@@ -125,7 +125,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let cfg = SessionConfig::from_params(&rt.params)?;
     let urdf = rt.params.str("urdf_path")?;
     let bad = |m: String| RuntimeError::Parameter { message: m };
-    let model = RobotModel::from_urdf_file(&urdf).map_err(|e| bad(format!("urdf_path {urdf:?}: {e}")))?;
+    let model =
+        RobotModel::from_urdf_file(&urdf).map_err(|e| bad(format!("urdf_path {urdf:?}: {e}")))?;
     let planner = Planner::new(model.clone(), PlannerParams::default())
         .map_err(|e| bad(format!("urdf_path {urdf:?}: {e}")))?;
     let (backend, services) = connect(&mut rt, model).await?;
@@ -140,7 +141,11 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     o.attempt,
                     o.id,
                     o.verdict,
-                    if o.note.is_empty() { String::new() } else { format!(": {}", o.note) }
+                    if o.note.is_empty() {
+                        String::new()
+                    } else {
+                        format!(": {}", o.note)
+                    }
                 );
             }
         })
@@ -152,5 +157,6 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         _ = &mut shutdown => return Err(RuntimeError::Ros("stopped by a signal".into())),
     };
     drop(rt);
-    out.map(|_| ()).map_err(|e| RuntimeError::Ros(e.to_string()))
+    out.map(|_| ())
+        .map_err(|e| RuntimeError::Ros(e.to_string()))
 }

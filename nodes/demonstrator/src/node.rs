@@ -1,6 +1,6 @@
 //! The demonstrator over DDS (feature `node`): [`DdsBackend`] drives `sim_node` as a PR2
 //! driver's client does (FollowJointTrajectory and GripperCommand goals, `/joint_states`) and
-//! sees the rope as a person would (`/sim/get_rope`); [`Session`] sets start states up
+//! sees the rope as a person would (`/sim/get_rope`); [`run_session`] sets start states up
 //! (`/sim/reset`, `/sim/perturb`), records through `/demo_library/record` (LOOK, START, the
 //! script, then STOP or CANCEL) and asks the judge (`/sim/judge_knot`).
 
@@ -202,7 +202,12 @@ pub async fn connect(
     let reset = client(node, &format!("{ns}/reset"), "lfd_msgs", "SimReset")?;
     let perturb = client(node, &format!("{ns}/perturb"), "lfd_msgs", "SimPerturb")?;
     let get_rope = client(node, &format!("{ns}/get_rope"), "lfd_msgs", "SimGetRope")?;
-    let judge = client(node, &format!("{ns}/judge_knot"), "lfd_msgs", "SimJudgeKnot")?;
+    let judge = client(
+        node,
+        &format!("{ns}/judge_knot"),
+        "lfd_msgs",
+        "SimJudgeKnot",
+    )?;
     let record = lfd_ros::testing::client(node, &record_name, "lfd_msgs", "RecordDemo")?;
     let list = lfd_ros::testing::client(node, &list_name, "lfd_msgs", "ListDemos")?;
     let mapping = rt.config.service_mapping;
@@ -220,7 +225,9 @@ pub async fn connect(
                     ),
                     lfd_ros::action::client_qos(),
                 )
-                .map_err(lfd_ros::ros_err("cannot create a FollowJointTrajectory client"))?,
+                .map_err(lfd_ros::ros_err(
+                    "cannot create a FollowJointTrajectory client",
+                ))?,
         );
     }
     let mut grippers = Vec::new();
@@ -261,14 +268,19 @@ pub async fn connect(
             }
         }
     });
-    let [l_arm, r_arm]: [Fjt; 2] = arms
-        .try_into()
-        .map_err(|_| RuntimeError::Parameter { message: "arm_actions needs 2 names".into() })?;
+    let [l_arm, r_arm]: [Fjt; 2] = arms.try_into().map_err(|_| RuntimeError::Parameter {
+        message: "arm_actions needs 2 names".into(),
+    })?;
     let [l_grip, r_grip]: [Grip; 2] = grippers.try_into().map_err(|_| RuntimeError::Parameter {
         message: "gripper_actions needs 2 names".into(),
     })?;
     let wait = |what: String| {
-        move |_| RuntimeError::Ros(format!("{what} was not found within {:.0} s", timeouts.discovery.as_secs_f64()))
+        move |_| {
+            RuntimeError::Ros(format!(
+                "{what} was not found within {:.0} s",
+                timeouts.discovery.as_secs_f64()
+            ))
+        }
     };
     for (c, n) in [(&l_arm, &arm_names[0]), (&r_arm, &arm_names[1])] {
         lfd_ros::action::wait_for_server(c, &rt.node, timeouts.discovery)
@@ -281,12 +293,22 @@ pub async fn connect(
             .map_err(wait(format!("the action server {n}")))?;
     }
     // First contact by idempotent queries (discovery is asymmetric).
-    lfd_ros::call::call_resending(&get_rope, SimGetRopeRequest::default(), timeouts.discovery, timeouts.resend)
-        .await
-        .map_err(wait(format!("{ns}/get_rope")))?;
-    lfd_ros::call::call_resending(&list, ListDemosRequest::default(), timeouts.discovery, timeouts.resend)
-        .await
-        .map_err(wait(list_name.clone()))?;
+    lfd_ros::call::call_resending(
+        &get_rope,
+        SimGetRopeRequest::default(),
+        timeouts.discovery,
+        timeouts.resend,
+    )
+    .await
+    .map_err(wait(format!("{ns}/get_rope")))?;
+    lfd_ros::call::call_resending(
+        &list,
+        ListDemosRequest::default(),
+        timeouts.discovery,
+        timeouts.resend,
+    )
+    .await
+    .map_err(wait(list_name.clone()))?;
     let backend = DdsBackend {
         handle: tokio::runtime::Handle::current(),
         model,
@@ -365,7 +387,11 @@ impl RobotBackend for DdsBackend {
     fn rope(&mut self) -> Result<RopeState, DemoError> {
         let r = self.rope_now()?;
         Ok(RopeState {
-            nodes: r.nodes.iter().map(|p| Vector3::new(p.x, p.y, p.z)).collect(),
+            nodes: r
+                .nodes
+                .iter()
+                .map(|p| Vector3::new(p.x, p.y, p.z))
+                .collect(),
             radius: r.radius,
             held: [
                 r.held_left.iter().map(|&i| i as usize).collect(),
@@ -511,6 +537,7 @@ impl RobotBackend for DdsBackend {
 }
 
 impl Services {
+    #[allow(clippy::too_many_arguments)]
     fn record(
         &self,
         handle: &tokio::runtime::Handle,
@@ -556,10 +583,22 @@ impl Services {
         let req = SimResetRequest {
             seed,
             polyline_file: String::new(),
-            shape: shape.iter().map(|p| Point { x: p[0], y: p[1], z: p[2] }).collect(),
+            shape: shape
+                .iter()
+                .map(|p| Point {
+                    x: p[0],
+                    y: p[1],
+                    z: p[2],
+                })
+                .collect(),
         };
         let r = handle
-            .block_on(lfd_ros::call::call_resending(&self.reset, req, t.service, t.resend))
+            .block_on(lfd_ros::call::call_resending(
+                &self.reset,
+                req,
+                t.service,
+                t.resend,
+            ))
             .map_err(ros("reset"))?;
         if !r.success {
             return Err(DemoError::Backend(format!("reset: {}", r.message)));
@@ -634,6 +673,14 @@ pub struct DemoOutcome {
     pub note: String,
 }
 
+/// Decides, from the script's result (and the backend, e.g. the judge), whether to keep a
+/// demonstration, and its verdict.
+pub type Decide<'a> = dyn FnMut(
+        &mut DdsBackend,
+        &Result<crate::execute::RunReport, DemoError>,
+    ) -> Result<(bool, String), DemoError>
+    + 'a;
+
 /// Records one demonstration: LOOK, START, `script` through `hands`, then `decide` (on the
 /// script's result) says whether to STOP (with is_done, is_recovery) or CANCEL.
 ///
@@ -647,7 +694,7 @@ pub fn record_demo(
     script: &mut dyn crate::execute::Script,
     recovery: bool,
     attempt: usize,
-    decide: &mut dyn FnMut(&mut DdsBackend, &Result<crate::execute::RunReport, DemoError>) -> Result<(bool, String), DemoError>,
+    decide: &mut Decide<'_>,
 ) -> Result<DemoOutcome, DemoError> {
     let t0 = Instant::now();
     let handle = hands.backend.handle.clone();
@@ -657,8 +704,20 @@ pub fn record_demo(
     let run = hands.run(script);
     let (keep, verdict) = decide(&mut hands.backend, &run)?;
     if keep {
-        let note = if recovery { "simulated demonstrator: recovery" } else { "simulated demonstrator: overhand knot" };
-        let r = services.record(&handle, &t, RecordDemoRequest::STOP, "", !recovery, recovery, note)?;
+        let note = if recovery {
+            "simulated demonstrator: recovery"
+        } else {
+            "simulated demonstrator: overhand knot"
+        };
+        let r = services.record(
+            &handle,
+            &t,
+            RecordDemoRequest::STOP,
+            "",
+            !recovery,
+            recovery,
+            note,
+        )?;
         Ok(DemoOutcome {
             id: r.demo_id,
             segments: r.segments_recorded,
@@ -800,7 +859,14 @@ pub fn run_session(
                 name: "variation".into(),
                 reason,
             })?;
-            set_up(hands, services, &start, None, cfg.seed as i64, cfg.settle_time)?;
+            set_up(
+                hands,
+                services,
+                &start,
+                None,
+                cfg.seed as i64,
+                cfg.settle_time,
+            )?;
             let mut script = crate::overhand::OverhandScript::new(Default::default());
             let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemoError>| {
                 if run.is_err() {
@@ -809,7 +875,15 @@ pub fn run_session(
                 let v = b.judge()?;
                 Ok((v.is_trefoil(), v.kind))
             };
-            let out = record_demo(hands, services, &cfg.task, &mut script, false, attempt, &mut decide)?;
+            let out = record_demo(
+                hands,
+                services,
+                &cfg.task,
+                &mut script,
+                false,
+                attempt,
+                &mut decide,
+            )?;
             report(&out);
             if out.kept {
                 kept.push(out);
@@ -827,7 +901,14 @@ pub fn run_session(
     }
     if cfg.record_recovery {
         let (start, d, s) = RECOVERY_FAILURE;
-        set_up(hands, services, &start, Some((d, s)), cfg.seed as i64, cfg.settle_time)?;
+        set_up(
+            hands,
+            services,
+            &start,
+            Some((d, s)),
+            cfg.seed as i64,
+            cfg.settle_time,
+        )?;
         let layout = crate::scenes::StartLayout::default();
         let mut script = crate::recovery::RecoveryScript::new(layout);
         let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemoError>| {
@@ -842,7 +923,15 @@ pub fn run_session(
                 .fold(0.0, f64::max);
             Ok((off < 0.03, "recovery".to_string()))
         };
-        let out = record_demo(hands, services, &cfg.task, &mut script, true, 1, &mut decide)?;
+        let out = record_demo(
+            hands,
+            services,
+            &cfg.task,
+            &mut script,
+            true,
+            1,
+            &mut decide,
+        )?;
         report(&out);
         if !out.kept {
             return Err(DemoError::Script(format!(

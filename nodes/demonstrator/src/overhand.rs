@@ -46,8 +46,6 @@ pub struct KnotParams {
     /// Downward tilt of the end hand's approach axis through the tunnel (rad; 0 = pointing
     /// straight down as the free-gripper script does).
     pub tunnel_tilt: f64,
-    /// The tunnel is lifted at the loop's node this many nodes after the crossing.
-    pub lift_after_crossing: usize,
 }
 
 /// The PR2's shoulder pan axes (x, y in base_footprint, m): the arm of a hand reaches from
@@ -67,7 +65,6 @@ impl Default for KnotParams {
             pull_end_window: 8,
             pull_end: [0.0, 1.0],
             tunnel_tilt: 0.3,
-            lift_after_crossing: 3,
         }
     }
 }
@@ -307,25 +304,7 @@ impl Script for OverhandScript {
             1 => {
                 let (i, j) = find_loop_crossing(&x)
                     .ok_or_else(|| DemoError::Script("the loop has no crossing".into()))?;
-                // The loop's strand at the crossing (where the end lies across it), a little
-                // into the loop: lifted, it raises the crossing with the end on it.
-                let c = {
-                    let (a, b, cc, d) = (x[i], x[i + 1], x[j], x[(j + 1).min(x.len() - 1)]);
-                    let r = b - a;
-                    let q = d - cc;
-                    let den = r.x * q.y - r.y * q.x;
-                    let t = if den.abs() > 1e-15 {
-                        (((cc.x - a.x) * q.y - (cc.y - a.y) * q.x) / den).clamp(0.0, 1.0)
-                    } else {
-                        0.5
-                    };
-                    if t < 0.5 {
-                        i
-                    } else {
-                        i + 1
-                    }
-                };
-                let lift_node = (c + p.lift_after_crossing).min(x.len() - 1);
+                let lift_node = (i + 4).min(x.len() - 1);
                 let xs = x[lift_node];
                 let mut s = pick(ea, node(p.end_node), 0.0, open);
                 s.extend(pick(pa, node(lift_node), 0.12, open));
