@@ -654,6 +654,9 @@ impl Services {
     }
 }
 
+/// How often a failed LOOK is sent again.
+pub const LOOK_TRIES: usize = 3;
+
 /// One recorded (or dropped) demonstration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DemoOutcome {
@@ -699,7 +702,15 @@ pub fn record_demo(
     let t0 = Instant::now();
     let handle = hands.backend.handle.clone();
     let t = hands.backend.timeouts;
-    let look = services.record(&handle, &t, RecordDemoRequest::LOOK, task, false, false, "")?;
+    // A LOOK that failed (no camera frame yet, perception busy) stored nothing: try again.
+    let mut look = services.record(&handle, &t, RecordDemoRequest::LOOK, task, false, false, "");
+    for _ in 1..LOOK_TRIES {
+        if look.is_ok() {
+            break;
+        }
+        look = services.record(&handle, &t, RecordDemoRequest::LOOK, task, false, false, "");
+    }
+    let look = look?;
     services.record(&handle, &t, RecordDemoRequest::START, "", false, false, "")?;
     let run = hands.run(script);
     let (keep, verdict) = decide(&mut hands.backend, &run)?;

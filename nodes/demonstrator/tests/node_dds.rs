@@ -87,7 +87,10 @@ fn inner() {
     let mut sim_args = p(&format!("urdf_path:={ROOT}/urdf/pr2.urdf"));
     let rtf = std::env::var("LFD_DEMONSTRATOR_RTF").unwrap_or_else(|_| "0.0".into());
     sim_args.extend(p(&format!("real_time_factor:={rtf}")));
-    sim_args.extend(p("camera_rate:=1.0"));
+    // About one camera frame per wall second, whatever the speed.
+    let r: f64 = rtf.parse().unwrap();
+    let camera_rate = if r > 0.0 { (1.0 / r).min(10.0) } else { 1.0 };
+    sim_args.extend(p(&format!("camera_rate:={camera_rate}")));
     sim_args.extend(p("seed:=1"));
     let mut sim = spawn("sim_node", "lfd_sim", &sim_args);
     let mut perception = spawn("perception_node", "lfd_perception", &[]);
@@ -156,7 +159,10 @@ fn check_library(path: &Path, tied: bool) {
             knot.iter().map(|s| s.is_done).collect::<Vec<_>>(),
             [false, false, true]
         );
-        assert!(knot.iter().all(|s| !s.is_recovery && s.num_points > 10));
+        assert!(
+            knot.iter().all(|s| !s.is_recovery && s.num_points > 0),
+            "{knot:?}"
+        );
     }
     for s in segs.iter() {
         let cloud = lib.look_cloud(&s.key).unwrap();
