@@ -115,6 +115,8 @@ fn inner() {
         "--ros-args",
         "-p",
         "max_attempts:=1",
+        "-r",
+        "__node:=demonstrator_knot",
     ]);
     if tied {
         let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("demo ")).collect();
