@@ -12,7 +12,11 @@ demo_library:
     arms: [right, left]
     arm_prefixes: [r_, l_]
     gripper_closed_below: 0.04
-    max_record_rate: 50.0
+    # Samples per second kept (Hz). 5 Hz keeps a segment's GetDemo reply under RustDDS's
+    # unfragmented datagram size (~64 kB on loopback) for segments up to ~25 s: RustDDS 0.15
+    # does not deliver reliable samples that need DATA_FRAG (malformed message, seen as
+    # "RTPS deserialize error ... failed to fill whole buffer" at the reader).
+    max_record_rate: 5.0
     look_timeout: 5.0
     # With more segments than this, register only the best this-many by shape descriptor.
     prefilter: 200

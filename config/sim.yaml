@@ -17,6 +17,9 @@ sim:
     # Simulated seconds per wall second (0 = as fast as possible); start paused or not.
     real_time_factor: 1.0
     paused: false
+    # Lockstep: time stands still while no arm trajectory runs and no gripper moves (the scene
+    # is still published; ~/step advances), so the rope does not evolve while clients plan.
+    freeze_when_idle: false
     # /joint_states, /tf and /clock rate, and the camera cloud rate (Hz of simulated time).
     joint_state_rate: 50.0
     camera_rate: 10.0

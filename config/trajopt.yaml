@@ -31,9 +31,16 @@ trajopt:
     resample_max_step: 0.1
     # Fraction of the URDF velocity limits the retimed trajectory may use.
     velocity_scale: 1.0
+    # Keep d_safe between one arm and the other arm or the head too. (The simulated PR2 does
+    # not collide its arms and the simulated demonstrator's knot brings a hand within a few mm
+    # of the other arm, so the simulated launches turn this off.)
+    self_collision: true
     # The table as a box (centre, size; base_footprint frame, m); table_size [] = no table.
-    # The simulated PR2's table (config/sim.yaml): x 0.45-1.1, y -0.6-0.6, top at 0.75 m.
-    table_center: [0.775, 0.0, 0.725]
+    # The simulated PR2's table (config/sim.yaml): x 0.45-1.1, y -0.6-0.6, top at 0.75 m --
+    # modelled 5 cm lower (top 0.70 m): picking a rope that lies on the table puts the
+    # fingertips at the table surface (the tool frame 12 mm below the rope's axis, the finger
+    # boxes 2 cm beyond it), which the margin would forbid; the arms stay well above it.
+    table_center: [0.775, 0.0, 0.675]
     table_size: [0.65, 1.2, 0.05]
     # Further boxes: flat centre and size triples.
     obstacle_centers: []

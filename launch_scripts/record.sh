@@ -34,7 +34,7 @@ fi
 trap stop_all EXIT
 echo "==> starting a recording session (library $library, logs in $logs/)"
 if [[ $sim == 1 ]]; then
-    start sim sim_node --ros-args --params-file config/sim.yaml -p loopback_only:=true -p real_time_factor:=0.0
+    start sim sim_node --ros-args --params-file config/sim.yaml -p loopback_only:=true -p real_time_factor:=0.0 -p freeze_when_idle:=true
 fi
 start perception perception_node --ros-args --params-file config/perception.yaml -p loopback_only:=$loopback
 start demo_library demo_library_node --ros-args --params-file config/demo_library.yaml -p loopback_only:=$loopback -p library:="$library"

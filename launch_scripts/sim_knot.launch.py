@@ -34,11 +34,11 @@ def _nodes(context):
             name=exe, output='screen')
 
     nodes = [
-        node('sim_node', 'config/sim.yaml', '-p', 'real_time_factor:=0.0'),
+        node('sim_node', 'config/sim.yaml', '-p', 'real_time_factor:=0.0', '-p', 'freeze_when_idle:=true'),
         node('perception_node', 'config/perception.yaml'),
         node('registration_node', 'config/registration.yaml'),
         node('demo_library_node', 'config/demo_library.yaml', '-p', 'library:=' + library),
-        node('trajopt_node', 'config/trajopt.yaml'),
+        node('trajopt_node', 'config/trajopt.yaml', '-p', 'self_collision:=false'),
         node('executor_node', 'config/executor.yaml'),
     ]
     trial = ExecuteProcess(

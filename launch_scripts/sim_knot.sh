@@ -43,11 +43,11 @@ fi
 trap stop_all EXIT
 ros=(--ros-args -p loopback_only:=true -p log_level:=info)
 echo "==> starting the simulated PR2 and the pipeline (logs in $logs/)"
-start sim sim_node "${ros[@]}" --params-file config/sim.yaml -p loopback_only:=true -p real_time_factor:="$rtf"
+start sim sim_node "${ros[@]}" --params-file config/sim.yaml -p loopback_only:=true -p real_time_factor:="$rtf" -p freeze_when_idle:=true
 start perception perception_node --ros-args --params-file config/perception.yaml -p loopback_only:=true
 start registration registration_node --ros-args --params-file config/registration.yaml -p loopback_only:=true
 start demo_library demo_library_node --ros-args --params-file config/demo_library.yaml -p loopback_only:=true -p library:="$library"
-start trajopt trajopt_node --ros-args --params-file config/trajopt.yaml -p loopback_only:=true
+start trajopt trajopt_node --ros-args --params-file config/trajopt.yaml -p loopback_only:=true -p self_collision:=false
 start executor executor_node --ros-args --params-file config/executor.yaml -p loopback_only:=true
 
 count=0

@@ -104,8 +104,13 @@ impl Pipeline {
             "sim" => {
                 p(format!("urdf_path:={urdf}"));
                 p("real_time_factor:=0.0".into());
+                p("freeze_when_idle:=true".into());
             }
-            "trajopt" => p(format!("robot_description:={urdf}")),
+            "trajopt" => {
+                p(format!("robot_description:={urdf}"));
+                // The simulated arms do not collide with each other (see config/trajopt.yaml).
+                p("self_collision:=false".into());
+            }
             "demo_library" => p(format!("library:={}", self.library.display())),
             _ => {}
         }
@@ -137,6 +142,8 @@ impl Pipeline {
 pub fn record(domain: u32, extra: &[&str]) -> String {
     let exe = sibling_binary("demonstrator", "lfd_demonstrator").unwrap();
     let mut cmd = Command::new(exe);
+    // The demonstrator reads urdf/pr2.urdf relative to the repository root.
+    cmd.current_dir(root());
     cmd.args(extra);
     cmd.args(["--ros-args", "--params-file", &config("demonstrator")]);
     cmd.args(ros_args(domain).into_iter().skip(1));

@@ -335,12 +335,29 @@ impl<B: RobotBackend> Demonstrator<B> {
     /// # Errors
     /// As [`Demonstrator::run_steps`], and the script's own errors.
     pub fn run(&mut self, script: &mut dyn Script) -> Result<RunReport, DemoError> {
+        self.run_with(script, &mut |_, _, _| Ok(()))
+    }
+
+    /// As [`Demonstrator::run`], calling `before_phase(self, phase, rope)` before every phase
+    /// after the first (e.g. to park the arms and start a new recorded segment there).
+    ///
+    /// # Errors
+    /// As [`Demonstrator::run`], or what `before_phase` returned.
+    pub fn run_with(
+        &mut self,
+        script: &mut dyn Script,
+        before_phase: &mut dyn FnMut(&mut Self, usize, &RopeState) -> Result<(), DemoError>,
+    ) -> Result<RunReport, DemoError> {
         let mut report = RunReport::default();
         if self.home.is_none() {
             self.home = Some(self.backend.joint_positions()?);
         }
         loop {
-            let rope = self.backend.rope()?;
+            let mut rope = self.backend.rope()?;
+            if report.phases > 0 {
+                before_phase(self, report.phases, &rope)?;
+                rope = self.backend.rope()?;
+            }
             let Some(steps) = script.next_phase(&rope)? else {
                 break;
             };

@@ -14,11 +14,15 @@ use lfd_msgs::control_msgs::{
     GripperCommand, GripperCommandFeedback, GripperCommandGoal, GripperCommandResult,
 };
 use lfd_msgs::geometry_msgs::Point;
-use lfd_msgs::lfd::{ListDemosRequest, ListDemosResponse, RecordDemoRequest, RecordDemoResponse};
+use lfd_msgs::lfd::{
+    DeleteDemoRequest, DeleteDemoResponse, ListDemosRequest, ListDemosResponse, RecordDemoRequest,
+    RecordDemoResponse,
+};
 use lfd_msgs::sensor_msgs::JointState;
 use lfd_msgs::sim::{
     SimGetRopeRequest, SimGetRopeResponse, SimJudgeKnotRequest, SimJudgeKnotResponse,
-    SimPerturbRequest, SimPerturbResponse, SimResetRequest, SimResetResponse,
+    SimPerturbRequest, SimPerturbResponse, SimResetRequest, SimResetResponse, SimStepRequest,
+    SimStepResponse,
 };
 use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 use lfd_robot::RobotModel;
@@ -149,6 +153,7 @@ pub struct DdsBackend {
     grippers: [Grip; 2],
     get_rope: Client<SimGetRopeRequest, SimGetRopeResponse>,
     judge: Client<SimJudgeKnotRequest, SimJudgeKnotResponse>,
+    step: Client<SimStepRequest, SimStepResponse>,
     /// The configuration after the last successful trajectories (the arms hold their goal
     /// there): used instead of waiting for the next /joint_states message.
     known: Option<Vec<f64>>,
@@ -170,6 +175,7 @@ pub struct Services {
     perturb: Client<SimPerturbRequest, SimPerturbResponse>,
     record: Client<RecordDemoRequest, RecordDemoResponse>,
     list: Client<ListDemosRequest, ListDemosResponse>,
+    delete: Client<DeleteDemoRequest, DeleteDemoResponse>,
 }
 
 fn lock(m: &Mutex<Latest>) -> std::sync::MutexGuard<'_, Latest> {
@@ -202,6 +208,7 @@ pub async fn connect(
     let reset = client(node, &format!("{ns}/reset"), "lfd_msgs", "SimReset")?;
     let perturb = client(node, &format!("{ns}/perturb"), "lfd_msgs", "SimPerturb")?;
     let get_rope = client(node, &format!("{ns}/get_rope"), "lfd_msgs", "SimGetRope")?;
+    let step = client(node, &format!("{ns}/step"), "lfd_msgs", "SimStep")?;
     let judge = client(
         node,
         &format!("{ns}/judge_knot"),
@@ -210,6 +217,11 @@ pub async fn connect(
     )?;
     let record = lfd_ros::testing::client(node, &record_name, "lfd_msgs", "RecordDemo")?;
     let list = lfd_ros::testing::client(node, &list_name, "lfd_msgs", "ListDemos")?;
+    let delete_name = list_name
+        .rsplit_once('/')
+        .map(|(ns, _)| format!("{ns}/delete"))
+        .unwrap_or_else(|| "/demo_library/delete".into());
+    let delete = lfd_ros::testing::client(node, &delete_name, "lfd_msgs", "DeleteDemo")?;
     let mapping = rt.config.service_mapping;
     let mut arms = Vec::new();
     for n in &arm_names {
@@ -317,6 +329,7 @@ pub async fn connect(
         grippers: [l_grip, r_grip],
         get_rope,
         judge,
+        step,
         known: None,
         timeouts,
     };
@@ -327,6 +340,7 @@ pub async fn connect(
             perturb,
             record,
             list,
+            delete,
         },
     ))
 }
@@ -497,22 +511,25 @@ impl RobotBackend for DdsBackend {
         if seconds <= 0.0 {
             return Ok(());
         }
-        // Simulated time, as the sim node reports it.
-        let t0 = self.rope_now()?.sim_time;
-        let start = Instant::now();
-        let limit = self.timeouts.service + Duration::from_secs_f64(seconds * 10.0);
-        loop {
-            if self.rope_now()?.sim_time >= t0 + seconds {
-                return Ok(());
-            }
-            if start.elapsed() > limit {
-                return Err(DemoError::Timeout {
-                    what: format!("{seconds} s of simulated time"),
-                    seconds: limit.as_secs_f64(),
-                });
-            }
-            std::thread::sleep(Duration::from_millis(5));
+        // The demonstrator lets simulated time pass by asking the sim to advance it (a person
+        // waiting for the rope to settle): this works whether the sim runs on its own or stands
+        // still while idle (`freeze_when_idle`). Not idempotent, so sent once after a query.
+        self.rope_now()?;
+        let r = self
+            .handle
+            .block_on(lfd_ros::call::call(
+                &self.step,
+                SimStepRequest { duration: seconds },
+                self.timeouts.service + Duration::from_secs_f64(seconds * 10.0),
+            ))
+            .map_err(ros("step"))?;
+        if !r.success {
+            return Err(DemoError::Script(format!(
+                "the sim refused to step: {}",
+                r.message
+            )));
         }
+        Ok(())
     }
 
     fn judge(&mut self) -> Result<Verdict, DemoError> {
@@ -567,6 +584,36 @@ impl Services {
             return Err(DemoError::Backend(format!("record {what}: {}", r.message)));
         }
         Ok(r)
+    }
+
+    /// Deletes a demonstration (the stored segments of a failed attempt).
+    ///
+    /// # Errors
+    /// No reply, or the library refused.
+    pub fn delete(
+        &self,
+        handle: &tokio::runtime::Handle,
+        t: &Timeouts,
+        demo_id: &str,
+    ) -> Result<(), DemoError> {
+        let req = DeleteDemoRequest {
+            demo_id: demo_id.into(),
+        };
+        let r = handle
+            .block_on(lfd_ros::call::call_resending(
+                &self.delete,
+                req,
+                t.service,
+                t.resend,
+            ))
+            .map_err(|e| DemoError::Backend(format!("delete {demo_id}: {e}")))?;
+        if !r.success {
+            return Err(DemoError::Backend(format!(
+                "delete {demo_id}: {}",
+                r.message
+            )));
+        }
+        Ok(())
     }
 
     /// Resets the scene with the rope along `shape` and `seed`.
@@ -712,7 +759,33 @@ pub fn record_demo(
     }
     let look = look?;
     services.record(&handle, &t, RecordDemoRequest::START, "", false, false, "")?;
-    let run = hands.run(script);
+    // A new recorded segment wherever both hands are empty between phases, as a person would
+    // do it: arms out of the camera's view, STOP, LOOK (the rope as it lies now), START. (A
+    // look taken by the library right after a release would see the arms over the rope.)
+    let mut rounds = 0u32;
+    let mut new_round = |h: &mut crate::execute::Demonstrator<DdsBackend>,
+                         _phase: usize,
+                         rope: &crate::backend::RopeState|
+     -> Result<(), DemoError> {
+        if !(rope.held[0].is_empty() && rope.held[1].is_empty()) {
+            return Ok(());
+        }
+        h.park()?;
+        services.record(
+            &handle,
+            &t,
+            RecordDemoRequest::STOP,
+            "",
+            false,
+            recovery,
+            "",
+        )?;
+        services.record(&handle, &t, RecordDemoRequest::LOOK, "", false, false, "")?;
+        services.record(&handle, &t, RecordDemoRequest::START, "", false, false, "")?;
+        rounds += 1;
+        Ok(())
+    };
+    let run = hands.run_with(script, &mut new_round);
     let (keep, verdict) = decide(&mut hands.backend, &run)?;
     if keep {
         let note = if recovery {
@@ -740,6 +813,10 @@ pub fn record_demo(
         })
     } else {
         services.record(&handle, &t, RecordDemoRequest::CANCEL, "", false, false, "")?;
+        if rounds > 0 {
+            // Segments of this attempt already stored: a failed demonstration is not kept.
+            services.delete(&handle, &t, &look.demo_id)?;
+        }
         // The arms may have stopped anywhere: back home for the next attempt.
         let note = match &run {
             Err(e) => e.to_string(),

@@ -90,6 +90,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         message: e.to_string(),
     })?;
     let rtf = rt.params.f64("real_time_factor")?;
+    let freeze = rt.params.bool("freeze_when_idle")?;
     let js_rate = rt.params.f64("joint_state_rate")?;
     let cam_rate = rt.params.f64("camera_rate")?;
     let cam_topic = rt.params.str("camera_topic")?;
@@ -165,12 +166,51 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     f64::INFINITY
                 };
                 let mut next_cam = 0.0;
+                let mut last_frozen_frame = Instant::now();
                 let mut deadline = Instant::now();
                 let wall0 = Instant::now();
                 let sim0 = shared.lock().time();
                 while !shared.stop.load(Ordering::Relaxed) {
                     if shared.paused.load(Ordering::Relaxed) {
                         std::thread::sleep(Duration::from_millis(5));
+                        deadline = Instant::now();
+                        continue;
+                    }
+                    if freeze && shared.lock().is_idle() {
+                        // Lockstep: time stands still; the frozen scene is still published at
+                        // the wall-clock rates (joint states, TF, clock, camera).
+                        let (js, tf, clock, frame) = {
+                            let mut sim = shared.lock();
+                            let (tf, _) = node::tf_messages(&sim);
+                            let t = sim.time();
+                            let frame = (last_frozen_frame.elapsed().as_secs_f64() >= cam_period)
+                                .then(|| sim.render());
+                            (
+                                node::joint_state(&sim),
+                                tf,
+                                Clock {
+                                    clock: node::sim_time(t),
+                                },
+                                frame.map(|f| (f, t)),
+                            )
+                        };
+                        if frame.is_some() {
+                            last_frozen_frame = Instant::now();
+                        }
+                        let _ = clock_pub.publish(clock);
+                        let _ = js_pub.publish(js);
+                        let _ = tf_pub.publish(tf);
+                        if let Some((f, t)) = frame {
+                            let msg = node::cloud_message(
+                                &f,
+                                "head_mount_kinect_rgb_optical_frame",
+                                node::sim_time(t),
+                            );
+                            if let Err(e) = cloud_pub.publish(msg) {
+                                log::warn!("cannot publish the camera cloud: {e:?}");
+                            }
+                        }
+                        std::thread::sleep(Duration::from_secs_f64(period));
                         deadline = Instant::now();
                         continue;
                     }

@@ -130,6 +130,20 @@ impl Sim {
         self.world.time
     }
 
+    /// True while no arm trajectory runs and every gripper has reached its commanded opening.
+    pub fn is_idle(&self) -> bool {
+        (0..2).all(|a| {
+            !matches!(
+                self.robot.status(a),
+                crate::robot::ArmStatus::Running { .. }
+            )
+        }) && self
+            .world
+            .grippers
+            .iter()
+            .all(|g| (g.opening - g.target_opening).abs() < 1e-9)
+    }
+
     /// Advances by `duration` seconds in control periods: the robot's controllers, then the
     /// grippers moved to the new tool frames, the arm links as obstacles, then the physics.
     pub fn step(&mut self, duration: f64) {

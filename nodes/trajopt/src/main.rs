@@ -68,6 +68,11 @@ fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 1.0),
         ParamSpec::new(
+            "self_collision",
+            ParamValue::Bool(d.self_collision),
+            "also keep d_safe between one arm and the other arm or the head",
+        ),
+        ParamSpec::new(
             "collision_check_distance",
             ParamValue::Double(d.collision_check_distance),
             "contacts up to d_safe + this (m) enter the linearization",
@@ -158,6 +163,7 @@ fn planner_from(rt: &NodeRuntime, model: RobotModel) -> Result<Planner, RuntimeE
         pose_weight: p.f64("pose_weight")?,
         collision_margin: p.f64("collision_margin")?,
         collision_check_distance: p.f64("collision_check_distance")?,
+        self_collision: p.bool("self_collision")?,
         max_qp_solves: usize::try_from(p.int("max_qp_solves")?).map_err(param_err)?,
         ..ScoOptions::default()
     };

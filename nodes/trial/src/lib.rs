@@ -15,7 +15,8 @@ use lfd_msgs::geometry_msgs::Point;
 use lfd_msgs::lfd::{ExecuteTaskFeedback, ExecuteTaskGoal, ExecuteTaskResult};
 use lfd_msgs::sim::{
     SimGetRopeRequest, SimGetRopeResponse, SimJudgeKnotRequest, SimJudgeKnotResponse,
-    SimPerturbRequest, SimPerturbResponse, SimResetRequest, SimResetResponse,
+    SimPerturbRequest, SimPerturbResponse, SimResetRequest, SimResetResponse, SimStepRequest,
+    SimStepResponse,
 };
 use lfd_ros::ros2_client::action::{ActionClient, GoalId, GoalStatusEnum};
 use lfd_ros::ros2_client::{ActionTypeName, Client};
@@ -255,6 +256,7 @@ pub struct Trial {
     perturb: Client<SimPerturbRequest, SimPerturbResponse>,
     get_rope: Client<SimGetRopeRequest, SimGetRopeResponse>,
     judge: Client<SimJudgeKnotRequest, SimJudgeKnotResponse>,
+    step: Client<SimStepRequest, SimStepResponse>,
     execute: ExecuteClient,
     names: TrialNames,
 }
@@ -280,6 +282,7 @@ impl Trial {
         let perturb = lfd_ros::testing::client(node, &s("perturb"), "lfd_msgs", "SimPerturb")?;
         let get_rope = lfd_ros::testing::client(node, &s("get_rope"), "lfd_msgs", "SimGetRope")?;
         let judge = lfd_ros::testing::client(node, &s("judge_knot"), "lfd_msgs", "SimJudgeKnot")?;
+        let step = lfd_ros::testing::client(node, &s("step"), "lfd_msgs", "SimStep")?;
         let name = rt.name(&names.execute_task)?;
         let execute = rt
             .node
@@ -296,6 +299,7 @@ impl Trial {
             perturb,
             get_rope,
             judge,
+            step,
             execute,
             names,
         })
@@ -382,6 +386,25 @@ impl Trial {
         if !r.success {
             return Err(TrialError::Refused {
                 call: "perturb".into(),
+                message: r.message,
+            });
+        }
+        Ok(())
+    }
+
+    /// Advances the simulation by `seconds` of simulated time (also while it stands still).
+    ///
+    /// # Errors
+    /// No reply, or the simulator refused.
+    pub async fn step(&self, seconds: f64, timeout: Duration) -> Result<()> {
+        // Not idempotent: the first contact is made by a query.
+        self.rope(timeout).await?;
+        let r = lfd_ros::call::call(&self.step, SimStepRequest { duration: seconds }, timeout)
+            .await
+            .map_err(call_err("step"))?;
+        if !r.success {
+            return Err(TrialError::Refused {
+                call: "step".into(),
                 message: r.message,
             });
         }
