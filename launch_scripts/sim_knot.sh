@@ -57,10 +57,10 @@ if [[ -f $library ]]; then
 fi
 if [[ $count -eq 0 ]]; then
     echo "==> the library $library is empty: recording $demos demonstration(s) in simulation"
-    "$bin/demonstrator" --demos "$demos" --seed "$seed" --ros-args --params-file config/demonstrator.yaml -p loopback_only:=true
+    "$bin/demonstrator" --demos "$demos" --seed "$seed" --ros-args --params-file config/demonstrator.yaml -p loopback_only:=true -p log_level:=warn
 else
     echo "==> the library $library holds $count segment(s)"
 fi
 
 echo "==> trial: seed $seed, d_pert $d_pert m"
-"$bin/knot_trial" --seed "$seed" --d-pert "$d_pert" --png "$out/final_rope.png" --ros-args -p loopback_only:=true
+"$bin/knot_trial" --seed "$seed" --d-pert "$d_pert" --png "$out/final_rope.png" --ros-args -p loopback_only:=true -p log_level:=warn
