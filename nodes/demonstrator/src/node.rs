@@ -767,7 +767,8 @@ pub fn record_demo(
                          _phase: usize,
                          rope: &crate::backend::RopeState|
      -> Result<(), DemoError> {
-        if !(rope.held[0].is_empty() && rope.held[1].is_empty()) {
+        // (A recovery is one corrective motion: one segment.)
+        if recovery || !(rope.held[0].is_empty() && rope.held[1].is_empty()) {
             return Ok(());
         }
         h.park()?;
@@ -780,9 +781,16 @@ pub fn record_demo(
             recovery,
             "",
         )?;
-        services.record(&handle, &t, RecordDemoRequest::LOOK, "", false, false, "")?;
-        services.record(&handle, &t, RecordDemoRequest::START, "", false, false, "")?;
         rounds += 1;
+        let mut look = services.record(&handle, &t, RecordDemoRequest::LOOK, "", false, false, "");
+        for _ in 1..LOOK_TRIES {
+            if look.is_ok() {
+                break;
+            }
+            look = services.record(&handle, &t, RecordDemoRequest::LOOK, "", false, false, "");
+        }
+        look?;
+        services.record(&handle, &t, RecordDemoRequest::START, "", false, false, "")?;
         Ok(())
     };
     let run = hands.run_with(script, &mut new_round);
@@ -812,7 +820,12 @@ pub fn record_demo(
             note: String::new(),
         })
     } else {
-        services.record(&handle, &t, RecordDemoRequest::CANCEL, "", false, false, "")?;
+        // Best effort: a round may have failed between its STOP and START (nothing to cancel).
+        if let Err(e) =
+            services.record(&handle, &t, RecordDemoRequest::CANCEL, "", false, false, "")
+        {
+            log::warn!("{e}");
+        }
         if rounds > 0 {
             // Segments of this attempt already stored: a failed demonstration is not kept.
             services.delete(&handle, &t, &look.demo_id)?;

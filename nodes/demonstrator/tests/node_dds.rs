@@ -121,7 +121,9 @@ fn inner() {
     if tied {
         let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("demo ")).collect();
         assert_eq!(lines.len(), 1, "{stdout}");
-        assert!(lines[0].contains(": 3 segments, trefoil"), "{}", lines[0]);
+        // A segment per round (arms parked between phases): three with motion, then the
+        // "done" state.
+        assert!(lines[0].contains(": 4 segments, trefoil"), "{}", lines[0]);
     } else {
         assert!(stderr.contains("attempt 1 (demo-"), "{stderr}");
         assert!(stderr.contains("cancelled: "), "{stderr}");
@@ -137,7 +139,7 @@ fn inner() {
     println!(
         "node_dds: all checks passed (recovery {recovery_s:.1} s, knot attempt {knot_s:.1} s, {})",
         if tied {
-            "trefoil, 3 segments"
+            "trefoil, 4 segments"
         } else {
             "not tied, cancelled"
         }
@@ -156,10 +158,10 @@ fn check_library(path: &Path, tied: bool) {
     assert!(rec[0].is_recovery && !rec[0].is_done && rec[0].num_points > 10);
     if tied {
         let knot: Vec<_> = segs.iter().filter(|s| s.key.demo_id == demos[1]).collect();
-        assert_eq!(knot.len(), 3, "{knot:?}");
+        assert_eq!(knot.len(), 4, "{knot:?}");
         assert_eq!(
             knot.iter().map(|s| s.is_done).collect::<Vec<_>>(),
-            [false, false, true]
+            [false, false, false, true]
         );
         assert!(
             knot.iter().all(|s| !s.is_recovery && s.num_points > 0),

@@ -51,13 +51,26 @@ where
     R: Message + Clone + 'static,
     F: Message + 'static,
 {
-    let both = async {
-        client.goal_client().wait_for_service(node).await;
-        client.result_client().wait_for_service(node).await;
-    };
-    tokio::time::timeout(timeout, both)
-        .await
-        .map_err(|_| RuntimeError::Timeout(timeout.as_secs_f64()))
+    // ros2-client's wait can miss a match that happens while it starts waiting (seen as a
+    // server that is never found although it is up), so wait in short rounds, each of which
+    // first checks the matches already made.
+    let deadline = tokio::time::Instant::now() + timeout;
+    loop {
+        let both = async {
+            client.goal_client().wait_for_service(node).await;
+            client.result_client().wait_for_service(node).await;
+        };
+        let left = deadline.saturating_duration_since(tokio::time::Instant::now());
+        if left.is_zero() {
+            return Err(RuntimeError::Timeout(timeout.as_secs_f64()));
+        }
+        if tokio::time::timeout(left.min(Duration::from_secs(1)), both)
+            .await
+            .is_ok()
+        {
+            return Ok(());
+        }
+    }
 }
 
 /// Sends a goal and waits for its result: at most `accept_timeout` for the server's answer

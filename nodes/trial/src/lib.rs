@@ -448,6 +448,7 @@ impl Trial {
                 call: call.clone(),
                 message: format!("no ExecuteTask server: {e}"),
             })?;
+        self.probe(timeout).await?;
         let (id, resp) = tokio::time::timeout(timeout, self.execute.async_send_goal(goal))
             .await
             .map_err(|_| TrialError::Call {
@@ -465,6 +466,42 @@ impl Trial {
             });
         }
         Ok(id)
+    }
+
+    /// Makes first contact with the action server the way a resent query would: DDS
+    /// discovery is not symmetric, so the reply to the first goal can be lost while the server
+    /// has not yet matched this client. A goal the executor refuses at once (a task name with a
+    /// control character: `INVALID_GOAL`, nothing runs) is sent until its result comes back,
+    /// which proves both the goal and the result paths.
+    async fn probe(&self, timeout: Duration) -> Result<()> {
+        let deadline = tokio::time::Instant::now() + timeout;
+        let probe = ExecuteTaskGoal {
+            task: "\u{1}probe".into(),
+            step_limit: 1,
+        };
+        loop {
+            let attempt = async {
+                let (id, resp) = self.execute.async_send_goal(probe.clone()).await.ok()?;
+                if !resp.accepted {
+                    return Some(());
+                }
+                self.execute.async_request_result(id).await.ok().map(|_| ())
+            };
+            if tokio::time::timeout(Duration::from_secs(2), attempt)
+                .await
+                .ok()
+                .flatten()
+                .is_some()
+            {
+                return Ok(());
+            }
+            if tokio::time::Instant::now() >= deadline {
+                return Err(TrialError::Call {
+                    call: self.names.execute_task.clone(),
+                    message: format!("no answer to a goal within {} s", timeout.as_secs_f64()),
+                });
+            }
+        }
     }
 
     /// Asks the executor to cancel goal `id`.
