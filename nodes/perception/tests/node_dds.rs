@@ -99,6 +99,8 @@ async fn rope_cloud_over_dds() {
             qos::services(),
         )
         .unwrap();
+    // Requests wait up to 10 s for a fresh frame: large best-effort frames are lost under load
+    // (9.8 MB every 50 ms), and the node's default 2 s was sometimes not enough here.
     let ask = |timeout: f64| {
         call_resending(
             &client,
@@ -109,7 +111,7 @@ async fn rope_cloud_over_dds() {
     };
 
     // 1. The rope, in the base frame, with the camera frame's stamp.
-    let resp = ask(0.0).await.unwrap();
+    let resp = ask(10.0).await.unwrap();
     assert!(resp.success, "{}", resp.message);
     assert_eq!(resp.cloud.header.frame_id, "base_footprint");
     assert_eq!(resp.cloud.header.stamp, stamp);
@@ -128,7 +130,7 @@ async fn rope_cloud_over_dds() {
     *current.lock().unwrap() = Some(unknown);
     let mut msg = String::new();
     for _ in 0..20 {
-        let r = ask(0.0).await.unwrap();
+        let r = ask(10.0).await.unwrap();
         if !r.success {
             msg = r.message;
             break;
@@ -149,7 +151,7 @@ async fn rope_cloud_over_dds() {
     *current.lock().unwrap() = Some(empty_cloud);
     let mut msg = String::new();
     for _ in 0..20 {
-        let r = ask(0.0).await.unwrap();
+        let r = ask(10.0).await.unwrap();
         if !r.success && r.message.starts_with("no rope in view") {
             msg = r.message;
             break;
