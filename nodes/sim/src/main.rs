@@ -176,55 +176,26 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                         deadline = Instant::now();
                         continue;
                     }
-                    if freeze && shared.lock().is_idle() {
-                        // Lockstep: time stands still; the frozen scene is still published at
-                        // the wall-clock rates (joint states, TF, clock, camera).
-                        let (js, tf, clock, frame) = {
-                            let mut sim = shared.lock();
-                            let (tf, _) = node::tf_messages(&sim);
-                            let t = sim.time();
-                            let frame = (last_frozen_frame.elapsed().as_secs_f64() >= cam_period)
-                                .then(|| sim.render());
-                            (
-                                node::joint_state(&sim),
-                                tf,
-                                Clock {
-                                    clock: node::sim_time(t),
-                                },
-                                frame.map(|f| (f, t)),
-                            )
-                        };
-                        if frame.is_some() {
-                            last_frozen_frame = Instant::now();
-                        }
-                        let _ = clock_pub.publish(clock);
-                        let _ = js_pub.publish(js);
-                        let _ = tf_pub.publish(tf);
-                        if let Some((f, t)) = frame {
-                            let msg = node::cloud_message(
-                                &f,
-                                "head_mount_kinect_rgb_optical_frame",
-                                node::sim_time(t),
-                            );
-                            if let Err(e) = cloud_pub.publish(msg) {
-                                log::warn!("cannot publish the camera cloud: {e:?}");
-                            }
-                        }
-                        std::thread::sleep(Duration::from_secs_f64(period));
-                        deadline = Instant::now();
-                        continue;
-                    }
+                    // Lockstep (freeze_when_idle): while the robot is idle time stands still
+                    // and the frozen scene is published at the wall-clock rates; otherwise one
+                    // period is simulated and the camera follows simulated time.
+                    let frozen = freeze && shared.lock().is_idle();
                     let (js, tf, clock, frame) = {
                         let mut sim = shared.lock();
-                        sim.step(period);
+                        if !frozen {
+                            sim.step(period);
+                        }
                         let (tf, _) = node::tf_messages(&sim);
                         let t = sim.time();
-                        let frame = if t + 1e-9 >= next_cam {
+                        let camera_due = if frozen {
+                            last_frozen_frame.elapsed().as_secs_f64() >= cam_period
+                        } else if t + 1e-9 >= next_cam {
                             next_cam = t + cam_period;
-                            Some((sim.render(), t))
+                            true
                         } else {
-                            None
+                            false
                         };
+                        let frame = camera_due.then(|| (sim.render(), t));
                         (
                             node::joint_state(&sim),
                             tf,
@@ -234,6 +205,9 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                             frame,
                         )
                     };
+                    if frozen && frame.is_some() {
+                        last_frozen_frame = Instant::now();
+                    }
                     let _ = clock_pub.publish(clock);
                     let _ = js_pub.publish(js);
                     let _ = tf_pub.publish(tf);
@@ -246,6 +220,11 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                         if let Err(e) = cloud_pub.publish(msg) {
                             log::warn!("cannot publish the camera cloud: {e:?}");
                         }
+                    }
+                    if frozen {
+                        std::thread::sleep(Duration::from_secs_f64(period));
+                        deadline = Instant::now();
+                        continue;
                     }
                     if rtf > 0.0 {
                         deadline += Duration::from_secs_f64(period / rtf);
