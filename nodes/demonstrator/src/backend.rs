@@ -93,6 +93,20 @@ pub struct SimBackend {
     /// Simulated seconds that pass before every trajectory and gripper command (0: none), as
     /// over DDS where the simulator runs on while the demonstrator plans and calls.
     pub latency: f64,
+    /// When `Some`, every control period appends the robot's state to it (a recording of
+    /// the demonstration at the control rate, as a joint-state recorder would see it).
+    pub trace: Option<Vec<TraceSample>>,
+}
+
+/// The robot's state after one control period of a [`SimBackend`] with a trace.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TraceSample {
+    /// Simulated time (s).
+    pub time: f64,
+    /// Every joint of the robot model.
+    pub q: Vec<f64>,
+    /// Jaw openings of the left (0) and right (1) gripper (m).
+    pub openings: [f64; 2],
 }
 
 impl SimBackend {
@@ -102,6 +116,38 @@ impl SimBackend {
             sim,
             timeout: 5.0,
             latency: 0.0,
+            trace: None,
+        }
+    }
+
+    /// Steps the simulator by `dt`, appending to the trace when there is one.
+    fn tick(&mut self, dt: f64) {
+        self.sim.step(dt);
+        if let Some(trace) = &mut self.trace {
+            let w = &self.sim.world;
+            trace.push(TraceSample {
+                time: self.sim.time(),
+                q: self.sim.robot.q.clone(),
+                openings: [w.grippers[0].opening, w.grippers[1].opening],
+            });
+        }
+    }
+
+    /// Lets `seconds` pass, in control periods when tracing.
+    fn pass(&mut self, seconds: f64) {
+        if seconds <= 0.0 {
+            return;
+        }
+        if self.trace.is_none() {
+            self.sim.step(seconds);
+            return;
+        }
+        let period = self.sim.params.control_period;
+        let mut left = seconds;
+        while left > 1e-12 {
+            let dt = left.min(period);
+            self.tick(dt);
+            left -= dt;
         }
     }
 }
@@ -126,9 +172,7 @@ impl RobotBackend for SimBackend {
     }
 
     fn follow(&mut self, trajectories: &[ArmTrajectory]) -> Result<(), DemoError> {
-        if self.latency > 0.0 {
-            self.sim.step(self.latency);
-        }
+        self.pass(self.latency);
         let mut arms = Vec::new();
         let mut longest: f64 = 0.0;
         for t in trajectories {
@@ -154,7 +198,7 @@ impl RobotBackend for SimBackend {
                     seconds: limit,
                 });
             }
-            self.sim.step(period);
+            self.tick(period);
             t += period;
             let mut still = Vec::new();
             for &arm in &pending {
@@ -178,9 +222,7 @@ impl RobotBackend for SimBackend {
 
     fn gripper(&mut self, gripper: usize, position: f64) -> Result<(), DemoError> {
         let g = gripper.min(1);
-        if self.latency > 0.0 {
-            self.sim.step(self.latency);
-        }
+        self.pass(self.latency);
         self.sim.command_gripper(g, position, 0.0);
         let period = self.sim.params.control_period;
         let mut t = 0.0;
@@ -195,15 +237,13 @@ impl RobotBackend for SimBackend {
                     seconds: self.timeout,
                 });
             }
-            self.sim.step(period);
+            self.tick(period);
             t += period;
         }
     }
 
     fn wait(&mut self, seconds: f64) -> Result<(), DemoError> {
-        if seconds > 0.0 {
-            self.sim.step(seconds);
-        }
+        self.pass(seconds);
         Ok(())
     }
 

@@ -24,7 +24,7 @@ pub mod overhand;
 pub mod recovery;
 pub mod scenes;
 
-pub use backend::{RobotBackend, RopeState, SimBackend, Verdict};
+pub use backend::{RobotBackend, RopeState, SimBackend, TraceSample, Verdict};
 pub use error::DemoError;
 pub use execute::{Demonstrator, RunReport, Script};
 pub use motion::{Planner, PlannerParams};

@@ -46,6 +46,12 @@ pub struct KnotParams {
     /// Downward tilt of the end hand's approach axis through the tunnel (rad; 0 = pointing
     /// straight down as the free-gripper script does).
     pub tunnel_tilt: f64,
+    /// The tunnel's strand is lifted this many nodes past the loop's crossing (further out,
+    /// the other strand is out of the jaws: lifting both makes the tunnel's shape depend on
+    /// millimetres).
+    pub lift_offset: usize,
+    /// Jaw opening for lifting the tunnel's strand (m).
+    pub lift_open: f64,
 }
 
 /// The PR2's shoulder pan axes (x, y in base_footprint, m): the arm of a hand reaches from
@@ -65,6 +71,8 @@ impl Default for KnotParams {
             pull_end_window: 8,
             pull_end: [0.0, 1.0],
             tunnel_tilt: 0.3,
+            lift_offset: 4,
+            lift_open: 0.06,
         }
     }
 }
@@ -304,10 +312,10 @@ impl Script for OverhandScript {
             1 => {
                 let (i, j) = find_loop_crossing(&x)
                     .ok_or_else(|| DemoError::Script("the loop has no crossing".into()))?;
-                let lift_node = (i + 4).min(x.len() - 1);
+                let lift_node = (i + p.lift_offset).min(x.len() - 1);
                 let xs = x[lift_node];
                 let mut s = pick(ea, node(p.end_node), 0.0, open);
-                s.extend(pick(pa, node(lift_node), 0.12, open));
+                s.extend(pick(pa, node(lift_node), 0.12, p.lift_open));
                 let far = x[i..=(j + 1).min(x.len() - 1)]
                     .iter()
                     .filter(|q| (*q - xs).dot(&u).abs() < 0.03)

@@ -791,6 +791,20 @@ impl Executor {
         // 4. Mini-segments: grippers as demonstrated, then plan and execute the moving arms.
         for (k, m) in mini.iter().enumerate() {
             fb.mini_segment = k as u32;
+            for (i, arm) in c.arms.iter().enumerate() {
+                let closes =
+                    m.closed[i] == Some(true) && grippers[i] != Some(c.gripper_closed_position);
+                if let (true, Some(f)) = (closes, motion.tool_index(arm)) {
+                    let (d, p) = (
+                        &motion.tool_poses_ft[f][m.start].position,
+                        &transferred[f][m.start].position,
+                    );
+                    log::info!(
+                        "step {step}: mini-segment {k}: {} gripper closes at ({:.3}, {:.3}, {:.3}) (demonstration: ({:.3}, {:.3}, {:.3}))",
+                        arm.name, p.x, p.y, p.z, d.x, d.y, d.z
+                    );
+                }
+            }
             let t = Instant::now();
             self.set_grippers(m, grippers, cancel).await?;
             times.execution += now_secs(t);

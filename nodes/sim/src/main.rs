@@ -522,7 +522,27 @@ async fn gripper_server(server: GripServer, shared: Arc<Shared>, g: usize) {
                 };
                 if let Some(grasp) = &out.grasp {
                     if grasp.nodes.is_empty() {
-                        log::info!("gripper {g}: closed on nothing");
+                        // Where the rope was: the nearest node in the gripper's frame (x
+                        // along the fingers, y between the jaws, z across the fingers).
+                        let sim = shared.lock();
+                        let gr = &sim.world.grippers[g];
+                        let nearest = sim
+                            .world
+                            .rope
+                            .x
+                            .iter()
+                            .enumerate()
+                            .map(|(k, p)| {
+                                (k, gr.pose.inverse_transform_point(&(*p).into()).coords)
+                            })
+                            .min_by(|a, b| a.1.norm().total_cmp(&b.1.norm()));
+                        match nearest {
+                            Some((k, l)) => log::info!(
+                                "gripper {g}: closed on nothing (nearest rope node {k} at ({:.3}, {:.3}, {:.3}) m in the gripper frame)",
+                                l.x, l.y, l.z
+                            ),
+                            None => log::info!("gripper {g}: closed on nothing"),
+                        }
                     } else {
                         log::info!("gripper {g}: holding rope nodes {:?}", grasp.nodes);
                     }

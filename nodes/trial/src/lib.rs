@@ -11,6 +11,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use futures::StreamExt;
+use lfd_demonstrator::scenes::{StartLayout, StartState};
 use lfd_msgs::geometry_msgs::Point;
 use lfd_msgs::lfd::{ExecuteTaskFeedback, ExecuteTaskGoal, ExecuteTaskResult};
 use lfd_msgs::sim::{
@@ -21,7 +22,6 @@ use lfd_msgs::sim::{
 use lfd_ros::ros2_client::action::{ActionClient, GoalId, GoalStatusEnum};
 use lfd_ros::ros2_client::{ActionTypeName, Client};
 use lfd_ros::{NodeRuntime, RuntimeError};
-use lfd_sim::overhand::OverhandLayout;
 
 /// Why a trial could not be run (not: the knot was not tied).
 #[derive(Debug, thiserror::Error)]
@@ -186,10 +186,10 @@ pub fn median_times(steps: &[StepReport]) -> [f64; 5] {
     out
 }
 
-/// The straight rope every standard demonstration starts from ([`OverhandLayout`]'s
-/// default), for a rope of `length` and `radius`.
+/// The straight rope every standard demonstration starts from (the simulated demonstrator's
+/// [`StartLayout`]: x = 0.60 m, y from −0.45 m), for a rope of `length` and `radius`.
 pub fn straight_start(length: f64, radius: f64) -> Vec<[f64; 3]> {
-    OverhandLayout::default().straight_rope(length, radius)
+    StartState::Standard.shape(&StartLayout::default(), length, radius)
 }
 
 /// The length of a rope's centerline (m).

@@ -1,0 +1,193 @@
+//! How faithfully a recorded knot demonstration can be replayed: ties the overhand knot
+//! in-process with a trace of the robot's state, then replays the recorded joints from the same
+//! start in a fresh simulator — sampled at `--rate` Hz like the demo library's recorder, the
+//! grippers switched where the samples show a close or a release, as the executor does — and
+//! prints, after every recorded segment, how far the replayed rope lies from the demonstrated
+//! one and what the knot judge says.
+//!
+//! ```text
+//! cargo run -p lfd_demonstrator --example replay -- [--rate HZ] [--shift METRES]
+//! ```
+//! `--shift` moves the replay's start rope along x (how sensitive the replay is to the start).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use lfd_demonstrator::backend::ArmTrajectory;
+use lfd_demonstrator::scenes::{StartLayout, StartState};
+use lfd_demonstrator::{
+    Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, RobotBackend, SimBackend,
+    TraceSample,
+};
+use lfd_robot::RobotModel;
+use lfd_sim::robot::{JointTrajectory, TrajectoryPoint};
+use lfd_sim::sim::{Sim, SimParams};
+use nalgebra::Vector3;
+
+/// Below this jaw opening a gripper counts as closed (m), as in the executor.
+const CLOSED_BELOW: f64 = 0.04;
+
+fn model() -> RobotModel {
+    RobotModel::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/pr2.urdf")).unwrap()
+}
+
+/// A simulator with the standard start rope moved by `shift` along x, settled.
+fn fresh(shift: f64) -> SimBackend {
+    let params = SimParams::default();
+    let mut shape = StartState::Standard.shape(
+        &StartLayout::default(),
+        params.rope.length,
+        params.rope.radius,
+    );
+    for p in &mut shape {
+        p[0] += shift;
+    }
+    let mut sim = Sim::new(params, model(), &shape, 1).unwrap();
+    sim.step(0.3);
+    SimBackend::new(sim)
+}
+
+fn arg(name: &str, default: f64) -> f64 {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .map(|v| v.parse().expect("a number"))
+        .unwrap_or(default)
+}
+
+fn closed(s: &TraceSample) -> [bool; 2] {
+    [s.openings[0] < CLOSED_BELOW, s.openings[1] < CLOSED_BELOW]
+}
+
+/// Replays trace samples `ks` (indices): grippers as demonstrated at every change, the moving
+/// arms along the sampled joints in between.
+fn replay(r: &mut SimBackend, trace: &[TraceSample], ks: &[usize]) {
+    let mut cuts = vec![0];
+    for i in 1..ks.len() {
+        if closed(&trace[ks[i]]) != closed(&trace[ks[cuts[cuts.len() - 1]]]) {
+            cuts.push(i);
+        }
+    }
+    cuts.push(ks.len() - 1);
+    let arm_joints = [
+        r.sim.robot.arm_joint_indices(0).to_vec(),
+        r.sim.robot.arm_joint_indices(1).to_vec(),
+    ];
+    for w in cuts.windows(2) {
+        let (i0, i1) = (w[0], w[1]);
+        let state = closed(&trace[ks[i0]]);
+        for (g, &is_closed) in state.iter().enumerate() {
+            let want = if is_closed {
+                0.0
+            } else {
+                (i0..=i1)
+                    .map(|i| trace[ks[i]].openings[g])
+                    .fold(CLOSED_BELOW, f64::max)
+            };
+            if (r.sim.world.grippers[g].target_opening - want).abs() > 1e-4 {
+                r.gripper(g, want).unwrap();
+            }
+        }
+        let mut trajs = Vec::new();
+        for (arm, joints) in arm_joints.iter().enumerate() {
+            let travel: f64 = (i0..i1)
+                .map(|i| {
+                    joints
+                        .iter()
+                        .map(|&j| (trace[ks[i + 1]].q[j] - trace[ks[i]].q[j]).abs())
+                        .fold(0.0, f64::max)
+                })
+                .sum();
+            if travel < 0.02 {
+                continue;
+            }
+            let t0 = trace[ks[i0]].time;
+            let points = (i0..=i1)
+                .map(|i| TrajectoryPoint {
+                    time: trace[ks[i]].time - t0,
+                    positions: joints.iter().map(|&j| trace[ks[i]].q[j]).collect(),
+                    velocities: vec![],
+                })
+                .collect();
+            trajs.push(ArmTrajectory {
+                arm,
+                trajectory: JointTrajectory {
+                    joint_names: r.sim.robot.arm_joint_names(arm),
+                    points,
+                },
+            });
+        }
+        if !trajs.is_empty() {
+            if let Err(e) = r.follow(&trajs) {
+                println!("  follow failed: {e}");
+            }
+        }
+    }
+}
+
+fn main() {
+    let rate = arg("--rate", 5.0);
+    let shift = arg("--shift", 0.0);
+    let mut backend = fresh(0.0);
+    backend.trace = Some(Vec::new());
+    let mut d = Demonstrator::new(
+        backend,
+        Planner::new(model(), PlannerParams::default()).unwrap(),
+    );
+    let mut script = OverhandScript::new(KnotParams::default());
+    // Segment boundaries where both hands are empty (arms parked), as the DDS demonstrator
+    // records them, with the rope there.
+    let mut bounds = vec![0];
+    let mut ropes: Vec<Vec<Vector3<f64>>> = Vec::new();
+    let report = d
+        .run_with(&mut script, &mut |h, _phase, rope| {
+            if rope.held.iter().all(|held| held.is_empty()) {
+                h.park()?;
+                ropes.push(h.backend.rope()?.nodes);
+                bounds.push(h.backend.trace.as_ref().map_or(0, Vec::len));
+            }
+            Ok(())
+        })
+        .unwrap();
+    let trace = d.backend.trace.take().unwrap();
+    bounds.push(trace.len());
+    ropes.push(d.backend.rope().unwrap().nodes);
+    let grasps: Vec<_> = report
+        .grasps
+        .iter()
+        .map(|g| (g.gripper, &g.nodes))
+        .collect();
+    println!(
+        "demonstration: {:?}, grasps (gripper, nodes) {grasps:?}",
+        d.backend.judge().unwrap()
+    );
+
+    let mut r = fresh(shift);
+    for s in 0..bounds.len() - 1 {
+        let (a, z) = (bounds[s], bounds[s + 1]);
+        if z <= a + 1 {
+            continue;
+        }
+        let mut ks = vec![a];
+        for k in a + 1..z {
+            if trace[k].time - trace[ks[ks.len() - 1]].time >= 1.0 / rate - 1e-9 {
+                ks.push(k);
+            }
+        }
+        if ks[ks.len() - 1] != z - 1 {
+            ks.push(z - 1);
+        }
+        replay(&mut r, &trace, &ks);
+        let now = r.rope().unwrap().nodes;
+        let dev = now
+            .iter()
+            .zip(&ropes[s])
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max);
+        println!(
+            "segment {s}: {} samples replayed; rope at most {:.1} mm from the demonstration's; {:?}",
+            ks.len(),
+            dev * 1e3,
+            r.judge().unwrap()
+        );
+    }
+}
