@@ -133,7 +133,15 @@ fn main() {
         backend,
         Planner::new(model(), PlannerParams::default()).unwrap(),
     );
-    let mut script = OverhandScript::new(KnotParams::default());
+    let k = KnotParams::default();
+    let mut script = OverhandScript::new(KnotParams {
+        lift_offset: arg("--lift-offset", k.lift_offset as f64) as usize,
+        lift_open: arg("--lift-open", k.lift_open),
+        exit_margin: arg("--exit-margin", k.exit_margin),
+        tunnel_tilt: arg("--tunnel-tilt", k.tunnel_tilt),
+        loop_scale: arg("--loop-scale", k.loop_scale),
+        ..k
+    });
     // Segment boundaries where both hands are empty (arms parked), as the DDS demonstrator
     // records them, with the rope there.
     let mut bounds = vec![0];

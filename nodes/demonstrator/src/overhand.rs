@@ -71,8 +71,8 @@ impl Default for KnotParams {
             pull_end_window: 8,
             pull_end: [0.0, 1.0],
             tunnel_tilt: 0.3,
-            lift_offset: 4,
-            lift_open: 0.06,
+            lift_offset: 3,
+            lift_open: 0.08,
         }
     }
 }

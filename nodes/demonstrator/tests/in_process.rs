@@ -34,11 +34,26 @@ fn hands(start: StartState) -> Demonstrator<SimBackend> {
     )
 }
 
+/// Runs the knot script as the recording demonstrator does: the arms parked wherever both
+/// hands are empty between phases (where a recorded segment ends and the next look is taken).
+fn run_as_recorded(
+    d: &mut Demonstrator<SimBackend>,
+    script: &mut OverhandScript,
+) -> lfd_demonstrator::RunReport {
+    d.run_with(script, &mut |h, _phase, rope| {
+        if rope.held.iter().all(|held| held.is_empty()) {
+            h.park()?;
+        }
+        Ok(())
+    })
+    .unwrap()
+}
+
 fn tie(start: StartState) {
     let mut d = hands(start);
     let t0 = Instant::now();
     let mut script = OverhandScript::new(KnotParams::default());
-    let report = d.run(&mut script).unwrap();
+    let report = run_as_recorded(&mut d, &mut script);
     let verdict = d.backend.judge().unwrap();
     println!(
         "{start:?}: {verdict:?}, {} trajectories ({} points), grasps {:?}, {:.1} s simulated in {:.2} s",
@@ -129,7 +144,7 @@ fn recovery_lays_the_rope_back_and_the_knot_is_tied_after_it() {
     assert!(rope.held.iter().all(|h| h.is_empty()));
     assert_eq!(d.backend.judge().unwrap().kind, "unknot");
     let mut script = OverhandScript::new(KnotParams::default());
-    d.run(&mut script).unwrap();
+    run_as_recorded(&mut d, &mut script);
     let verdict = d.backend.judge().unwrap();
     assert!(verdict.is_trefoil(), "after recovery: {verdict:?}");
 }
