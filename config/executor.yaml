@@ -27,6 +27,10 @@ executor:
     step_limit: 8
     # Registration preset of the trajectory transfer (msg/RegistrationParams.msg).
     transfer_setting: transfer
+    # Penalty on the transfer map's linear part deviating from the identity (x, y, z); overrides
+    # the preset's 1e-4, 1e-4, 0.1, with which a straight rope's cloud (no extent across the
+    # rope) shears the map: 178 mm between two looks at the same straight rope. 0, 0, 0 = preset.
+    transfer_rot_reg: [0.1, 0.1, 0.1]
     # Mini-segments: a recorded gripper value below this is closed (m); an arm moves in a
     # mini-segment if one of its joints travels more than moved_threshold (rad).
     gripper_closed_below: 0.04

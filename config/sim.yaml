@@ -20,6 +20,9 @@ sim:
     # Lockstep: time stands still while no arm trajectory runs and no gripper moves (the scene
     # is still published; ~/step advances), so the rope does not evolve while clients plan.
     freeze_when_idle: false
+    # With freeze_when_idle: after a command starts the idle robot, time stays frozen this long
+    # (s of wall time), so commands sent together (both arms, both grippers) start together.
+    lockstep_start_window: 0.1
     # /joint_states, /tf and /clock rate, and the camera cloud rate (Hz of simulated time).
     joint_state_rate: 50.0
     camera_rate: 10.0

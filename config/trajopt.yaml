@@ -27,8 +27,10 @@ trajopt:
     collision_check_distance: 0.04
     # Most QPs per request when a request gives max_iterations 0.
     max_qp_solves: 100
-    # Resample the initial trajectory to this joint-space arc length per step (rad; 0 = off).
-    resample_max_step: 0.1
+    # Longest joint-space step of the initial trajectory (rad; 0 = keep its steps): every given
+    # point is kept and longer steps are cut. 0.03 (rapprentice: 0.1) follows the demonstration
+    # closely enough for the simulated knot's tunnel segment (examples/offline_replay.rs).
+    resample_max_step: 0.03
     # Fraction of the URDF velocity limits the retimed trajectory may use.
     velocity_scale: 1.0
     # Keep d_safe between one arm and the other arm or the head too. (The simulated PR2 does

@@ -13,6 +13,7 @@
 
 use lfd_demonstrator::backend::ArmTrajectory;
 use lfd_demonstrator::scenes::{StartLayout, StartState};
+use lfd_demonstrator::traced::tie_traced;
 use lfd_demonstrator::{
     Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, RobotBackend, SimBackend,
     TraceSample,
@@ -20,7 +21,6 @@ use lfd_demonstrator::{
 use lfd_robot::RobotModel;
 use lfd_sim::robot::{JointTrajectory, TrajectoryPoint};
 use lfd_sim::sim::{Sim, SimParams};
-use nalgebra::Vector3;
 
 /// Below this jaw opening a gripper counts as closed (m), as in the executor.
 const CLOSED_BELOW: f64 = 0.04;
@@ -127,12 +127,6 @@ fn replay(r: &mut SimBackend, trace: &[TraceSample], ks: &[usize]) {
 fn main() {
     let rate = arg("--rate", 5.0);
     let shift = arg("--shift", 0.0);
-    let mut backend = fresh(0.0);
-    backend.trace = Some(Vec::new());
-    let mut d = Demonstrator::new(
-        backend,
-        Planner::new(model(), PlannerParams::default()).unwrap(),
-    );
     let k = KnotParams::default();
     let mut script = OverhandScript::new(KnotParams {
         lift_offset: arg("--lift-offset", k.lift_offset as f64) as usize,
@@ -142,53 +136,37 @@ fn main() {
         loop_scale: arg("--loop-scale", k.loop_scale),
         ..k
     });
-    // Segment boundaries where both hands are empty (arms parked), as the DDS demonstrator
-    // records them, with the rope there.
-    let mut bounds = vec![0];
-    let mut ropes: Vec<Vec<Vector3<f64>>> = Vec::new();
-    let report = d
-        .run_with(&mut script, &mut |h, _phase, rope| {
-            if rope.held.iter().all(|held| held.is_empty()) {
-                h.park()?;
-                ropes.push(h.backend.rope()?.nodes);
-                bounds.push(h.backend.trace.as_ref().map_or(0, Vec::len));
-            }
-            Ok(())
-        })
-        .unwrap();
-    let trace = d.backend.trace.take().unwrap();
-    bounds.push(trace.len());
-    ropes.push(d.backend.rope().unwrap().nodes);
-    let grasps: Vec<_> = report
-        .grasps
-        .iter()
-        .map(|g| (g.gripper, &g.nodes))
-        .collect();
+    let mut d = Demonstrator::new(
+        fresh(0.0),
+        Planner::new(model(), PlannerParams::default()).unwrap(),
+    );
+    let demo = tie_traced(&mut d, &mut script).unwrap();
+    let grasps: Vec<_> = demo.grasps.iter().map(|g| (g.gripper, &g.nodes)).collect();
     println!(
         "demonstration: {:?}, grasps (gripper, nodes) {grasps:?}",
-        d.backend.judge().unwrap()
+        demo.verdict
     );
 
+    for (s, rope) in demo.ropes.iter().enumerate() {
+        let n = rope.len() - 1;
+        println!(
+            "rope at bound {s}: node 0 {:.3?}, node 78 {:.3?}, node {n} {:.3?}",
+            rope[0].as_slice(),
+            rope[78].as_slice(),
+            rope[n].as_slice()
+        );
+    }
     let mut r = fresh(shift);
-    for s in 0..bounds.len() - 1 {
-        let (a, z) = (bounds[s], bounds[s + 1]);
-        if z <= a + 1 {
+    for s in 0..demo.segments() {
+        let ks = demo.sampled(s, rate);
+        if ks.len() < 2 {
             continue;
         }
-        let mut ks = vec![a];
-        for k in a + 1..z {
-            if trace[k].time - trace[ks[ks.len() - 1]].time >= 1.0 / rate - 1e-9 {
-                ks.push(k);
-            }
-        }
-        if ks[ks.len() - 1] != z - 1 {
-            ks.push(z - 1);
-        }
-        replay(&mut r, &trace, &ks);
+        replay(&mut r, &demo.trace, &ks);
         let now = r.rope().unwrap().nodes;
         let dev = now
             .iter()
-            .zip(&ropes[s])
+            .zip(&demo.ropes[s + 1])
             .map(|(p, q)| (p - q).norm())
             .fold(0.0, f64::max);
         println!(

@@ -10,7 +10,9 @@
 //! - [`motion`]: tool-pose moves → joint trajectories (dense IK, continuity, limits, timing);
 //! - [`execute`]: scripted steps run through the arms; [`overhand`]: the knot script;
 //!   [`recovery`]: laying the rope back into the standard start state;
-//! - [`scenes`]: start states (the standard straight rope, shifted, rotated, perturbed).
+//! - [`scenes`]: start states (the standard straight rope, shifted, rotated, perturbed);
+//! - [`traced`]: a demonstration tied in-process with a trace of the robot's state, cut into
+//!   the segments the recorder would store (ground truth for offline replays).
 #![warn(missing_docs)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
@@ -23,6 +25,7 @@ pub mod node;
 pub mod overhand;
 pub mod recovery;
 pub mod scenes;
+pub mod traced;
 
 pub use backend::{RobotBackend, RopeState, SimBackend, TraceSample, Verdict};
 pub use error::DemoError;

@@ -772,6 +772,12 @@ pub fn record_demo(
             return Ok(());
         }
         h.park()?;
+        if let (Some(a), Some(b)) = (rope.nodes.first(), rope.nodes.last()) {
+            log::info!(
+                "segment {rounds} ends; rope ends at ({:.3}, {:.3}, {:.3}) and ({:.3}, {:.3}, {:.3})",
+                a.x, a.y, a.z, b.x, b.y, b.z
+            );
+        }
         services.record(
             &handle,
             &t,

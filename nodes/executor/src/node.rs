@@ -119,6 +119,12 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .one_of(&["transfer", "cost"]),
         ParamSpec::new(
+            "transfer_rot_reg",
+            ParamValue::DoubleArray(vec![0.1, 0.1, 0.1]),
+            "penalty on the transfer map's linear part deviating from the identity, per axis (x, y, z); overrides the preset's (rapprentice: 1e-4, 1e-4, 0.1, which lets a straight rope's cloud shear the map across the rope: 178 mm between two looks at the same straight rope); [0, 0, 0] = the preset's",
+        )
+        .length(3),
+        ParamSpec::new(
             "gripper_closed_below",
             ParamValue::Double(0.04),
             "a recorded gripper value below this (m) is a closed gripper (rapprentice: 0.04)",
@@ -241,6 +247,8 @@ pub struct ExecutorConfig {
     pub step_limit: u32,
     /// Registration preset of the transfer.
     pub transfer_setting: String,
+    /// The transfer's rot_reg override (all 0: the preset's).
+    pub transfer_rot_reg: [f64; 3],
     /// Closed-gripper threshold (m).
     pub closed_below: f64,
     /// Moving-arm threshold (rad).
@@ -325,6 +333,19 @@ impl ExecutorConfig {
             plan_service: p.str("plan_service")?,
             step_limit: p.int("step_limit")? as u32,
             transfer_setting: p.str("transfer_setting")?,
+            transfer_rot_reg: {
+                let v = p.f64_array("transfer_rot_reg")?;
+                match v.as_slice() {
+                    &[x, y, z] if v.iter().all(|r| r.is_finite() && *r >= 0.0) => [x, y, z],
+                    _ => {
+                        return Err(RuntimeError::Parameter {
+                            message: format!(
+                                "transfer_rot_reg {v:?}: must be 3 finite values >= 0"
+                            ),
+                        })
+                    }
+                }
+            },
             closed_below: p.f64("gripper_closed_below")?,
             moved_threshold: p.f64("moved_threshold")?,
             max_waypoints: p.int("max_waypoints")? as usize,
@@ -747,6 +768,7 @@ impl Executor {
             target: scene.clone(),
             params: RegistrationParams {
                 setting: c.transfer_setting.clone(),
+                rot_reg: c.transfer_rot_reg,
                 ..Default::default()
             },
             trajectories: frames
@@ -792,16 +814,21 @@ impl Executor {
         for (k, m) in mini.iter().enumerate() {
             fb.mini_segment = k as u32;
             for (i, arm) in c.arms.iter().enumerate() {
-                let closes =
-                    m.closed[i] == Some(true) && grippers[i] != Some(c.gripper_closed_position);
-                if let (true, Some(f)) = (closes, motion.tool_index(arm)) {
+                let Some(closed) = m.closed[i] else { continue };
+                let was_closed = grippers[i].map(|p| p < c.closed_below);
+                if was_closed == Some(closed) || (was_closed.is_none() && !closed) {
+                    continue;
+                }
+                if let Some(f) = motion.tool_index(arm) {
                     let (d, p) = (
                         &motion.tool_poses_ft[f][m.start].position,
                         &transferred[f][m.start].position,
                     );
                     log::info!(
-                        "step {step}: mini-segment {k}: {} gripper closes at ({:.3}, {:.3}, {:.3}) (demonstration: ({:.3}, {:.3}, {:.3}))",
-                        arm.name, p.x, p.y, p.z, d.x, d.y, d.z
+                        "step {step}: mini-segment {k}: {} gripper {} at ({:.3}, {:.3}, {:.3}) (demonstration: ({:.3}, {:.3}, {:.3}))",
+                        arm.name,
+                        if closed { "closes" } else { "opens" },
+                        p.x, p.y, p.z, d.x, d.y, d.z
                     );
                 }
             }

@@ -58,6 +58,12 @@ struct Shared {
     sim: Mutex<Sim>,
     paused: AtomicBool,
     stop: AtomicBool,
+    /// Lockstep: after a command starts the idle robot, time stays frozen until this wall
+    /// instant, so that commands sent together (both arms, both grippers) start at the same
+    /// simulated time however far apart DDS delivers them.
+    hold_until: Mutex<Option<Instant>>,
+    /// The start window (`lockstep_start_window`), zero when not in lockstep.
+    start_window: Duration,
 }
 
 impl Shared {
@@ -66,6 +72,28 @@ impl Shared {
             Ok(g) => g,
             Err(poisoned) => poisoned.into_inner(),
         }
+    }
+
+    fn hold(&self) -> MutexGuard<'_, Option<Instant>> {
+        match self.hold_until.lock() {
+            Ok(g) => g,
+            Err(poisoned) => poisoned.into_inner(),
+        }
+    }
+
+    /// Called before a command starts the robot: opens the start window if it was idle.
+    fn starting(&self, sim: &Sim) {
+        if !self.start_window.is_zero() && sim.is_idle() {
+            let mut h = self.hold();
+            if h.is_none_or(|t| Instant::now() >= t) {
+                *h = Some(Instant::now() + self.start_window);
+            }
+        }
+    }
+
+    /// True while a start window is open.
+    fn held(&self) -> bool {
+        self.hold().is_some_and(|t| Instant::now() < t)
     }
 }
 
@@ -100,6 +128,12 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         sim: Mutex::new(sim),
         paused: AtomicBool::new(rt.params.bool("paused")?),
         stop: AtomicBool::new(false),
+        hold_until: Mutex::new(None),
+        start_window: if freeze {
+            Duration::from_secs_f64(rt.params.f64("lockstep_start_window")?)
+        } else {
+            Duration::ZERO
+        },
     });
     let mapping = rt.config.service_mapping;
 
@@ -179,7 +213,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     // Lockstep (freeze_when_idle): while the robot is idle time stands still
                     // and the frozen scene is published at the wall-clock rates; otherwise one
                     // period is simulated and the camera follows simulated time.
-                    let frozen = freeze && shared.lock().is_idle();
+                    let frozen = freeze && (shared.lock().is_idle() || shared.held());
                     let (js, tf, clock, frame) = {
                         let mut sim = shared.lock();
                         if !frozen {
@@ -462,7 +496,9 @@ async fn arm_server(server: FjtServer, shared: Arc<Shared>, arm: usize) {
                             finish(&server, old, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: FollowJointTrajectoryResult::SUCCESSFUL, error_string: "preempted by a new goal".into() }).await;
                         }
                         {
-                            shared.lock().robot.start(prepared);
+                            let mut sim = shared.lock();
+                            shared.starting(&sim);
+                            sim.robot.start(prepared);
                         }
                         active = Some(exec);
                     }
@@ -518,7 +554,9 @@ async fn gripper_server(server: GripServer, shared: Arc<Shared>, g: usize) {
                     continue;
                 }
                 let out = {
-                    shared.lock().command_gripper(g, c.position, c.max_effort)
+                    let mut sim = shared.lock();
+                    shared.starting(&sim);
+                    sim.command_gripper(g, c.position, c.max_effort)
                 };
                 if let Some(grasp) = &out.grasp {
                     if grasp.nodes.is_empty() {

@@ -36,6 +36,7 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new("real_time_factor", f(1.0), "simulated seconds per wall second; 0 = as fast as possible").range(0.0, 1000.0),
         ParamSpec::new("paused", ParamValue::Bool(false), "start paused (advance with ~/step, resume with ~/pause false)"),
         ParamSpec::new("freeze_when_idle", ParamValue::Bool(false), "lockstep: simulated time stands still while no arm trajectory runs and no gripper moves (topics and the camera keep publishing the frozen scene; ~/step still advances), so the rope does not evolve while clients plan"),
+        ParamSpec::new("lockstep_start_window", f(0.1), "with freeze_when_idle: after a command starts the idle robot, time stays frozen this long (s of wall time) so that commands sent together (both arms' trajectories, both grippers) start at the same simulated time").range(0.0, 10.0),
         ParamSpec::new("joint_state_rate", f(50.0), "rate of /joint_states, /tf and /clock (Hz of simulated time)").range(1.0, 1000.0),
         ParamSpec::new("camera_rate", f(10.0), "rate of the camera cloud (Hz of simulated time); 0 = off").range(0.0, 60.0),
         ParamSpec::new("camera_topic", s("/head_mount_kinect/depth_registered/points"), "topic of the organized XYZRGB cloud"),

@@ -86,8 +86,8 @@ fn specs() -> Vec<ParamSpec> {
         .range(1.0, 10000.0),
         ParamSpec::new(
             "resample_max_step",
-            ParamValue::Double(0.1),
-            "joint-space arc length per step when resampling the initial trajectory (rad; 0 = keep its steps)",
+            ParamValue::Double(0.03),
+            "longest joint-space step of the initial trajectory (rad; every given point is kept, longer steps are cut; 0 = keep its steps)",
         )
         .range(0.0, 10.0),
         ParamSpec::new(

@@ -1,30 +1,38 @@
-//! Resampling of a joint trajectory by joint-space arc length (rapprentice's
-//! `unif_resample`, 0.1 rad per step), interpolation of configurations and poses at
+//! Resampling of a joint trajectory to joint-space steps of at most 0.1 rad (every given
+//! point kept, unlike rapprentice's `unif_resample`), interpolation of configurations and poses at
 //! fractional indices, and unwrapping of continuous joints.
 
 use lfd_robot::nalgebra::{Isometry3, Translation3};
 
 use crate::TrajoptError;
 
-/// Fractional indices into `traj` spaced uniformly in joint-space arc length (Euclidean
-/// norm over the joints), at most `max_step` apart, first and last points included.
+/// Fractional indices into `traj` at most `max_step` apart in joint-space arc length
+/// (Euclidean norm over the joints): every given point is kept, and a step longer than
+/// `max_step` is cut into equal parts.
+///
+/// Keeping the given points keeps the demonstration's corners and pauses: where one arm stops
+/// and the other starts (a corner in the joint space of both arms) or everything stands
+/// still while a gripper closes, samples placed uniformly along the path (rapprentice's
+/// `unif_resample`) would cut the corner — both arms moving at once — and spread the pause
+/// over the motion around it, which on the simulated knot was enough to drag the rope's end
+/// into the strand it should pass under.
 ///
 /// # Arguments
 /// * `traj` - the trajectory, one row per step (all rows the same length).
 /// * `max_step` - the largest joint-space distance between consecutive samples (> 0).
 ///
 /// # Returns
-/// The sample positions (`0.0` … `traj.len() − 1`); `[0.0]` for a single point, the two end
-/// points for a trajectory that does not move.
+/// The sample positions (`0.0` … `traj.len() − 1`, every integer among them); `[0.0]` for a
+/// single point.
 ///
 /// # Errors
 /// [`TrajoptError::EmptyTrajectory`], [`TrajoptError::BadOption`] for `max_step ≤ 0`.
 ///
 /// # Example
 /// ```
-/// let traj = vec![vec![0.0], vec![1.0]];
+/// let traj = vec![vec![0.0], vec![1.0], vec![1.1]];
 /// let s = lfd_trajopt::resample::arc_length_samples(&traj, 0.25).unwrap();
-/// assert_eq!(s, vec![0.0, 0.25, 0.5, 0.75, 1.0]);
+/// assert_eq!(s, vec![0.0, 0.25, 0.5, 0.75, 1.0, 2.0]);
 /// ```
 pub fn arc_length_samples(traj: &[Vec<f64>], max_step: f64) -> Result<Vec<f64>, TrajoptError> {
     if traj.is_empty() {
@@ -36,43 +44,19 @@ pub fn arc_length_samples(traj: &[Vec<f64>], max_step: f64) -> Result<Vec<f64>, 
             message: format!("{max_step} must be > 0"),
         });
     }
-    if traj.len() == 1 {
-        return Ok(vec![0.0]);
-    }
-    let mut s = vec![0.0];
-    for w in traj.windows(2) {
+    let mut out = vec![0.0];
+    for (i, w) in traj.windows(2).enumerate() {
         let d: f64 = w[0]
             .iter()
             .zip(&w[1])
             .map(|(a, b)| (b - a).powi(2))
             .sum::<f64>()
             .sqrt();
-        let last = s.last().copied().unwrap_or(0.0);
-        s.push(last + d);
-    }
-    let total = s.last().copied().unwrap_or(0.0);
-    let last_index = (traj.len() - 1) as f64;
-    if total <= 0.0 {
-        return Ok(vec![0.0, last_index]);
-    }
-    let n = ((total / max_step) - 1e-9).ceil().max(1.0) as usize;
-    let mut out = Vec::with_capacity(n + 1);
-    let mut seg = 0;
-    for i in 0..=n {
-        let sigma = total * i as f64 / n as f64;
-        while seg + 1 < s.len() - 1 && s[seg + 1] < sigma {
-            seg += 1;
+        let parts = ((d / max_step) - 1e-9).ceil().max(1.0) as usize;
+        for k in 1..parts {
+            out.push(i as f64 + k as f64 / parts as f64);
         }
-        let len = s[seg + 1] - s[seg];
-        let frac = if len > 0.0 {
-            ((sigma - s[seg]) / len).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        out.push(seg as f64 + frac);
-    }
-    if let Some(l) = out.last_mut() {
-        *l = last_index;
+        out.push((i + 1) as f64);
     }
     Ok(out)
 }

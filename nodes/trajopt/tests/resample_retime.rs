@@ -16,7 +16,7 @@ fn dist(a: &[f64], b: &[f64]) -> f64 {
 }
 
 #[test]
-fn resampled_steps_are_uniform_and_at_most_max_step() {
+fn resampling_keeps_every_point_and_cuts_long_steps_evenly() {
     // An uneven trajectory: slow start, one big jump, a pause.
     let traj = vec![
         vec![0.0, 0.0],
@@ -27,24 +27,23 @@ fn resampled_steps_are_uniform_and_at_most_max_step() {
         vec![0.7, 0.35],
     ];
     let s = arc_length_samples(&traj, 0.1).unwrap();
-    assert_eq!(s.first(), Some(&0.0));
-    assert_eq!(s.last(), Some(&5.0));
+    // Every given point (the corners, the pause) is a sample.
+    for i in 0..traj.len() {
+        assert!(s.contains(&(i as f64)), "{i} missing from {s:?}");
+    }
     let pts: Vec<Vec<f64>> = s.iter().map(|&i| interp_row(&traj, i)).collect();
     let steps: Vec<f64> = pts.windows(2).map(|w| dist(&w[0], &w[1])).collect();
-    let total: f64 = traj.windows(2).map(|w| dist(&w[0], &w[1])).sum();
-    let n = (total / 0.1).ceil() as usize;
-    assert_eq!(steps.len(), n);
-    // Equal arc length per step (chords across a corner are shorter), never above 0.1.
-    for d in &steps {
-        assert!(*d <= total / n as f64 + 1e-12 && *d <= 0.1, "{steps:?}");
+    assert!(steps.iter().all(|d| *d <= 0.1 + 1e-12), "{steps:?}");
+    // The jump (0.653 rad) in 7 equal parts; the pause stays one zero step.
+    let jump = dist(&traj[2], &traj[3]);
+    let inside: Vec<f64> = s.iter().copied().filter(|&i| i > 2.0 && i < 3.0).collect();
+    assert_eq!(inside.len(), 6, "{s:?}");
+    for d in &steps[2..9] {
+        assert!((d - jump / 7.0).abs() < 1e-9, "{steps:?}");
     }
-    assert!(
-        steps
-            .iter()
-            .filter(|d| (**d - total / n as f64).abs() < 1e-9)
-            .count()
-            >= n - 2
-    );
+    assert_eq!(steps.iter().filter(|d| **d == 0.0).count(), 1);
+    // (and the last step, 0.112 rad, in 2.)
+    assert_eq!(s.len(), traj.len() + 7);
     // A standing trajectory keeps its end points; one point stays one point.
     assert_eq!(
         arc_length_samples(&[vec![1.0], vec![1.0]], 0.1).unwrap(),

@@ -165,6 +165,12 @@ async fn run(args: Args, ros: RosArgs) -> Result<(), lfd_trial::TrialError> {
     let rope = trial.rope(wait).await?;
     write_rope_png(&rope, &args.png, 400)?;
     println!("final rope: {}", args.png.display());
+    if let (Some(a), Some(b)) = (rope.nodes.first(), rope.nodes.last()) {
+        println!(
+            "rope ends at ({:.3}, {:.3}, {:.3}) and ({:.3}, {:.3}, {:.3})",
+            a.x, a.y, a.z, b.x, b.y, b.z
+        );
+    }
     let j = trial.judge(wait).await?;
     if j.kind == "trefoil" {
         println!("verdict: trefoil");

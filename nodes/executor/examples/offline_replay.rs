@@ -1,0 +1,344 @@
+//! The executor's treatment of a demonstration, in-process and without DDS, to see which stage
+//! loses what: ties the overhand knot with the simulated demonstrator (traced at the control
+//! rate, cut where the recorder cuts), then replays it segment by segment from the same start
+//! the way `executor_node` does — samples at `--rate` Hz, mini-segments at gripper events
+//! ([`split_mini_segments`]), grippers as demonstrated, trajopt on the moving arms
+//! ([`plan_request`] → `lfd_trajopt::node::handle_plan`, the trajopt node's settings of the
+//! simulated launches) — with the tool poses either as demonstrated (`--transfer none`) or
+//! transferred by TPS-RPM from the demonstration's rope to the rope as it lies
+//! (`--transfer rope`: both ropes' nodes as the clouds, the transfer setting). Prints, after
+//! every segment, how far the rope lies from the demonstrated one and the judge's verdict.
+//!
+//! ```text
+//! cargo run -p lfd_executor --example offline_replay -- [--rate HZ] [--transfer none|rope]
+//! ```
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use lfd_demonstrator::scenes::{StartLayout, StartState};
+use lfd_demonstrator::traced::{tie_traced, TracedDemo};
+use lfd_demonstrator::{
+    Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, RobotBackend, SimBackend,
+};
+use lfd_executor::segment::{arm_trajectory, plan_request, split_mini_segments, waypoints};
+use lfd_executor::{ArmConfig, DemoMotion};
+use lfd_msgs::geometry_msgs::{Point, Pose, Quaternion};
+use lfd_perception::{extract_rope, PerceptionParams};
+use lfd_registration::{register, transfer_poses, RpmParams};
+use lfd_robot::RobotModel;
+use lfd_sim::robot::{JointTrajectory, TrajectoryPoint};
+use lfd_sim::sim::{Sim, SimParams};
+use lfd_trajopt::node::{handle_plan, obstacles_from_params, Planner as TrajoptPlanner};
+use lfd_trajopt::ScoOptions;
+use nalgebra::{Isometry3, Quaternion as NaQuaternion, Translation3, UnitQuaternion, Vector3};
+
+fn model() -> RobotModel {
+    RobotModel::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/pr2.urdf")).unwrap()
+}
+
+fn fresh(seed: u64) -> SimBackend {
+    let mut params = SimParams::default();
+    params.rope.damping = arg("--damping", &params.rope.damping.to_string())
+        .parse()
+        .unwrap();
+    params.rope.contact_friction = arg("--friction", &params.rope.contact_friction.to_string())
+        .parse()
+        .unwrap();
+    let shape = StartState::Standard.shape(
+        &StartLayout::default(),
+        params.rope.length,
+        params.rope.radius,
+    );
+    let mut sim = Sim::new(params, model(), &shape, seed).unwrap();
+    sim.step(0.3);
+    SimBackend::new(sim)
+}
+
+fn arg(name: &str, default: &str) -> String {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .cloned()
+        .unwrap_or_else(|| default.to_string())
+}
+
+fn to_pose(p: &Isometry3<f64>) -> Pose {
+    let t = p.translation.vector;
+    let q = p.rotation.quaternion();
+    Pose {
+        position: Point {
+            x: t.x,
+            y: t.y,
+            z: t.z,
+        },
+        orientation: Quaternion {
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
+        },
+    }
+}
+
+fn to_iso(p: &Pose) -> Isometry3<f64> {
+    let o = &p.orientation;
+    Isometry3::from_parts(
+        Translation3::new(p.position.x, p.position.y, p.position.z),
+        UnitQuaternion::from_quaternion(NaQuaternion::new(o.w, o.x, o.y, o.z)),
+    )
+}
+
+/// Segment `s` of `demo` as the demo library would hand it out (`GetDemo`), sampled at `rate`.
+fn motion(demo: &TracedDemo, model: &RobotModel, s: usize, rate: f64) -> DemoMotion {
+    let ks = demo.sampled(s, rate);
+    let t0 = demo.trace[ks[0]].time;
+    let frames = ["r_gripper_tool_frame", "l_gripper_tool_frame"];
+    DemoMotion {
+        demo_id: "traced".into(),
+        segment_index: s as u32,
+        frame_id: "base_footprint".into(),
+        joint_names: model.joints().iter().map(|j| j.name.clone()).collect(),
+        positions_tj: ks.iter().map(|&k| demo.trace[k].q.clone()).collect(),
+        times_t: ks.iter().map(|&k| demo.trace[k].time - t0).collect(),
+        tool_frames: frames.iter().map(|f| f.to_string()).collect(),
+        tool_poses_ft: frames
+            .iter()
+            .map(|f| {
+                ks.iter()
+                    .map(|&k| to_pose(&model.link_pose(&demo.trace[k].q, f).unwrap()))
+                    .collect()
+            })
+            .collect(),
+        // Tool frame order r, l; the trace's openings are l, r.
+        grippers_tf: ks
+            .iter()
+            .map(|&k| vec![demo.trace[k].openings[1], demo.trace[k].openings[0]])
+            .collect(),
+    }
+}
+
+fn main() {
+    let rate: f64 = arg("--rate", "5").parse().unwrap();
+    let transfer = arg("--transfer", "none");
+    let rot_reg: f64 = arg("--rot-reg", "0.1").parse().unwrap();
+    let model = model();
+    let seed: u64 = arg("--seed", "1").parse().unwrap();
+    let mut d = Demonstrator::new(
+        fresh(1),
+        Planner::new(model.clone(), PlannerParams::default()).unwrap(),
+    );
+    let k = KnotParams::default();
+    let knot = KnotParams {
+        lift_offset: arg("--lift-offset", &k.lift_offset.to_string())
+            .parse()
+            .unwrap(),
+        lift_open: arg("--lift-open", &k.lift_open.to_string())
+            .parse()
+            .unwrap(),
+        ..k
+    };
+    let demo = tie_traced(&mut d, &mut OverhandScript::new(knot)).unwrap();
+    println!("demonstration: {:?}", demo.verdict);
+
+    // trajopt as the simulated launches run it (config/trajopt.yaml, self_collision off).
+    let obstacles =
+        obstacles_from_params(&[0.775, 0.0, 0.675], &[0.65, 1.2, 0.05], &[], &[]).unwrap();
+    let options = ScoOptions {
+        pose_weight: arg("--pose-weight", "20").parse().unwrap(),
+        collision_margin: 0.01,
+        collision_check_distance: 0.04,
+        self_collision: false,
+        max_qp_solves: 100,
+        ..ScoOptions::default()
+    };
+    let mut planner = TrajoptPlanner::new(
+        model.clone(),
+        "torso_lift_link",
+        "r_gripper_tool_frame",
+        "l_gripper_tool_frame",
+        obstacles,
+        options,
+    )
+    .unwrap();
+    planner.resample_max_step = arg("--resample", "0.1").parse().unwrap();
+    let raw = arg("--plan", "trajopt") == "none";
+    let max_waypoints: usize = arg("--max-waypoints", "40").parse().unwrap();
+    let arms = ArmConfig::pr2();
+    // Sim gripper index of each executor arm (right = 1, left = 0).
+    let sim_gripper = [1usize, 0];
+    let mut r = fresh(seed);
+    let mut last: Vec<Option<f64>> = vec![None; arms.len()];
+    for s in 0..demo.segments() {
+        if demo.sampled(s, rate).len() < 2 {
+            continue;
+        }
+        let m = motion(&demo, &model, s, rate);
+        let transferred: Vec<Vec<Pose>> = match transfer.as_str() {
+            "rope" => {
+                let cloud = |nodes: &[Vector3<f64>]| -> Vec<[f64; 3]> {
+                    nodes.iter().map(|p| [p.x, p.y, p.z]).collect()
+                };
+                let src = cloud(&demo.ropes[s]);
+                let tgt = cloud(&r.rope().unwrap().nodes);
+                let params = RpmParams {
+                    rot_reg: [rot_reg; 3],
+                    ..RpmParams::transfer()
+                };
+                let reg = register(&src, &tgt, &params).unwrap();
+                m.tool_poses_ft
+                    .iter()
+                    .map(|poses| {
+                        let isos: Vec<_> = poses.iter().map(to_iso).collect();
+                        transfer_poses(&reg.forward, &isos)
+                            .unwrap()
+                            .iter()
+                            .map(to_pose)
+                            .collect()
+                    })
+                    .collect()
+            }
+            "camera" => {
+                // Both looks through the simulated camera and perception, as over DDS: the
+                // demonstration's rope rendered in a copy of the replay (arms parked there too).
+                let look = |sim: &Sim| -> Vec<[f64; 3]> {
+                    let mut sim = sim.clone();
+                    let frame = sim.render();
+                    let msg = lfd_sim::node::cloud_message(
+                        &frame,
+                        "head_mount_kinect_rgb_optical_frame",
+                        Default::default(),
+                    );
+                    extract_rope(&msg, &sim.camera_pose(), &PerceptionParams::default())
+                        .unwrap()
+                        .points
+                };
+                let mut demo_sim = r.sim.clone();
+                demo_sim.world.rope.x = demo.ropes[s].clone();
+                let (src, tgt) = (look(&demo_sim), look(&r.sim));
+                let params = RpmParams {
+                    rot_reg: [rot_reg; 3],
+                    ..RpmParams::transfer()
+                };
+                let reg = register(&src, &tgt, &params).unwrap();
+                m.tool_poses_ft
+                    .iter()
+                    .map(|poses| {
+                        let isos: Vec<_> = poses.iter().map(to_iso).collect();
+                        transfer_poses(&reg.forward, &isos)
+                            .unwrap()
+                            .iter()
+                            .map(to_pose)
+                            .collect()
+                    })
+                    .collect()
+            }
+            _ => m.tool_poses_ft.clone(),
+        };
+        for (f, pose) in transferred.iter().enumerate() {
+            let worst = pose
+                .iter()
+                .zip(&m.tool_poses_ft[f])
+                .map(|(b, a)| {
+                    let (a, b) = (&a.position, &b.position);
+                    ((a.x - b.x).powi(2) + (a.y - b.y).powi(2) + (a.z - b.z).powi(2)).sqrt()
+                })
+                .fold(0.0, f64::max);
+            println!(
+                "  segment {s}: {} moved at most {:.1} mm by the transfer",
+                m.tool_frames[f],
+                worst * 1e3
+            );
+        }
+        // Where the transfer moved each grasp and release (executor arm order r, l).
+        for mini in split_mini_segments(&m, &arms, 0.04, 0.02).iter().skip(1) {
+            for (f, pose) in transferred.iter().enumerate() {
+                let (a, b) = (
+                    &m.tool_poses_ft[f][mini.start].position,
+                    &pose[mini.start].position,
+                );
+                let d = ((a.x - b.x).powi(2) + (a.y - b.y).powi(2) + (a.z - b.z).powi(2)).sqrt();
+                if d > 0.005 {
+                    println!(
+                        "  segment {s} sample {}: {} pose moved {:.1} mm by the transfer",
+                        mini.start,
+                        m.tool_frames[f],
+                        d * 1e3
+                    );
+                }
+            }
+        }
+        let mut worst: f64 = 0.0;
+        for mini in split_mini_segments(&m, &arms, 0.04, 0.02) {
+            for (i, _) in arms.iter().enumerate() {
+                let Some(closed) = mini.closed[i] else {
+                    continue;
+                };
+                let target = if closed {
+                    0.0
+                } else {
+                    mini.opening[i].max(0.04)
+                };
+                if last[i].is_some_and(|p| (p - target).abs() < 1e-4) {
+                    continue;
+                }
+                r.gripper(sim_gripper[i], target).unwrap();
+                last[i] = Some(target);
+            }
+            let moving = mini.moving_arms(&arms);
+            if moving.is_empty() {
+                continue;
+            }
+            let idx = waypoints(&m.times_t, mini.start, mini.end, max_waypoints);
+            let req = plan_request(&m, &transferred, &moving, &idx, 0.0, 0.0).unwrap();
+            let mut plan = handle_plan(&planner, Some(&r.sim.robot.q), &req);
+            if !plan.success {
+                println!("segment {s}: planning failed: {}", plan.message);
+                println!("aborted; {:?}", r.judge().unwrap());
+                return;
+            }
+            if raw {
+                // The initialization itself: the demonstration's joints at the waypoints.
+                plan.trajectory = req.initial.clone();
+            }
+            for e in &plan.pose_errors {
+                worst = worst.max(*e);
+            }
+            let trajs: Vec<_> = moving
+                .iter()
+                .map(|a| {
+                    let t = arm_trajectory(&plan.trajectory, a).unwrap();
+                    lfd_demonstrator::backend::ArmTrajectory {
+                        arm: if a.name == "left" { 0 } else { 1 },
+                        trajectory: JointTrajectory {
+                            joint_names: t.joint_names.clone(),
+                            points: t
+                                .points
+                                .iter()
+                                .map(|p| TrajectoryPoint {
+                                    time: p.time_from_start.as_secs_f64(),
+                                    positions: p.positions.clone(),
+                                    velocities: p.velocities.clone(),
+                                })
+                                .collect(),
+                        },
+                    }
+                })
+                .collect();
+            if let Err(e) = r.follow(&trajs) {
+                println!("  segment {s}: {e}");
+            }
+        }
+        let now = r.rope().unwrap().nodes;
+        let dev = now
+            .iter()
+            .zip(&demo.ropes[s + 1])
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max);
+        println!(
+            "segment {s}: rope at most {:.1} mm from the demonstration's; worst planned pose error {:.1} mm; {:?}",
+            dev * 1e3,
+            worst * 1e3,
+            r.judge().unwrap()
+        );
+    }
+}

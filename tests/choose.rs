@@ -1,0 +1,84 @@
+//! Several demonstrations in the library, over real DDS with every node a separate process: the
+//! simulated demonstrator records two overhand knots (the second from a moved and turned
+//! start); the executor must choose among their eight segments by registration cost (paper
+//! eq. 12) and stop at a "done" segment.
+//!
+//! 1. The rope the second demonstration left tied, perturbed by the paper's protocol
+//!    (d_pert = 1 cm, fixed seed): `ExecuteTask` succeeds at step 0 on a "done" segment.
+//! 2. The straight start rope perturbed by d_pert = 3 cm: the nearest segment is a first
+//!    segment (index 0, of either demonstration), which the executor transfers, plans and
+//!    executes (step limit 1, so the goal then ends `STEP_LIMIT`).
+//!
+//! Run inside a private network namespace (the README's test command does).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::time::Duration;
+
+use lfd_e2e::{record, runtime, scratch, serial, trial, Pipeline, WAIT};
+use lfd_msgs::lfd::{ExecuteTaskGoal, ExecuteTaskResult};
+use lfd_ros::ros2_client::action::GoalStatusEnum;
+use lfd_trial::steps;
+
+#[test]
+fn the_executor_chooses_among_demonstrations_by_cost_and_stops_at_done() {
+    let _g = serial();
+    let dir = scratch("choose");
+    let domain = 64;
+    let _p = Pipeline::start(domain, &dir.join("demos.db"), &[]);
+    let out = record(domain, &["--demos", "2", "--seed", "1"]);
+    println!("{out}");
+    let kept: Vec<&str> = out.lines().filter(|l| l.contains("trefoil")).collect();
+    assert_eq!(kept.len(), 2, "{out}");
+
+    let rt = runtime();
+    let t = trial(domain);
+    rt.block_on(async {
+        // 1. The knot as the last demonstration left it, perturbed a little.
+        let verdict = t.judge(WAIT).await.unwrap();
+        assert_eq!(verdict.kind, "trefoil", "{verdict:?}");
+        t.perturb(0.01, 5, 3, WAIT).await.unwrap();
+        let goal = |step_limit| ExecuteTaskGoal {
+            task: "overhand_knot".into(),
+            step_limit,
+        };
+        let id = t.send_goal(goal(4), WAIT).await.unwrap();
+        let exec = t.wait(id, Duration::from_secs(600), |_| {}).await.unwrap();
+        let s = steps(&exec.feedback);
+        for r in &s {
+            println!("knot scene: {r}");
+        }
+        assert_eq!(exec.status, GoalStatusEnum::Succeeded, "{:?}", exec.result);
+        assert_eq!(exec.result.error_code, ExecuteTaskResult::SUCCESSFUL);
+        assert_eq!(exec.result.steps, 0, "{:?}", exec.result);
+        let last = s.last().expect("feedback of step 0");
+        assert_eq!(last.phase, "done", "{last}");
+        assert_eq!(
+            last.segment_index, 3,
+            "the knot's last segment is its done state: {last}"
+        );
+        assert!(last.demo_id.starts_with("demo-"), "{last}");
+        assert!(last.cost > 0.0 && last.cost.is_finite(), "{last}");
+
+        // 2. The start rope, perturbed: a first segment, executed.
+        t.reset_straight(3, WAIT).await.unwrap();
+        t.perturb(0.03, 5, 3, WAIT).await.unwrap();
+        let id = t.send_goal(goal(1), WAIT).await.unwrap();
+        let exec = t.wait(id, Duration::from_secs(600), |_| {}).await.unwrap();
+        let s = steps(&exec.feedback);
+        for r in &s {
+            println!("start scene: {r}");
+        }
+        assert_eq!(exec.status, GoalStatusEnum::Aborted, "{:?}", exec.result);
+        assert_eq!(
+            exec.result.error_code,
+            ExecuteTaskResult::STEP_LIMIT,
+            "{:?}",
+            exec.result
+        );
+        assert_eq!(exec.result.steps, 1, "{:?}", exec.result);
+        let first = s.first().expect("feedback of step 0");
+        assert_eq!(first.segment_index, 0, "{first}");
+        assert!(first.mini_segments >= 3, "{first}");
+        assert!(first.times[3] > 0.0 && first.times[4] > 0.0, "{first}");
+    });
+}
