@@ -173,7 +173,12 @@ fn cancel_and_killed_nodes_stop_the_robot_and_a_restart_recovers() {
     //    aborts naming the service, the robot is stopped.
     let exec = kill_during(&rt, &mut t, &mut p, "trajopt");
     assert_eq!(exec.status, GoalStatusEnum::Aborted, "{:?}", exec.result);
-    assert_eq!(exec.result.error_code, ExecuteTaskResult::PLANNING_FAILED);
+    assert_eq!(
+        exec.result.error_code,
+        ExecuteTaskResult::PLANNING_FAILED,
+        "{:?}",
+        exec.result
+    );
     assert!(
         exec.result
             .error_string
@@ -192,7 +197,12 @@ fn cancel_and_killed_nodes_stop_the_robot_and_a_restart_recovers() {
     // 4. The same with registration (the transfer of the next step gets no reply).
     let exec = kill_during(&rt, &mut t, &mut p, "registration");
     assert_eq!(exec.status, GoalStatusEnum::Aborted, "{:?}", exec.result);
-    assert_eq!(exec.result.error_code, ExecuteTaskResult::PLANNING_FAILED);
+    assert_eq!(
+        exec.result.error_code,
+        ExecuteTaskResult::PLANNING_FAILED,
+        "{:?}",
+        exec.result
+    );
     assert!(
         exec.result
             .error_string

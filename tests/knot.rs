@@ -57,7 +57,7 @@ fn run_trial(
 }
 
 #[test]
-#[ignore = "not met yet: the loop runs end to end (every step looks, selects, transfers, plans and executes), but the transferred tunnel segment does not reproduce its effect and the executor repeats it until the step limit; run with --ignored"]
+#[ignore = "not met yet: the loop runs end to end, but the transferred tunnel segment does not reproduce its effect on the simulated rope (chaotic: see the README, \"The whole loop: status\"); run with --ignored"]
 fn one_demonstration_ties_an_overhand_knot_on_a_perturbed_rope() {
     let _g = serial();
     let dir = scratch("one_demo");
