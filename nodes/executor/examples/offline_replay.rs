@@ -26,6 +26,7 @@ use lfd_perception::{extract_rope, PerceptionParams};
 use lfd_registration::{register, transfer_poses, RpmParams};
 use lfd_robot::RobotModel;
 use lfd_sim::robot::{JointTrajectory, TrajectoryPoint};
+use lfd_sim::script::ScriptStep;
 use lfd_sim::sim::{Sim, SimParams};
 use lfd_trajopt::node::{handle_plan, obstacles_from_params, Planner as TrajoptPlanner};
 use lfd_trajopt::ScoOptions;
@@ -117,6 +118,39 @@ fn motion(demo: &TracedDemo, model: &RobotModel, s: usize, rate: f64) -> DemoMot
     }
 }
 
+/// A script with every move and wait `factor` times slower.
+struct Slowed {
+    inner: OverhandScript,
+    factor: f64,
+}
+
+impl lfd_demonstrator::Script for Slowed {
+    fn next_phase(
+        &mut self,
+        rope: &lfd_demonstrator::RopeState,
+    ) -> Result<Option<Vec<ScriptStep>>, lfd_demonstrator::DemoError> {
+        let k = self.factor;
+        Ok(self.inner.next_phase(rope)?.map(|steps| {
+            steps
+                .into_iter()
+                .map(|mut st| {
+                    match &mut st {
+                        ScriptStep::Move { duration, .. }
+                        | ScriptStep::MoveBoth { duration, .. }
+                        | ScriptStep::MoveToHeight { duration, .. }
+                        | ScriptStep::Wait { duration } => *duration *= k,
+                        _ => {}
+                    }
+                    st
+                })
+                .collect()
+        }))
+    }
+    fn name(&self) -> &str {
+        "slowed overhand knot"
+    }
+}
+
 fn main() {
     let rate: f64 = arg("--rate", "5").parse().unwrap();
     let transfer = arg("--transfer", "none");
@@ -137,7 +171,12 @@ fn main() {
             .unwrap(),
         ..k
     };
-    let demo = tie_traced(&mut d, &mut OverhandScript::new(knot)).unwrap();
+    let slow: f64 = arg("--slow", "1").parse().unwrap();
+    let mut script = Slowed {
+        inner: OverhandScript::new(knot),
+        factor: slow,
+    };
+    let demo = tie_traced(&mut d, &mut script).unwrap();
     println!("demonstration: {:?}", demo.verdict);
 
     // trajopt as the simulated launches run it (config/trajopt.yaml, self_collision off).
@@ -167,6 +206,15 @@ fn main() {
     // Sim gripper index of each executor arm (right = 1, left = 0).
     let sim_gripper = [1usize, 0];
     let mut r = fresh(seed);
+    let d_pert: f64 = arg("--d-pert", "0").parse().unwrap();
+    if d_pert > 0.0 {
+        let pert = lfd_sim::scenario::Perturbation {
+            distance: d_pert,
+            ..Default::default()
+        };
+        r.sim.perturb(&pert, seed).unwrap();
+        r.sim.step(0.5);
+    }
     let mut last: Vec<Option<f64>> = vec![None; arms.len()];
     for s in 0..demo.segments() {
         if demo.sampled(s, rate).len() < 2 {
