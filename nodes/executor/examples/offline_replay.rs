@@ -10,8 +10,17 @@
 //! every segment, how far the rope lies from the demonstrated one and the judge's verdict.
 //!
 //! ```text
-//! cargo run -p lfd_executor --example offline_replay -- [--rate HZ] [--transfer none|rope]
+//! cargo run -p lfd_executor --example offline_replay -- [--rate HZ] [--transfer none|rope|camera]
+//!     [--resample RAD] [--pose-weight MU] [--max-waypoints N] [--plan trajopt|none]
+//!     [--rot-reg R] [--seed N] [--d-pert METRES] [--slow FACTOR] [--damping D] [--friction MU]
+//!     [--lift-offset NODES] [--lift-open METRES]
 //! ```
+//! `--transfer camera` renders both looks with the simulated camera and extracts the rope with
+//! perception; `--plan none` executes the demonstration's joints at the waypoints instead of
+//! trajopt's plan; `--seed` is the replay's camera-noise and perturbation seed; `--d-pert`
+//! perturbs the replay's start rope (paper §5); `--slow` makes every scripted move and wait of
+//! the demonstration that many times slower; `--damping`/`--friction` change the rope model of
+//! both.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use lfd_demonstrator::scenes::{StartLayout, StartState};
@@ -199,7 +208,7 @@ fn main() {
         options,
     )
     .unwrap();
-    planner.resample_max_step = arg("--resample", "0.1").parse().unwrap();
+    planner.resample_max_step = arg("--resample", "0.03").parse().unwrap();
     let raw = arg("--plan", "trajopt") == "none";
     let max_waypoints: usize = arg("--max-waypoints", "40").parse().unwrap();
     let arms = ArmConfig::pr2();
