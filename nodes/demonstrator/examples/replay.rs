@@ -163,12 +163,7 @@ fn main() {
             continue;
         }
         replay(&mut r, &demo.trace, &ks);
-        let now = r.rope().unwrap().nodes;
-        let dev = now
-            .iter()
-            .zip(&demo.ropes[s + 1])
-            .map(|(p, q)| (p - q).norm())
-            .fold(0.0, f64::max);
+        let dev = demo.deviation(s + 1, &r.rope().unwrap().nodes);
         println!(
             "segment {s}: {} samples replayed; rope at most {:.1} mm from the demonstration's; {:?}",
             ks.len(),

@@ -31,6 +31,15 @@ impl TracedDemo {
         self.bounds.len() - 1
     }
 
+    /// The largest distance between `nodes` and the demonstrated rope at bound `b` (m).
+    pub fn deviation(&self, b: usize, nodes: &[Vector3<f64>]) -> f64 {
+        nodes
+            .iter()
+            .zip(&self.ropes[b])
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max)
+    }
+
     /// Trace indices of segment `s` sampled at `rate` Hz as a recorder would keep them: the
     /// first sample, every sample at least 1/`rate` s after the last kept one, and the last.
     ///

@@ -160,9 +160,30 @@ impl lfd_demonstrator::Script for Slowed {
     }
 }
 
+/// Registers `src` onto `tgt` (the transfer setting with `rot_reg` on every axis) and moves
+/// every tool trajectory of `m` through the map.
+fn transfer(m: &DemoMotion, src: &[[f64; 3]], tgt: &[[f64; 3]], rot_reg: f64) -> Vec<Vec<Pose>> {
+    let params = RpmParams {
+        rot_reg: [rot_reg; 3],
+        ..RpmParams::transfer()
+    };
+    let reg = register(src, tgt, &params).unwrap();
+    m.tool_poses_ft
+        .iter()
+        .map(|poses| {
+            let isos: Vec<_> = poses.iter().map(to_iso).collect();
+            transfer_poses(&reg.forward, &isos)
+                .unwrap()
+                .iter()
+                .map(to_pose)
+                .collect()
+        })
+        .collect()
+}
+
 fn main() {
     let rate: f64 = arg("--rate", "5").parse().unwrap();
-    let transfer = arg("--transfer", "none");
+    let transfer_mode = arg("--transfer", "none");
     let rot_reg: f64 = arg("--rot-reg", "0.1").parse().unwrap();
     let model = model();
     let seed: u64 = arg("--seed", "1").parse().unwrap();
@@ -230,29 +251,14 @@ fn main() {
             continue;
         }
         let m = motion(&demo, &model, s, rate);
-        let transferred: Vec<Vec<Pose>> = match transfer.as_str() {
+        let transferred: Vec<Vec<Pose>> = match transfer_mode.as_str() {
             "rope" => {
                 let cloud = |nodes: &[Vector3<f64>]| -> Vec<[f64; 3]> {
                     nodes.iter().map(|p| [p.x, p.y, p.z]).collect()
                 };
                 let src = cloud(&demo.ropes[s]);
                 let tgt = cloud(&r.rope().unwrap().nodes);
-                let params = RpmParams {
-                    rot_reg: [rot_reg; 3],
-                    ..RpmParams::transfer()
-                };
-                let reg = register(&src, &tgt, &params).unwrap();
-                m.tool_poses_ft
-                    .iter()
-                    .map(|poses| {
-                        let isos: Vec<_> = poses.iter().map(to_iso).collect();
-                        transfer_poses(&reg.forward, &isos)
-                            .unwrap()
-                            .iter()
-                            .map(to_pose)
-                            .collect()
-                    })
-                    .collect()
+                transfer(&m, &src, &tgt, rot_reg)
             }
             "camera" => {
                 // Both looks through the simulated camera and perception, as over DDS: the
@@ -272,22 +278,7 @@ fn main() {
                 let mut demo_sim = r.sim.clone();
                 demo_sim.world.rope.x = demo.ropes[s].clone();
                 let (src, tgt) = (look(&demo_sim), look(&r.sim));
-                let params = RpmParams {
-                    rot_reg: [rot_reg; 3],
-                    ..RpmParams::transfer()
-                };
-                let reg = register(&src, &tgt, &params).unwrap();
-                m.tool_poses_ft
-                    .iter()
-                    .map(|poses| {
-                        let isos: Vec<_> = poses.iter().map(to_iso).collect();
-                        transfer_poses(&reg.forward, &isos)
-                            .unwrap()
-                            .iter()
-                            .map(to_pose)
-                            .collect()
-                    })
-                    .collect()
+                transfer(&m, &src, &tgt, rot_reg)
             }
             _ => m.tool_poses_ft.clone(),
         };
@@ -385,12 +376,7 @@ fn main() {
                 println!("  segment {s}: {e}");
             }
         }
-        let now = r.rope().unwrap().nodes;
-        let dev = now
-            .iter()
-            .zip(&demo.ropes[s + 1])
-            .map(|(p, q)| (p - q).norm())
-            .fold(0.0, f64::max);
+        let dev = demo.deviation(s + 1, &r.rope().unwrap().nodes);
         println!(
             "segment {s}: rope at most {:.1} mm from the demonstration's; worst planned pose error {:.1} mm; {:?}",
             dev * 1e3,
