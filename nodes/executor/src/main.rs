@@ -9,6 +9,7 @@
 //! executor_node [--help-params] [--ros-args --params-file config/executor.yaml -p name:=value]
 //! ```
 
+use futures::stream::{FuturesUnordered, StreamExt};
 use std::future::Future;
 use std::pin::Pin;
 use std::process::ExitCode;
@@ -103,8 +104,12 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let shutdown = lfd_ros::shutdown::signal();
     tokio::pin!(shutdown);
     let mut stopping = false;
+    // Results being handed over: each waits until its client asks (up to 30 s), which must not
+    // hold up the next goal or a cancel, so they run beside the loop.
+    let mut finishing = FuturesUnordered::new();
     loop {
         tokio::select! {
+            Some(()) = finishing.next(), if !finishing.is_empty() => {}
             _ = &mut shutdown, if !stopping => {
                 stopping = true;
                 match &running {
@@ -124,12 +129,12 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 };
                 if let Some(message) = invalid {
                     log::warn!("ExecuteTask goal aborted: {message}");
-                    finish(&server, exec, GoalEndStatus::Aborted, ExecuteTaskResult {
+                    finishing.push(finish(&server, exec, GoalEndStatus::Aborted, ExecuteTaskResult {
                         success: false,
                         error_code: ExecuteTaskResult::INVALID_GOAL,
                         steps: 0,
                         error_string: message,
-                    }).await;
+                    }));
                     continue;
                 }
                 log::info!("ExecuteTask goal: task {:?}, step limit {}", goal.task, goal.step_limit);
@@ -170,13 +175,15 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     Ok(o) => log::info!("ExecuteTask succeeded after {} steps: {}", o.steps, o.message),
                     Err(f) => log::warn!("ExecuteTask ended after {} steps: {}", f.steps, f.error),
                 }
-                finish(&server, handle, status, result).await;
+                finishing.push(finish(&server, handle, status, result));
                 if stopping {
                     break;
                 }
             }
         }
     }
+    // Results still waiting for their clients (at most 30 s each, all at once).
+    while finishing.next().await.is_some() {}
     executor.stop_arms().await;
     log::info!("executor stopped");
     Ok(())

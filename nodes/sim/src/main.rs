@@ -17,6 +17,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
+use futures::stream::FuturesUnordered;
 use futures::StreamExt;
 use lfd_msgs::control_msgs::{
     FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
@@ -475,8 +476,12 @@ async fn finish<G, R, F>(
 async fn arm_server(server: FjtServer, shared: Arc<Shared>, arm: usize) {
     let mut active: Option<ExecutingGoalHandle<FollowJointTrajectoryGoal>> = None;
     let mut tick = tokio::time::interval(Duration::from_millis(10));
+    // Results being handed over: each waits until its client asks (up to 30 s), which must not
+    // hold up the next goal, so they run beside the loop.
+    let mut finishing = FuturesUnordered::new();
     loop {
         tokio::select! {
+            Some(()) = finishing.next(), if !finishing.is_empty() => {}
             new = server.receive_new_goal() => {
                 let Ok(handle) = new else { continue };
                 let Some(goal) = server.get_new_goal(handle.clone()) else { continue };
@@ -489,11 +494,11 @@ async fn arm_server(server: FjtServer, shared: Arc<Shared>, arm: usize) {
                 match checked {
                     Err(e) => {
                         log::warn!("arm {arm}: goal rejected ({}): {}", e.code, e.message);
-                        finish(&server, exec, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: e.code, error_string: e.message }).await;
+                        finishing.push(finish(&server, exec, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: e.code, error_string: e.message }));
                     }
                     Ok(prepared) => {
                         if let Some(old) = active.take() {
-                            finish(&server, old, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: FollowJointTrajectoryResult::SUCCESSFUL, error_string: "preempted by a new goal".into() }).await;
+                            finishing.push(finish(&server, old, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: FollowJointTrajectoryResult::SUCCESSFUL, error_string: "preempted by a new goal".into() }));
                         }
                         {
                             let mut sim = shared.lock();
@@ -513,7 +518,7 @@ async fn arm_server(server: FjtServer, shared: Arc<Shared>, arm: usize) {
                         shared.lock().robot.cancel(arm);
                     }
                     if let Some(h) = active.take() {
-                        finish(&server, h, GoalEndStatus::Canceled, FollowJointTrajectoryResult { error_code: FollowJointTrajectoryResult::SUCCESSFUL, error_string: "canceled".into() }).await;
+                        finishing.push(finish(&server, h, GoalEndStatus::Canceled, FollowJointTrajectoryResult { error_code: FollowJointTrajectoryResult::SUCCESSFUL, error_string: "canceled".into() }));
                     }
                 }
             }
@@ -528,8 +533,8 @@ async fn arm_server(server: FjtServer, shared: Arc<Shared>, arm: usize) {
                 if let Some(r) = done {
                     let Some(h) = active.take() else { continue };
                     match r {
-                        Ok(()) => finish(&server, h, GoalEndStatus::Succeeded, FollowJointTrajectoryResult::default()).await,
-                        Err(e) => finish(&server, h, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: e.code, error_string: e.message }).await,
+                        Ok(()) => finishing.push(finish(&server, h, GoalEndStatus::Succeeded, FollowJointTrajectoryResult::default())),
+                        Err(e) => finishing.push(finish(&server, h, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: e.code, error_string: e.message })),
                     }
                 }
             }
@@ -540,8 +545,12 @@ async fn arm_server(server: FjtServer, shared: Arc<Shared>, arm: usize) {
 async fn gripper_server(server: GripServer, shared: Arc<Shared>, g: usize) {
     let mut active: Option<(ExecutingGoalHandle<GripperCommandGoal>, f64)> = None;
     let mut tick = tokio::time::interval(Duration::from_millis(10));
+    // Results being handed over: each waits until its client asks (up to 30 s), which must not
+    // hold up the next goal, so they run beside the loop.
+    let mut finishing = FuturesUnordered::new();
     loop {
         tokio::select! {
+            Some(()) = finishing.next(), if !finishing.is_empty() => {}
             new = server.receive_new_goal() => {
                 let Ok(handle) = new else { continue };
                 let Some(goal) = server.get_new_goal(handle) else { continue };
@@ -550,7 +559,7 @@ async fn gripper_server(server: GripServer, shared: Arc<Shared>, g: usize) {
                 let c = goal.command;
                 if !(c.position.is_finite() && c.max_effort.is_finite()) {
                     let r = node::gripper_result(&shared.lock(), g, c.position);
-                    finish(&server, exec, GoalEndStatus::Aborted, r).await;
+                    finishing.push(finish(&server, exec, GoalEndStatus::Aborted, r));
                     continue;
                 }
                 let out = {
@@ -587,7 +596,7 @@ async fn gripper_server(server: GripServer, shared: Arc<Shared>, g: usize) {
                 }
                 if let Some((old, pos)) = active.take() {
                     let r = node::gripper_result(&shared.lock(), g, pos);
-                    finish(&server, old, GoalEndStatus::Aborted, r).await;
+                    finishing.push(finish(&server, old, GoalEndStatus::Aborted, r));
                 }
                 active = Some((exec, c.position));
             }
@@ -600,7 +609,7 @@ async fn gripper_server(server: GripServer, shared: Arc<Shared>, g: usize) {
                 if settled {
                     if let Some((h, pos)) = active.take() {
                         let r = node::gripper_result(&shared.lock(), g, pos);
-                        finish(&server, h, GoalEndStatus::Succeeded, r).await;
+                        finishing.push(finish(&server, h, GoalEndStatus::Succeeded, r));
                     }
                 }
             }
