@@ -123,7 +123,6 @@ fn assert_still(a: &[f64], b: &[f64], what: &str) {
 }
 
 #[test]
-#[ignore = "flaky: which call a kill lands in depends on when the kill happens relative to the executor's phases (1 of 4 runs did not end PLANNING_FAILED); run with --ignored"]
 fn cancel_and_killed_nodes_stop_the_robot_and_a_restart_recovers() {
     let _g = serial();
     let dir = scratch("faults");
