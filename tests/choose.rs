@@ -14,10 +14,9 @@
 
 use std::time::Duration;
 
-use lfd_e2e::{record, runtime, scratch, serial, trial, Pipeline, WAIT};
-use lfd_msgs::lfd::{ExecuteTaskGoal, ExecuteTaskResult};
+use lfd_e2e::{record, run_knot_goal, runtime, scratch, serial, trial, Pipeline, WAIT};
+use lfd_msgs::lfd::ExecuteTaskResult;
 use lfd_ros::ros2_client::action::GoalStatusEnum;
-use lfd_trial::steps;
 
 #[test]
 fn the_executor_chooses_among_demonstrations_by_cost_and_stops_at_done() {
@@ -37,16 +36,7 @@ fn the_executor_chooses_among_demonstrations_by_cost_and_stops_at_done() {
         let verdict = t.judge(WAIT).await.unwrap();
         assert_eq!(verdict.kind, "trefoil", "{verdict:?}");
         t.perturb(0.01, 5, 3, WAIT).await.unwrap();
-        let goal = |step_limit| ExecuteTaskGoal {
-            task: "overhand_knot".into(),
-            step_limit,
-        };
-        let id = t.send_goal(goal(4), WAIT).await.unwrap();
-        let exec = t.wait(id, Duration::from_secs(600), |_| {}).await.unwrap();
-        let s = steps(&exec.feedback);
-        for r in &s {
-            println!("knot scene: {r}");
-        }
+        let (exec, s) = run_knot_goal(&t, 4, Duration::from_secs(600), "knot scene: ").await;
         assert_eq!(exec.status, GoalStatusEnum::Succeeded, "{:?}", exec.result);
         assert_eq!(exec.result.error_code, ExecuteTaskResult::SUCCESSFUL);
         assert_eq!(exec.result.steps, 0, "{:?}", exec.result);
@@ -62,12 +52,7 @@ fn the_executor_chooses_among_demonstrations_by_cost_and_stops_at_done() {
         // 2. The start rope, perturbed: a first segment, executed.
         t.reset_straight(3, WAIT).await.unwrap();
         t.perturb(0.03, 5, 3, WAIT).await.unwrap();
-        let id = t.send_goal(goal(1), WAIT).await.unwrap();
-        let exec = t.wait(id, Duration::from_secs(600), |_| {}).await.unwrap();
-        let s = steps(&exec.feedback);
-        for r in &s {
-            println!("start scene: {r}");
-        }
+        let (exec, s) = run_knot_goal(&t, 1, Duration::from_secs(600), "start scene: ").await;
         assert_eq!(exec.status, GoalStatusEnum::Aborted, "{:?}", exec.result);
         assert_eq!(
             exec.result.error_code,

@@ -10,10 +10,10 @@
 
 use std::time::Duration;
 
-use lfd_e2e::{record, runtime, scratch, serial, trial, Pipeline, WAIT};
-use lfd_msgs::lfd::{ExecuteTaskGoal, ExecuteTaskResult};
+use lfd_e2e::{record, run_knot_goal, runtime, scratch, serial, trial, Pipeline, WAIT};
+use lfd_msgs::lfd::ExecuteTaskResult;
 use lfd_ros::ros2_client::action::GoalStatusEnum;
-use lfd_trial::{median_times, steps, StepReport};
+use lfd_trial::{median_times, StepReport};
 
 /// Runs one trial: straight start, perturbation, ExecuteTask; returns the steps, the result and
 /// the judge's verdict.
@@ -27,25 +27,8 @@ fn run_trial(
     rt.block_on(async {
         t.reset_straight(seed, WAIT).await.unwrap();
         t.perturb(d_pert, 5, seed, WAIT).await.unwrap();
-        let id = t
-            .send_goal(
-                ExecuteTaskGoal {
-                    task: "overhand_knot".into(),
-                    step_limit: 6,
-                },
-                WAIT,
-            )
-            .await
-            .unwrap();
-        let exec = t
-            .wait(id, Duration::from_secs(900), |_| {})
-            .await
-            .unwrap();
+        let (exec, s) = run_knot_goal(&t, 6, Duration::from_secs(900), "").await;
         let verdict = t.judge(WAIT).await.unwrap();
-        let s = steps(&exec.feedback);
-        for r in &s {
-            println!("{r}");
-        }
         let m = median_times(&s);
         println!(
             "median per step: perception {:.3} s, lookup {:.3} s, transfer {:.3} s, planning {:.3} s, execution {:.3} s",

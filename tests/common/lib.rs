@@ -10,9 +10,10 @@ use std::process::Command;
 use std::sync::{Mutex, MutexGuard};
 use std::time::Duration;
 
+use lfd_msgs::lfd::ExecuteTaskGoal;
 use lfd_ros::process::{sibling_binary, NodeProcess};
 use lfd_ros::testing::{ros_args, test_node};
-use lfd_trial::{Trial, TrialNames};
+use lfd_trial::{steps, Execution, StepReport, Trial, TrialNames};
 
 /// The repository root.
 pub fn root() -> PathBuf {
@@ -178,3 +179,27 @@ pub fn runtime() -> tokio::runtime::Runtime {
 
 /// Generous bound for waiting on the simulator and nodes to appear.
 pub const WAIT: Duration = Duration::from_secs(60);
+
+/// Sends an `overhand_knot` goal with `step_limit`, waits up to `timeout` for its end and
+/// prints every step, each line led by `label`.
+///
+/// # Returns
+/// The execution and its steps.
+pub async fn run_knot_goal(
+    t: &Trial,
+    step_limit: u32,
+    timeout: Duration,
+    label: &str,
+) -> (Execution, Vec<StepReport>) {
+    let goal = ExecuteTaskGoal {
+        task: "overhand_knot".into(),
+        step_limit,
+    };
+    let id = t.send_goal(goal, WAIT).await.unwrap();
+    let exec = t.wait(id, timeout, |_| {}).await.unwrap();
+    let s = steps(&exec.feedback);
+    for r in &s {
+        println!("{label}{r}");
+    }
+    (exec, s)
+}

@@ -542,14 +542,21 @@ impl RobotBackend for DdsBackend {
                 self.timeouts.resend,
             ))
             .map_err(ros("judge_knot"))?;
-        if !r.success {
-            return Err(DemoError::Backend(format!("judge_knot: {}", r.message)));
-        }
+        refused("judge_knot", r.success, &r.message)?;
         Ok(Verdict {
             kind: r.kind,
             crossings: r.crossings as usize,
             determinant: r.determinant,
         })
+    }
+}
+
+/// [`DemoError::Backend`] "`what`: `message`" for a reply that says it failed.
+fn refused(what: &str, success: bool, message: &str) -> Result<(), DemoError> {
+    if success {
+        Ok(())
+    } else {
+        Err(DemoError::Backend(format!("{what}: {message}")))
     }
 }
 
@@ -580,9 +587,7 @@ impl Services {
         let r = handle
             .block_on(lfd_ros::call::call(&self.record, req, t.service))
             .map_err(|e| DemoError::Backend(format!("record {what}: {e}")))?;
-        if !r.success {
-            return Err(DemoError::Backend(format!("record {what}: {}", r.message)));
-        }
+        refused(&format!("record {what}"), r.success, &r.message)?;
         Ok(r)
     }
 
@@ -607,12 +612,7 @@ impl Services {
                 t.resend,
             ))
             .map_err(|e| DemoError::Backend(format!("delete {demo_id}: {e}")))?;
-        if !r.success {
-            return Err(DemoError::Backend(format!(
-                "delete {demo_id}: {}",
-                r.message
-            )));
-        }
+        refused(&format!("delete {demo_id}"), r.success, &r.message)?;
         Ok(())
     }
 
@@ -647,9 +647,7 @@ impl Services {
                 t.resend,
             ))
             .map_err(ros("reset"))?;
-        if !r.success {
-            return Err(DemoError::Backend(format!("reset: {}", r.message)));
-        }
+        refused("reset", r.success, &r.message)?;
         Ok(())
     }
 
@@ -673,9 +671,7 @@ impl Services {
         let r = handle
             .block_on(lfd_ros::call::call(&self.perturb, req, t.service))
             .map_err(ros("perturb"))?;
-        if !r.success {
-            return Err(DemoError::Backend(format!("perturb: {}", r.message)));
-        }
+        refused("perturb", r.success, &r.message)?;
         Ok(())
     }
 

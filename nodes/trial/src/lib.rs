@@ -270,6 +270,18 @@ fn call_err(call: &str) -> impl Fn(RuntimeError) -> TrialError + '_ {
 
 const RESEND: Duration = Duration::from_secs(1);
 
+/// [`TrialError::Refused`] for a reply of `call` that says it failed.
+fn refused(call: &str, success: bool, message: &str) -> Result<()> {
+    if success {
+        Ok(())
+    } else {
+        Err(TrialError::Refused {
+            call: call.into(),
+            message: message.into(),
+        })
+    }
+}
+
 impl Trial {
     /// Creates the clients on `rt`'s node.
     ///
@@ -340,12 +352,7 @@ impl Trial {
         let r = lfd_ros::call::call_resending(&self.reset, req, timeout, RESEND)
             .await
             .map_err(call_err("reset"))?;
-        if !r.success {
-            return Err(TrialError::Refused {
-                call: "reset".into(),
-                message: r.message,
-            });
-        }
+        refused("reset", r.success, &r.message)?;
         Ok(())
     }
 
@@ -383,12 +390,7 @@ impl Trial {
         let r = lfd_ros::call::call(&self.perturb, req, timeout)
             .await
             .map_err(call_err("perturb"))?;
-        if !r.success {
-            return Err(TrialError::Refused {
-                call: "perturb".into(),
-                message: r.message,
-            });
-        }
+        refused("perturb", r.success, &r.message)?;
         Ok(())
     }
 
@@ -402,12 +404,7 @@ impl Trial {
         let r = lfd_ros::call::call(&self.step, SimStepRequest { duration: seconds }, timeout)
             .await
             .map_err(call_err("step"))?;
-        if !r.success {
-            return Err(TrialError::Refused {
-                call: "step".into(),
-                message: r.message,
-            });
-        }
+        refused("step", r.success, &r.message)?;
         Ok(())
     }
 
@@ -424,12 +421,7 @@ impl Trial {
         )
         .await
         .map_err(call_err("judge_knot"))?;
-        if !r.success {
-            return Err(TrialError::Refused {
-                call: "judge_knot".into(),
-                message: r.message,
-            });
-        }
+        refused("judge_knot", r.success, &r.message)?;
         Ok(r)
     }
 
