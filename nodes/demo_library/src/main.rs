@@ -266,6 +266,16 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             },
             Some(req) = record_reqs.next() => {
                 let Ok((id, req)) = req else { continue };
+                if req.command == RecordDemoRequest::LOOK && latest_raw.is_none() {
+                    // The look's camera frame goes into the bag: right after start, wait for
+                    // the first one (at most look_timeout) rather than store the look without.
+                    if let Some(s) = cam_stream.as_mut() {
+                        match tokio::time::timeout(Duration::from_secs_f64(look_timeout), s.next()).await {
+                            Ok(Some(Ok((c, _)))) => latest_raw = Some(c),
+                            _ => log::warn!("LOOK: no frame on {camera_topic} within {look_timeout} s: the look is stored without its camera frame"),
+                        }
+                    }
+                }
                 if req.command == RecordDemoRequest::STOP {
                     // Everything the robot sent before STOP belongs to the segment: take the
                     // joint states and transforms already received first.

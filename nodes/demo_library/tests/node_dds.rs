@@ -236,28 +236,34 @@ async fn record_a_demonstration_over_dds() {
         (false, "START while already recording (START twice?)")
     );
 
-    let js_pub = testing::publisher::<JointState>(
-        &mut rt.node,
+    // Publishers that can wait for the node's acknowledgment: STOP is sent only once every
+    // scripted sample is in the node's reader (reliable delivery repairs losses under load,
+    // but a repair may come after a STOP sent right after the burst).
+    let js_pub = testing::AckedPublisher::<JointState>::new(
+        &rt.context,
+        &rt.node,
         "/joint_states",
         "sensor_msgs",
         "JointState",
         &qos::recording(),
     )
     .unwrap();
-    let tf_pub = testing::publisher::<TFMessage>(
-        &mut rt.node,
+    let tf_pub = testing::AckedPublisher::<TFMessage>::new(
+        &rt.context,
+        &rt.node,
         "/tf",
         "tf2_msgs",
         "TFMessage",
         &qos::recording(),
     )
     .unwrap();
-    // Publish only once the node's readers have matched (volatile topics drop what is sent
-    // before).
-    tokio::time::timeout(T, js_pub.wait_for_subscription(&rt.node))
+    // Publish only once every reader has matched (volatile topics drop what is sent before):
+    // on /joint_states the library's; on /tf the library's recorder and TF listener and
+    // perception's TF listener.
+    tokio::time::timeout(T, js_pub.wait_for_subscriptions(1))
         .await
         .unwrap();
-    tokio::time::timeout(T, tf_pub.wait_for_subscription(&rt.node))
+    tokio::time::timeout(T, tf_pub.wait_for_subscriptions(3))
         .await
         .unwrap();
     let t0 = 2_000_000_000_000i64;
@@ -266,7 +272,7 @@ async fn record_a_demonstration_over_dds() {
     for s in &samples {
         let stamp = time(s.stamp_ns);
         tf_pub
-            .async_publish(TFMessage {
+            .publish(TFMessage {
                 transforms: vec![
                     tf_of(
                         "base_footprint",
@@ -285,7 +291,7 @@ async fn record_a_demonstration_over_dds() {
             .await
             .unwrap();
         js_pub
-            .async_publish(JointState {
+            .publish(JointState {
                 header: Header {
                     stamp,
                     frame_id: String::new(),
@@ -300,6 +306,14 @@ async fn record_a_demonstration_over_dds() {
         // A robot publishes at its rate; 1 ms apart keeps the burst within the reader's history.
         tokio::time::sleep(Duration::from_millis(1)).await;
     }
+    tokio::time::timeout(T, tf_pub.wait_for_acknowledgments())
+        .await
+        .unwrap()
+        .unwrap();
+    tokio::time::timeout(T, js_pub.wait_for_acknowledgments())
+        .await
+        .unwrap()
+        .unwrap();
     // The demonstrator holds still and says STOP whenever: a few more samples of the last
     // pose may come in before it.
     let last = samples.last().unwrap().clone();
@@ -312,7 +326,7 @@ async fn record_a_demonstration_over_dds() {
             while holding.load(std::sync::atomic::Ordering::SeqCst) {
                 let stamp = time(last.stamp_ns + k * 20_000_000);
                 let _ = tf_pub
-                    .async_publish(TFMessage {
+                    .publish(TFMessage {
                         transforms: vec![
                             tf_of(
                                 "base_footprint",
@@ -330,7 +344,7 @@ async fn record_a_demonstration_over_dds() {
                     })
                     .await;
                 let _ = js_pub
-                    .async_publish(JointState {
+                    .publish(JointState {
                         header: Header {
                             stamp,
                             frame_id: String::new(),

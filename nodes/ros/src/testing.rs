@@ -97,3 +97,83 @@ pub fn publisher<M: Message>(
     node.create_publisher::<M>(&topic, Some(qos.clone()))
         .map_err(ros_err("cannot create the publisher"))
 }
+
+/// A publisher that can wait until every matched reliable subscriber has acknowledged what it
+/// wrote (a ROS 2 publisher does not expose this). Tests use it to know that a burst of
+/// messages has reached the node's reader before they send the request that consumes them,
+/// rather than waiting some time and hoping.
+pub struct AckedPublisher<M: serde::Serialize + std::fmt::Debug> {
+    writer: rustdds::no_key::DataWriterCdr<M>,
+}
+
+impl<M: serde::Serialize + std::fmt::Debug> AckedPublisher<M> {
+    /// A reliable publisher on the topic `full_name` of type `package/msg/ty` with `qos`, in
+    /// the participant of `context`.
+    ///
+    /// # Errors
+    /// An invalid name, or the topic, DDS publisher or writer cannot be created.
+    pub fn new(
+        context: &ros2_client::Context,
+        node: &Node,
+        full_name: &str,
+        package: &str,
+        ty: &str,
+        qos: &QosProfile,
+    ) -> Result<Self, RuntimeError> {
+        let topic = node
+            .create_topic(&split(full_name)?, MessageTypeName::new(package, ty), qos)
+            .map_err(ros_err("cannot create the topic"))?;
+        let dds_qos = rustdds::QosPolicies::from(qos.clone());
+        let writer = context
+            .domain_participant()
+            .create_publisher(&dds_qos)
+            .map_err(ros_err("cannot create the DDS publisher"))?
+            .create_datawriter_no_key_cdr::<M>(&topic, Some(dds_qos))
+            .map_err(ros_err("cannot create the writer"))?;
+        Ok(Self { writer })
+    }
+
+    /// Waits until `count` subscribers have matched (volatile topics drop what is sent
+    /// before; with several nodes on a topic, the first match says nothing about the others).
+    ///
+    /// # Arguments
+    /// * `count` - how many matched readers to wait for.
+    pub async fn wait_for_subscriptions(&self, count: usize) {
+        use futures::StreamExt;
+        use rustdds::StatusEvented;
+        // The writer's status events are queued from its creation: a match that happened
+        // before this call is still read here.
+        let mut status = self.writer.as_async_status_stream();
+        while let Some(e) = status.next().await {
+            if let rustdds::DataWriterStatus::PublicationMatched { current, .. } = e {
+                if current.count() >= count as i32 {
+                    return;
+                }
+            }
+        }
+    }
+
+    /// Publishes `message`.
+    ///
+    /// # Errors
+    /// The writer failed.
+    pub async fn publish(&self, message: M) -> Result<(), RuntimeError> {
+        self.writer
+            .async_write(message, None)
+            .await
+            .map_err(|e| RuntimeError::Ros(format!("publish: {e:?}")))
+    }
+
+    /// Waits until every matched reliable subscriber has acknowledged everything written so
+    /// far (then it is in the subscriber's reader, ready to be taken).
+    ///
+    /// # Errors
+    /// The writer failed.
+    pub async fn wait_for_acknowledgments(&self) -> Result<(), RuntimeError> {
+        self.writer
+            .async_wait_for_acknowledgments()
+            .await
+            .map(|_| ())
+            .map_err(|e| RuntimeError::Ros(format!("wait for acknowledgments: {e:?}")))
+    }
+}
