@@ -13,8 +13,11 @@
 //! cargo run -p lfd_executor --example offline_replay -- [--rate HZ] [--transfer none|rope|camera]
 //!     [--resample RAD] [--pose-weight MU] [--max-waypoints N] [--plan trajopt|none]
 //!     [--rot-reg R] [--seed N] [--d-pert METRES] [--slow FACTOR] [--damping D] [--friction MU]
-//!     [--lift-offset NODES] [--lift-open METRES]
+//!     [--lift-offset NODES] [--lift-open METRES] [--tilt RAD] [--exit-margin M]
+//!     [--loop-scale S] [--end-node K] [--pin-node K] [--png PREFIX]
 //! ```
+//! `--png PREFIX` draws the replay after every mini-segment (`PREFIX_sS_mK.png`) and the
+//! demonstration at every segment's end (`PREFIX_sS_demo.png`), top beside front view.
 //! `--transfer camera` renders both looks with the simulated camera and extracts the rope with
 //! perception; `--plan none` executes the demonstration's joints at the waypoints instead of
 //! trajopt's plan; `--seed` is the replay's camera-noise and perturbation seed; `--d-pert`
@@ -199,6 +202,15 @@ fn main() {
         lift_open: arg("--lift-open", &k.lift_open.to_string())
             .parse()
             .unwrap(),
+        tunnel_tilt: arg("--tilt", &k.tunnel_tilt.to_string()).parse().unwrap(),
+        end_node: arg("--end-node", &k.end_node.to_string()).parse().unwrap(),
+        pin_node: arg("--pin-node", &k.pin_node.to_string()).parse().unwrap(),
+        exit_margin: arg("--exit-margin", &k.exit_margin.to_string())
+            .parse()
+            .unwrap(),
+        loop_scale: arg("--loop-scale", &k.loop_scale.to_string())
+            .parse()
+            .unwrap(),
         ..k
     };
     let slow: f64 = arg("--slow", "1").parse().unwrap();
@@ -316,7 +328,23 @@ fn main() {
             }
         }
         let mut worst: f64 = 0.0;
-        for mini in split_mini_segments(&m, &arms, 0.04, 0.02) {
+        let png = arg("--png", "");
+        let draw = |world: &lfd_sim::world::World, name: String| {
+            if !png.is_empty() {
+                lfd_sim::render::snapshot_at(world, [0.6, 0.0, 0.75], 0.35, 300)
+                    .write_png(format!("{png}_{name}.png"))
+                    .unwrap();
+            }
+        };
+        {
+            let mut w = r.sim.world.clone();
+            w.rope.x = demo.ropes[s + 1].clone();
+            draw(&w, format!("s{s}_demo"));
+        }
+        for (k, mini) in split_mini_segments(&m, &arms, 0.04, 0.02)
+            .into_iter()
+            .enumerate()
+        {
             for (i, _) in arms.iter().enumerate() {
                 let Some(closed) = mini.closed[i] else {
                     continue;
@@ -331,6 +359,30 @@ fn main() {
                 }
                 r.gripper(sim_gripper[i], target).unwrap();
                 last[i] = Some(target);
+            }
+            if std::env::var_os("VERBOSE").is_some() {
+                // Where each closing gripper is sent: the nearest rope node now (transferred
+                // pose) and in the demonstration (demonstrated pose, the rope at the segment's
+                // start).
+                let nearest = |nodes: &[Vector3<f64>], p: &Pose| {
+                    let q = Vector3::new(p.position.x, p.position.y, p.position.z);
+                    nodes
+                        .iter()
+                        .enumerate()
+                        .map(|(i, x)| (i, (x - q).norm()))
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                        .unwrap()
+                };
+                for (i, _) in arms.iter().enumerate() {
+                    if mini.closed[i] == Some(true) && k > 0 {
+                        let now = nearest(&r.rope().unwrap().nodes, &transferred[i][mini.start]);
+                        let was = nearest(&demo.ropes[s], &m.tool_poses_ft[i][mini.start]);
+                        println!(
+                            "  segment {s} mini {k}: {} closes at node {} ({:.1} mm off); demonstrated at node {} ({:.1} mm off)",
+                            m.tool_frames[i], now.0, now.1 * 1e3, was.0, was.1 * 1e3
+                        );
+                    }
+                }
             }
             let moving = mini.moving_arms(&arms);
             if moving.is_empty() {
@@ -374,6 +426,20 @@ fn main() {
                 .collect();
             if let Err(e) = r.follow(&trajs) {
                 println!("  segment {s}: {e}");
+            }
+            draw(&r.sim.world, format!("s{s}_m{k}"));
+            if std::env::var_os("VERBOSE").is_some() {
+                let held: Vec<Vec<usize>> = r
+                    .sim
+                    .world
+                    .grippers
+                    .iter()
+                    .map(|g| g.held.iter().map(|h| h.node).collect())
+                    .collect();
+                println!(
+                    "  segment {s} mini {k}: samples {}..{} closed {:?} moving {:?}; held after (l, r) {:?}",
+                    mini.start, mini.end, mini.closed, mini.moving, held
+                );
             }
         }
         let dev = demo.deviation(s + 1, &r.rope().unwrap().nodes);
