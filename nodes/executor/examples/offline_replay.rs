@@ -403,6 +403,9 @@ fn main() {
             for e in &plan.pose_errors {
                 worst = worst.max(*e);
             }
+            if std::env::var_os("VERBOSE").is_some() {
+                println!("  segment {s} mini {k}: plan: {}", plan.message);
+            }
             let trajs: Vec<_> = moving
                 .iter()
                 .map(|a| {
