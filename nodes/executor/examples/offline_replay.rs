@@ -14,10 +14,14 @@
 //!     [--resample RAD] [--pose-weight MU] [--max-waypoints N] [--plan trajopt|none]
 //!     [--rot-reg R] [--seed N] [--d-pert METRES] [--slow FACTOR] [--damping D] [--friction MU]
 //!     [--lift-offset NODES] [--lift-open METRES] [--tilt RAD] [--exit-margin M]
-//!     [--loop-scale S] [--end-node K] [--pin-node K] [--png PREFIX]
+//!     [--loop-scale S] [--end-node K] [--pin-node K] [--png PREFIX] [--verbose]
 //! ```
-//! `--png PREFIX` draws the replay after every mini-segment (`PREFIX_sS_mK.png`) and the
-//! demonstration at every segment's end (`PREFIX_sS_demo.png`), top beside front view.
+//! `--png PREFIX` draws the replay after every mini-segment (`PREFIX_sS_mK.png`), the
+//! demonstration's rope where it failed if it did (`PREFIX_demo_failed.png`) and the
+//! demonstration at every segment's end (`PREFIX_sS_demo.png`), top beside front view;
+//! `--verbose` prints every mini-segment: where each closing gripper is sent (the nearest rope
+//! node to the transferred pose now, and to the demonstrated pose then), the plan's summary and
+//! the nodes each gripper holds afterwards.
 //! `--transfer camera` renders both looks with the simulated camera and extracts the rope with
 //! perception; `--plan none` executes the demonstration's joints at the waypoints instead of
 //! trajopt's plan; `--seed` is the replay's camera-noise and perturbation seed; `--d-pert`
@@ -73,6 +77,10 @@ fn arg(name: &str, default: &str) -> String {
         .and_then(|i| args.get(i + 1))
         .cloned()
         .unwrap_or_else(|| default.to_string())
+}
+
+fn flag(name: &str) -> bool {
+    std::env::args().any(|a| a == name)
 }
 
 fn to_pose(p: &Isometry3<f64>) -> Pose {
@@ -218,7 +226,18 @@ fn main() {
         inner: OverhandScript::new(knot),
         factor: slow,
     };
-    let demo = tie_traced(&mut d, &mut script).unwrap();
+    let demo = match tie_traced(&mut d, &mut script) {
+        Ok(demo) => demo,
+        Err(e) => {
+            let png = arg("--png", "");
+            if !png.is_empty() {
+                lfd_sim::render::snapshot_at(&d.backend.sim.world, [0.6, 0.0, 0.75], 0.35, 300)
+                    .write_png(format!("{png}_demo_failed.png"))
+                    .unwrap();
+            }
+            panic!("the demonstration failed: {e}");
+        }
+    };
     println!("demonstration: {:?}", demo.verdict);
 
     // trajopt as the simulated launches run it (config/trajopt.yaml, self_collision off).
@@ -360,7 +379,7 @@ fn main() {
                 r.gripper(sim_gripper[i], target).unwrap();
                 last[i] = Some(target);
             }
-            if std::env::var_os("VERBOSE").is_some() {
+            if flag("--verbose") {
                 // Where each closing gripper is sent: the nearest rope node now (transferred
                 // pose) and in the demonstration (demonstrated pose, the rope at the segment's
                 // start).
@@ -403,7 +422,7 @@ fn main() {
             for e in &plan.pose_errors {
                 worst = worst.max(*e);
             }
-            if std::env::var_os("VERBOSE").is_some() {
+            if flag("--verbose") {
                 println!("  segment {s} mini {k}: plan: {}", plan.message);
             }
             let trajs: Vec<_> = moving
@@ -431,7 +450,7 @@ fn main() {
                 println!("  segment {s}: {e}");
             }
             draw(&r.sim.world, format!("s{s}_m{k}"));
-            if std::env::var_os("VERBOSE").is_some() {
+            if flag("--verbose") {
                 let held: Vec<Vec<usize>> = r
                     .sim
                     .world
