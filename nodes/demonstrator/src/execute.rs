@@ -3,8 +3,8 @@
 //! [`Planner`] and sent to the backend as joint trajectories; opens and closes are gripper
 //! commands, and every close must take rope nodes.
 
-use lfd_sim::script::{tool_rotation, PoseSpec, ScriptStep};
-use nalgebra::{Isometry3, Translation3, Vector3};
+use lfd_sim::script::{PoseSpec, ScriptStep};
+use nalgebra::{Isometry3, Vector3};
 
 use crate::backend::{RobotBackend, RopeState};
 use crate::error::DemoError;
@@ -71,52 +71,8 @@ fn resolve(
     g: usize,
     spec: &PoseSpec,
 ) -> Result<Isometry3<f64>, DemoError> {
-    let x = &rope.nodes;
-    if x.len() < 2 {
-        return Err(DemoError::Script(format!(
-            "the rope has {} node(s)",
-            x.len()
-        )));
-    }
-    let last = x.len() - 1;
-    Ok(match spec {
-        PoseSpec::Fixed(p) => *p,
-        PoseSpec::AtNode {
-            node,
-            offset,
-            rotation,
-        } => Isometry3::from_parts(Translation3::from(x[(*node).min(last)] + offset), *rotation),
-        PoseSpec::Relative(d) => {
-            let mut p = tool[g];
-            p.translation.vector += d;
-            p
-        }
-        PoseSpec::Across { node, offset } => {
-            let i = (*node).min(last);
-            let t = x[(i + 1).min(last)] - x[i.saturating_sub(1)];
-            let mut jaw = Vector3::new(-t.y, t.x, 0.0);
-            if jaw.norm() < 1e-9 {
-                jaw = Vector3::x();
-            }
-            if jaw.x < 0.0 {
-                jaw = -jaw;
-            }
-            Isometry3::from_parts(
-                Translation3::from(x[i] + offset),
-                tool_rotation(-Vector3::z(), jaw),
-            )
-        }
-        PoseSpec::BeforeRise {
-            height,
-            back,
-            offset,
-            rotation,
-        } => {
-            let first = x.iter().position(|p| p.z > *height).unwrap_or(last);
-            let i = first.saturating_sub(*back);
-            Isometry3::from_parts(Translation3::from(x[i] + offset), *rotation)
-        }
-    })
+    spec.resolve(&rope.nodes, &tool[g])
+        .ok_or_else(|| DemoError::Script(format!("the rope has {} node(s)", rope.nodes.len())))
 }
 
 /// A step in a few words, for messages.

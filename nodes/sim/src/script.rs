@@ -97,55 +97,85 @@ pub enum ScriptStep {
     },
 }
 
-fn resolve(world: &World, g: usize, spec: &PoseSpec) -> Isometry3<f64> {
-    match spec {
-        PoseSpec::Fixed(p) => *p,
-        PoseSpec::AtNode {
-            node,
-            offset,
-            rotation,
-        } => {
-            let i = (*node).min(world.rope.x.len() - 1);
-            Isometry3::from_parts(Translation3::from(world.rope.x[i] + offset), *rotation)
-        }
-        PoseSpec::Relative(d) => {
-            let mut p = world.grippers[g].pose;
-            p.translation.vector += d;
-            p
-        }
-        PoseSpec::Across { node, offset } => {
-            let x = &world.rope.x;
-            let i = (*node).min(x.len() - 1);
-            let (a, b) = (x[i.saturating_sub(1)], x[(i + 1).min(x.len() - 1)]);
-            let t = b - a;
-            let mut jaw = Vector3::new(-t.y, t.x, 0.0);
-            if jaw.norm() < 1e-9 {
-                jaw = Vector3::x();
+impl PoseSpec {
+    /// The tool-frame pose this spec stands for, against the rope's `nodes` and the gripper's
+    /// current `tool` pose (both as they are when the step starts).
+    ///
+    /// # Arguments
+    /// * `nodes` - the rope's nodes, from node 0 (m, world frame).
+    /// * `tool` - the gripper's tool-frame pose now ([`PoseSpec::Relative`] moves from it).
+    ///
+    /// # Returns
+    /// The pose; `None` when the spec needs the rope and it has fewer than 2 nodes.
+    ///
+    /// # Example
+    /// ```
+    /// use lfd_sim::script::PoseSpec;
+    /// use nalgebra::{Isometry3, Vector3};
+    ///
+    /// // A rope along +y: pointing down at node 1, the jaws closing along ±x.
+    /// let nodes: Vec<_> = (0..3).map(|i| Vector3::new(0.6, 0.1 * i as f64, 0.75)).collect();
+    /// let spec = PoseSpec::Across { node: 1, offset: Vector3::new(0.0, 0.0, 0.05) };
+    /// let p = spec.resolve(&nodes, &Isometry3::identity()).unwrap();
+    /// assert!((p.translation.vector - Vector3::new(0.6, 0.1, 0.8)).norm() < 1e-12);
+    /// assert!((p.rotation * Vector3::x() + Vector3::z()).norm() < 1e-12); // approach down
+    /// assert!((p.rotation * Vector3::y() - Vector3::x()).norm() < 1e-12); // jaws along +x
+    /// ```
+    pub fn resolve(&self, nodes: &[Vector3<f64>], tool: &Isometry3<f64>) -> Option<Isometry3<f64>> {
+        let x = nodes;
+        let last = x.len().checked_sub(1);
+        Some(match self {
+            PoseSpec::Fixed(p) => *p,
+            PoseSpec::Relative(d) => {
+                let mut p = *tool;
+                p.translation.vector += d;
+                p
             }
-            if jaw.x < 0.0 {
-                jaw = -jaw;
+            _ if x.len() < 2 => return None,
+            PoseSpec::AtNode {
+                node,
+                offset,
+                rotation,
+            } => Isometry3::from_parts(
+                Translation3::from(x[(*node).min(last?)] + offset),
+                *rotation,
+            ),
+            PoseSpec::Across { node, offset } => {
+                let last = last?;
+                let i = (*node).min(last);
+                let t = x[(i + 1).min(last)] - x[i.saturating_sub(1)];
+                let mut jaw = Vector3::new(-t.y, t.x, 0.0);
+                if jaw.norm() < 1e-9 {
+                    jaw = Vector3::x();
+                }
+                if jaw.x < 0.0 {
+                    jaw = -jaw;
+                }
+                Isometry3::from_parts(
+                    Translation3::from(x[i] + offset),
+                    tool_rotation(-Vector3::z(), jaw),
+                )
             }
-            Isometry3::from_parts(
-                Translation3::from(x[i] + offset),
-                tool_rotation(-Vector3::z(), jaw),
-            )
-        }
-        PoseSpec::BeforeRise {
-            height,
-            back,
-            offset,
-            rotation,
-        } => {
-            let first = world
-                .rope
-                .x
-                .iter()
-                .position(|p| p.z > *height)
-                .unwrap_or(world.rope.x.len() - 1);
-            let i = first.saturating_sub(*back);
-            Isometry3::from_parts(Translation3::from(world.rope.x[i] + offset), *rotation)
-        }
+            PoseSpec::BeforeRise {
+                height,
+                back,
+                offset,
+                rotation,
+            } => {
+                let last = last?;
+                let first = x.iter().position(|p| p.z > *height).unwrap_or(last);
+                let i = first.saturating_sub(*back);
+                Isometry3::from_parts(Translation3::from(x[i] + offset), *rotation)
+            }
+        })
     }
+}
+
+/// `spec` for gripper `g` of `world` (its rope always has at least 5 nodes; a spec that
+/// could not be resolved keeps the gripper where it is).
+fn resolve(world: &World, g: usize, spec: &PoseSpec) -> Isometry3<f64> {
+    let tool = world.grippers[g].pose;
+    spec.resolve(&world.rope.x, &tool).unwrap_or(tool)
 }
 
 /// Runs a script, calling `observe` after every control tick of `tick` seconds.
