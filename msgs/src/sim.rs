@@ -16,6 +16,34 @@ pub struct SimResetRequest {
     pub shape: Vec<Point>,
 }
 
+impl SimResetRequest {
+    /// A reset laying the rope along `shape` (m, `base_footprint`; at least 2 points), the
+    /// camera noise drawn from `seed`.
+    ///
+    /// # Example
+    /// ```
+    /// use lfd_msgs::sim::SimResetRequest;
+    ///
+    /// let r = SimResetRequest::along(&[[0.6, -0.4, 0.755], [0.6, 0.4, 0.755]], 3);
+    /// assert_eq!((r.seed, r.shape.len(), r.shape[1].y), (3, 2, 0.4));
+    /// assert!(r.polyline_file.is_empty());
+    /// ```
+    pub fn along(shape: &[[f64; 3]], seed: i64) -> Self {
+        Self {
+            seed,
+            polyline_file: String::new(),
+            shape: shape
+                .iter()
+                .map(|p| Point {
+                    x: p[0],
+                    y: p[1],
+                    z: p[2],
+                })
+                .collect(),
+        }
+    }
+}
+
 /// `lfd_msgs/srv/SimReset` response.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct SimResetResponse {

@@ -13,7 +13,6 @@ use lfd_msgs::control_msgs::{
     FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
     GripperCommand, GripperCommandFeedback, GripperCommandGoal, GripperCommandResult,
 };
-use lfd_msgs::geometry_msgs::Point;
 use lfd_msgs::lfd::{
     DeleteDemoRequest, DeleteDemoResponse, ListDemosRequest, ListDemosResponse, RecordDemoRequest,
     RecordDemoResponse,
@@ -627,18 +626,7 @@ impl Services {
         shape: &[[f64; 3]],
         seed: i64,
     ) -> Result<(), DemoError> {
-        let req = SimResetRequest {
-            seed,
-            polyline_file: String::new(),
-            shape: shape
-                .iter()
-                .map(|p| Point {
-                    x: p[0],
-                    y: p[1],
-                    z: p[2],
-                })
-                .collect(),
-        };
+        let req = SimResetRequest::along(shape, seed);
         let r = handle
             .block_on(lfd_ros::call::call_resending(
                 &self.reset,

@@ -337,18 +337,7 @@ impl Trial {
     /// # Errors
     /// No reply, or the simulator refused the shape.
     pub async fn reset(&self, shape: &[[f64; 3]], seed: i64, timeout: Duration) -> Result<()> {
-        let req = SimResetRequest {
-            seed,
-            polyline_file: String::new(),
-            shape: shape
-                .iter()
-                .map(|p| Point {
-                    x: p[0],
-                    y: p[1],
-                    z: p[2],
-                })
-                .collect(),
-        };
+        let req = SimResetRequest::along(shape, seed);
         let r = lfd_ros::call::call_resending(&self.reset, req, timeout, RESEND)
             .await
             .map_err(call_err("reset"))?;
