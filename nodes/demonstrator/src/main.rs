@@ -91,24 +91,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let runtime = match tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-    {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("demonstrator: cannot start the async runtime: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    match runtime.block_on(run(args)) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("demonstrator: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    lfd_ros::block_on_node("demonstrator", run(args))
 }
 
 fn line(o: &DemoOutcome) -> String {
@@ -119,8 +102,6 @@ fn line(o: &DemoOutcome) -> String {
 }
 
 async fn run(args: RosArgs) -> Result<(), RuntimeError> {
-    lfd_ros::shutdown::install()
-        .map_err(|e| RuntimeError::Ros(format!("cannot install signal handlers: {e}")))?;
     let mut rt = NodeRuntime::start("demonstrator", &specs(), &args)?;
     let cfg = SessionConfig::from_params(&rt.params)?;
     let urdf = rt.params.str("urdf_path")?;

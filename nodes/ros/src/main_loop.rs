@@ -43,6 +43,24 @@ where
         eprintln!("{binary}: unknown argument {a:?} (ROS arguments go after --ros-args)");
         return ExitCode::from(2);
     }
+    block_on_node(binary, run(args))
+}
+
+/// Runs a node's future to its end from `main`, for a `main` that parses its own command line:
+/// starts the async runtime (2 worker threads), installs the SIGINT/SIGTERM handlers before
+/// `node` starts, and maps the outcome to an exit code.
+///
+/// # Arguments
+/// * `binary` — the executable's name (for messages).
+/// * `node` — the node, ready to run.
+///
+/// # Returns
+/// 0 on a clean stop, 1 if the node failed or the runtime could not start (message on
+/// stderr).
+pub fn block_on_node<Fut>(binary: &str, node: Fut) -> ExitCode
+where
+    Fut: Future<Output = Result<(), RuntimeError>>,
+{
     let runtime = match tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -57,7 +75,7 @@ where
     let node = async {
         crate::shutdown::install()
             .map_err(|e| RuntimeError::Ros(format!("cannot install signal handlers: {e}")))?;
-        run(args).await
+        node.await
     };
     match runtime.block_on(node) {
         Ok(()) => ExitCode::SUCCESS,
