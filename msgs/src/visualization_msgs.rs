@@ -87,6 +87,48 @@ impl Marker {
     pub const DELETE: i32 = 2;
     /// Delete all markers (of the namespace, if set).
     pub const DELETEALL: i32 = 3;
+
+    /// An `ADD` marker of type `kind` (a sphere list, line list, ...) drawing `points` in the
+    /// header's frame, `scale` on every axis, in `color`, for ever.
+    ///
+    /// # Example
+    /// ```
+    /// use lfd_msgs::geometry_msgs::Point;
+    /// use lfd_msgs::std_msgs::{ColorRGBA, Header};
+    /// use lfd_msgs::visualization_msgs::Marker;
+    ///
+    /// let red = ColorRGBA { r: 1.0, g: 0.0, b: 0.0, a: 1.0 };
+    /// let m = Marker::of_points(Header::default(), "scene", 0, Marker::SPHERE_LIST, 0.01, red, vec![Point::default()]);
+    /// assert_eq!((m.action, m.r#type, m.scale.y, m.points.len()), (Marker::ADD, 7, 0.01, 1));
+    /// assert_eq!(m.pose.orientation.w, 1.0);
+    /// ```
+    pub fn of_points(
+        header: Header,
+        ns: &str,
+        id: i32,
+        kind: i32,
+        scale: f64,
+        color: ColorRGBA,
+        points: Vec<Point>,
+    ) -> Self {
+        Self {
+            header,
+            ns: ns.to_string(),
+            id,
+            r#type: kind,
+            action: Self::ADD,
+            pose: Pose::default(),
+            scale: Vector3 {
+                x: scale,
+                y: scale,
+                z: scale,
+            },
+            color,
+            lifetime: Duration::default(),
+            points,
+            ..Default::default()
+        }
+    }
 }
 
 /// `visualization_msgs/msg/MarkerArray`: several markers.

@@ -20,7 +20,7 @@ use lfd_msgs::control_msgs::{
     FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
     GripperCommand, GripperCommandFeedback, GripperCommandGoal, GripperCommandResult,
 };
-use lfd_msgs::geometry_msgs::{Point, Pose, PoseArray, Quaternion, Vector3};
+use lfd_msgs::geometry_msgs::{Point, Pose, PoseArray};
 use lfd_msgs::lfd::{
     ExecuteTaskFeedback, ExecuteTaskGoal, FindNearestDemoRequest, FindNearestDemoResponse,
     GetDemoRequest, GetDemoResponse, GetRopeCloudRequest, GetRopeCloudResponse,
@@ -1135,28 +1135,7 @@ impl Executor {
         };
         let marker =
             |id: i32, ns: &str, kind: i32, scale: f64, color: ColorRGBA, points: Vec<Point>| {
-                Marker {
-                    header: header.clone(),
-                    ns: ns.into(),
-                    id,
-                    r#type: kind,
-                    action: Marker::ADD,
-                    pose: Pose {
-                        orientation: Quaternion {
-                            w: 1.0,
-                            ..Default::default()
-                        },
-                        ..Default::default()
-                    },
-                    scale: Vector3 {
-                        x: scale,
-                        y: scale,
-                        z: scale,
-                    },
-                    color,
-                    points,
-                    ..Default::default()
-                }
+                Marker::of_points(header.clone(), ns, id, kind, scale, color, points)
             };
         let path = |poses: &[Pose]| poses.iter().map(|p| p.position).collect();
         let mut markers = vec![

@@ -6,8 +6,7 @@
 
 use std::time::Instant;
 
-use lfd_msgs::builtin_interfaces::Duration as RosDuration;
-use lfd_msgs::geometry_msgs::{Point, Pose, PoseArray, Quaternion, Vector3};
+use lfd_msgs::geometry_msgs::{Point, Pose, PoseArray, Vector3};
 use lfd_msgs::lfd::{
     RegisterCloudsRequest, RegisterCloudsResponse, RegistrationCost as CostMsg, RegistrationParams,
     TpsTransform, TransferTrajectoryRequest, TransferTrajectoryResponse,
@@ -368,28 +367,8 @@ pub fn markers(rec: &RegistrationRecord, stamp: lfd_msgs::builtin_interfaces::Ti
         stamp,
         frame_id: rec.frame_id.clone(),
     };
-    let base = |id: i32, ns: &str, kind: i32, scale: f64, c: ColorRGBA, pts: Vec<Point>| Marker {
-        header: header.clone(),
-        ns: ns.to_string(),
-        id,
-        r#type: kind,
-        action: Marker::ADD,
-        pose: Pose {
-            orientation: Quaternion {
-                w: 1.0,
-                ..Default::default()
-            },
-            ..Default::default()
-        },
-        scale: Vector3 {
-            x: scale,
-            y: scale,
-            z: scale,
-        },
-        color: c,
-        lifetime: RosDuration::default(),
-        points: pts,
-        ..Default::default()
+    let base = |id: i32, ns: &str, kind: i32, scale: f64, c: ColorRGBA, pts: Vec<Point>| {
+        Marker::of_points(header.clone(), ns, id, kind, scale, c, pts)
     };
     let f = &rec.registration.forward;
     let warped = f.apply_all(&rec.source);
