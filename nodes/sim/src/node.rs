@@ -245,7 +245,10 @@ pub fn cloud_message(frame: &Frame, frame_id: &str, stamp: Time) -> PointCloud2 
     }
 }
 
-/// Checks a FollowJointTrajectory goal for arm `arm` against the robot and simulated time `now`.
+/// Checks a FollowJointTrajectory goal for arm `arm` against the robot and the simulated time.
+/// As a ROS joint trajectory controller, a zero header stamp means "start now"; a non-zero one
+/// is the start time (simulated): a later one holds the arm until then, an earlier one starts
+/// the trajectory that far in.
 ///
 /// # Errors
 /// The controller's error code and a message: INVALID_JOINTS / INVALID_GOAL as
@@ -269,9 +272,16 @@ pub fn trajectory_from_goal(
             })
             .collect(),
     };
-    let prepared = sim.robot.validate(arm, &traj)?;
+    let mut prepared = sim.robot.validate(arm, &traj)?;
     let stamp = time_s(&tr.header.stamp);
     if stamp > 0.0 {
+        let delay = stamp - sim.time();
+        if delay > 10.0 {
+            log::warn!(
+                "arm {arm}: the goal is stamped {stamp:.3} s, {delay:.1} s after the simulated time: the arm waits until then (a zero stamp starts now; the sim runs on simulated time)"
+            );
+        }
+        prepared = prepared.delayed(delay);
         let end = stamp + traj.points.last().map_or(0.0, |p| p.time);
         if end < sim.time() {
             return Err(TrajectoryError {

@@ -74,6 +74,17 @@ pub struct TrajectoryError {
 pub struct PreparedTrajectory {
     arm: usize,
     points: Vec<TrajectoryPoint>,
+    delay: f64,
+}
+
+impl PreparedTrajectory {
+    /// The trajectory started `delay` seconds after [`RobotSim::start`]: the arm holds still
+    /// until then. A negative delay starts it that far in (its start was in the past), as a
+    /// ROS joint trajectory controller does with a goal's header stamp.
+    pub fn delayed(mut self, delay: f64) -> Self {
+        self.delay = if delay.is_finite() { delay } else { 0.0 };
+        self
+    }
 }
 
 /// What an arm controller is doing.
@@ -83,7 +94,7 @@ pub enum ArmStatus {
     Idle,
     /// Executing; `elapsed` seconds since the start, `duration` the trajectory's length.
     Running {
-        /// Seconds since start.
+        /// Seconds since start (negative while a stamped start is still to come).
         elapsed: f64,
         /// Length of the trajectory (s).
         duration: f64,
@@ -423,19 +434,25 @@ impl RobotSim {
                 velocities: vel,
             });
         }
-        Ok(PreparedTrajectory { arm, points })
+        Ok(PreparedTrajectory {
+            arm,
+            points,
+            delay: 0.0,
+        })
     }
 
     /// Starts a validated trajectory, replacing the arm's current one (whose result becomes
-    /// "preempted" for the caller to report).
+    /// "preempted" for the caller to report); a [`PreparedTrajectory::delayed`] one holds the
+    /// arm where it is until its start.
     pub fn start(&mut self, traj: PreparedTrajectory) {
         let arm = traj.arm;
         let start_q = self.arm_joints[arm].iter().map(|&i| self.q[i]).collect();
         self.done[arm] = None;
+        let elapsed = -traj.delay;
         self.active[arm] = Some(Active {
             traj,
             start_q,
-            elapsed: 0.0,
+            elapsed,
         });
     }
 

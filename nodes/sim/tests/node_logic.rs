@@ -155,3 +155,95 @@ fn bad_requests_get_success_false_and_a_message() {
     assert_eq!(rope.nodes.len(), 81);
     assert!(rope.held_left.is_empty() && rope.held_right.is_empty());
 }
+
+/// A goal for arm 0 moving its first joint by `dq` in one second, stamped `stamp` s (0 = now).
+fn stamped_goal(
+    s: &Sim,
+    stamp: f64,
+    dq: f64,
+) -> (lfd_msgs::control_msgs::FollowJointTrajectoryGoal, f64) {
+    use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
+    let names = s.robot.arm_joint_names(0);
+    let q: Vec<f64> = s
+        .robot
+        .arm_joint_indices(0)
+        .iter()
+        .map(|&i| s.robot.q[i])
+        .collect();
+    let mut goal_q = q.clone();
+    goal_q[0] += dq;
+    let goal = lfd_msgs::control_msgs::FollowJointTrajectoryGoal {
+        trajectory: JointTrajectory {
+            header: lfd_msgs::std_msgs::Header {
+                stamp: node::sim_time(stamp),
+                frame_id: String::new(),
+            },
+            joint_names: names,
+            points: vec![JointTrajectoryPoint {
+                positions: goal_q,
+                time_from_start: lfd_msgs::builtin_interfaces::Duration::from_secs_f64(1.0),
+                ..Default::default()
+            }],
+        },
+        ..Default::default()
+    };
+    (goal, q[0])
+}
+
+#[test]
+fn a_stamped_goal_starts_at_its_stamp_as_on_a_ros_controller() {
+    let first = |s: &Sim| s.robot.q[s.robot.arm_joint_indices(0)[0]];
+    // Stamped 0.5 s ahead: the arm holds still until then, then takes its second.
+    let mut s = sim();
+    let (goal, q0) = stamped_goal(&s, s.time() + 0.5, 0.2);
+    s.robot
+        .start(node::trajectory_from_goal(&s, 0, &goal).unwrap());
+    s.step(0.45);
+    assert!(
+        (first(&s) - q0).abs() < 1e-9,
+        "moved before its start: {}",
+        first(&s) - q0
+    );
+    s.step(0.55);
+    let half = first(&s) - q0;
+    assert!((0.08..0.12).contains(&half), "half way at 1.0 s: {half}");
+    s.step(1.0);
+    assert!((first(&s) - q0 - 0.2).abs() < 1e-3, "{}", first(&s) - q0);
+
+    // A zero stamp starts now: half way after half a second.
+    let mut s = sim();
+    let (goal, q0) = stamped_goal(&s, 0.0, 0.2);
+    s.robot
+        .start(node::trajectory_from_goal(&s, 0, &goal).unwrap());
+    s.step(0.5);
+    let half = first(&s) - q0;
+    assert!((0.08..0.12).contains(&half), "half way at 0.5 s: {half}");
+
+    // Stamped half a second in the past: started half way in, so the arm hurries (at its
+    // velocity limit) where a goal stamped now creeps; ended before now: OLD_HEADER_TIMESTAMP.
+    let moved_after = |stamp_back: Option<f64>| {
+        let mut s = sim();
+        s.step(2.0);
+        let stamp = stamp_back.map_or(0.0, |b| s.time() - b);
+        let (goal, q0) = stamped_goal(&s, stamp, 0.2);
+        s.robot
+            .start(node::trajectory_from_goal(&s, 0, &goal).unwrap());
+        s.step(0.02);
+        first(&s) - q0
+    };
+    let (now, late) = (moved_after(None), moved_after(Some(0.5)));
+    assert!(
+        late > 2.0 * now && now > 0.0,
+        "20 ms in: {late} (stamped 0.5 s back) vs {now} (now)"
+    );
+    let mut s = sim();
+    s.step(2.0);
+    let (goal, _) = stamped_goal(&s, s.time() - 1.5, 0.2);
+    let e = node::trajectory_from_goal(&s, 0, &goal).unwrap_err();
+    assert_eq!(
+        e.code,
+        lfd_sim::robot::error_code::OLD_HEADER_TIMESTAMP,
+        "{}",
+        e.message
+    );
+}
