@@ -4,8 +4,8 @@ demo_library:
     # The library file (SQLite); raw recordings go to <library>.bags/.
     library: lfd_demos.db
     rope_service: /perception/get_rope_cloud
-    # Raw camera cloud kept with each look in the bag ("" = do not keep). A LOOK before the
-    # first frame waits up to look_timeout for one.
+    # Raw camera cloud kept with each look in the bag ("" = do not keep). The first LOOK
+    # before any frame waits up to look_timeout for one.
     camera_topic: /head_mount_kinect/depth_registered/points
     base_frame: base_footprint
     tool_frames: [r_gripper_tool_frame, l_gripper_tool_frame]

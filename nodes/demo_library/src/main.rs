@@ -235,6 +235,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let (look_tx, mut look_rx) =
         tokio::sync::mpsc::unbounded_channel::<(u64, usize, Result<LookCloud, String>)>();
     let mut latest_raw: Option<PointCloud2> = None;
+    let mut camera_waited = false;
     let shutdown = lfd_ros::shutdown::signal();
     tokio::pin!(shutdown);
 
@@ -266,9 +267,11 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             },
             Some(req) = record_reqs.next() => {
                 let Ok((id, req)) = req else { continue };
-                if req.command == RecordDemoRequest::LOOK && latest_raw.is_none() {
+                if req.command == RecordDemoRequest::LOOK && latest_raw.is_none() && !camera_waited {
                     // The look's camera frame goes into the bag: right after start, wait for
-                    // the first one (at most look_timeout) rather than store the look without.
+                    // the first one (at most look_timeout, once) rather than store the look
+                    // without.
+                    camera_waited = true;
                     if let Some(s) = cam_stream.as_mut() {
                         match tokio::time::timeout(Duration::from_secs_f64(look_timeout), s.next()).await {
                             Ok(Some(Ok((c, _)))) => latest_raw = Some(c),

@@ -33,7 +33,7 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "camera_topic",
             ParamValue::String("/head_mount_kinect/depth_registered/points".into()),
-            "raw camera cloud kept with each look in the bag (\"\" = do not keep); a LOOK before the first frame waits up to look_timeout for one",
+            "raw camera cloud kept with each look in the bag (\"\" = do not keep); the first LOOK before any frame waits up to look_timeout for one",
         ),
         ParamSpec::new(
             "base_frame",
