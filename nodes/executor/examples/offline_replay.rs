@@ -54,12 +54,8 @@ fn model() -> RobotModel {
 
 fn fresh(seed: u64) -> SimBackend {
     let mut params = SimParams::default();
-    params.rope.damping = arg("--damping", &params.rope.damping.to_string())
-        .parse()
-        .unwrap();
-    params.rope.contact_friction = arg("--friction", &params.rope.contact_friction.to_string())
-        .parse()
-        .unwrap();
+    params.rope.damping = parsed("--damping", params.rope.damping);
+    params.rope.contact_friction = parsed("--friction", params.rope.contact_friction);
     let shape = StartState::Standard.shape(
         &StartLayout::default(),
         params.rope.length,
@@ -77,6 +73,23 @@ fn arg(name: &str, default: &str) -> String {
         .and_then(|i| args.get(i + 1))
         .cloned()
         .unwrap_or_else(|| default.to_string())
+}
+
+/// The value after `name` parsed, or `default`.
+fn parsed<T: std::str::FromStr + ToString>(name: &str, default: T) -> T
+where
+    T::Err: std::fmt::Debug,
+{
+    arg(name, &default.to_string()).parse().unwrap()
+}
+
+/// With `--png PREFIX`, the rope of `world` (top beside front view) into `PREFIX_name.png`.
+fn draw(png: &str, world: &lfd_sim::world::World, name: &str) {
+    if !png.is_empty() {
+        lfd_sim::render::snapshot_at(world, [0.6, 0.0, 0.75], 0.35, 300)
+            .write_png(format!("{png}_{name}.png"))
+            .unwrap();
+    }
 }
 
 fn flag(name: &str) -> bool {
@@ -193,48 +206,36 @@ fn transfer(m: &DemoMotion, src: &[[f64; 3]], tgt: &[[f64; 3]], rot_reg: f64) ->
 }
 
 fn main() {
-    let rate: f64 = arg("--rate", "5").parse().unwrap();
+    let rate: f64 = parsed("--rate", 5.0);
     let transfer_mode = arg("--transfer", "none");
-    let rot_reg: f64 = arg("--rot-reg", "0.1").parse().unwrap();
+    let rot_reg: f64 = parsed("--rot-reg", 0.1);
     let model = model();
-    let seed: u64 = arg("--seed", "1").parse().unwrap();
+    let seed: u64 = parsed("--seed", 1);
     let mut d = Demonstrator::new(
         fresh(1),
         Planner::new(model.clone(), PlannerParams::default()).unwrap(),
     );
     let k = KnotParams::default();
     let knot = KnotParams {
-        lift_offset: arg("--lift-offset", &k.lift_offset.to_string())
-            .parse()
-            .unwrap(),
-        lift_open: arg("--lift-open", &k.lift_open.to_string())
-            .parse()
-            .unwrap(),
-        tunnel_tilt: arg("--tilt", &k.tunnel_tilt.to_string()).parse().unwrap(),
-        end_node: arg("--end-node", &k.end_node.to_string()).parse().unwrap(),
-        pin_node: arg("--pin-node", &k.pin_node.to_string()).parse().unwrap(),
-        exit_margin: arg("--exit-margin", &k.exit_margin.to_string())
-            .parse()
-            .unwrap(),
-        loop_scale: arg("--loop-scale", &k.loop_scale.to_string())
-            .parse()
-            .unwrap(),
+        lift_offset: parsed("--lift-offset", k.lift_offset),
+        lift_open: parsed("--lift-open", k.lift_open),
+        tunnel_tilt: parsed("--tilt", k.tunnel_tilt),
+        end_node: parsed("--end-node", k.end_node),
+        pin_node: parsed("--pin-node", k.pin_node),
+        exit_margin: parsed("--exit-margin", k.exit_margin),
+        loop_scale: parsed("--loop-scale", k.loop_scale),
         ..k
     };
-    let slow: f64 = arg("--slow", "1").parse().unwrap();
+    let slow: f64 = parsed("--slow", 1.0);
     let mut script = Slowed {
         inner: OverhandScript::new(knot),
         factor: slow,
     };
+    let png = arg("--png", "");
     let demo = match tie_traced(&mut d, &mut script) {
         Ok(demo) => demo,
         Err(e) => {
-            let png = arg("--png", "");
-            if !png.is_empty() {
-                lfd_sim::render::snapshot_at(&d.backend.sim.world, [0.6, 0.0, 0.75], 0.35, 300)
-                    .write_png(format!("{png}_demo_failed.png"))
-                    .unwrap();
-            }
+            draw(&png, &d.backend.sim.world, "demo_failed");
             panic!("the demonstration failed: {e}");
         }
     };
@@ -244,7 +245,7 @@ fn main() {
     let obstacles =
         obstacles_from_params(&[0.775, 0.0, 0.675], &[0.65, 1.2, 0.05], &[], &[]).unwrap();
     let options = ScoOptions {
-        pose_weight: arg("--pose-weight", "20").parse().unwrap(),
+        pose_weight: parsed("--pose-weight", 20.0),
         collision_margin: 0.01,
         collision_check_distance: 0.04,
         self_collision: false,
@@ -260,14 +261,14 @@ fn main() {
         options,
     )
     .unwrap();
-    planner.resample_max_step = arg("--resample", "0.03").parse().unwrap();
+    planner.resample_max_step = parsed("--resample", 0.03);
     let raw = arg("--plan", "trajopt") == "none";
-    let max_waypoints: usize = arg("--max-waypoints", "40").parse().unwrap();
+    let max_waypoints: usize = parsed("--max-waypoints", 40);
     let arms = ArmConfig::pr2();
     // Sim gripper index of each executor arm (right = 1, left = 0).
     let sim_gripper = [1usize, 0];
     let mut r = fresh(seed);
-    let d_pert: f64 = arg("--d-pert", "0").parse().unwrap();
+    let d_pert: f64 = parsed("--d-pert", 0.0);
     if d_pert > 0.0 {
         let pert = lfd_sim::scenario::Perturbation {
             distance: d_pert,
@@ -347,18 +348,10 @@ fn main() {
             }
         }
         let mut worst: f64 = 0.0;
-        let png = arg("--png", "");
-        let draw = |world: &lfd_sim::world::World, name: String| {
-            if !png.is_empty() {
-                lfd_sim::render::snapshot_at(world, [0.6, 0.0, 0.75], 0.35, 300)
-                    .write_png(format!("{png}_{name}.png"))
-                    .unwrap();
-            }
-        };
         {
             let mut w = r.sim.world.clone();
             w.rope.x = demo.ropes[s + 1].clone();
-            draw(&w, format!("s{s}_demo"));
+            draw(&png, &w, &format!("s{s}_demo"));
         }
         for (k, mini) in split_mini_segments(&m, &arms, 0.04, 0.02)
             .into_iter()
@@ -449,7 +442,7 @@ fn main() {
             if let Err(e) = r.follow(&trajs) {
                 println!("  segment {s}: {e}");
             }
-            draw(&r.sim.world, format!("s{s}_m{k}"));
+            draw(&png, &r.sim.world, &format!("s{s}_m{k}"));
             if flag("--verbose") {
                 let held: Vec<Vec<usize>> = r
                     .sim

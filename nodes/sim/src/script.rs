@@ -123,7 +123,8 @@ impl PoseSpec {
     /// ```
     pub fn resolve(&self, nodes: &[Vector3<f64>], tool: &Isometry3<f64>) -> Option<Isometry3<f64>> {
         let x = nodes;
-        let last = x.len().checked_sub(1);
+        // The rope's last node index, for the specs that need the rope (at least 2 nodes).
+        let last = || (x.len() >= 2).then(|| x.len() - 1);
         Some(match self {
             PoseSpec::Fixed(p) => *p,
             PoseSpec::Relative(d) => {
@@ -131,17 +132,16 @@ impl PoseSpec {
                 p.translation.vector += d;
                 p
             }
-            _ if x.len() < 2 => return None,
             PoseSpec::AtNode {
                 node,
                 offset,
                 rotation,
             } => Isometry3::from_parts(
-                Translation3::from(x[(*node).min(last?)] + offset),
+                Translation3::from(x[(*node).min(last()?)] + offset),
                 *rotation,
             ),
             PoseSpec::Across { node, offset } => {
-                let last = last?;
+                let last = last()?;
                 let i = (*node).min(last);
                 let t = x[(i + 1).min(last)] - x[i.saturating_sub(1)];
                 let mut jaw = Vector3::new(-t.y, t.x, 0.0);
@@ -162,7 +162,7 @@ impl PoseSpec {
                 offset,
                 rotation,
             } => {
-                let last = last?;
+                let last = last()?;
                 let first = x.iter().position(|p| p.z > *height).unwrap_or(last);
                 let i = first.saturating_sub(*back);
                 Isometry3::from_parts(Translation3::from(x[i] + offset), *rotation)
