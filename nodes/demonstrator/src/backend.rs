@@ -96,6 +96,9 @@ pub struct SimBackend {
     /// When `Some`, every control period appends the robot's state to it (a recording of
     /// the demonstration at the control rate, as a joint-state recorder would see it).
     pub trace: Option<Vec<TraceSample>>,
+    /// When `Some`, the world after every trajectory, gripper command and wait (to draw what
+    /// a demonstration did, step by step).
+    pub frames: Option<Vec<lfd_sim::world::World>>,
 }
 
 /// The robot's state after one control period of a [`SimBackend`] with a trace.
@@ -117,6 +120,7 @@ impl SimBackend {
             timeout: 5.0,
             latency: 0.0,
             trace: None,
+            frames: None,
         }
     }
 
@@ -130,6 +134,13 @@ impl SimBackend {
                 q: self.sim.robot.q.clone(),
                 openings: [w.grippers[0].opening, w.grippers[1].opening],
             });
+        }
+    }
+
+    /// Keeps the world as it is now when keeping frames.
+    fn keep_frame(&mut self) {
+        if let Some(frames) = &mut self.frames {
+            frames.push(self.sim.world.clone());
         }
     }
 
@@ -217,6 +228,7 @@ impl RobotBackend for SimBackend {
             }
             pending = still;
         }
+        self.keep_frame();
         Ok(())
     }
 
@@ -229,6 +241,7 @@ impl RobotBackend for SimBackend {
         loop {
             let gr = &self.sim.world.grippers[g];
             if (gr.opening - gr.target_opening).abs() < 1e-6 {
+                self.keep_frame();
                 return Ok(());
             }
             if t > self.timeout {
@@ -244,6 +257,7 @@ impl RobotBackend for SimBackend {
 
     fn wait(&mut self, seconds: f64) -> Result<(), DemoError> {
         self.pass(seconds);
+        self.keep_frame();
         Ok(())
     }
 

@@ -148,3 +148,20 @@ fn recovery_lays_the_rope_back_and_the_knot_is_tied_after_it() {
     let verdict = d.backend.judge().unwrap();
     assert!(verdict.is_trefoil(), "after recovery: {verdict:?}");
 }
+
+#[test]
+fn a_backend_keeping_frames_keeps_the_world_after_every_command() {
+    let mut d = hands(StartState::Standard);
+    d.backend.frames = Some(Vec::new());
+    d.backend.wait(0.2).unwrap();
+    d.backend.gripper(0, 0.03).unwrap();
+    let frames = d.backend.frames.take().unwrap();
+    assert_eq!(frames.len(), 2);
+    // The second frame is the world once the left jaws reached 3 cm; the first is before.
+    assert!((frames[1].grippers[0].opening - 0.03).abs() < 1e-6);
+    assert!(frames[0].grippers[0].opening > 0.05);
+    assert_eq!(
+        frames[1].rope.x.len(),
+        d.backend.rope().unwrap().nodes.len()
+    );
+}

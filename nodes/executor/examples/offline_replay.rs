@@ -14,14 +14,20 @@
 //!     [--resample RAD] [--pose-weight MU] [--max-waypoints N] [--plan trajopt|none]
 //!     [--rot-reg R] [--seed N] [--d-pert METRES] [--slow FACTOR] [--damping D] [--friction MU]
 //!     [--lift-offset NODES] [--lift-open METRES] [--tilt RAD] [--exit-margin M]
-//!     [--loop-scale S] [--end-node K] [--pin-node K] [--png PREFIX] [--verbose]
+//!     [--loop-scale S] [--end-node K] [--pin-node K] [--from SEGMENT] [--png PREFIX]
+//!     [--demo-png PREFIX] [--view X,Y,HALF] [--verbose]
 //! ```
 //! `--png PREFIX` draws the replay after every mini-segment (`PREFIX_sS_mK.png`), the
 //! demonstration's rope where it failed if it did (`PREFIX_demo_failed.png`) and the
 //! demonstration at every segment's end (`PREFIX_sS_demo.png`), top beside front view;
-//! `--verbose` prints every mini-segment: where each closing gripper is sent (the nearest rope
-//! node to the transferred pose now, and to the demonstrated pose then), the plan's summary and
-//! the nodes each gripper holds afterwards.
+//! `--demo-png PREFIX` draws the demonstration after every trajectory, gripper command and wait
+//! (`PREFIX_NNN.png`); `--view X,Y,HALF` centres the pictures on (X, Y) and shows HALF metres
+//! each way (default 0.6,0.0,0.35). `--verbose` prints every mini-segment: where each closing
+//! gripper is sent (the nearest rope node to the transferred pose now, and to the demonstrated
+//! pose then), the plan's summary and the nodes each gripper holds afterwards.
+//! `--from SEGMENT` starts the replay where that segment of the demonstration starts: the rope
+//! laid out along the demonstrated one there (as `/sim/reset` with that shape would), then
+//! perturbed by `--d-pert`, and only the segments from that one on replayed.
 //! `--transfer camera` renders both looks with the simulated camera and extracts the rope with
 //! perception; `--plan none` executes the demonstration's joints at the waypoints instead of
 //! trajopt's plan; `--seed` is the replay's camera-noise and perturbation seed; `--d-pert`
@@ -86,7 +92,11 @@ where
 /// With `--png PREFIX`, the rope of `world` (top beside front view) into `PREFIX_name.png`.
 fn draw(png: &str, world: &lfd_sim::world::World, name: &str) {
     if !png.is_empty() {
-        lfd_sim::render::snapshot_at(world, [0.6, 0.0, 0.75], 0.35, 300)
+        let v: Vec<f64> = arg("--view", "0.6,0.0,0.35")
+            .split(',')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        lfd_sim::render::snapshot_at(world, [v[0], v[1], 0.75], v[2], 300)
             .write_png(format!("{png}_{name}.png"))
             .unwrap();
     }
@@ -232,7 +242,22 @@ fn main() {
         factor: slow,
     };
     let png = arg("--png", "");
-    let demo = match tie_traced(&mut d, &mut script) {
+    let demo_png = arg("--demo-png", "");
+    if !demo_png.is_empty() {
+        d.backend.frames = Some(Vec::new());
+    }
+    let tied = tie_traced(&mut d, &mut script);
+    for (k, w) in d
+        .backend
+        .frames
+        .take()
+        .unwrap_or_default()
+        .iter()
+        .enumerate()
+    {
+        draw(&demo_png, w, &format!("{k:03}"));
+    }
+    let demo = match tied {
         Ok(demo) => demo,
         Err(e) => {
             draw(&png, &d.backend.sim.world, "demo_failed");
@@ -267,7 +292,21 @@ fn main() {
     let arms = ArmConfig::pr2();
     // Sim gripper index of each executor arm (right = 1, left = 0).
     let sim_gripper = [1usize, 0];
+    let from: usize = parsed("--from", 0);
     let mut r = fresh(seed);
+    assert!(
+        from < demo.segments(),
+        "--from {from}: the demonstration has {} segments",
+        demo.segments()
+    );
+    if from > 0 {
+        // Laid out along the demonstration's rope where segment `from` starts, as
+        // `/sim/reset` with that shape does.
+        let shape: Vec<[f64; 3]> = demo.ropes[from].iter().map(|p| [p.x, p.y, p.z]).collect();
+        let mut sim = Sim::new(r.sim.params.clone(), model.clone(), &shape, seed).unwrap();
+        sim.step(0.3);
+        r = SimBackend::new(sim);
+    }
     let d_pert: f64 = parsed("--d-pert", 0.0);
     if d_pert > 0.0 {
         let pert = lfd_sim::scenario::Perturbation {
@@ -278,7 +317,7 @@ fn main() {
         r.sim.step(0.5);
     }
     let mut last: Vec<Option<f64>> = vec![None; arms.len()];
-    for s in 0..demo.segments() {
+    for s in from..demo.segments() {
         if demo.sampled(s, rate).len() < 2 {
             continue;
         }
