@@ -31,6 +31,11 @@ executor:
     # the preset's 1e-4, 1e-4, 0.1, with which a straight rope's cloud (no extent across the
     # rope) shears the map: 178 mm between two looks at the same straight rope. 0, 0, 0 = preset.
     transfer_rot_reg: [0.1, 0.1, 0.1]
+    # A segment marked "done" is chosen (and ends the task) only while its registration cost
+    # is at most this; nearer "done" segments above it are passed over for the next nearest
+    # (0 = no limit). The knot's done state costs up to 1.21e-4 against the tied knot
+    # perturbed by 3 cm, 1.64e-4 to 2.45e-4 against untied ropes (offline_replay --costs).
+    done_max_cost: 1.5e-4
     # Mini-segments: a recorded gripper value below this is closed (m); an arm moves in a
     # mini-segment if one of its joints travels more than moved_threshold (rad).
     gripper_closed_below: 0.04

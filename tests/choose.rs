@@ -48,6 +48,9 @@ fn the_executor_chooses_among_demonstrations_by_cost_and_stops_at_done() {
         );
         assert!(last.demo_id.starts_with("demo-"), "{last}");
         assert!(last.cost > 0.0 && last.cost.is_finite(), "{last}");
+        // Below the executor's done_max_cost, or it would not have stopped.
+        println!("knot scene: the done state's cost {:.3e}", last.cost);
+        assert!(last.cost <= 1.5e-4, "{last}");
 
         // 2. The start rope, perturbed: a first segment, executed.
         t.reset_straight(3, WAIT).await.unwrap();

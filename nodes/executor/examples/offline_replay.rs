@@ -15,7 +15,7 @@
 //!     [--rot-reg R] [--seed N] [--d-pert METRES] [--slow FACTOR] [--damping D] [--friction MU]
 //!     [--lift-offset NODES] [--lift-open METRES] [--tilt RAD] [--exit-margin M]
 //!     [--loop-scale S] [--end-node K] [--pin-node K] [--from SEGMENT] [--png PREFIX]
-//!     [--demo-png PREFIX] [--view X,Y,HALF] [--verbose]
+//!     [--demo-png PREFIX] [--view X,Y,HALF] [--costs] [--verbose]
 //! ```
 //! `--png PREFIX` draws the replay after every mini-segment (`PREFIX_sS_mK.png`), the
 //! demonstration's rope where it failed if it did (`PREFIX_demo_failed.png`) and the
@@ -25,6 +25,9 @@
 //! each way (default 0.6,0.0,0.35). `--verbose` prints every mini-segment: where each closing
 //! gripper is sent (the nearest rope node to the transferred pose now, and to the demonstrated
 //! pose then), the plan's summary and the nodes each gripper holds afterwards.
+//! `--costs` prints, before every segment, the registration cost (the cost setting, camera
+//! clouds) of the rope as it lies against the start of every demonstrated segment (the last
+//! one the "done" state): the choice `FindNearestDemo` would make.
 //! `--from SEGMENT` starts the replay where that segment of the demonstration starts: the rope
 //! laid out along the demonstrated one there (as `/sim/reset` with that shape would), then
 //! perturbed by `--d-pert`, and only the segments from that one on replayed.
@@ -45,7 +48,7 @@ use lfd_executor::segment::{arm_trajectory, plan_request, split_mini_segments, w
 use lfd_executor::{ArmConfig, DemoMotion};
 use lfd_msgs::geometry_msgs::{Point, Pose, Quaternion};
 use lfd_perception::{extract_rope, PerceptionParams};
-use lfd_registration::{register, transfer_poses, RpmParams};
+use lfd_registration::{register, registration_cost, transfer_poses, RpmParams};
 use lfd_robot::RobotModel;
 use lfd_sim::robot::{JointTrajectory, TrajectoryPoint};
 use lfd_sim::script::ScriptStep;
@@ -159,6 +162,20 @@ fn motion(demo: &TracedDemo, model: &RobotModel, s: usize, rate: f64) -> DemoMot
             .map(|&k| vec![demo.trace[k].openings[1], demo.trace[k].openings[0]])
             .collect(),
     }
+}
+
+/// The rope cloud perception extracts from the simulated camera's view of `sim`.
+fn look(sim: &Sim) -> Vec<[f64; 3]> {
+    let mut sim = sim.clone();
+    let frame = sim.render();
+    let msg = lfd_sim::node::cloud_message(
+        &frame,
+        "head_mount_kinect_rgb_optical_frame",
+        Default::default(),
+    );
+    extract_rope(&msg, &sim.camera_pose(), &PerceptionParams::default())
+        .unwrap()
+        .points
 }
 
 /// A script with every move and wait `factor` times slower.
@@ -317,7 +334,23 @@ fn main() {
         r.sim.step(0.5);
     }
     let mut last: Vec<Option<f64>> = vec![None; arms.len()];
+    let costs = flag("--costs");
     for s in from..demo.segments() {
+        if costs {
+            // The nearest-segment choice the executor would make here: the registration cost
+            // (the cost setting) of the scene against every segment's start, camera clouds.
+            let scene = look(&r.sim);
+            let line: Vec<String> = (0..demo.ropes.len() - 1)
+                .map(|k| {
+                    let mut demo_sim = r.sim.clone();
+                    demo_sim.world.rope.x = demo.ropes[k].clone();
+                    let c =
+                        registration_cost(&look(&demo_sim), &scene, &RpmParams::cost()).unwrap();
+                    format!("{k}: {:.2e}", c.total)
+                })
+                .collect();
+            println!("  before segment {s}: costs {}", line.join(", "));
+        }
         if demo.sampled(s, rate).len() < 2 {
             continue;
         }
@@ -334,18 +367,6 @@ fn main() {
             "camera" => {
                 // Both looks through the simulated camera and perception, as over DDS: the
                 // demonstration's rope rendered in a copy of the replay (arms parked there too).
-                let look = |sim: &Sim| -> Vec<[f64; 3]> {
-                    let mut sim = sim.clone();
-                    let frame = sim.render();
-                    let msg = lfd_sim::node::cloud_message(
-                        &frame,
-                        "head_mount_kinect_rgb_optical_frame",
-                        Default::default(),
-                    );
-                    extract_rope(&msg, &sim.camera_pose(), &PerceptionParams::default())
-                        .unwrap()
-                        .points
-                };
                 let mut demo_sim = r.sim.clone();
                 demo_sim.world.rope.x = demo.ropes[s].clone();
                 let (src, tgt) = (look(&demo_sim), look(&r.sim));

@@ -8,6 +8,8 @@
 //!
 //! - [`segment`]: the demonstration segment as the executor uses it, mini-segments, trajopt
 //!   requests — plain data, tested without DDS;
+//! - [`select`]: the segment chosen from the nearest-demonstration ranking (a "done" state
+//!   only counts up to `done_max_cost`);
 //! - [`error`]: [`ExecutorError`] and its `ExecuteTask` result codes;
 //! - `node` (feature `node`): the loop over DDS and the executor's parameters.
 #![warn(missing_docs)]
@@ -17,6 +19,7 @@ pub mod error;
 #[cfg(feature = "node")]
 pub mod node;
 pub mod segment;
+pub mod select;
 
 pub use error::ExecutorError;
 pub use segment::{ArmConfig, DemoMotion, MiniSegment};

@@ -42,6 +42,7 @@ use crate::segment::{
     arm_trajectory, duration, plan_request, split_mini_segments, waypoints, ArmConfig, DemoMotion,
     MiniSegment,
 };
+use crate::select::{choose, Candidate};
 
 /// The executor's parameters (`config/executor.yaml`).
 pub fn specs() -> Vec<ParamSpec> {
@@ -124,6 +125,12 @@ pub fn specs() -> Vec<ParamSpec> {
             "penalty on the transfer map's linear part deviating from the identity, per axis (x, y, z); overrides the preset's (rapprentice: 1e-4, 1e-4, 0.1, which lets a straight rope's cloud shear the map across the rope: 178 mm between two looks at the same straight rope); [0, 0, 0] = the preset's",
         )
         .length(3),
+        ParamSpec::new(
+            "done_max_cost",
+            ParamValue::Double(1.5e-4),
+            "a segment marked \"done\" is chosen (and ends the task) only while its registration cost is at most this; nearer done segments above it are passed over for the next nearest segment (0 = no limit). The knot's done state costs up to 1.21e-4 against the tied knot perturbed by 3 cm and 1.64e-4 to 2.45e-4 against untied ropes (offline_replay --costs)",
+        )
+        .range(0.0, 1e9),
         ParamSpec::new(
             "gripper_closed_below",
             ParamValue::Double(0.04),
@@ -249,6 +256,8 @@ pub struct ExecutorConfig {
     pub transfer_setting: String,
     /// The transfer's rot_reg override (all 0: the preset's).
     pub transfer_rot_reg: [f64; 3],
+    /// Highest cost at which a "done" segment counts (0 = any).
+    pub done_max_cost: f64,
     /// Closed-gripper threshold (m).
     pub closed_below: f64,
     /// Moving-arm threshold (rad).
@@ -346,6 +355,7 @@ impl ExecutorConfig {
                     }
                 }
             },
+            done_max_cost: p.f64("done_max_cost")?,
             closed_below: p.f64("gripper_closed_below")?,
             moved_threshold: p.f64("moved_threshold")?,
             max_waypoints: p.int("max_waypoints")? as usize,
@@ -680,7 +690,8 @@ impl Executor {
                 &self.find_nearest,
                 FindNearestDemoRequest {
                     scene: scene.clone(),
-                    top_k: 3,
+                    // Enough to get past the "done" states of every demonstration.
+                    top_k: 16,
                     task: goal.task.clone(),
                 },
                 c.lookup_timeout,
@@ -693,18 +704,28 @@ impl Executor {
         if !ranked.success {
             return Err(ExecutorError::NoDemo(ranked.message));
         }
-        let (Some(demo_id), Some(&segment_index), Some(&cost)) = (
-            ranked.demo_ids.first(),
-            ranked.segment_indices.first(),
-            ranked.costs.first(),
-        ) else {
-            return Err(ExecutorError::NoDemo(if goal.task.is_empty() {
-                "the demonstration library is empty".into()
-            } else {
-                format!("the library has no segment of task {:?}", goal.task)
-            }));
-        };
-        let is_done = ranked.is_done.first().copied().unwrap_or(false);
+        let ranking = Candidate::from_lists(
+            &ranked.demo_ids,
+            &ranked.segment_indices,
+            &ranked.costs,
+            &ranked.is_done,
+        );
+        let choice = choose(&ranking, c.done_max_cost, &goal.task)?;
+        for d in &choice.passed_over {
+            log::warn!(
+                "step {step}: passing over {} segment {}, a \"done\" state at cost {:.3e} (above done_max_cost {:.3e}): the rope does not match it",
+                d.demo_id,
+                d.segment_index,
+                d.cost,
+                c.done_max_cost
+            );
+        }
+        let Candidate {
+            demo_id,
+            segment_index,
+            cost,
+            is_done,
+        } = choice.chosen;
         fb.demo_id = demo_id.clone();
         fb.segment_index = segment_index;
         fb.cost = cost;
@@ -714,6 +735,7 @@ impl Executor {
             .zip(&ranked.segment_indices)
             .zip(&ranked.costs)
             .skip(1)
+            .take(3)
             .map(|((d, s), c)| format!("{d}/{s} {c:.4}"))
             .collect();
         log::info!(

@@ -1,0 +1,171 @@
+//! Choosing the segment to execute from the ranking `FindNearestDemo` returns (paper §4: the
+//! nearest segment by registration cost, eq. 12), with one guard: a segment marked "done" is
+//! only taken while its cost is at most `done_max_cost`.
+//!
+//! Why the guard: when the rope lies in a state that resembles no demonstrated one (an
+//! execution that went wrong), every segment's cost is high and nearly the same, and the
+//! nearest may be a "done" state: the policy would then report the task complete for a rope
+//! that is not knotted. Measured with `offline_replay --costs` (camera clouds, the cost
+//! setting): the knot's "done" state costs 6.1e-5 to 7.4e-5 against the tied knot perturbed by
+//! 1 cm, 7.4e-5 to 1.01e-4 at 2 cm and 9.0e-5 to 1.21e-4 at 3 cm (3 seeds each), and 1.64e-4
+//! to 2.45e-4 against the untied ropes of failed executions.
+
+use crate::error::ExecutorError;
+
+/// One ranked segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Candidate {
+    /// Demonstration id.
+    pub demo_id: String,
+    /// Segment index within the demonstration.
+    pub segment_index: u32,
+    /// Registration cost against the scene.
+    pub cost: f64,
+    /// Whether the task is complete after the segment.
+    pub is_done: bool,
+}
+
+impl Candidate {
+    /// The candidates of a ranking given as parallel lists (as in `FindNearestDemo`'s
+    /// response), best first; lists of unequal length are cut to the shortest of the first
+    /// three, and a missing `is_done` counts as false.
+    ///
+    /// # Example
+    /// ```
+    /// use lfd_executor::select::Candidate;
+    /// let c = Candidate::from_lists(&["a".into(), "b".into()], &[3, 0], &[1e-5, 2e-5], &[true]);
+    /// assert_eq!(c.len(), 2);
+    /// assert!(c[0].is_done && !c[1].is_done);
+    /// ```
+    pub fn from_lists(
+        demo_ids: &[String],
+        segment_indices: &[u32],
+        costs: &[f64],
+        is_done: &[bool],
+    ) -> Vec<Self> {
+        demo_ids
+            .iter()
+            .zip(segment_indices)
+            .zip(costs)
+            .enumerate()
+            .map(|(k, ((d, &s), &c))| Self {
+                demo_id: d.clone(),
+                segment_index: s,
+                cost: c,
+                is_done: is_done.get(k).copied().unwrap_or(false),
+            })
+            .collect()
+    }
+}
+
+/// The segment chosen, and the "done" segments passed over on the way to it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice {
+    /// The segment to execute (or, if it is a "done" state, to stop at).
+    pub chosen: Candidate,
+    /// Nearer "done" segments whose cost was above the limit.
+    pub passed_over: Vec<Candidate>,
+}
+
+/// Chooses from `ranked` (best first): the first candidate that is not a "done" segment
+/// costing more than `done_max_cost` (0 = no limit).
+///
+/// # Arguments
+/// * `ranked` — the ranking, best first.
+/// * `done_max_cost` — the highest cost at which a "done" segment counts (≥ 0; 0 = any).
+/// * `task` — the goal's task, for the error message.
+///
+/// # Returns
+/// The choice.
+///
+/// # Errors
+/// [`ExecutorError::NoDemo`] when `ranked` is empty or holds only "done" segments above the
+/// limit.
+///
+/// # Example
+/// ```
+/// use lfd_executor::select::{choose, Candidate};
+/// let c = |s, cost, is_done| Candidate { demo_id: "d".into(), segment_index: s, cost, is_done };
+/// // The nearest is the "done" state, but at 2e-4 it is no match for it.
+/// let ranked = [c(3, 2.0e-4, true), c(1, 2.1e-4, false)];
+/// let choice = choose(&ranked, 1.5e-4, "overhand_knot").unwrap();
+/// assert_eq!(choice.chosen.segment_index, 1);
+/// assert_eq!(choice.passed_over.len(), 1);
+/// // Close enough, it ends the task.
+/// let ranked = [c(3, 0.8e-4, true), c(1, 2.1e-4, false)];
+/// assert!(choose(&ranked, 1.5e-4, "overhand_knot").unwrap().chosen.is_done);
+/// ```
+pub fn choose(
+    ranked: &[Candidate],
+    done_max_cost: f64,
+    task: &str,
+) -> Result<Choice, ExecutorError> {
+    if ranked.is_empty() {
+        return Err(ExecutorError::NoDemo(if task.is_empty() {
+            "the demonstration library is empty".into()
+        } else {
+            format!("the library has no segment of task {task:?}")
+        }));
+    }
+    let too_far = |c: &Candidate| c.is_done && done_max_cost > 0.0 && c.cost > done_max_cost;
+    let passed_over: Vec<Candidate> = ranked.iter().take_while(|c| too_far(c)).cloned().collect();
+    match ranked.get(passed_over.len()) {
+        Some(chosen) => Ok(Choice {
+            chosen: chosen.clone(),
+            passed_over,
+        }),
+        None => Err(ExecutorError::NoDemo(format!(
+            "the {} nearest segments are \"done\" states, the nearest at cost {:.3e}, above \
+             done_max_cost {done_max_cost:.3e}: the scene matches no demonstrated state",
+            ranked.len(),
+            ranked[0].cost
+        ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn c(s: u32, cost: f64, is_done: bool) -> Candidate {
+        Candidate {
+            demo_id: format!("demo-{s}"),
+            segment_index: s,
+            cost,
+            is_done,
+        }
+    }
+
+    #[test]
+    fn the_nearest_is_taken_when_it_is_not_a_distant_done_state() {
+        let ranked = [c(0, 3e-4, false), c(3, 1e-5, true)];
+        let got = choose(&ranked, 1.5e-4, "").unwrap();
+        assert_eq!(got.chosen, ranked[0]);
+        assert!(got.passed_over.is_empty());
+        let ranked = [c(3, 1.5e-4, true), c(0, 3e-4, false)];
+        assert_eq!(choose(&ranked, 1.5e-4, "").unwrap().chosen, ranked[0]);
+    }
+
+    #[test]
+    fn distant_done_states_are_passed_over_in_order() {
+        let ranked = [c(3, 1.6e-4, true), c(7, 1.7e-4, true), c(2, 1.8e-4, false)];
+        let got = choose(&ranked, 1.5e-4, "").unwrap();
+        assert_eq!(got.chosen, ranked[2]);
+        assert_eq!(got.passed_over, ranked[..2].to_vec());
+        // No limit: the nearest, done or not.
+        assert_eq!(choose(&ranked, 0.0, "").unwrap().chosen, ranked[0]);
+    }
+
+    #[test]
+    fn only_distant_done_states_or_nothing_is_an_error_naming_why() {
+        let e = choose(&[c(3, 2e-4, true)], 1.5e-4, "knot").unwrap_err();
+        assert_eq!(e.code(), ExecutorError::NoDemo(String::new()).code());
+        let msg = e.to_string();
+        assert!(
+            msg.contains("2.000e-4") && msg.contains("done_max_cost"),
+            "{msg}"
+        );
+        let e = choose(&[], 1.5e-4, "knot").unwrap_err().to_string();
+        assert!(e.contains("no segment of task \"knot\""), "{e}");
+    }
+}
