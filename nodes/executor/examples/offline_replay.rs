@@ -320,7 +320,7 @@ fn main() {
         // Laid out along the demonstration's rope where segment `from` starts, as
         // `/sim/reset` with that shape does.
         let shape: Vec<[f64; 3]> = demo.ropes[from].iter().map(|p| [p.x, p.y, p.z]).collect();
-        let mut sim = Sim::new(r.sim.params.clone(), model.clone(), &shape, seed).unwrap();
+        let mut sim = Sim::new(r.sim.params, model.clone(), &shape, seed).unwrap();
         sim.step(0.3);
         r = SimBackend::new(sim);
     }
