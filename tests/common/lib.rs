@@ -10,9 +10,16 @@ use std::process::Command;
 use std::sync::{Mutex, MutexGuard};
 use std::time::Duration;
 
+use lfd_demonstrator::scenes::{StartLayout, StartState};
+use lfd_demonstrator::traced::tie_traced;
+use lfd_demonstrator::{
+    Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, SimBackend,
+};
 use lfd_msgs::lfd::ExecuteTaskGoal;
+use lfd_robot::RobotModel;
 use lfd_ros::process::{sibling_binary, NodeProcess};
 use lfd_ros::testing::{ros_args, test_node};
+use lfd_sim::sim::{Sim, SimParams};
 use lfd_trial::{steps, Execution, StepReport, Trial, TrialNames};
 
 /// The repository root.
@@ -202,4 +209,30 @@ pub async fn run_knot_goal(
         println!("{label}{r}");
     }
     (exec, s)
+}
+
+/// The rope where segment `segment` of the overhand-knot demonstration starts, as `[x, y, z]`
+/// nodes: the knot tied in-process by the simulated demonstrator (its script and settings, from
+/// the standard start, as the recording demonstrator's first demonstration) — a scene a
+/// demonstration passes through, to lay the simulated rope out in with `/sim/reset`.
+pub fn demonstrated_rope(segment: usize) -> Vec<[f64; 3]> {
+    let params = SimParams::default();
+    let model = RobotModel::from_urdf_file(root().join("urdf/pr2.urdf")).unwrap();
+    let shape = StartState::Standard.shape(
+        &StartLayout::default(),
+        params.rope.length,
+        params.rope.radius,
+    );
+    let mut sim = Sim::new(params, model.clone(), &shape, 1).unwrap();
+    sim.step(0.3);
+    let mut hands = Demonstrator::new(
+        SimBackend::new(sim),
+        Planner::new(model, PlannerParams::default()).unwrap(),
+    );
+    let demo = tie_traced(&mut hands, &mut OverhandScript::new(KnotParams::default())).unwrap();
+    assert!(demo.verdict.is_trefoil(), "{:?}", demo.verdict);
+    demo.ropes[segment]
+        .iter()
+        .map(|p| [p.x, p.y, p.z])
+        .collect()
 }
