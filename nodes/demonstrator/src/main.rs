@@ -137,6 +137,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         r = session => r.map_err(|e| RuntimeError::Ros(format!("the session panicked: {e}")))?,
         _ = &mut shutdown => return Err(RuntimeError::Ros("stopped by a signal".into())),
     };
+    lfd_ros::mute_teardown_logs();
     drop(rt);
     out.map(|_| ())
         .map_err(|e| RuntimeError::Ros(e.to_string()))

@@ -25,7 +25,7 @@ pub mod tf;
 pub mod tf_listener;
 
 pub use error::{ros_err, RuntimeError};
-pub use main_loop::{block_on_node, run_node};
+pub use main_loop::{block_on_node, mute_teardown_logs, run_node};
 pub use node::{common_specs, NodeConfig, NodeRuntime};
 pub use params::{Constraint, ParamSpec, ParamValue, Params, RosArgs};
 pub use tf::{TfBuffer, TfError};

@@ -85,3 +85,11 @@ where
         }
     }
 }
+
+/// Silences logging for the rest of the process: for a client whose last output line matters
+/// (a verdict, a summary), called just before its DDS participant is dropped, whose teardown
+/// in a private network namespace only logs errors about leaving multicast groups on
+/// interfaces the namespace does not have.
+pub fn mute_teardown_logs() {
+    log::set_max_level(log::LevelFilter::Off);
+}

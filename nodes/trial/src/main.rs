@@ -180,5 +180,7 @@ async fn run(args: Args, ros: RosArgs) -> Result<(), lfd_trial::TrialError> {
             j.kind, j.crossings, j.determinant
         );
     }
+    // The verdict is the last word.
+    lfd_ros::mute_teardown_logs();
     Ok(())
 }
