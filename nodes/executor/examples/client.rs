@@ -93,7 +93,7 @@ fn main() -> Result<(), RuntimeError> {
         loop {
             tokio::select! {
                 Some(Ok(f)) = feedback.next() => println!(
-                    "step {} {}: demo {} segment {} cost {:.4} (planning {:.2} s, execution {:.2} s)",
+                    "step {} {}: demo {} segment {} cost {:.2e} (planning {:.2} s, execution {:.2} s)",
                     f.step, f.phase, f.demo_id, f.segment_index, f.cost, f.planning_time, f.execution_time
                 ),
                 r = &mut result => {

@@ -736,10 +736,10 @@ impl Executor {
             .zip(&ranked.costs)
             .skip(1)
             .take(3)
-            .map(|((d, s), c)| format!("{d}/{s} {c:.4}"))
+            .map(|((d, s), c)| format!("{d}/{s} {c:.2e}"))
             .collect();
         log::info!(
-            "step {step}: nearest {demo_id} segment {segment_index} cost {cost:.4}{}{}",
+            "step {step}: nearest {demo_id} segment {segment_index} cost {cost:.2e}{}{}",
             if is_done { " (done)" } else { "" },
             if alternatives.is_empty() {
                 String::new()
@@ -775,7 +775,7 @@ impl Executor {
             fb.phase = "done".into();
             send(&fb, &times);
             return Ok(StepEnd::Done(format!(
-                "the nearest segment ({demo_id} segment {segment_index}, cost {cost:.4}) is a \"done\" state"
+                "the nearest segment ({demo_id} segment {segment_index}, cost {cost:.2e}) is a \"done\" state"
             )));
         }
 
@@ -897,7 +897,7 @@ impl Executor {
         fb.phase = if is_done { "done" } else { "execute" }.into();
         send(&fb, &times);
         log::info!(
-            "step {step}: executed {demo_id} segment {segment_index} (cost {cost:.4}, {} mini-segments): perception {:.3} s, lookup {:.3} s, transfer {:.3} s, planning {:.3} s, execution {:.3} s",
+            "step {step}: executed {demo_id} segment {segment_index} (cost {cost:.2e}, {} mini-segments): perception {:.3} s, lookup {:.3} s, transfer {:.3} s, planning {:.3} s, execution {:.3} s",
             mini.len(),
             times.perception,
             times.lookup,

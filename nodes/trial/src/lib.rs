@@ -114,7 +114,7 @@ impl std::fmt::Display for StepReport {
         let t = &self.times;
         write!(
             f,
-            "step {}: demo {} segment {} cost {:.4} ({} mini-segments, {}) | perception {:.3} s, lookup {:.3} s, transfer {:.3} s, planning {:.3} s, execution {:.3} s",
+            "step {}: demo {} segment {} cost {:.2e} ({} mini-segments, {}) | perception {:.3} s, lookup {:.3} s, transfer {:.3} s, planning {:.3} s, execution {:.3} s",
             self.step,
             self.demo_id,
             self.segment_index,
