@@ -729,17 +729,17 @@ impl Executor {
         fb.demo_id = demo_id.clone();
         fb.segment_index = segment_index;
         fb.cost = cost;
-        let alternatives: Vec<String> = ranked
-            .demo_ids
+        // The runners-up, for the log (the passed-over "done" states among them).
+        let chosen_at = choice.passed_over.len();
+        let alternatives: Vec<String> = ranking
             .iter()
-            .zip(&ranked.segment_indices)
-            .zip(&ranked.costs)
-            .skip(1)
+            .enumerate()
+            .filter(|(k, _)| *k != chosen_at)
             .take(3)
-            .map(|((d, s), c)| format!("{d}/{s} {c:.2e}"))
+            .map(|(_, a)| format!("{}/{} {:.2e}", a.demo_id, a.segment_index, a.cost))
             .collect();
         log::info!(
-            "step {step}: nearest {demo_id} segment {segment_index} cost {cost:.2e}{}{}",
+            "step {step}: chose {demo_id} segment {segment_index} cost {cost:.2e}{}{}",
             if is_done { " (done)" } else { "" },
             if alternatives.is_empty() {
                 String::new()
