@@ -10,7 +10,7 @@ use std::process::Command;
 use std::sync::{Mutex, MutexGuard};
 use std::time::Duration;
 
-use lfd_demonstrator::scenes::{StartLayout, StartState};
+use lfd_demonstrator::scenes::StartState;
 use lfd_demonstrator::traced::tie_traced;
 use lfd_demonstrator::{
     Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, SimBackend,
@@ -19,7 +19,7 @@ use lfd_msgs::lfd::ExecuteTaskGoal;
 use lfd_robot::RobotModel;
 use lfd_ros::process::{sibling_binary, NodeProcess};
 use lfd_ros::testing::{ros_args, test_node};
-use lfd_sim::sim::{Sim, SimParams};
+use lfd_sim::sim::SimParams;
 use lfd_trial::{steps, Execution, StepReport, Trial, TrialNames};
 
 /// The repository root.
@@ -216,15 +216,10 @@ pub async fn run_knot_goal(
 /// the standard start, as the recording demonstrator's first demonstration) — a scene a
 /// demonstration passes through, to lay the simulated rope out in with `/sim/reset`.
 pub fn demonstrated_rope(segment: usize) -> Vec<[f64; 3]> {
-    let params = SimParams::default();
     let model = RobotModel::from_urdf_file(root().join("urdf/pr2.urdf")).unwrap();
-    let shape = StartState::Standard.shape(
-        &StartLayout::default(),
-        params.rope.length,
-        params.rope.radius,
-    );
-    let mut sim = Sim::new(params, model.clone(), &shape, 1).unwrap();
-    sim.step(0.3);
+    let sim = StartState::Standard
+        .sim(SimParams::default(), model.clone(), 1)
+        .unwrap();
     let mut hands = Demonstrator::new(
         SimBackend::new(sim),
         Planner::new(model, PlannerParams::default()).unwrap(),

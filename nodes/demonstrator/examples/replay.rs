@@ -12,7 +12,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use lfd_demonstrator::backend::ArmTrajectory;
-use lfd_demonstrator::scenes::{StartLayout, StartState};
+use lfd_demonstrator::scenes::{settled_along, StartLayout, StartState};
 use lfd_demonstrator::traced::tie_traced;
 use lfd_demonstrator::{
     Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, RobotBackend, SimBackend,
@@ -20,7 +20,7 @@ use lfd_demonstrator::{
 };
 use lfd_robot::RobotModel;
 use lfd_sim::robot::{JointTrajectory, TrajectoryPoint};
-use lfd_sim::sim::{Sim, SimParams};
+use lfd_sim::sim::SimParams;
 
 /// Below this jaw opening a gripper counts as closed (m), as in the executor.
 const CLOSED_BELOW: f64 = 0.04;
@@ -40,9 +40,7 @@ fn fresh(shift: f64) -> SimBackend {
     for p in &mut shape {
         p[0] += shift;
     }
-    let mut sim = Sim::new(params, model(), &shape, 1).unwrap();
-    sim.step(0.3);
-    SimBackend::new(sim)
+    SimBackend::new(settled_along(params, model(), &shape, 1).unwrap())
 }
 
 fn arg(name: &str, default: f64) -> f64 {

@@ -2,7 +2,29 @@
 //! a knot demonstration starts (within both arms' reach), moved and turned a little, or
 //! perturbed by the paper's protocol (§5).
 
+use lfd_robot::RobotModel;
+use lfd_sim::error::SimError;
 use lfd_sim::scenario::Perturbation;
+use lfd_sim::sim::{Sim, SimParams};
+
+/// Seconds a freshly laid-out rope is left to settle before anything touches it.
+pub const SETTLE_TIME: f64 = 0.3;
+
+/// A simulator with the rope laid out along `shape` and left to settle ([`SETTLE_TIME`]), as
+/// `/sim/reset` with that shape leaves it.
+///
+/// # Errors
+/// As [`Sim::new`].
+pub fn settled_along(
+    params: SimParams,
+    model: RobotModel,
+    shape: &[[f64; 3]],
+    seed: u64,
+) -> Result<Sim, SimError> {
+    let mut sim = Sim::new(params, model, shape, seed)?;
+    sim.step(SETTLE_TIME);
+    Ok(sim)
+}
 
 /// Where the standard start rope lies: straight, along +y from `start`, on the table.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,6 +86,26 @@ impl StartState {
             .iter()
             .map(|t| [mid[0] - s * t + dx, mid[1] + c * t + dy, z])
             .collect()
+    }
+
+    /// A simulator with the rope in this start state (the default [`StartLayout`], the rope of
+    /// `params`): laid out, perturbed if the state says so, and left to settle
+    /// ([`SETTLE_TIME`]).
+    ///
+    /// # Errors
+    /// As [`Sim::new`] and [`Sim::perturb`].
+    pub fn sim(&self, params: SimParams, model: RobotModel, seed: u64) -> Result<Sim, SimError> {
+        let shape = self.shape(
+            &StartLayout::default(),
+            params.rope.length,
+            params.rope.radius,
+        );
+        let mut sim = Sim::new(params, model, &shape, seed)?;
+        if let Some((p, pseed)) = self.perturbation() {
+            sim.perturb(&p, pseed)?;
+        }
+        sim.step(SETTLE_TIME);
+        Ok(sim)
     }
 
     /// The perturbation to apply after laying the rope, with its seed.

@@ -10,24 +10,14 @@ use lfd_demonstrator::{
     Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, RobotBackend, SimBackend,
 };
 use lfd_robot::RobotModel;
-use lfd_sim::sim::{Sim, SimParams};
+use lfd_sim::sim::SimParams;
 
 fn model() -> RobotModel {
     RobotModel::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/pr2.urdf")).unwrap()
 }
 
 fn hands(start: StartState) -> Demonstrator<SimBackend> {
-    let params = SimParams::default();
-    let shape = start.shape(
-        &StartLayout::default(),
-        params.rope.length,
-        params.rope.radius,
-    );
-    let mut sim = Sim::new(params, model(), &shape, 1).unwrap();
-    if let Some((p, seed)) = start.perturbation() {
-        sim.perturb(&p, seed).unwrap();
-    }
-    sim.step(0.3);
+    let sim = start.sim(SimParams::default(), model(), 1).unwrap();
     Demonstrator::new(
         SimBackend::new(sim),
         Planner::new(model(), PlannerParams::default()).unwrap(),

@@ -39,7 +39,7 @@
 //! both.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use lfd_demonstrator::scenes::{StartLayout, StartState};
+use lfd_demonstrator::scenes::{settled_along, StartState};
 use lfd_demonstrator::traced::{tie_traced, TracedDemo};
 use lfd_demonstrator::{
     Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, RobotBackend, SimBackend,
@@ -61,18 +61,21 @@ fn model() -> RobotModel {
     RobotModel::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/pr2.urdf")).unwrap()
 }
 
-fn fresh(seed: u64) -> SimBackend {
+/// The simulator's settings, with `--damping` and `--friction`.
+fn sim_params() -> SimParams {
     let mut params = SimParams::default();
     params.rope.damping = parsed("--damping", params.rope.damping);
     params.rope.contact_friction = parsed("--friction", params.rope.contact_friction);
-    let shape = StartState::Standard.shape(
-        &StartLayout::default(),
-        params.rope.length,
-        params.rope.radius,
-    );
-    let mut sim = Sim::new(params, model(), &shape, seed).unwrap();
-    sim.step(0.3);
-    SimBackend::new(sim)
+    params
+}
+
+/// A settled simulator with the rope along `shape`, or in the standard start state.
+fn fresh(seed: u64, shape: Option<&[[f64; 3]]>) -> SimBackend {
+    let sim = match shape {
+        Some(shape) => settled_along(sim_params(), model(), shape, seed),
+        None => StartState::Standard.sim(sim_params(), model(), seed),
+    };
+    SimBackend::new(sim.unwrap())
 }
 
 fn arg(name: &str, default: &str) -> String {
@@ -239,7 +242,7 @@ fn main() {
     let model = model();
     let seed: u64 = parsed("--seed", 1);
     let mut d = Demonstrator::new(
-        fresh(1),
+        fresh(1, None),
         Planner::new(model.clone(), PlannerParams::default()).unwrap(),
     );
     let k = KnotParams::default();
@@ -310,20 +313,15 @@ fn main() {
     // Sim gripper index of each executor arm (right = 1, left = 0).
     let sim_gripper = [1usize, 0];
     let from: usize = parsed("--from", 0);
-    let mut r = fresh(seed);
     assert!(
         from < demo.segments(),
         "--from {from}: the demonstration has {} segments",
         demo.segments()
     );
-    if from > 0 {
-        // Laid out along the demonstration's rope where segment `from` starts, as
-        // `/sim/reset` with that shape does.
-        let shape: Vec<[f64; 3]> = demo.ropes[from].iter().map(|p| [p.x, p.y, p.z]).collect();
-        let mut sim = Sim::new(r.sim.params, model.clone(), &shape, seed).unwrap();
-        sim.step(0.3);
-        r = SimBackend::new(sim);
-    }
+    // From a later segment: laid out along the demonstration's rope where it starts, as
+    // `/sim/reset` with that shape does.
+    let from_shape: Vec<[f64; 3]> = demo.ropes[from].iter().map(|p| [p.x, p.y, p.z]).collect();
+    let mut r = fresh(seed, (from > 0).then_some(from_shape.as_slice()));
     let d_pert: f64 = parsed("--d-pert", 0.0);
     if d_pert > 0.0 {
         let pert = lfd_sim::scenario::Perturbation {
@@ -334,18 +332,30 @@ fn main() {
         r.sim.step(0.5);
     }
     let mut last: Vec<Option<f64>> = vec![None; arms.len()];
-    let costs = flag("--costs");
+    // With `--costs`, the look at every segment's start (the last: the "done" state), taken
+    // once, in the replay's scene with the demonstration's rope (arms parked there too).
+    let segment_looks: Vec<Vec<[f64; 3]>> = if flag("--costs") {
+        demo.ropes[..demo.ropes.len() - 1]
+            .iter()
+            .map(|rope| {
+                let mut demo_sim = r.sim.clone();
+                demo_sim.world.rope.x = rope.clone();
+                look(&demo_sim)
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     for s in from..demo.segments() {
-        if costs {
+        if !segment_looks.is_empty() {
             // The nearest-segment choice the executor would make here: the registration cost
             // (the cost setting) of the scene against every segment's start, camera clouds.
             let scene = look(&r.sim);
-            let line: Vec<String> = (0..demo.ropes.len() - 1)
-                .map(|k| {
-                    let mut demo_sim = r.sim.clone();
-                    demo_sim.world.rope.x = demo.ropes[k].clone();
-                    let c =
-                        registration_cost(&look(&demo_sim), &scene, &RpmParams::cost()).unwrap();
+            let line: Vec<String> = segment_looks
+                .iter()
+                .enumerate()
+                .map(|(k, cloud)| {
+                    let c = registration_cost(cloud, &scene, &RpmParams::cost()).unwrap();
                     format!("{k}: {:.2e}", c.total)
                 })
                 .collect();

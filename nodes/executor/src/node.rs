@@ -690,7 +690,8 @@ impl Executor {
                 &self.find_nearest,
                 FindNearestDemoRequest {
                     scene: scene.clone(),
-                    // Enough to get past the "done" states of every demonstration.
+                    // Room to pass over the "done" states of up to 15 demonstrations (see
+                    // `done_max_cost`), and small enough for one reply without DATA_FRAG.
                     top_k: 16,
                     task: goal.task.clone(),
                 },
