@@ -50,8 +50,20 @@ pub struct KnotParams {
     /// the other strand is out of the jaws: lifting both makes the tunnel's shape depend on
     /// millimetres).
     pub lift_offset: usize,
-    /// Jaw opening for lifting the tunnel's strand (m).
+    /// Jaw opening for lifting the tunnel's strand (m). The demonstration ties only while
+    /// this is wide enough (0.05 and up) for the lift to take the end's strand too: at 0.03
+    /// and 0.04 the lift holds one strand and the rope ends out of the pull's reach (measured
+    /// with `offline_replay --transfer none --lift-open W --demo-gauss`).
     pub lift_open: f64,
+    /// How high the tunnel's strand is lifted (m).
+    pub lift_height: f64,
+    /// Height the end is carried at while the loop is laid (m above the rope on the table).
+    /// At 0.03 an unperturbed replay of the loop lands within 2.2 mm of the demonstration
+    /// (8.8 mm at 0.08), but the tunnel phase, tuned at 0.08, then fails.
+    pub carry_height: f64,
+    /// Jaw opening before the loop's and the pull's grasps (m): a gripper closing takes
+    /// every strand between its jaws.
+    pub pick_open: f64,
 }
 
 /// The PR2's shoulder pan axes (x, y in base_footprint, m): the arm of a hand reaches from
@@ -73,6 +85,9 @@ impl Default for KnotParams {
             tunnel_tilt: 0.3,
             lift_offset: 3,
             lift_open: 0.08,
+            lift_height: 0.12,
+            carry_height: 0.08,
+            pick_open: 0.06,
         }
     }
 }
@@ -286,9 +301,9 @@ impl Script for OverhandScript {
         Ok(match phase {
             0 => {
                 let c = x[p.pin_node.min(x.len() - 1)];
-                let base = Vector3::new(c.x, c.y, zt + 0.08 - GRIP_DEPTH);
-                let mut s = pick(pa, node(p.pin_node), 0.0, open);
-                s.extend(pick(ea, node(p.end_node), 0.08, open));
+                let base = Vector3::new(c.x, c.y, zt + p.carry_height - GRIP_DEPTH);
+                let mut s = pick(pa, node(p.pin_node), 0.0, p.pick_open);
+                s.extend(pick(ea, node(p.end_node), p.carry_height, p.pick_open));
                 let rot = down(v);
                 for (a, b) in [
                     (0.10, 0.3),
@@ -314,8 +329,8 @@ impl Script for OverhandScript {
                     .ok_or_else(|| DemoError::Script("the loop has no crossing".into()))?;
                 let lift_node = (i + p.lift_offset).min(x.len() - 1);
                 let xs = x[lift_node];
-                let mut s = pick(ea, node(p.end_node), 0.0, open);
-                s.extend(pick(pa, node(lift_node), 0.12, p.lift_open));
+                let mut s = pick(ea, node(p.end_node), 0.0, p.pick_open);
+                s.extend(pick(pa, node(lift_node), p.lift_height, p.lift_open));
                 let far = x[i..=(j + 1).min(x.len() - 1)]
                     .iter()
                     .filter(|q| (*q - xs).dot(&u).abs() < 0.03)
@@ -417,8 +432,8 @@ impl Script for OverhandScript {
                 let end_pick = (p.end_node.saturating_sub(p.pull_end_window)..=p.end_node)
                     .min_by(|a, b| reach(*a).total_cmp(&reach(*b)))
                     .unwrap_or(p.end_node);
-                let mut s = pick(pa, node(p.pull_node), 0.03, open);
-                s.extend(pick(ea, node(end_pick), 0.03, open));
+                let mut s = pick(pa, node(p.pull_node), 0.03, p.pick_open);
+                s.extend(pick(ea, node(end_pick), 0.03, p.pick_open));
                 let mut to = [PoseSpec::Relative(Vector3::zeros()); 2];
                 to[pa] = PoseSpec::Relative(-u * p.pull);
                 to[ea] = PoseSpec::Relative((v * p.pull_end[0] + u * p.pull_end[1]) * p.pull);

@@ -14,9 +14,13 @@
 //!     [--resample RAD] [--pose-weight MU] [--max-waypoints N] [--plan trajopt|none]
 //!     [--rot-reg R] [--seed N] [--d-pert METRES] [--slow FACTOR] [--damping D] [--friction MU]
 //!     [--lift-offset NODES] [--lift-open METRES] [--tilt RAD] [--exit-margin M]
-//!     [--loop-scale S] [--end-node K] [--pin-node K] [--from SEGMENT] [--png PREFIX]
-//!     [--demo-png PREFIX] [--view X,Y,HALF] [--costs] [--verbose]
+//!     [--loop-scale S] [--end-node K] [--pin-node K] [--carry M] [--pick-open M]
+//!     [--lift-height M] [--from SEGMENT] [--png PREFIX] [--demo-png PREFIX] [--view X,Y,HALF]
+//!     [--demo-gauss] [--demo-nodes K,K,..] [--costs] [--verbose]
 //! ```
+//! `--demo-gauss` prints, after every trajectory, gripper command and wait of the
+//! demonstration, the nodes each gripper holds and the rope's Gauss code (`O2@31`: node 31
+//! passes over crossing 2); `--demo-nodes` adds those nodes' positions and the grippers'.
 //! `--png PREFIX` draws the replay after every mini-segment (`PREFIX_sS_mK.png`), the
 //! demonstration's rope where it failed if it did (`PREFIX_demo_failed.png`) and the
 //! demonstration at every segment's end (`PREFIX_sS_demo.png`), top beside front view;
@@ -254,6 +258,9 @@ fn main() {
         pin_node: parsed("--pin-node", k.pin_node),
         exit_margin: parsed("--exit-margin", k.exit_margin),
         loop_scale: parsed("--loop-scale", k.loop_scale),
+        carry_height: parsed("--carry", k.carry_height),
+        pick_open: parsed("--pick-open", k.pick_open),
+        lift_height: parsed("--lift-height", k.lift_height),
         ..k
     };
     let slow: f64 = parsed("--slow", 1.0);
@@ -263,7 +270,7 @@ fn main() {
     };
     let png = arg("--png", "");
     let demo_png = arg("--demo-png", "");
-    if !demo_png.is_empty() {
+    if !demo_png.is_empty() || flag("--demo-gauss") {
         d.backend.frames = Some(Vec::new());
     }
     let tied = tie_traced(&mut d, &mut script);
@@ -276,6 +283,38 @@ fn main() {
         .enumerate()
     {
         draw(&demo_png, w, &format!("{k:03}"));
+        if flag("--demo-gauss") {
+            let code = lfd_sim::judge::gauss_code(&w.rope.centerline(), [0.0, 0.0, 1.0]).unwrap();
+            let code: Vec<String> = code
+                .iter()
+                .map(|(t, c, over)| format!("{}{}@{:.0}", if *over { "O" } else { "U" }, c, t))
+                .collect();
+            let held: Vec<Vec<usize>> = w
+                .grippers
+                .iter()
+                .map(|g| g.held.iter().map(|h| h.node).collect())
+                .collect();
+            println!(
+                "frame {k:03}: held l {:?} r {:?}; {}",
+                held[0],
+                held[1],
+                code.join(" ")
+            );
+            let list = arg("--demo-nodes", "");
+            if !list.is_empty() {
+                for n in list.split(',').map(|t| t.parse::<usize>().unwrap()) {
+                    let p = w.rope.x[n];
+                    println!("    node {n}: {:.3} {:.3} {:.3}", p.x, p.y, p.z);
+                }
+                for g in &w.grippers {
+                    let t = g.pose.translation.vector;
+                    println!(
+                        "    gripper {}: {:.3} {:.3} {:.3} open {:.3}",
+                        g.name, t.x, t.y, t.z, g.opening
+                    );
+                }
+            }
+        }
     }
     let demo = match tied {
         Ok(demo) => demo,
