@@ -13,6 +13,7 @@
 //! cargo run -p lfd_executor --example offline_replay -- [--rate HZ] [--transfer none|rope|camera]
 //!     [--resample RAD] [--pose-weight MU] [--max-waypoints N] [--plan trajopt|none]
 //!     [--rot-reg R] [--seed N] [--d-pert METRES] [--slow FACTOR] [--damping D] [--friction MU]
+//!     [--bending EI]
 //!     [--lift-offset NODES] [--lift-open METRES] [--tilt RAD] [--exit-margin M]
 //!     [--loop-scale S] [--end-node K] [--pin-node K] [--carry M] [--pick-open M]
 //!     [--lift-height M] [--from SEGMENT] [--png PREFIX] [--demo-png PREFIX] [--view X,Y,HALF]
@@ -39,8 +40,8 @@
 //! perception; `--plan none` executes the demonstration's joints at the waypoints instead of
 //! trajopt's plan; `--seed` is the replay's camera-noise and perturbation seed; `--d-pert`
 //! perturbs the replay's start rope (paper §5); `--slow` makes every scripted move and wait of
-//! the demonstration that many times slower; `--damping`/`--friction` change the rope model of
-//! both.
+//! the demonstration that many times slower; `--damping`/`--friction`/`--bending` change the
+//! rope model of both.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use lfd_demonstrator::scenes::{settled_along, StartState};
@@ -65,11 +66,12 @@ fn model() -> RobotModel {
     RobotModel::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/pr2.urdf")).unwrap()
 }
 
-/// The simulator's settings, with `--damping` and `--friction`.
+/// The simulator's settings, with `--damping`, `--friction` and `--bending`.
 fn sim_params() -> SimParams {
     let mut params = SimParams::default();
     params.rope.damping = parsed("--damping", params.rope.damping);
     params.rope.contact_friction = parsed("--friction", params.rope.contact_friction);
+    params.rope.bending_stiffness = parsed("--bending", params.rope.bending_stiffness);
     params
 }
 
