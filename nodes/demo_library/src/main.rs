@@ -235,6 +235,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let (look_tx, mut look_rx) =
         tokio::sync::mpsc::unbounded_channel::<(u64, usize, Result<LookCloud, String>)>();
     let mut latest_raw: Option<PointCloud2> = None;
+    // The robot's state as last received: the first sample of a recording (see START below).
+    let mut latest_js: Option<JointState> = None;
     let mut camera_waited = false;
     let shutdown = lfd_ros::shutdown::signal();
     tokio::pin!(shutdown);
@@ -244,6 +246,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             _ = &mut shutdown => break,
             Some(msg) = js_stream.next() => {
                 let Ok((js, _)) = msg else { continue };
+                latest_js = Some(js.clone());
                 on_joint_state(&mut recorder, &tf, &base_frame, js, &rope_client, &look_tx, look_timeout, &latest_raw);
             },
             Some(msg) = tf_stream.next() => {
@@ -289,8 +292,22 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                         on_tf(&mut recorder, m);
                     }
                 }
+                if req.command == RecordDemoRequest::START {
+                    // The joint states sent before START are not recorded, but the last of
+                    // them is the robot's state as recording begins.
+                    while let Some(Some(Ok((js, _)))) = js_stream.next().now_or_never() {
+                        latest_js = Some(js);
+                    }
+                }
                 let resp = handle_record(&mut recorder, &mut library, &mut index, &req, &rope_client, &tf, &base_frame, look_timeout, latest_raw.clone(), &mut look_rx).await;
                 if req.command == RecordDemoRequest::START && resp.success {
+                    // The recording's first sample is the robot as it stands at START, so
+                    // that the samples (one per `max_record_rate` period from the first) fall
+                    // on the same simulated instants whether or not a joint state happened to
+                    // arrive between START and the first motion.
+                    if let Some(js) = latest_js.clone() {
+                        on_joint_state(&mut recorder, &tf, &base_frame, js, &rope_client, &look_tx, look_timeout, &latest_raw);
+                    }
                     for m in &statics {
                         let t = m.transforms.first().map(|x| stamp_ns(&x.header.stamp)).unwrap_or(0);
                         if let Ok(cdr) = lfd_msgs::cdr::try_to_cdr(m) {

@@ -680,6 +680,11 @@ impl Executor {
             return Err(ExecutorError::Perception(rope.message));
         }
         let scene = rope.cloud;
+        log::info!(
+            "step {step}: looked at the camera frame of {:.3} s ({} rope points)",
+            scene.header.stamp.as_nanos() as f64 * 1e-9,
+            rope.num_points
+        );
 
         // 2. Select: the nearest segment by registration cost (eq. 12).
         fb.phase = "select".into();
@@ -994,6 +999,9 @@ impl Executor {
 
     /// Sends each moving arm its part of `plan` at once and waits for all; on cancel, on a
     /// timeout or when one arm fails, the other arms' goals are canceled so the robot stops.
+    /// Every arm's server is found and every goal built before any is sent, and the goals go
+    /// out together, not each after the previous one's acceptance: the arms then start within
+    /// the simulator's lockstep start window however slowly a goal response comes back.
     async fn execute_arms(
         &self,
         arms: &[&ArmConfig],
@@ -1002,7 +1010,7 @@ impl Executor {
     ) -> Result<()> {
         let c = &self.config;
         let wait = Duration::from_secs_f64(duration(plan)) + c.execution_timeout;
-        let mut sent: Vec<(usize, GoalId)> = Vec::new();
+        let mut goals: Vec<(usize, FollowJointTrajectoryGoal)> = Vec::new();
         for arm in arms {
             let i = c
                 .arms
@@ -1013,10 +1021,9 @@ impl Executor {
             let client = &self.arm_clients[i];
             let found = tokio::select! {
                 r = lfd_ros::action::wait_for_server(client, &self.rt.node, c.server_timeout) => r,
-                _ = canceled(cancel) => { self.cancel_goals(&sent).await; return Err(ExecutorError::Canceled) }
+                _ = canceled(cancel) => return Err(ExecutorError::Canceled),
             };
             if found.is_err() {
-                self.cancel_goals(&sent).await;
                 return Err(ExecutorError::Execution(format!(
                     "{} not found within {} s",
                     arm.arm_action,
@@ -1028,32 +1035,33 @@ impl Executor {
                 goal_time_tolerance: RosDuration::from_secs_f64(1.0),
                 ..Default::default()
             };
+            goals.push((i, goal));
+        }
+        let responses = join_all(goals.into_iter().map(|(i, goal)| async move {
+            let client = &self.arm_clients[i];
             let resp = tokio::time::timeout(c.server_timeout, client.async_send_goal(goal)).await;
+            (i, resp)
+        }))
+        .await;
+        let mut sent: Vec<(usize, GoalId)> = Vec::new();
+        let mut failures: Vec<String> = Vec::new();
+        for (i, resp) in responses {
+            let action = &c.arms[i].arm_action;
             match resp {
                 Ok(Ok((id, r))) if r.accepted => sent.push((i, id)),
-                Ok(Ok(_)) => {
-                    self.cancel_goals(&sent).await;
-                    return Err(ExecutorError::Execution(format!(
-                        "{} rejected the trajectory",
-                        arm.arm_action
-                    )));
-                }
+                Ok(Ok(_)) => failures.push(format!("{action} rejected the trajectory")),
                 Ok(Err(e)) => {
-                    self.cancel_goals(&sent).await;
-                    return Err(ExecutorError::Execution(format!(
-                        "cannot send the trajectory to {}: {e:?}",
-                        arm.arm_action
-                    )));
+                    failures.push(format!("cannot send the trajectory to {action}: {e:?}"))
                 }
-                Err(_) => {
-                    self.cancel_goals(&sent).await;
-                    return Err(ExecutorError::Execution(format!(
-                        "{} did not answer the goal within {} s",
-                        arm.arm_action,
-                        c.server_timeout.as_secs_f64()
-                    )));
-                }
+                Err(_) => failures.push(format!(
+                    "{action} did not answer the goal within {} s",
+                    c.server_timeout.as_secs_f64()
+                )),
             }
+        }
+        if !failures.is_empty() {
+            self.cancel_goals(&sent).await;
+            return Err(ExecutorError::Execution(failures.join("; ")));
         }
         let results = sent.iter().map(|&(i, id)| {
             let client = &self.arm_clients[i];

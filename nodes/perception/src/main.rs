@@ -10,7 +10,7 @@
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use futures::StreamExt;
+use futures::{FutureExt, StreamExt};
 use lfd_msgs::lfd::{GetRopeCloudRequest, GetRopeCloudResponse};
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_perception::node::{params_from, process_frame, specs, FrameResult};
@@ -117,6 +117,17 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             },
             req = requests.next() => match req {
                 Some(Ok((id, req))) => {
+                    // Frames already waiting in the reader's queue were taken before the
+                    // request: skip them, so the answer shows the scene as it is now (the
+                    // last moving frames of a trajectory that has just ended can still be
+                    // queued behind one being processed).
+                    let mut skipped = 0;
+                    while let Some(Some(_)) = frame_stream.next().now_or_never() {
+                        skipped += 1;
+                    }
+                    if skipped > 0 {
+                        log::debug!("get_rope_cloud: skipped {skipped} frame(s) queued before the request");
+                    }
                     let timeout = if req.timeout > 0.0 && req.timeout.is_finite() { req.timeout.min(600.0) } else { default_wait };
                     waiters.push(Waiter { id, deadline: Instant::now() + Duration::from_secs_f64(timeout), timeout });
                 }

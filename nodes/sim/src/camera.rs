@@ -6,8 +6,13 @@
 //! The image is made object by object rather than ray by ray: each capsule's bounding box is
 //! projected into the image and only the pixels inside it are tested against it, with a depth
 //! buffer; the table is one ray–box test per pixel.
+//!
+//! The noise of a frame is drawn from the camera's seed and the world's simulated time, not
+//! from a running stream: a scene rendered twice at the same simulated time (a frozen,
+//! lockstep simulation publishing at wall-clock rates) gives the same frame, so what a client
+//! sees does not depend on how many frames were rendered before it looked.
 
-use lfd_cloud::rng::Rng;
+use lfd_cloud::rng::splitmix64;
 use nalgebra::{Isometry3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -114,13 +119,13 @@ pub struct Frame {
     pub surface: Vec<Surface>,
 }
 
-/// The camera: intrinsics, precomputed unit ray directions and the noise generator.
+/// The camera: intrinsics, precomputed unit ray directions and the noise seed.
 #[derive(Debug, Clone)]
 pub struct Camera {
     /// Parameters.
     pub params: CameraParams,
     rays: Vec<Vector3<f64>>,
-    rng: Rng,
+    seed: u64,
     depth: Vec<f64>,
     hit: Vec<Surface>,
 }
@@ -204,7 +209,7 @@ impl Camera {
         Ok(Self {
             params,
             rays,
-            rng: Rng::seed_from_u64(seed),
+            seed,
             depth: vec![f64::INFINITY; w * h],
             hit: vec![Surface::Nothing; w * h],
         })
@@ -340,8 +345,11 @@ impl Camera {
         let mut rgb = Vec::with_capacity(w * h);
         let noise = self.params.depth_noise;
         // A fast normal deviate per pixel: the Irwin–Hall sum of four 16-bit uniforms from a
-        // xorshift stream seeded from the camera's generator (variance matched to 1).
-        let mut state = self.rng.next_u64() | 1;
+        // xorshift stream seeded from the camera's seed and the simulated time in
+        // microseconds (variance matched to 1).
+        let mut micros = (world.time * 1e6).round() as u64;
+        let mut key = self.seed ^ splitmix64(&mut micros);
+        let mut state = splitmix64(&mut key) | 1;
         let mut normal = move || {
             state ^= state << 13;
             state ^= state >> 7;

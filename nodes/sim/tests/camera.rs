@@ -148,6 +148,51 @@ fn grippers_are_grey_and_depth_noise_has_the_configured_size() {
     assert!((std - 1.0).abs() < 0.05, "normalized noise std {std}");
 }
 
+/// The noise is a function of the seed and the simulated time: the same scene at the same
+/// time renders the same frame however often it is rendered (a frozen lockstep simulation
+/// publishes it at wall-clock rates), while another time or another seed draws other noise.
+#[test]
+fn noise_is_drawn_from_the_seed_and_the_simulated_time() {
+    let mut w = scene();
+    let pose = pose();
+    let mut cam = Camera::new(CameraParams::default(), 7).unwrap();
+    let depths = |f: &lfd_sim::camera::Frame| -> Vec<f32> {
+        f.points
+            .iter()
+            .zip(&f.surface)
+            .filter(|(_, s)| **s == Surface::Table)
+            .map(|(p, _)| p[2])
+            .collect()
+    };
+    let first = depths(&cam.render(&w, &pose));
+    let again = depths(&cam.render(&w, &pose));
+    assert_eq!(first, again, "two renders at t = 0 differ");
+    let other_seed = depths(
+        &Camera::new(CameraParams::default(), 8)
+            .unwrap()
+            .render(&w, &pose),
+    );
+    let differing = first
+        .iter()
+        .zip(&other_seed)
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        differing > first.len() / 2,
+        "seed 8: {differing} of {} differ",
+        first.len()
+    );
+    // The table does not move: a later time changes only the noise.
+    w.time = 0.5;
+    let later = depths(&cam.render(&w, &pose));
+    let differing = first.iter().zip(&later).filter(|(a, b)| a != b).count();
+    assert!(
+        differing > first.len() / 2,
+        "t = 0.5: {differing} of {} differ",
+        first.len()
+    );
+}
+
 #[test]
 fn bad_parameters_are_rejected() {
     assert!(Camera::new(
