@@ -4,32 +4,58 @@
 //! sees the client's, so the reply to a first request can be lost. [`call_resending`] sends an
 //! idempotent request again until a reply arrives; [`call`] sends once (for requests that must
 //! not run twice, after an idempotent call has shown that replies get through).
+//!
+//! A resending call takes the reply to *any* of the requests it sent. A server that takes
+//! longer than the resend interval to answer (a plan on a loaded machine) would otherwise
+//! never be heard: each reply would answer a request the caller had stopped waiting for,
+//! while the resends queue up behind it.
 
 use std::time::Duration;
 
-use ros2_client::{Client, Message};
+use ros2_client::{Client, Message, RmwRequestId};
 
 use crate::error::RuntimeError;
 
-async fn attempt<Req, Resp>(
+/// How often a waiting call looks for a reply. ros2-client's only asynchronous receive waits
+/// for one request id and drops replies to the others, so the reply queue is polled instead.
+const POLL: Duration = Duration::from_millis(2);
+
+async fn send<Req, Resp>(client: &Client<Req, Resp>, req: Req) -> Result<RmwRequestId, RuntimeError>
+where
+    Req: Message + 'static,
+    Resp: Message + 'static,
+{
+    client
+        .async_send_request(req)
+        .await
+        .map_err(|e| RuntimeError::Ros(format!("cannot send the request: {e:?}")))
+}
+
+/// Waits until `until` for a reply to one of `sent`; replies to other requests (late answers
+/// to an earlier call) are dropped.
+async fn receive_any<Req, Resp>(
     client: &Client<Req, Resp>,
-    req: Req,
-    wait: Duration,
+    sent: &[RmwRequestId],
+    until: tokio::time::Instant,
 ) -> Result<Option<Resp>, RuntimeError>
 where
     Req: Message + 'static,
     Resp: Message + 'static,
 {
-    let id = client
-        .async_send_request(req)
-        .await
-        .map_err(|e| RuntimeError::Ros(format!("cannot send the request: {e:?}")))?;
-    match tokio::time::timeout(wait, client.async_receive_response(id)).await {
-        Ok(Ok(resp)) => Ok(Some(resp)),
-        Ok(Err(e)) => Err(RuntimeError::Ros(format!(
-            "cannot read the response: {e:?}"
-        ))),
-        Err(_) => Ok(None),
+    loop {
+        while let Some((id, resp)) = client
+            .receive_response()
+            .map_err(|e| RuntimeError::Ros(format!("cannot read the response: {e:?}")))?
+        {
+            if sent.contains(&id) {
+                return Ok(Some(resp));
+            }
+        }
+        let now = tokio::time::Instant::now();
+        if now >= until {
+            return Ok(None);
+        }
+        tokio::time::sleep(POLL.min(until - now)).await;
     }
 }
 
@@ -47,13 +73,15 @@ where
     Req: Message + 'static,
     Resp: Message + 'static,
 {
-    attempt(client, req, timeout)
+    let until = tokio::time::Instant::now() + timeout;
+    let id = send(client, req).await?;
+    receive_any(client, &[id], until)
         .await?
         .ok_or(RuntimeError::Timeout(timeout.as_secs_f64()))
 }
 
-/// Sends `req` every `resend` until a reply arrives or `timeout` has passed. Only for requests
-/// that may run more than once (queries).
+/// Sends `req` every `resend` until a reply to any of the copies sent arrives or `timeout`
+/// has passed. Only for requests that may run more than once (queries).
 ///
 /// # Errors
 /// As [`call`].
@@ -68,12 +96,15 @@ where
     Resp: Message + 'static,
 {
     let deadline = tokio::time::Instant::now() + timeout;
+    let mut sent = Vec::new();
     loop {
-        let left = deadline.saturating_duration_since(tokio::time::Instant::now());
-        if left.is_zero() {
+        let now = tokio::time::Instant::now();
+        if now >= deadline {
             return Err(RuntimeError::Timeout(timeout.as_secs_f64()));
         }
-        if let Some(resp) = attempt(client, req.clone(), resend.min(left)).await? {
+        sent.push(send(client, req.clone()).await?);
+        let until = (now + resend.max(POLL)).min(deadline);
+        if let Some(resp) = receive_any(client, &sent, until).await? {
             return Ok(resp);
         }
     }
