@@ -131,8 +131,8 @@ fn cancel_and_killed_nodes_stop_the_robot_and_a_restart_recovers() {
         domain,
         &dir.join("demos.db"),
         &[
-            ("executor", "plan_timeout:=4.0"),
-            ("executor", "transfer_timeout:=4.0"),
+            ("executor", "plan_timeout:=10.0"),
+            ("executor", "transfer_timeout:=10.0"),
             ("executor", "resend_interval:=1.0"),
         ],
     );
@@ -181,7 +181,7 @@ fn cancel_and_killed_nodes_stop_the_robot_and_a_restart_recovers() {
     assert!(
         exec.result
             .error_string
-            .contains("/trajopt/plan_follow_trajectory did not answer: no reply within 4 s"),
+            .contains("/trajopt/plan_follow_trajectory did not answer: no reply within 10 s"),
         "{}",
         exec.result.error_string
     );
@@ -205,7 +205,7 @@ fn cancel_and_killed_nodes_stop_the_robot_and_a_restart_recovers() {
     assert!(
         exec.result
             .error_string
-            .contains("/registration/transfer_trajectory did not answer: no reply within 4 s"),
+            .contains("/registration/transfer_trajectory did not answer: no reply within 10 s"),
         "{}",
         exec.result.error_string
     );
@@ -216,20 +216,22 @@ fn cancel_and_killed_nodes_stop_the_robot_and_a_restart_recovers() {
     assert_one_step_executed(&exec, "after restarting registration");
 }
 
-/// The first one-step goal after a node restart. A restarted trajopt answers "no
+/// The first one-step goal after a node restart. Until discovery has matched the restarted
+/// node with the others, a goal executes nothing: a restarted trajopt answers "no
 /// /joint_states message received yet" until its subscription has matched the driver's
-/// publisher (discovery takes a moment); such a goal executes nothing and is sent again (at
-/// most 10 times).
+/// publisher, and the executor's requests go unanswered ("did not answer") until the new
+/// server has matched its client. Such a goal is sent again (at most 10 times).
 async fn after_restart(t: &Trial) -> Execution {
     let mut tries = 0;
     loop {
         let id = t.send_goal(one_step(), WAIT).await.unwrap();
         let e = t.wait(id, Duration::from_secs(600), |_| {}).await.unwrap();
         tries += 1;
+        let err = &e.result.error_string;
         if tries < 10
-            && e.result
-                .error_string
-                .contains("no /joint_states message received yet")
+            && e.result.steps == 0
+            && (err.contains("no /joint_states message received yet")
+                || err.contains("did not answer"))
         {
             continue;
         }

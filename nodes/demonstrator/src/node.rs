@@ -293,6 +293,7 @@ pub async fn connect(
             ))
         }
     };
+    let looking = std::time::Instant::now();
     for (c, n) in [(&l_arm, &arm_names[0]), (&r_arm, &arm_names[1])] {
         lfd_ros::action::wait_for_server(c, &rt.node, timeouts.discovery)
             .await
@@ -303,6 +304,10 @@ pub async fn connect(
             .await
             .map_err(wait(format!("the action server {n}")))?;
     }
+    log::info!(
+        "found the arm and gripper action servers in {:.2} s",
+        looking.elapsed().as_secs_f64()
+    );
     // First contact by idempotent queries (discovery is asymmetric).
     lfd_ros::call::call_resending(
         &get_rope,
