@@ -19,5 +19,10 @@ demo_library:
     # "RTPS deserialize error ... failed to fill whole buffer" at the reader).
     max_record_rate: 5.0
     look_timeout: 5.0
+    # At START and STOP, wait up to this long (s) for a /joint_states message published after
+    # the request arrived: a reliable publisher's earlier states have then all been received,
+    # so the first and last samples are the robot's state at START and STOP however late the
+    # last ones came (the source timestamps are wall clock: on another host, clock skew).
+    state_sync_timeout: 1.0
     # With more segments than this, register only the best this-many by shape descriptor.
     prefilter: 200

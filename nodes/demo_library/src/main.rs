@@ -41,6 +41,46 @@ fn main() -> ExitCode {
 
 type RopeClient = Arc<Client<GetRopeCloudRequest, GetRopeCloudResponse>>;
 
+/// The joint states from `stream`, those already received and then those that arrive, up to
+/// and including the first published at or after `since_ns` (its source timestamp, wall clock
+/// ns since the Unix epoch), or all that came within `timeout`. A reliable publisher's messages
+/// arrive in order, so once that one is here every state published before `since_ns` is too.
+/// A message without a source timestamp ends the wait.
+async fn states_until_published_after<S, E>(
+    stream: &mut S,
+    since_ns: i64,
+    timeout: Duration,
+) -> Vec<JointState>
+where
+    S: futures::Stream<Item = Result<(JointState, lfd_ros::ros2_client::MessageInfo), E>> + Unpin,
+{
+    let mut out = Vec::new();
+    let deadline = tokio::time::Instant::now() + timeout;
+    loop {
+        let next = match stream.next().now_or_never() {
+            Some(m) => m,
+            None => match tokio::time::timeout_at(deadline, stream.next()).await {
+                Ok(m) => m,
+                Err(_) => return out,
+            },
+        };
+        let (js, info) = match next {
+            Some(Ok(m)) => m,
+            // A message that could not be read: the next one will do.
+            Some(Err(_)) => continue,
+            None => return out,
+        };
+        // Without a source timestamp (not a ROS 2 publisher) there is no telling: stop here.
+        let fresh = info
+            .source_timestamp()
+            .is_none_or(|t| t.to_nanos() >= since_ns);
+        out.push(js);
+        if fresh {
+            return out;
+        }
+    }
+}
+
 async fn fetch_look(
     client: RopeClient,
     timeout: f64,
@@ -91,6 +131,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let library_path = p.str("library")?;
     let base_frame = p.str("base_frame")?;
     let look_timeout = p.f64("look_timeout")?;
+    let state_sync = Duration::from_secs_f64(p.f64("state_sync_timeout")?);
     let prefilter = usize::try_from(p.int("prefilter")?).unwrap_or(0);
     let camera_topic = p.str("camera_topic")?;
     let rope_service = p.str("rope_service")?;
@@ -282,20 +323,24 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                         }
                     }
                 }
-                if req.command == RecordDemoRequest::STOP {
-                    // Everything the robot sent before STOP belongs to the segment: take the
-                    // joint states and transforms already received first.
-                    while let Some(Some(Ok((js, _)))) = js_stream.next().now_or_never() {
+                if req.command == RecordDemoRequest::STOP && recorder.is_recording() {
+                    // Everything the robot sent before STOP belongs to the segment: the joint
+                    // states up to one published after the request arrived, then the
+                    // transforms already received. (Without the wait, the robot's last state
+                    // could still be on its way: a lockstep simulator publishes it with the
+                    // trajectory's result, and whether it made the segment varied by run.)
+                    for js in states_until_published_after(&mut js_stream, now_ns(), state_sync).await {
+                        latest_js = Some(js.clone());
                         on_joint_state(&mut recorder, &tf, &base_frame, js, &rope_client, &look_tx, look_timeout, &latest_raw);
                     }
                     while let Some(Some(Ok((m, _)))) = tf_stream.next().now_or_never() {
                         on_tf(&mut recorder, m);
                     }
                 }
-                if req.command == RecordDemoRequest::START {
+                if req.command == RecordDemoRequest::START && !recorder.is_recording() {
                     // The joint states sent before START are not recorded, but the last of
                     // them is the robot's state as recording begins.
-                    while let Some(Some(Ok((js, _)))) = js_stream.next().now_or_never() {
+                    for js in states_until_published_after(&mut js_stream, now_ns(), state_sync).await {
                         latest_js = Some(js);
                     }
                 }

@@ -75,6 +75,12 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.1, 600.0),
         ParamSpec::new(
+            "state_sync_timeout",
+            ParamValue::Double(1.0),
+            "at START and STOP, how long to wait for a /joint_states message published after the request arrived (by its source timestamp), so that every state the robot sent before it has been received, seconds (0 = take only those already received)",
+        )
+        .range(0.0, 60.0),
+        ParamSpec::new(
             "prefilter",
             ParamValue::Integer(200),
             "find_nearest: with more segments than this, register only the best this-many by shape descriptor (0 = register all)",

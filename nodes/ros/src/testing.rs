@@ -153,13 +153,13 @@ impl<M: serde::Serialize + std::fmt::Debug> AckedPublisher<M> {
         }
     }
 
-    /// Publishes `message`.
+    /// Publishes `message`, with the source timestamp a ROS 2 publisher gives it (now).
     ///
     /// # Errors
     /// The writer failed.
     pub async fn publish(&self, message: M) -> Result<(), RuntimeError> {
         self.writer
-            .async_write(message, None)
+            .async_write(message, Some(rustdds::Timestamp::now()))
             .await
             .map_err(|e| RuntimeError::Ros(format!("publish: {e:?}")))
     }
