@@ -177,11 +177,7 @@ pub fn trial(domain: u32) -> Trial {
 
 /// A tokio runtime for the test's client side.
 pub fn runtime() -> tokio::runtime::Runtime {
-    tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap()
+    lfd_ros::testing::runtime().unwrap()
 }
 
 /// Generous bound for waiting on the simulator and nodes to appear.

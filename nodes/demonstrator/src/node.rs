@@ -294,15 +294,35 @@ pub async fn connect(
         }
     };
     let looking = std::time::Instant::now();
-    for (c, n) in [(&l_arm, &arm_names[0]), (&r_arm, &arm_names[1])] {
-        lfd_ros::action::wait_for_server(c, &rt.node, timeouts.discovery)
-            .await
-            .map_err(wait(format!("the action server {n}")))?;
-    }
-    for (c, n) in [(&l_grip, &grip_names[0]), (&r_grip, &grip_names[1])] {
-        lfd_ros::action::wait_for_server(c, &rt.node, timeouts.discovery)
-            .await
-            .map_err(wait(format!("the action server {n}")))?;
+    // All four at once; a failure names every server not found.
+    let node = &rt.node;
+    let found = |r: Result<(), RuntimeError>, n: &str| r.err().map(|_| n.to_string());
+    let (a, b, c, d) = futures::join!(
+        lfd_ros::action::wait_for_server(&l_arm, node, timeouts.discovery),
+        lfd_ros::action::wait_for_server(&r_arm, node, timeouts.discovery),
+        lfd_ros::action::wait_for_server(&l_grip, node, timeouts.discovery),
+        lfd_ros::action::wait_for_server(&r_grip, node, timeouts.discovery),
+    );
+    let missing: Vec<String> = [
+        found(a, &arm_names[0]),
+        found(b, &arm_names[1]),
+        found(c, &grip_names[0]),
+        found(d, &grip_names[1]),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if !missing.is_empty() {
+        let (noun, verb) = if missing.len() == 1 {
+            ("server", "was")
+        } else {
+            ("servers", "were")
+        };
+        return Err(RuntimeError::Ros(format!(
+            "the action {noun} {} {verb} not found within {:.0} s",
+            missing.join(", "),
+            timeouts.discovery.as_secs_f64()
+        )));
     }
     log::info!(
         "found the arm and gripper action servers in {:.2} s",

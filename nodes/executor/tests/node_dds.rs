@@ -82,11 +82,7 @@ fn failing_goals_end_with_their_codes_and_the_node_keeps_serving() {
         TrialNames::default(),
     )
     .unwrap();
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let rt = lfd_ros::testing::runtime().unwrap();
     let run = |task: &str| {
         rt.block_on(async {
             let id = t

@@ -37,6 +37,17 @@ pub fn test_node(name: &str, domain: u32) -> Result<NodeRuntime, RuntimeError> {
     NodeRuntime::start(name, &[], &args)
 }
 
+/// The tokio runtime a test's client side runs on (two worker threads, timers and I/O).
+///
+/// # Errors
+/// The runtime cannot be built.
+pub fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+}
+
 /// Starts the node binary `bin` on `domain` (loopback only) with `extra` ROS arguments
 /// (`-p name:=value`, `-r __node:=NAME`, ...) after [`ros_args`].
 ///

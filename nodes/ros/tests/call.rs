@@ -35,11 +35,7 @@ fn a_resending_call_takes_the_reply_to_an_earlier_copy() {
         "Trigger",
     )
     .unwrap();
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let rt = lfd_ros::testing::runtime().unwrap();
     // Always one request behind: request k is answered when request k + 1 arrives.
     rt.spawn(async move {
         let mut previous = None;

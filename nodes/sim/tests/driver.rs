@@ -123,11 +123,7 @@ async fn grip(c: &Grip, position: f64) -> (GoalStatusEnum, GripperCommandResult)
 }
 
 fn client() {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let rt = lfd_ros::testing::runtime().unwrap();
     rt.block_on(async {
         let args = RosArgs::parse(
             [
