@@ -296,7 +296,7 @@ pub async fn connect(
     let looking = std::time::Instant::now();
     // All four at once; a failure names every server not found.
     let node = &rt.node;
-    let found = |r: Result<(), RuntimeError>, n: &str| r.err().map(|_| n.to_string());
+    let unfound = |r: Result<(), RuntimeError>, n: &str| r.err().map(|_| n.to_string());
     let (a, b, c, d) = futures::join!(
         lfd_ros::action::wait_for_server(&l_arm, node, timeouts.discovery),
         lfd_ros::action::wait_for_server(&r_arm, node, timeouts.discovery),
@@ -304,10 +304,10 @@ pub async fn connect(
         lfd_ros::action::wait_for_server(&r_grip, node, timeouts.discovery),
     );
     let missing: Vec<String> = [
-        found(a, &arm_names[0]),
-        found(b, &arm_names[1]),
-        found(c, &grip_names[0]),
-        found(d, &grip_names[1]),
+        unfound(a, &arm_names[0]),
+        unfound(b, &arm_names[1]),
+        unfound(c, &grip_names[0]),
+        unfound(d, &grip_names[1]),
     ]
     .into_iter()
     .flatten()

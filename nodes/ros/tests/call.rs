@@ -11,7 +11,7 @@ use std::time::Duration;
 use lfd_msgs::std_srvs::{TriggerRequest, TriggerResponse};
 use lfd_ros::call::call_resending;
 use lfd_ros::ros2_client::{Name, ServiceMapping, ServiceTypeName};
-use lfd_ros::testing::{client, test_node};
+use lfd_ros::testing::{client, runtime, test_node};
 
 #[test]
 fn a_resending_call_takes_the_reply_to_an_earlier_copy() {
@@ -35,7 +35,7 @@ fn a_resending_call_takes_the_reply_to_an_earlier_copy() {
         "Trigger",
     )
     .unwrap();
-    let rt = lfd_ros::testing::runtime().unwrap();
+    let rt = runtime().unwrap();
     // Always one request behind: request k is answered when request k + 1 arrives.
     rt.spawn(async move {
         let mut previous = None;
