@@ -64,6 +64,43 @@ pub struct KnotParams {
     /// Jaw opening before the loop's and the pull's grasps (m): a gripper closing takes
     /// every strand between its jaws.
     pub pick_open: f64,
+    /// The loop's last two waypoints after the crossing, (across, along) the rope in units of
+    /// metres (the across part scaled by `loop_scale`): where the tail is laid.
+    pub tail: [[f64; 2]; 2],
+    /// Whether the tunnel's strand is laid down over the end before the end hand lets go
+    /// (with a tilted tunnel).
+    pub strand_first: bool,
+    /// How far the end hand rises (m) after letting the end go in the tunnel, before it
+    /// backs out under the lifted strand.
+    pub exit_rise: f64,
+    /// How the end is threaded through the loop.
+    pub threading: Threading,
+    /// Drape: the loop's strand is taken at the node nearest the tail's tip among this many
+    /// after the crossing.
+    pub drape_offset: usize,
+    /// Drape: the strand is laid this far (rad) beyond the tail's tip, as seen from the
+    /// crossing.
+    pub drape_angle: f64,
+    /// Drape: how high the strand is carried (m).
+    pub drape_height: f64,
+    /// Drape: how much further from the crossing than the tail's tip the strand is laid (m).
+    pub drape_reach: f64,
+    /// Drape: jaw opening before the strand's grasp (m).
+    pub drape_open: f64,
+    /// Thread: the end hand takes the tail this many nodes from its tip.
+    pub tip_back: usize,
+    /// Thread: how high the tip is carried over the loop (m).
+    pub thread_height: f64,
+}
+
+/// How the end passes under the loop's first strand.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Threading {
+    /// The strand is lifted and the end carried under it (one phase).
+    Tunnel,
+    /// The strand is carried over the end's tip and laid beyond it, then the tip is carried
+    /// over the loop's far arc (two phases, every move from above).
+    Drape,
 }
 
 /// The PR2's shoulder pan axes (x, y in base_footprint, m): the arm of a hand reaches from
@@ -88,6 +125,17 @@ impl Default for KnotParams {
             lift_height: 0.12,
             carry_height: 0.08,
             pick_open: 0.06,
+            tail: [[-0.08, -0.06], [-0.14, -0.07]],
+            strand_first: false,
+            exit_rise: 0.0,
+            threading: Threading::Tunnel,
+            drape_offset: 20,
+            drape_angle: 0.45,
+            drape_height: 0.06,
+            drape_reach: 0.05,
+            drape_open: 0.03,
+            tip_back: 2,
+            thread_height: 0.05,
         }
     }
 }
@@ -270,6 +318,77 @@ impl OverhandScript {
     }
 }
 
+/// The horizontal part of `a`.
+fn flat_of(a: Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(a.x, a.y, 0.0)
+}
+
+impl OverhandScript {
+    /// Drape: the pinning hand takes the loop's first strand `drape_offset` nodes past the
+    /// crossing, carries it over the tail's tip and lays it down `drape_angle` beyond it: the
+    /// tail then passes under that strand into the loop.
+    fn drape_phase(
+        &self,
+        rope: &RopeState,
+        x: &[Vector3<f64>],
+        f: RopeFrame,
+    ) -> Result<Vec<ScriptStep>, DemoError> {
+        let p = self.params;
+        let (pa, _) = self.arms;
+        let (i, j) = find_loop_crossing(x)
+            .ok_or_else(|| DemoError::Script("the loop has no crossing".into()))?;
+        // The loop's strand nearest the tail's tip (among the `drape_offset` nodes after
+        // the crossing's neighbourhood) is carried over the tip and laid `drape_reach` beyond.
+        let tip = x[x.len() - 1];
+        let l = (i + 3..(i + 3 + p.drape_offset).min(j))
+            .min_by(|a, b| {
+                flat_of(x[*a] - tip)
+                    .norm()
+                    .total_cmp(&flat_of(x[*b] - tip).norm())
+            })
+            .ok_or_else(|| DemoError::Script("the loop is too short".into()))?;
+        let d = flat_of(tip - x[l]);
+        let target = x[l] + d.normalize() * (d.norm() + p.drape_reach);
+        let mut s = pick(pa, f.node(l), p.drape_height, p.drape_open);
+        s.push(ScriptStep::Move {
+            gripper: pa,
+            to: PoseSpec::Relative(flat_of(target - x[l])),
+            duration: 1.2,
+        });
+        s.extend(place(pa, p.table_top, rope.radius, self.open));
+        s.push(ScriptStep::Wait { duration: 0.5 });
+        Ok(s)
+    }
+
+    /// Thread: the end hand takes the tail by its tip and carries it away from the robot over
+    /// the loop's far arc, laying it `exit_margin` beyond.
+    fn thread_phase(
+        &self,
+        rope: &RopeState,
+        x: &[Vector3<f64>],
+        f: RopeFrame,
+    ) -> Result<Vec<ScriptStep>, DemoError> {
+        let p = self.params;
+        let (_, ea) = self.arms;
+        let k = x.len() - 1 - p.tip_back.min(x.len() - 1);
+        let tip = x[k];
+        let far = x[..k.saturating_sub(12)]
+            .iter()
+            .filter(|q| (*q - tip).dot(&f.u).abs() < 0.03)
+            .map(|q| (q - tip).dot(&f.v))
+            .fold(0.0, f64::max);
+        let mut s = pick(ea, f.node(k), p.thread_height, p.pick_open);
+        s.push(ScriptStep::Move {
+            gripper: ea,
+            to: PoseSpec::Relative(f.v * (far + p.exit_margin)),
+            duration: 1.2,
+        });
+        s.extend(place(ea, p.table_top, rope.radius, self.open));
+        s.push(ScriptStep::Wait { duration: 0.5 });
+        Ok(s)
+    }
+}
+
 impl Script for OverhandScript {
     fn name(&self) -> &str {
         "overhand knot"
@@ -295,8 +414,16 @@ impl Script for OverhandScript {
         let (pa, ea) = self.arms;
         let x = f.ordered(&rope.nodes);
         let (u, v) = (f.u, f.v);
-        let phase = self.phase;
+        let mut phase = self.phase;
         self.phase += 1;
+        let drape = p.threading == Threading::Drape;
+        if drape && phase >= 1 {
+            match phase {
+                1 => return self.drape_phase(rope, &x, f).map(Some),
+                2 => return self.thread_phase(rope, &x, f).map(Some),
+                _ => phase -= 1,
+            }
+        }
         let node = |k: usize| f.node(k);
         Ok(match phase {
             0 => {
@@ -310,8 +437,8 @@ impl Script for OverhandScript {
                     (0.14, 0.1),
                     (0.08, -0.02),
                     (0.0, -0.05),
-                    (-0.08, -0.06),
-                    (-0.14, -0.07),
+                    (p.tail[0][0], p.tail[0][1]),
+                    (p.tail[1][0], p.tail[1][1]),
                 ] {
                     s.push(ScriptStep::Move {
                         gripper: ea,
@@ -391,20 +518,28 @@ impl Script for OverhandScript {
                     // go, slide back out of the tunnel the way it came and rise; then the
                     // strand is laid down over the end.
                     let z = p.table_top + 4.0 * r;
+                    s.push(ScriptStep::MoveToHeight {
+                        gripper: ea,
+                        z,
+                        duration: 0.5,
+                    });
+                    if p.strand_first {
+                        s.extend(place(pa, p.table_top, r, open));
+                    }
                     s.extend([
-                        ScriptStep::MoveToHeight {
-                            gripper: ea,
-                            z,
-                            duration: 0.5,
-                        },
                         ScriptStep::Open {
                             gripper: ea,
                             opening: open,
                         },
                         ScriptStep::Wait { duration: 0.2 },
+                        ScriptStep::MoveToHeight {
+                            gripper: ea,
+                            z: z + p.exit_rise,
+                            duration: 0.4,
+                        },
                         ScriptStep::Move {
                             gripper: ea,
-                            to: flat(-0.09, z),
+                            to: flat(-0.09, z + p.exit_rise),
                             duration: 1.0,
                         },
                         ScriptStep::Move {
@@ -416,7 +551,9 @@ impl Script for OverhandScript {
                             duration: 0.6,
                         },
                     ]);
-                    s.extend(place(pa, p.table_top, r, open));
+                    if !p.strand_first {
+                        s.extend(place(pa, p.table_top, r, open));
+                    }
                 } else {
                     s.extend(place(ea, p.table_top, r, open));
                 }

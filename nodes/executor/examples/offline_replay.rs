@@ -258,11 +258,38 @@ fn main() {
         tunnel_tilt: parsed("--tilt", k.tunnel_tilt),
         end_node: parsed("--end-node", k.end_node),
         pin_node: parsed("--pin-node", k.pin_node),
+        pull_node: parsed("--pull-node", k.pull_node),
         exit_margin: parsed("--exit-margin", k.exit_margin),
         loop_scale: parsed("--loop-scale", k.loop_scale),
         carry_height: parsed("--carry", k.carry_height),
         pick_open: parsed("--pick-open", k.pick_open),
         lift_height: parsed("--lift-height", k.lift_height),
+        strand_first: flag("--strand-first"),
+        exit_rise: parsed("--exit-rise", k.exit_rise),
+        threading: if flag("--drape") {
+            lfd_demonstrator::Threading::Drape
+        } else {
+            k.threading
+        },
+        drape_offset: parsed("--drape-offset", k.drape_offset),
+        drape_angle: parsed("--drape-angle", k.drape_angle),
+        drape_height: parsed("--drape-height", k.drape_height),
+        drape_reach: parsed("--drape-reach", k.drape_reach),
+        tip_back: parsed("--tip-back", k.tip_back),
+        drape_open: parsed("--drape-open", k.drape_open),
+        thread_height: parsed("--thread-height", k.thread_height),
+        tail: {
+            let t: Vec<f64> = arg("--tail", "")
+                .split(',')
+                .filter(|x| !x.is_empty())
+                .map(|x| x.parse().unwrap())
+                .collect();
+            if t.len() == 4 {
+                [[t[0], t[1]], [t[2], t[3]]]
+            } else {
+                k.tail
+            }
+        },
         ..k
     };
     let slow: f64 = parsed("--slow", 1.0);
