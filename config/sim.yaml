@@ -40,7 +40,7 @@ sim:
     rope_length: 1.0
     rope_radius: 0.005
     rope_mass_per_length: 0.05
-    rope_bending_stiffness: 0.0001
+    rope_bending_stiffness: 0.00003
     rope_self_friction: 0.5
     rope_contact_friction: 0.5
     rope_damping: 1.0

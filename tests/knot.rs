@@ -40,7 +40,6 @@ fn run_trial(
 }
 
 #[test]
-#[ignore = "not met yet: the loop runs end to end, but the transferred tunnel segment does not reproduce its effect on the simulated rope (chaotic: see the README, \"The whole loop: status\"); run with --ignored"]
 fn one_demonstration_ties_an_overhand_knot_on_a_perturbed_rope() {
     let _g = serial();
     let dir = scratch("one_demo");
@@ -54,17 +53,19 @@ fn one_demonstration_ties_an_overhand_knot_on_a_perturbed_rope() {
     assert_eq!(status, GoalStatusEnum::Succeeded, "{result:?}");
     assert!(result.success);
     assert_eq!(result.error_code, ExecuteTaskResult::SUCCESSFUL);
-    // The demonstration's segments, in order (the last one is the "done" one).
-    let order: Vec<u32> = s.iter().map(|r| r.segment_index).collect();
+    // The demonstration's segments, in order: loop, drape, thread; then its "done" state.
+    let (done, executed) = s.split_last().expect("feedback of every step");
+    let order: Vec<u32> = executed.iter().map(|r| r.segment_index).collect();
     assert_eq!(order, (0..result.steps).collect::<Vec<_>>(), "{s:?}");
-    assert!(result.steps >= 3, "{s:?}");
-    // Every step reports its timing.
-    for r in &s {
-        assert!(
-            r.times[0] > 0.0 && r.times[1] > 0.0 && r.times[2] > 0.0,
-            "{r}"
-        );
-        assert!(r.times[3] > 0.0 && r.times[4] > 0.0, "{r}");
+    assert_eq!(result.steps, 3, "{s:?}");
+    assert_eq!(done.phase, "done", "{done}");
+    assert_eq!(done.segment_index, 3, "{done}");
+    assert!(done.cost <= 1.5e-4, "{done}");
+    // Every executed step reports its timing; the last one looked and chose.
+    for r in executed {
+        assert_eq!(r.phase, "execute", "{r}");
+        assert!(r.times.iter().all(|t| *t > 0.0), "{r}");
     }
+    assert!(done.times[0] > 0.0 && done.times[1] > 0.0, "{done}");
     assert_eq!(verdict, "trefoil");
 }

@@ -112,9 +112,9 @@ impl Default for KnotParams {
         Self {
             table_top: 0.75,
             end_node: 78,
-            pin_node: 32,
-            pull_node: 20,
-            pull: 0.15,
+            pin_node: 26,
+            pull_node: 12,
+            pull: 0.0,
             loop_scale: 0.75,
             exit_margin: 0.03,
             pull_end_window: 8,
@@ -123,17 +123,17 @@ impl Default for KnotParams {
             lift_offset: 3,
             lift_open: 0.08,
             lift_height: 0.12,
-            carry_height: 0.08,
+            carry_height: 0.03,
             pick_open: 0.06,
-            tail: [[-0.08, -0.06], [-0.14, -0.07]],
+            tail: [[-0.08, 0.10], [-0.08, 0.10]],
             strand_first: false,
             exit_rise: 0.0,
-            threading: Threading::Tunnel,
+            threading: Threading::Drape,
             drape_offset: 20,
             drape_angle: 0.45,
             drape_height: 0.06,
             drape_reach: 0.05,
-            drape_open: 0.03,
+            drape_open: 0.045,
             tip_back: 2,
             thread_height: 0.05,
         }
@@ -423,6 +423,10 @@ impl Script for OverhandScript {
                 2 => return self.thread_phase(rope, &x, f).map(Some),
                 _ => phase -= 1,
             }
+        }
+        // Without a pull the knot is left loose: the script ends after threading.
+        if phase >= 2 && p.pull <= 0.0 {
+            return Ok(None);
         }
         let node = |k: usize| f.node(k);
         Ok(match phase {

@@ -259,6 +259,7 @@ fn main() {
         end_node: parsed("--end-node", k.end_node),
         pin_node: parsed("--pin-node", k.pin_node),
         pull_node: parsed("--pull-node", k.pull_node),
+        pull: parsed("--pull", k.pull),
         exit_margin: parsed("--exit-margin", k.exit_margin),
         loop_scale: parsed("--loop-scale", k.loop_scale),
         carry_height: parsed("--carry", k.carry_height),

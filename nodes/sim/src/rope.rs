@@ -41,7 +41,7 @@ impl Default for RopeParams {
             length: 1.0,
             radius: 0.005,
             mass_per_length: 0.05,
-            bending_stiffness: 1e-4,
+            bending_stiffness: 3e-5,
             self_friction: 0.5,
             contact_friction: 0.5,
             damping: 1.0,
