@@ -34,8 +34,8 @@ sim:
     depth_noise: 0.0015
     # Head tilt of the start pose (rad, down positive): the table fills the view.
     head_tilt: 0.95
-    # The rope: 80 segments of a 1 m rope of radius 5 mm (the prototype's), EI = 1e-4 N m^2
-    # (see lfd_sim::rope::RopeParams: at 5e-4 loops laid on the table spring open).
+    # The rope: 80 segments of a 1 m rope of radius 5 mm (the prototype's), EI = 3e-5 N m^2
+    # (see lfd_sim::rope::RopeParams: stiffer ropes spring away from where they are laid).
     rope_segments: 80
     rope_length: 1.0
     rope_radius: 0.005

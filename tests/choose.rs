@@ -8,10 +8,10 @@
 //! 2. The straight start rope perturbed by d_pert = 3 cm: the nearest segment is a first
 //!    segment (index 0, of either demonstration), which the executor transfers, plans and
 //!    executes (step limit 1, so the goal then ends `STEP_LIMIT`).
-//! 3. The loose knot before the final pull (the rope where a demonstration's segment 2 starts),
-//!    perturbed by 1 cm: the executor chooses a segment 2 by cost, transfers, plans and
-//!    executes the pull, looks again, finds a "done" segment nearest and succeeds; the judge
-//!    sees a trefoil.
+//! 3. The rope draped (where a demonstration's segment 2, the thread, starts), perturbed by
+//!    1 cm: the executor chooses a segment 2 by cost, transfers, plans and executes the
+//!    thread, looks again, finds a "done" segment nearest and succeeds; the judge sees a
+//!    trefoil.
 //!
 //! Run inside a private network namespace (the README's test command does).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -28,7 +28,7 @@ use lfd_ros::ros2_client::action::GoalStatusEnum;
 fn the_executor_chooses_among_demonstrations_by_cost_and_stops_at_done() {
     let _g = serial();
     // The scene of part 3, computed before the nodes start.
-    let loose_knot = demonstrated_rope(2);
+    let draped = demonstrated_rope(2);
     let dir = scratch("choose");
     let domain = 64;
     let _p = Pipeline::start(domain, &dir.join("demos.db"), &[]);
@@ -77,23 +77,21 @@ fn the_executor_chooses_among_demonstrations_by_cost_and_stops_at_done() {
         assert!(first.mini_segments >= 3, "{first}");
         assert!(first.times[3] > 0.0 && first.times[4] > 0.0, "{first}");
 
-        // 3. The loose knot before the pull, perturbed: a segment 2, executed, then "done".
-        t.reset(&loose_knot, 3, WAIT).await.unwrap();
-        let verdict = t.judge(WAIT).await.unwrap();
-        assert_eq!(verdict.kind, "trefoil", "the loose knot: {verdict:?}");
+        // 3. The draped rope, perturbed: a segment 2 (the thread), executed, then "done".
+        t.reset(&draped, 3, WAIT).await.unwrap();
         t.perturb(0.01, 5, 3, WAIT).await.unwrap();
-        let (exec, s) = run_knot_goal(&t, 4, Duration::from_secs(600), "loose knot: ").await;
+        let (exec, s) = run_knot_goal(&t, 4, Duration::from_secs(600), "draped: ").await;
         assert_eq!(exec.status, GoalStatusEnum::Succeeded, "{:?}", exec.result);
         assert_eq!(exec.result.error_code, ExecuteTaskResult::SUCCESSFUL);
         assert_eq!(exec.result.steps, 1, "{:?}", exec.result);
         let first = s.first().expect("feedback of step 0");
         assert_eq!(first.step, 0, "{first}");
-        assert_eq!(first.segment_index, 2, "the pull: {first}");
+        assert_eq!(first.segment_index, 2, "the thread: {first}");
         assert!(first.mini_segments >= 3, "{first}");
         let last = s.last().expect("feedback of step 1");
         assert_eq!((last.step, last.phase.as_str()), (1, "done"), "{last}");
         assert_eq!(last.segment_index, 3, "{last}");
         let verdict = t.judge(WAIT).await.unwrap();
-        assert_eq!(verdict.kind, "trefoil", "after the pull: {verdict:?}");
+        assert_eq!(verdict.kind, "trefoil", "after the thread: {verdict:?}");
     });
 }

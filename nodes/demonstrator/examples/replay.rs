@@ -127,10 +127,8 @@ fn main() {
     let shift = arg("--shift", 0.0);
     let k = KnotParams::default();
     let mut script = OverhandScript::new(KnotParams {
-        lift_offset: arg("--lift-offset", k.lift_offset as f64) as usize,
-        lift_open: arg("--lift-open", k.lift_open),
         exit_margin: arg("--exit-margin", k.exit_margin),
-        tunnel_tilt: arg("--tunnel-tilt", k.tunnel_tilt),
+        drape_reach: arg("--drape-reach", k.drape_reach),
         loop_scale: arg("--loop-scale", k.loop_scale),
         ..k
     });

@@ -31,4 +31,4 @@ pub use backend::{RobotBackend, RopeState, SimBackend, TraceSample, Verdict};
 pub use error::DemoError;
 pub use execute::{Demonstrator, RunReport, Script};
 pub use motion::{Planner, PlannerParams};
-pub use overhand::{KnotParams, OverhandScript, Threading};
+pub use overhand::{KnotParams, OverhandScript};

@@ -1,14 +1,20 @@
-//! The overhand knot of [`lfd_sim::overhand`], for the PR2's arms and for a rope wherever it
-//! lies: the script's frame is derived from the rope (its chord gives the along-rope axis `u`,
-//! `v` = `u` turned −90° about z, away from the robot for a rope running left to right), the
-//! rope's nodes are counted from the end that makes `u` point to the robot's left (so the
-//! loop is laid away from the robot), and the arm nearest the rope's free end carries it.
+//! The overhand knot for the PR2's arms and for a rope wherever it lies: the script's frame is
+//! derived from the rope (its chord gives the along-rope axis `u`, `v` = `u` turned −90° about
+//! z, away from the robot for a rope running left to right), the rope's nodes are counted
+//! from the end that makes `u` point to the robot's left (so the loop is laid away from the
+//! robot), and the arm nearest the rope's free end carries it. Every move takes the rope from
+//! above and lays it down again; no hand ever goes under a strand.
 //!
-//! 1. one hand pins the rope at the future crossing, the other carries the end round (away
-//!    from the robot) and lays it across the rope beside the pin: a loop, end on top;
-//! 2. the pinning hand lifts the loop's strand beside the crossing (a tunnel), the other drags
-//!    the end under it into the loop, then lifts it over the far arc and lays it outside;
-//! 3. both take the rope (standing part and end) and pull apart; 4. both let go.
+//! 1. *loop*: one hand pins the rope, the other carries the end round (away from the robot,
+//!    low) and across the rope beside the pin, end on top, and lays the tail down beside the
+//!    loop's first strand, outside the loop;
+//! 2. *drape*: the pinning hand takes the loop's first strand where it passes nearest the
+//!    tail's tip, carries it over the tip and lays it down beyond: the tail now passes under
+//!    that strand into the loop;
+//! 3. *thread*: the end hand takes the tail by its tip and carries it away from the robot over
+//!    the loop's far arc: an overhand knot, left loose;
+//! 4. with a [`KnotParams::pull`], both hands take the standing part and the end and pull
+//!    apart; 5. both let go.
 
 use lfd_sim::script::{tool_rotation, PoseSpec, ScriptStep};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -31,76 +37,47 @@ pub struct KnotParams {
     pub pin_node: usize,
     /// Node of the standing part taken for pulling tight.
     pub pull_node: usize,
-    /// How far each hand pulls (m).
+    /// How far each hand pulls the knot tight (m); 0 leaves it loose, and the script ends
+    /// after threading. A tightened knot is small, and to the registration cost its "done"
+    /// state then looks like the other segments' starts: after a 15 cm pull over DDS it cost
+    /// 1.7e-4 against 1.1e-4 for the thread's start (`tests/knot.rs`).
     pub pull: f64,
     /// Scale of the loop's offsets across the rope (1 = the free-gripper script's; the PR2's
     /// reach across the table is shorter than its free grippers').
     pub loop_scale: f64,
-    /// How far beyond the loop's far arc the end is laid in the tunnel phase (m).
+    /// How far beyond the loop's far arc the tip is laid (m).
     pub exit_margin: f64,
     /// The end hand takes the end for pulling tight at the node nearest its shoulder among
     /// this many nodes before `end_node`.
     pub pull_end_window: usize,
     /// Direction the end hand pulls in, (across, along) the rope, in units of `pull`.
     pub pull_end: [f64; 2],
-    /// Downward tilt of the end hand's approach axis through the tunnel (rad; 0 = pointing
-    /// straight down as the free-gripper script does).
-    pub tunnel_tilt: f64,
-    /// The tunnel's strand is lifted this many nodes past the loop's crossing (further out,
-    /// the other strand is out of the jaws: lifting both makes the tunnel's shape depend on
-    /// millimetres).
-    pub lift_offset: usize,
-    /// Jaw opening for lifting the tunnel's strand (m). The demonstration ties only while
-    /// this is wide enough (0.05 and up) for the lift to take the end's strand too: at 0.03
-    /// and 0.04 the lift holds one strand and the rope ends out of the pull's reach (measured
-    /// with `offline_replay --transfer none --lift-open W --demo-gauss`).
-    pub lift_open: f64,
-    /// How high the tunnel's strand is lifted (m).
-    pub lift_height: f64,
     /// Height the end is carried at while the loop is laid (m above the rope on the table).
-    /// At 0.03 an unperturbed replay of the loop lands within 2.2 mm of the demonstration
-    /// (8.8 mm at 0.08), but the tunnel phase, tuned at 0.08, then fails.
+    /// Low, so that the loop lands where it is laid: at 0.03 an unperturbed replay of the loop
+    /// lands within 2.2 mm of the demonstration, at 0.08 within 8.8 mm, and from a start
+    /// perturbed by 3 cm 56–90 mm from it against 55–275 mm (`offline_replay`, seeds 1–3).
     pub carry_height: f64,
-    /// Jaw opening before the loop's and the pull's grasps (m): a gripper closing takes
+    /// Jaw opening before the loop's and the thread's grasps (m): a gripper closing takes
     /// every strand between its jaws.
     pub pick_open: f64,
-    /// The loop's last two waypoints after the crossing, (across, along) the rope in units of
-    /// metres (the across part scaled by `loop_scale`): where the tail is laid.
-    pub tail: [[f64; 2]; 2],
-    /// Whether the tunnel's strand is laid down over the end before the end hand lets go
-    /// (with a tilted tunnel).
-    pub strand_first: bool,
-    /// How far the end hand rises (m) after letting the end go in the tunnel, before it
-    /// backs out under the lifted strand.
-    pub exit_rise: f64,
-    /// How the end is threaded through the loop.
-    pub threading: Threading,
-    /// Drape: the loop's strand is taken at the node nearest the tail's tip among this many
-    /// after the crossing.
-    pub drape_offset: usize,
-    /// Drape: the strand is laid this far (rad) beyond the tail's tip, as seen from the
-    /// crossing.
-    pub drape_angle: f64,
+    /// Where the loop's last waypoint lays the end, (across, along) the rope from the pin (m;
+    /// the across part scaled by `loop_scale`): beside the loop's first strand, outside it.
+    pub tail: [f64; 2],
+    /// Drape: the strand is taken at the node nearest the tail's tip among this many after
+    /// the crossing (from the third on).
+    pub drape_window: usize,
     /// Drape: how high the strand is carried (m).
     pub drape_height: f64,
-    /// Drape: how much further from the crossing than the tail's tip the strand is laid (m).
+    /// Drape: how much further from the strand than the tip it is laid (m).
     pub drape_reach: f64,
-    /// Drape: jaw opening before the strand's grasp (m).
+    /// Drape: jaw opening before the strand's grasp (m): narrow, for the tip lies a few
+    /// centimetres away (and at least the executor's `gripper_closed_below`, 0.04, or the
+    /// recorded opening reads as a closed gripper).
     pub drape_open: f64,
     /// Thread: the end hand takes the tail this many nodes from its tip.
     pub tip_back: usize,
     /// Thread: how high the tip is carried over the loop (m).
     pub thread_height: f64,
-}
-
-/// How the end passes under the loop's first strand.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Threading {
-    /// The strand is lifted and the end carried under it (one phase).
-    Tunnel,
-    /// The strand is carried over the end's tip and laid beyond it, then the tip is carried
-    /// over the loop's far arc (two phases, every move from above).
-    Drape,
 }
 
 /// The PR2's shoulder pan axes (x, y in base_footprint, m): the arm of a hand reaches from
@@ -119,18 +96,10 @@ impl Default for KnotParams {
             exit_margin: 0.03,
             pull_end_window: 8,
             pull_end: [0.0, 1.0],
-            tunnel_tilt: 0.3,
-            lift_offset: 3,
-            lift_open: 0.08,
-            lift_height: 0.12,
             carry_height: 0.03,
             pick_open: 0.06,
-            tail: [[-0.08, 0.10], [-0.08, 0.10]],
-            strand_first: false,
-            exit_rise: 0.0,
-            threading: Threading::Drape,
-            drape_offset: 20,
-            drape_angle: 0.45,
+            tail: [-0.08, 0.10],
+            drape_window: 20,
             drape_height: 0.06,
             drape_reach: 0.05,
             drape_open: 0.045,
@@ -295,6 +264,11 @@ pub struct OverhandScript {
     arms: (usize, usize),
 }
 
+/// The horizontal part of `a`.
+fn flat(a: Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(a.x, a.y, 0.0)
+}
+
 impl OverhandScript {
     /// The script with `params`.
     pub fn new(params: KnotParams) -> Self {
@@ -316,17 +290,41 @@ impl OverhandScript {
     pub fn arms(&self) -> (usize, usize) {
         self.arms
     }
-}
 
-/// The horizontal part of `a`.
-fn flat_of(a: Vector3<f64>) -> Vector3<f64> {
-    Vector3::new(a.x, a.y, 0.0)
-}
+    /// Loop: the pinning hand holds the rope at `pin_node`, the end hand carries the end
+    /// round, across the rope beside the pin (end on top) and lays it down at `tail`.
+    fn loop_phase(&self, rope: &RopeState, x: &[Vector3<f64>], f: RopeFrame) -> Vec<ScriptStep> {
+        let p = self.params;
+        let (pa, ea) = self.arms;
+        let (u, v) = (f.u, f.v);
+        let zt = p.table_top + rope.radius;
+        let c = x[p.pin_node.min(x.len() - 1)];
+        let base = Vector3::new(c.x, c.y, zt + p.carry_height - GRIP_DEPTH);
+        let mut s = pick(pa, f.node(p.pin_node), 0.0, p.pick_open);
+        s.extend(pick(ea, f.node(p.end_node), p.carry_height, p.pick_open));
+        let rot = down(v);
+        for (a, b) in [
+            (0.10, 0.3),
+            (0.14, 0.1),
+            (0.08, -0.02),
+            (0.0, -0.05),
+            (p.tail[0], p.tail[1]),
+        ] {
+            s.push(ScriptStep::Move {
+                gripper: ea,
+                to: at(base + v * (a * p.loop_scale) + u * b, rot),
+                duration: 0.7,
+            });
+        }
+        s.extend(place(ea, p.table_top, rope.radius, self.open));
+        s.extend(place(pa, p.table_top, rope.radius, self.open));
+        s.push(ScriptStep::Wait { duration: 0.5 });
+        s
+    }
 
-impl OverhandScript {
-    /// Drape: the pinning hand takes the loop's first strand `drape_offset` nodes past the
-    /// crossing, carries it over the tail's tip and lays it down `drape_angle` beyond it: the
-    /// tail then passes under that strand into the loop.
+    /// Drape: the pinning hand takes the loop's first strand where it passes nearest the
+    /// tail's tip, carries it over the tip and lays it down `drape_reach` beyond: the tail
+    /// then passes under that strand into the loop.
     fn drape_phase(
         &self,
         rope: &RopeState,
@@ -337,22 +335,20 @@ impl OverhandScript {
         let (pa, _) = self.arms;
         let (i, j) = find_loop_crossing(x)
             .ok_or_else(|| DemoError::Script("the loop has no crossing".into()))?;
-        // The loop's strand nearest the tail's tip (among the `drape_offset` nodes after
-        // the crossing's neighbourhood) is carried over the tip and laid `drape_reach` beyond.
         let tip = x[x.len() - 1];
-        let l = (i + 3..(i + 3 + p.drape_offset).min(j))
+        let l = (i + 3..(i + 3 + p.drape_window).min(j))
             .min_by(|a, b| {
-                flat_of(x[*a] - tip)
+                flat(x[*a] - tip)
                     .norm()
-                    .total_cmp(&flat_of(x[*b] - tip).norm())
+                    .total_cmp(&flat(x[*b] - tip).norm())
             })
-            .ok_or_else(|| DemoError::Script("the loop is too short".into()))?;
-        let d = flat_of(tip - x[l]);
+            .ok_or_else(|| DemoError::Script("the loop is too short to drape".into()))?;
+        let d = flat(tip - x[l]);
         let target = x[l] + d.normalize() * (d.norm() + p.drape_reach);
         let mut s = pick(pa, f.node(l), p.drape_height, p.drape_open);
         s.push(ScriptStep::Move {
             gripper: pa,
-            to: PoseSpec::Relative(flat_of(target - x[l])),
+            to: PoseSpec::Relative(flat(target - x[l])),
             duration: 1.2,
         });
         s.extend(place(pa, p.table_top, rope.radius, self.open));
@@ -360,18 +356,15 @@ impl OverhandScript {
         Ok(s)
     }
 
-    /// Thread: the end hand takes the tail by its tip and carries it away from the robot over
-    /// the loop's far arc, laying it `exit_margin` beyond.
-    fn thread_phase(
-        &self,
-        rope: &RopeState,
-        x: &[Vector3<f64>],
-        f: RopeFrame,
-    ) -> Result<Vec<ScriptStep>, DemoError> {
+    /// Thread: the end hand takes the tail `tip_back` nodes from its tip and carries it away
+    /// from the robot over the loop's far arc, laying it `exit_margin` beyond.
+    fn thread_phase(&self, rope: &RopeState, x: &[Vector3<f64>], f: RopeFrame) -> Vec<ScriptStep> {
         let p = self.params;
         let (_, ea) = self.arms;
         let k = x.len() - 1 - p.tip_back.min(x.len() - 1);
         let tip = x[k];
+        // The far arc: the farthest rope across from the tip, within 3 cm along the rope of
+        // it (the last 12 nodes before the tip, the tail itself, left out).
         let far = x[..k.saturating_sub(12)]
             .iter()
             .filter(|q| (*q - tip).dot(&f.u).abs() < 0.03)
@@ -385,7 +378,30 @@ impl OverhandScript {
         });
         s.extend(place(ea, p.table_top, rope.radius, self.open));
         s.push(ScriptStep::Wait { duration: 0.5 });
-        Ok(s)
+        s
+    }
+
+    /// Pull: both hands take the rope, the standing part at `pull_node` and the end near
+    /// `end_node`, and pull apart by `pull`.
+    fn pull_phase(&self, x: &[Vector3<f64>], f: RopeFrame) -> Vec<ScriptStep> {
+        let p = self.params;
+        let (pa, ea) = self.arms;
+        let sh = Vector3::new(SHOULDERS[ea][0], SHOULDERS[ea][1], 0.0);
+        let reach = |k: usize| {
+            let q = x[k.min(x.len() - 1)] - sh;
+            q.x.hypot(q.y)
+        };
+        let end_pick = (p.end_node.saturating_sub(p.pull_end_window)..=p.end_node)
+            .min_by(|a, b| reach(*a).total_cmp(&reach(*b)))
+            .unwrap_or(p.end_node);
+        let mut s = pick(pa, f.node(p.pull_node), 0.03, p.pick_open);
+        s.extend(pick(ea, f.node(end_pick), 0.03, p.pick_open));
+        let mut to = [PoseSpec::Relative(Vector3::zeros()); 2];
+        to[pa] = PoseSpec::Relative(-f.u * p.pull);
+        to[ea] = PoseSpec::Relative((f.v * p.pull_end[0] + f.u * p.pull_end[1]) * p.pull);
+        s.push(ScriptStep::MoveBoth { to, duration: 2.0 });
+        s.push(ScriptStep::Wait { duration: 0.5 });
+        s
     }
 }
 
@@ -396,9 +412,6 @@ impl Script for OverhandScript {
 
     fn next_phase(&mut self, rope: &RopeState) -> Result<Option<Vec<ScriptStep>>, DemoError> {
         let p = self.params;
-        let r = rope.radius;
-        let zt = p.table_top + r;
-        let open = self.open;
         if self.phase == 0 {
             let f = RopeFrame::of(&rope.nodes)
                 .ok_or_else(|| DemoError::Script("the rope's ends coincide".into()))?;
@@ -411,180 +424,18 @@ impl Script for OverhandScript {
         let Some(f) = self.frame else {
             return Err(DemoError::Script("no rope frame".into()));
         };
-        let (pa, ea) = self.arms;
         let x = f.ordered(&rope.nodes);
-        let (u, v) = (f.u, f.v);
-        let mut phase = self.phase;
+        let phase = self.phase;
         self.phase += 1;
-        let drape = p.threading == Threading::Drape;
-        if drape && phase >= 1 {
-            match phase {
-                1 => return self.drape_phase(rope, &x, f).map(Some),
-                2 => return self.thread_phase(rope, &x, f).map(Some),
-                _ => phase -= 1,
-            }
-        }
-        // Without a pull the knot is left loose: the script ends after threading.
-        if phase >= 2 && p.pull <= 0.0 {
-            return Ok(None);
-        }
-        let node = |k: usize| f.node(k);
         Ok(match phase {
-            0 => {
-                let c = x[p.pin_node.min(x.len() - 1)];
-                let base = Vector3::new(c.x, c.y, zt + p.carry_height - GRIP_DEPTH);
-                let mut s = pick(pa, node(p.pin_node), 0.0, p.pick_open);
-                s.extend(pick(ea, node(p.end_node), p.carry_height, p.pick_open));
-                let rot = down(v);
-                for (a, b) in [
-                    (0.10, 0.3),
-                    (0.14, 0.1),
-                    (0.08, -0.02),
-                    (0.0, -0.05),
-                    (p.tail[0][0], p.tail[0][1]),
-                    (p.tail[1][0], p.tail[1][1]),
-                ] {
-                    s.push(ScriptStep::Move {
-                        gripper: ea,
-                        to: at(base + v * (a * p.loop_scale) + u * b, rot),
-                        duration: 0.7,
-                    });
-                }
-                s.extend(place(ea, p.table_top, r, open));
-                s.extend(place(pa, p.table_top, r, open));
-                s.push(ScriptStep::Wait { duration: 0.5 });
-                Some(s)
-            }
-            1 => {
-                let (i, j) = find_loop_crossing(&x)
-                    .ok_or_else(|| DemoError::Script("the loop has no crossing".into()))?;
-                let lift_node = (i + p.lift_offset).min(x.len() - 1);
-                let xs = x[lift_node];
-                let mut s = pick(ea, node(p.end_node), 0.0, p.pick_open);
-                s.extend(pick(pa, node(lift_node), p.lift_height, p.lift_open));
-                let far = x[i..=(j + 1).min(x.len() - 1)]
-                    .iter()
-                    .filter(|q| (*q - xs).dot(&u).abs() < 0.03)
-                    .map(|q| (q - xs).dot(&v))
-                    .fold(0.0, f64::max);
-                // Through the tunnel the end hand points along it, tilted down by `tunnel_tilt`
-                // (0 = straight down): its wrist and arm then stay low behind it, under the
-                // lifted strand, instead of standing up through it.
-                let rot = if p.tunnel_tilt > 0.0 {
-                    let (c, sn) = (p.tunnel_tilt.cos(), p.tunnel_tilt.sin());
-                    tool_rotation(v * c - Vector3::z() * sn, u)
-                } else {
-                    down(u)
-                };
-                let low = zt - GRIP_DEPTH;
-                let high = zt + 0.05 - GRIP_DEPTH;
-                let flat = |d: f64, z: f64| {
-                    let q = xs + v * d;
-                    at(Vector3::new(q.x, q.y, z), rot)
-                };
-                let tilted = p.tunnel_tilt > 0.0;
-                s.extend([
-                    ScriptStep::Move {
-                        gripper: ea,
-                        to: flat(-0.08, low + 0.02),
-                        duration: 0.8,
-                    },
-                    ScriptStep::MoveToHeight {
-                        gripper: ea,
-                        z: low,
-                        duration: 0.3,
-                    },
-                    ScriptStep::Move {
-                        gripper: ea,
-                        to: flat(0.03, low),
-                        duration: 1.0,
-                    },
-                ]);
-                if !tilted {
-                    // Lay the strand back down over the end, then lift the end over the
-                    // loop's far arc and put it down outside.
-                    s.extend(place(pa, p.table_top, r, open));
-                }
-                s.extend([
-                    ScriptStep::MoveToHeight {
-                        gripper: ea,
-                        z: high,
-                        duration: 0.4,
-                    },
-                    ScriptStep::Move {
-                        gripper: ea,
-                        to: flat(far.max(0.04) + p.exit_margin, high),
-                        duration: 0.8,
-                    },
-                ]);
-                if tilted {
-                    // The hand lies under the lifted strand: lay the end down outside, let
-                    // go, slide back out of the tunnel the way it came and rise; then the
-                    // strand is laid down over the end.
-                    let z = p.table_top + 4.0 * r;
-                    s.push(ScriptStep::MoveToHeight {
-                        gripper: ea,
-                        z,
-                        duration: 0.5,
-                    });
-                    if p.strand_first {
-                        s.extend(place(pa, p.table_top, r, open));
-                    }
-                    s.extend([
-                        ScriptStep::Open {
-                            gripper: ea,
-                            opening: open,
-                        },
-                        ScriptStep::Wait { duration: 0.2 },
-                        ScriptStep::MoveToHeight {
-                            gripper: ea,
-                            z: z + p.exit_rise,
-                            duration: 0.4,
-                        },
-                        ScriptStep::Move {
-                            gripper: ea,
-                            to: flat(-0.09, z + p.exit_rise),
-                            duration: 1.0,
-                        },
-                        ScriptStep::Move {
-                            gripper: ea,
-                            to: {
-                                let q = xs - v * 0.09;
-                                at(Vector3::new(q.x, q.y, z + 0.12), down(u))
-                            },
-                            duration: 0.6,
-                        },
-                    ]);
-                    if !p.strand_first {
-                        s.extend(place(pa, p.table_top, r, open));
-                    }
-                } else {
-                    s.extend(place(ea, p.table_top, r, open));
-                }
-                s.push(ScriptStep::Wait { duration: 0.5 });
-                Some(s)
-            }
-            2 => {
-                let sh = Vector3::new(SHOULDERS[ea][0], SHOULDERS[ea][1], 0.0);
-                let reach = |k: usize| {
-                    let q = x[k.min(x.len() - 1)] - sh;
-                    q.x.hypot(q.y)
-                };
-                let end_pick = (p.end_node.saturating_sub(p.pull_end_window)..=p.end_node)
-                    .min_by(|a, b| reach(*a).total_cmp(&reach(*b)))
-                    .unwrap_or(p.end_node);
-                let mut s = pick(pa, node(p.pull_node), 0.03, p.pick_open);
-                s.extend(pick(ea, node(end_pick), 0.03, p.pick_open));
-                let mut to = [PoseSpec::Relative(Vector3::zeros()); 2];
-                to[pa] = PoseSpec::Relative(-u * p.pull);
-                to[ea] = PoseSpec::Relative((v * p.pull_end[0] + u * p.pull_end[1]) * p.pull);
-                s.push(ScriptStep::MoveBoth { to, duration: 2.0 });
-                s.push(ScriptStep::Wait { duration: 0.5 });
-                Some(s)
-            }
-            3 => {
-                let mut s = place(pa, p.table_top, r, open);
-                s.extend(place(ea, p.table_top, r, open));
+            0 => Some(self.loop_phase(rope, &x, f)),
+            1 => Some(self.drape_phase(rope, &x, f)?),
+            2 => Some(self.thread_phase(rope, &x, f)),
+            3 if p.pull > 0.0 => Some(self.pull_phase(&x, f)),
+            4 if p.pull > 0.0 => {
+                let (pa, ea) = self.arms;
+                let mut s = place(pa, p.table_top, rope.radius, self.open);
+                s.extend(place(ea, p.table_top, rope.radius, self.open));
                 s.push(ScriptStep::Wait { duration: 1.0 });
                 Some(s)
             }

@@ -55,9 +55,10 @@ fn tie(start: StartState) {
     );
     assert!(verdict.is_trefoil(), "{start:?}: {verdict:?}");
     assert_eq!(verdict.crossings, 3);
-    assert_eq!(report.phases, 4);
-    // Pin, end; end, lifted strand; standing part, end: every close took rope.
-    assert_eq!(report.grasps.len(), 6, "{:?}", report.grasps);
+    // Loop, drape, thread (the knot left loose: no pull).
+    assert_eq!(report.phases, 3);
+    // Pin, end; the draped strand; the tip: every close took rope.
+    assert_eq!(report.grasps.len(), 4, "{:?}", report.grasps);
     assert!(report.grasps.iter().all(|g| !g.nodes.is_empty()));
     // The end hand (left, the rope's free end is at +y) took the end by node 78.
     assert_eq!(script.arms(), (1, 0));
@@ -84,12 +85,11 @@ fn ties_a_trefoil_from_a_moved_and_turned_rope() {
     tie(start);
 }
 
-/// A failure state: the standard rope moved 5 cm to the left and turned −0.12 rad, then bunched by the
-/// paper's perturbation with 8 cm drags; the recovery lays it back straight on the standard
-/// line (within 1 cm), and the knot script then ties a trefoil from there. (The knot is
-/// sensitive to millimetre bends of the laid rope: after recovering from perturbation seeds
-/// 1–9 of this failure state it tied 2 (seeds 2 and 6; 7 unknots or unreachable poses);
-/// from the same recovered ropes re-laid exactly straight, 8 of 8. The recorder keeps only demonstrations the judge calls a trefoil.)
+/// A failure state: the standard rope moved 5 cm to the left and turned −0.12 rad, then
+/// bunched by the paper's perturbation with 8 cm drags; the recovery lays it back straight on
+/// the standard line (within 3 cm), and the knot script then ties a trefoil from there. (From
+/// perturbation seeds 1–9 of this failure state: recovered within 0.4–2.7 cm, then 9 trefoils
+/// of 9. The recorder keeps only demonstrations the judge calls a trefoil.)
 #[test]
 fn recovery_lays_the_rope_back_and_the_knot_is_tied_after_it() {
     use lfd_demonstrator::recovery::RecoveryScript;

@@ -14,11 +14,14 @@
 //!     [--resample RAD] [--pose-weight MU] [--max-waypoints N] [--plan trajopt|none]
 //!     [--rot-reg R] [--seed N] [--d-pert METRES] [--slow FACTOR] [--damping D] [--friction MU]
 //!     [--bending EI]
-//!     [--lift-offset NODES] [--lift-open METRES] [--tilt RAD] [--exit-margin M]
-//!     [--loop-scale S] [--end-node K] [--pin-node K] [--carry M] [--pick-open M]
-//!     [--lift-height M] [--from SEGMENT] [--png PREFIX] [--demo-png PREFIX] [--view X,Y,HALF]
+//!     [--end-node K] [--pin-node K] [--pull-node K] [--pull M] [--exit-margin M]
+//!     [--loop-scale S] [--carry M] [--pick-open M] [--tail ACROSS,ALONG]
+//!     [--drape-window N] [--drape-height M] [--drape-reach M] [--drape-open M] [--tip-back N]
+//!     [--thread-height M]
+//!     [--from SEGMENT] [--png PREFIX] [--demo-png PREFIX] [--view X,Y,HALF]
 //!     [--demo-gauss] [--demo-nodes K,K,..] [--costs] [--verbose]
 //! ```
+//! The knot flags set the [`KnotParams`] of the same names (`--carry`: `carry_height`).
 //! `--demo-gauss` prints, after every trajectory, gripper command and wait of the
 //! demonstration, the nodes each gripper holds and the rope's Gauss code (`O2@31`: node 31
 //! passes over crossing 2); `--demo-nodes` adds those nodes' positions and the grippers'.
@@ -253,9 +256,6 @@ fn main() {
     );
     let k = KnotParams::default();
     let knot = KnotParams {
-        lift_offset: parsed("--lift-offset", k.lift_offset),
-        lift_open: parsed("--lift-open", k.lift_open),
-        tunnel_tilt: parsed("--tilt", k.tunnel_tilt),
         end_node: parsed("--end-node", k.end_node),
         pin_node: parsed("--pin-node", k.pin_node),
         pull_node: parsed("--pull-node", k.pull_node),
@@ -264,33 +264,24 @@ fn main() {
         loop_scale: parsed("--loop-scale", k.loop_scale),
         carry_height: parsed("--carry", k.carry_height),
         pick_open: parsed("--pick-open", k.pick_open),
-        lift_height: parsed("--lift-height", k.lift_height),
-        strand_first: flag("--strand-first"),
-        exit_rise: parsed("--exit-rise", k.exit_rise),
-        threading: if flag("--drape") {
-            lfd_demonstrator::Threading::Drape
-        } else {
-            k.threading
-        },
-        drape_offset: parsed("--drape-offset", k.drape_offset),
-        drape_angle: parsed("--drape-angle", k.drape_angle),
-        drape_height: parsed("--drape-height", k.drape_height),
-        drape_reach: parsed("--drape-reach", k.drape_reach),
-        tip_back: parsed("--tip-back", k.tip_back),
-        drape_open: parsed("--drape-open", k.drape_open),
-        thread_height: parsed("--thread-height", k.thread_height),
         tail: {
             let t: Vec<f64> = arg("--tail", "")
                 .split(',')
                 .filter(|x| !x.is_empty())
                 .map(|x| x.parse().unwrap())
                 .collect();
-            if t.len() == 4 {
-                [[t[0], t[1]], [t[2], t[3]]]
+            if t.len() == 2 {
+                [t[0], t[1]]
             } else {
                 k.tail
             }
         },
+        drape_window: parsed("--drape-window", k.drape_window),
+        drape_height: parsed("--drape-height", k.drape_height),
+        drape_reach: parsed("--drape-reach", k.drape_reach),
+        drape_open: parsed("--drape-open", k.drape_open),
+        tip_back: parsed("--tip-back", k.tip_back),
+        thread_height: parsed("--thread-height", k.thread_height),
         ..k
     };
     let slow: f64 = parsed("--slow", 1.0);

@@ -31,10 +31,12 @@ pub struct RopeParams {
 
 impl Default for RopeParams {
     /// The prototype's rope — 80 segments of a 1 m rope, radius 5 mm, μ = 0.5 — with
-    /// EI = 1e-4 N·m² rather than the prototype's 5e-4: at 0.05 kg/m a rope of 5e-4 has a
-    /// gravity bending length (EI/ρg)^⅓ of 10 cm, so loops laid on the table spring open and
-    /// the end whips back when let go (measured with the table-top knot script, which fails at
-    /// 5e-4 and 2e-4 and ties a trefoil at 1e-4).
+    /// EI = 3e-5 N·m² rather than the prototype's 5e-4: a rope lying on a table should stay
+    /// where it is laid, as a cotton rope does. At 0.05 kg/m the gravity bending length
+    /// (EI/ρg)^⅓ is 3.9 cm at 3e-5 (10 cm at 5e-4): at 5e-4 and 2e-4 loops laid on the table
+    /// spring open, and at 1e-4 and 5e-5 a tail laid beside a strand springs away from it when
+    /// the strand is draped over its tip, so the simulated demonstrator's knot (draped and
+    /// threaded from above) ties at 3e-5 only (`offline_replay --bending`).
     fn default() -> Self {
         Self {
             segments: 80,
