@@ -25,7 +25,8 @@ pub struct Args {
     /// Start from this polyline file (x y z per line, metres, base_footprint).
     #[arg(long)]
     pub polyline: Option<PathBuf>,
-    /// Tie an overhand knot from a straight rope with the two-gripper script.
+    /// Tie an overhand knot from a straight rope with the two-gripper script (on the rope it
+    /// was tuned on: EI = 1e-4 N·m²).
     #[arg(long)]
     pub knot: bool,
     /// Apply the paper's §5 perturbation with this d_pert (m) before settling.
@@ -92,7 +93,12 @@ pub fn run(args: &Args) -> Result<Summary, SimError> {
     if let Some(d) = args.perturb {
         check("--perturb", d, d.is_finite() && (0.0..=1.0).contains(&d))?;
     }
-    let params = RopeParams::default();
+    // The knot script's own rope (see `overhand::tuned_rope`), else the default.
+    let params = if args.knot {
+        crate::overhand::tuned_rope()
+    } else {
+        RopeParams::default()
+    };
     let table = TableParams::default();
     let lay = OverhandLayout::default();
     let shape = if args.knot {

@@ -15,8 +15,19 @@
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
+use crate::rope::RopeParams;
 use crate::script::{run_script, tool_rotation, PoseSpec, ScriptStep};
 use crate::world::World;
+
+/// The rope this script was tuned on: the default rope with EI = 1e-4 N·m² (its tunnel
+/// relies on the end springing into the place the next phase expects; on the default, softer
+/// rope (3e-5) it ties no knot, as the PR2 demonstrator's drape does not on this one).
+pub fn tuned_rope() -> RopeParams {
+    RopeParams {
+        bending_stiffness: 1e-4,
+        ..RopeParams::default()
+    }
+}
 
 /// Where the script lays the rope out.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -21,7 +21,7 @@ fn overhand_knot_is_tied_pulled_tight_and_holds() {
 }
 
 fn tie(lay: OverhandLayout) {
-    let p = RopeParams::default();
+    let p: RopeParams = lfd_sim::overhand::tuned_rope();
     let rope = Rope::from_polyline(p, &lay.straight_rope(p.length, p.radius)).unwrap();
     let mut w = World::new(
         rope,

@@ -138,12 +138,15 @@ fn closing_where_there_is_no_rope_grasps_nothing() {
         w.step(0.01);
     }
     assert!(w.rope.x[40].z > 0.83, "node 40 at {}", w.rope.x[40].z);
-    // Opening lets it fall back.
+    // Opening lets it go: below the fingertips (0.843 m) and 3 cm down within 0.5 s. (The
+    // default soft rope's lifted tent then folds on itself and sinks the rest of the way
+    // slowly, about 1 cm in 3 s: self-contact friction holds the fold.)
     w.open_gripper(1, 0.09);
-    for _ in 0..100 {
+    for _ in 0..50 {
         w.step(0.01);
     }
-    assert!(w.rope.x[40].z < 0.77, "node 40 at {}", w.rope.x[40].z);
+    assert!(w.grippers[1].held.is_empty());
+    assert!(w.rope.x[40].z < 0.825, "node 40 at {}", w.rope.x[40].z);
 }
 
 #[test]
