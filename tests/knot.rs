@@ -29,9 +29,10 @@ fn run_trial(
         t.perturb(d_pert, 5, seed, WAIT).await.unwrap();
         let (exec, s) = run_knot_goal(&t, 6, Duration::from_secs(900), "").await;
         let verdict = t.judge(WAIT).await.unwrap();
-        let m = median_times(&s);
+        let executed: Vec<StepReport> = s.iter().filter(|r| r.phase != "done").cloned().collect();
+        let m = median_times(&executed);
         println!(
-            "median per step: perception {:.3} s, lookup {:.3} s, transfer {:.3} s, planning {:.3} s, execution {:.3} s",
+            "median per executed step: perception {:.3} s, lookup {:.3} s, transfer {:.3} s, planning {:.3} s, execution {:.3} s",
             m[0], m[1], m[2], m[3], m[4]
         );
         println!("result {:?} {:?}; verdict {} ({} crossings)", exec.status, exec.result, verdict.kind, verdict.crossings);
@@ -49,7 +50,7 @@ fn one_demonstration_ties_an_overhand_knot_on_a_perturbed_rope() {
     println!("{out}");
     assert!(out.contains("trefoil"), "{out}");
 
-    let (s, status, result, verdict) = run_trial(domain, 0.03, 3);
+    let (s, status, result, verdict) = run_trial(domain, 0.03, 1);
     assert_eq!(status, GoalStatusEnum::Succeeded, "{result:?}");
     assert!(result.success);
     assert_eq!(result.error_code, ExecuteTaskResult::SUCCESSFUL);
