@@ -128,7 +128,7 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "done_max_cost",
             ParamValue::Double(1.5e-4),
-            "a segment marked \"done\" is chosen (and ends the task) only while its registration cost is at most this; nearer done segments above it are passed over for the next nearest segment (0 = no limit). The knot's done state costs up to 1.21e-4 against the tied knot perturbed by 3 cm and 1.64e-4 to 2.45e-4 against untied ropes (offline_replay --costs)",
+            "a segment marked \"done\" is chosen (and ends the task) only while its registration cost is at most this; nearer done segments above it are passed over for the next nearest segment (0 = no limit). The knot's done state costs 5.7e-5 to 1.23e-4 where a trial from a rope perturbed by 3 cm reaches it (offline_replay --costs, seeds 1-12); the former, pulled-tight knot's cost 1.64e-4 to 2.45e-4 against untied ropes",
         )
         .range(0.0, 1e9),
         ParamSpec::new(
