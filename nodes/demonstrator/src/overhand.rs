@@ -39,8 +39,8 @@ pub struct KnotParams {
     pub pull_node: usize,
     /// How far each hand pulls the knot tight (m); 0 leaves it loose, and the script ends
     /// after threading. A tightened knot is small, and to the registration cost its "done"
-    /// state then looks like the other segments' starts: after a 15 cm pull over DDS it cost
-    /// 1.7e-4 against 1.1e-4 for the thread's start (`tests/knot.rs`).
+    /// state then looks like the other segments' starts: after an 8 cm pull over DDS it cost
+    /// 1.70e-4 against 1.12e-4 for the thread's start (`tests/knot.rs`, trial seed 3).
     pub pull: f64,
     /// Scale of the loop's offsets across the rope (1 = the free-gripper script's; the PR2's
     /// reach across the table is shorter than its free grippers').
@@ -344,6 +344,11 @@ impl OverhandScript {
             })
             .ok_or_else(|| DemoError::Script("the loop is too short to drape".into()))?;
         let d = flat(tip - x[l]);
+        if d.norm() < 1e-3 {
+            return Err(DemoError::Script(format!(
+                "the tail's tip lies on the loop's strand (node {l}): nothing to drape it over"
+            )));
+        }
         let target = x[l] + d.normalize() * (d.norm() + p.drape_reach);
         let mut s = pick(pa, f.node(l), p.drape_height, p.drape_open);
         s.push(ScriptStep::Move {

@@ -22,8 +22,9 @@ pub struct RecoveryScript {
     /// Nodes from each end the hands take the rope by.
     pub grip_from_end: usize,
     /// Height the ends are carried at above the table (m): high enough to lift most of the
-    /// rope off the table, or the part dragged along it comes to rest bowed (6.8 cm off the
-    /// line at 0.05, 1.4 cm at 0.10, in `tests/in_process.rs`).
+    /// rope off the table, or the part dragged along it comes to rest bowed. From the failure
+    /// state of `tests/in_process.rs` perturbed with seeds 1–9 the rope ends 0.4–2.7 cm off
+    /// the line at 0.10 and 0.1–1.4 cm at 0.14 (6.8 cm at 0.05 with seed 2).
     pub carry_height: f64,
     /// Slack left between the hands when the rope is laid (m).
     pub slack: f64,
@@ -43,7 +44,7 @@ impl RecoveryScript {
         Self {
             layout,
             grip_from_end: 2,
-            carry_height: 0.10,
+            carry_height: 0.14,
             slack: 0.0,
             open: 0.06,
             settle: 1.0,

@@ -88,8 +88,8 @@ fn ties_a_trefoil_from_a_moved_and_turned_rope() {
 /// A failure state: the standard rope moved 5 cm to the left and turned −0.12 rad, then
 /// bunched by the paper's perturbation with 8 cm drags; the recovery lays it back straight on
 /// the standard line (within 3 cm), and the knot script then ties a trefoil from there. (From
-/// perturbation seeds 1–9 of this failure state: recovered within 0.4–2.7 cm, then 9 trefoils
-/// of 9. The recorder keeps only demonstrations the judge calls a trefoil.)
+/// perturbation seeds 1–9 of this failure state: recovered within 0.1–1.4 cm. The recorder
+/// keeps only demonstrations the judge calls a trefoil.)
 #[test]
 fn recovery_lays_the_rope_back_and_the_knot_is_tied_after_it() {
     use lfd_demonstrator::recovery::RecoveryScript;

@@ -138,9 +138,9 @@ fn closing_where_there_is_no_rope_grasps_nothing() {
         w.step(0.01);
     }
     assert!(w.rope.x[40].z > 0.83, "node 40 at {}", w.rope.x[40].z);
-    // Opening lets it go: below the fingertips (0.843 m) and 3 cm down within 0.5 s. (The
-    // default soft rope's lifted tent then folds on itself and sinks the rest of the way
-    // slowly, about 1 cm in 3 s: self-contact friction holds the fold.)
+    // Opening lets it go: below the fingertips (0.843 m) and 3 cm down within 0.5 s. (On the
+    // default soft rope it then sinks the rest of the way slowly: 0.815 m after 0.5 s, 0.796 m
+    // after 3.5 s.)
     w.open_gripper(1, 0.09);
     for _ in 0..50 {
         w.step(0.01);
