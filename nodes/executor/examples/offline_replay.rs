@@ -104,13 +104,19 @@ where
     arg(name, &default.to_string()).parse().unwrap()
 }
 
+/// The comma-separated numbers after `name`, or those of `default`.
+fn numbers(name: &str, default: &str) -> Vec<f64> {
+    arg(name, default)
+        .split(',')
+        .filter(|x| !x.is_empty())
+        .map(|x| x.parse().unwrap())
+        .collect()
+}
+
 /// With `--png PREFIX`, the rope of `world` (top beside front view) into `PREFIX_name.png`.
 fn draw(png: &str, world: &lfd_sim::world::World, name: &str) {
     if !png.is_empty() {
-        let v: Vec<f64> = arg("--view", "0.6,0.0,0.35")
-            .split(',')
-            .map(|x| x.parse().unwrap())
-            .collect();
+        let v = numbers("--view", "0.6,0.0,0.35");
         lfd_sim::render::snapshot_at(world, [v[0], v[1], 0.75], v[2], 300)
             .write_png(format!("{png}_{name}.png"))
             .unwrap();
@@ -264,17 +270,9 @@ fn main() {
         loop_scale: parsed("--loop-scale", k.loop_scale),
         carry_height: parsed("--carry", k.carry_height),
         pick_open: parsed("--pick-open", k.pick_open),
-        tail: {
-            let t: Vec<f64> = arg("--tail", "")
-                .split(',')
-                .filter(|x| !x.is_empty())
-                .map(|x| x.parse().unwrap())
-                .collect();
-            if t.len() == 2 {
-                [t[0], t[1]]
-            } else {
-                k.tail
-            }
+        tail: match numbers("--tail", "")[..] {
+            [across, along] => [across, along],
+            _ => k.tail,
         },
         drape_window: parsed("--drape-window", k.drape_window),
         drape_height: parsed("--drape-height", k.drape_height),
