@@ -15,7 +15,6 @@ use lfd_e2e::{record, runtime, scratch, serial, trial, Pipeline, WAIT};
 use lfd_msgs::lfd::{ExecuteTaskGoal, ExecuteTaskResult};
 use lfd_msgs::sensor_msgs::JointState;
 use lfd_ros::ros2_client::action::{GoalId, GoalStatusEnum};
-use lfd_ros::ros2_client::{MessageTypeName, Name};
 use lfd_trial::{Execution, Trial};
 
 fn goal() -> ExecuteTaskGoal {
@@ -71,18 +70,10 @@ async fn when_phase(
 
 /// The arm joints of two `/joint_states` messages at least one simulated second apart.
 async fn arms_over_one_second(t: &mut Trial) -> (Vec<f64>, Vec<f64>) {
-    let sub = {
-        let node = &mut t.runtime().node;
-        let topic = node
-            .create_topic(
-                &Name::new("/", "joint_states").unwrap(),
-                MessageTypeName::new("sensor_msgs", "JointState"),
-                &lfd_ros::qos::reliable(),
-            )
-            .unwrap();
-        node.create_subscription::<JointState>(&topic, None)
-            .unwrap()
-    };
+    let sub = t
+        .runtime()
+        .subscription::<JointState>("/joint_states", &lfd_ros::qos::reliable())
+        .unwrap();
     let mut stream = Box::pin(sub.async_stream());
     let arm = |m: &JointState| -> Vec<f64> {
         m.name

@@ -18,17 +18,15 @@ use lfd_demo_library::node::{
 use lfd_demo_library::store::now_ns;
 use lfd_demo_library::{Library, LookCloud, NearestIndex, Recorder, RecorderConfig, Sample};
 use lfd_msgs::lfd::{
-    DeleteDemoRequest, DeleteDemoResponse, FindNearestDemoRequest, FindNearestDemoResponse,
-    GetDemoRequest, GetDemoResponse, GetRopeCloudRequest, GetRopeCloudResponse, ListDemosRequest,
-    ListDemosResponse, RecordDemoRequest, RecordDemoResponse,
+    DeleteDemo, FindNearestDemo, GetDemo, GetRopeCloud, GetRopeCloudRequest, ListDemos, RecordDemo,
+    RecordDemoRequest, RecordDemoResponse,
 };
 use lfd_msgs::sensor_msgs::{JointState, PointCloud2};
 use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_registration::RpmParams;
 use lfd_ros::call::call_resending;
-use lfd_ros::ros2_client::{Client, MessageTypeName, Name, ServiceTypeName};
 use lfd_ros::tf_listener::TfListener;
-use lfd_ros::{qos, ros_err, NodeRuntime, RosArgs, RuntimeError};
+use lfd_ros::{qos, ClientOf, NodeRuntime, RosArgs, RuntimeError};
 
 fn main() -> ExitCode {
     lfd_ros::run_node(
@@ -39,7 +37,7 @@ fn main() -> ExitCode {
     )
 }
 
-type RopeClient = Arc<Client<GetRopeCloudRequest, GetRopeCloudResponse>>;
+type RopeClient = Arc<ClientOf<GetRopeCloud>>;
 
 /// The joint states from `stream`, those already received and then those that arrive, up to
 /// and including the first published at or after `since_ns` (its source timestamp, wall clock
@@ -155,111 +153,25 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         ),
     }
     let mut index = NearestIndex::new(RpmParams::cost());
-    let mapping = rt.config.service_mapping;
     // Poses are looked up again at STOP for samples whose TF came late: keep an hour.
     let tf = TfListener::start_with_cache(&mut rt.node, 3_600_000_000_000)?;
 
-    macro_rules! server {
-        ($name:expr, $req:ty, $resp:ty, $ty:expr) => {{
-            let n = rt.private_name($name)?;
-            rt.node
-                .create_server::<$req, $resp>(
-                    mapping,
-                    &n,
-                    &ServiceTypeName::new("lfd_msgs", $ty),
-                    qos::services(),
-                    qos::services(),
-                )
-                .map_err(ros_err(concat!("cannot create ~/", $name)))?
-        }};
-    }
-    let record_srv = server!(
-        "record",
-        RecordDemoRequest,
-        RecordDemoResponse,
-        "RecordDemo"
-    );
-    let list_srv = server!("list", ListDemosRequest, ListDemosResponse, "ListDemos");
-    let get_srv = server!("get", GetDemoRequest, GetDemoResponse, "GetDemo");
-    let delete_srv = server!(
-        "delete",
-        DeleteDemoRequest,
-        DeleteDemoResponse,
-        "DeleteDemo"
-    );
-    let find_srv = server!(
-        "find_nearest",
-        FindNearestDemoRequest,
-        FindNearestDemoResponse,
-        "FindNearestDemo"
-    );
-    let rope_name = rt.name(&rope_service)?;
-    let rope_client: RopeClient = Arc::new(
-        rt.node
-            .create_client::<GetRopeCloudRequest, GetRopeCloudResponse>(
-                mapping,
-                &rope_name,
-                &ServiceTypeName::new("lfd_msgs", "GetRopeCloud"),
-                qos::services(),
-                qos::services(),
-            )
-            .map_err(ros_err("cannot create the rope cloud client"))?,
-    );
-    let js_topic = rt
-        .node
-        .create_topic(
-            &Name::new("/", "joint_states").map_err(|e| RuntimeError::Ros(format!("{e:?}")))?,
-            MessageTypeName::new("sensor_msgs", "JointState"),
-            &qos::reliable(),
-        )
-        .map_err(ros_err("cannot create /joint_states"))?;
-    let js_sub = rt
-        .node
-        .create_subscription::<JointState>(&js_topic, Some(qos::recording()))
-        .map_err(ros_err("cannot subscribe to /joint_states"))?;
-    let tf_topic = rt
-        .node
-        .create_topic(
-            &Name::new("/", "tf").map_err(|e| RuntimeError::Ros(format!("{e:?}")))?,
-            MessageTypeName::new("tf2_msgs", "TFMessage"),
-            &qos::tf(),
-        )
-        .map_err(ros_err("cannot create /tf"))?;
-    let tf_sub = rt
-        .node
-        .create_subscription::<TFMessage>(&tf_topic, Some(qos::recording()))
-        .map_err(ros_err("cannot subscribe to /tf"))?;
+    let record_srv = rt.server::<RecordDemo>("~/record")?;
+    let list_srv = rt.server::<ListDemos>("~/list")?;
+    let get_srv = rt.server::<GetDemo>("~/get")?;
+    let delete_srv = rt.server::<DeleteDemo>("~/delete")?;
+    let find_srv = rt.server::<FindNearestDemo>("~/find_nearest")?;
+    let rope_client: RopeClient = Arc::new(rt.client::<GetRopeCloud>(&rope_service)?);
+    let js_sub =
+        rt.subscription_as::<JointState>("/joint_states", &qos::reliable(), &qos::recording())?;
+    let tf_sub = rt.subscription_as::<TFMessage>("/tf", &qos::tf(), &qos::recording())?;
     // The static transforms (latched), copied into every recording's bag so that its frame tree
     // is complete.
-    let tf_static_topic = rt
-        .node
-        .create_topic(
-            &Name::new("/", "tf_static").map_err(|e| RuntimeError::Ros(format!("{e:?}")))?,
-            MessageTypeName::new("tf2_msgs", "TFMessage"),
-            &qos::tf_static(),
-        )
-        .map_err(ros_err("cannot create /tf_static"))?;
-    let tf_static_sub = rt
-        .node
-        .create_subscription::<TFMessage>(&tf_static_topic, None)
-        .map_err(ros_err("cannot subscribe to /tf_static"))?;
+    let tf_static_sub = rt.subscription::<TFMessage>("/tf_static", &qos::tf_static())?;
     let camera_sub = if camera_topic.is_empty() {
         None
     } else {
-        let n = rt.name(&camera_topic)?;
-        let t = rt
-            .node
-            .create_topic(
-                &n,
-                MessageTypeName::new("sensor_msgs", "PointCloud2"),
-                &qos::sensor_data(),
-            )
-            .map_err(ros_err("cannot create the camera topic"))?;
-        Some(
-            rt.node
-                .create_subscription::<PointCloud2>(&t, None)
-                .map_err(ros_err("cannot subscribe to the camera"))?,
-        )
+        Some(rt.subscription::<PointCloud2>(&camera_topic, &qos::sensor_data())?)
     };
     log::info!("demo_library: serving ~/record, ~/list, ~/get, ~/delete, ~/find_nearest");
 

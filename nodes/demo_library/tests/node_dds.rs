@@ -24,21 +24,13 @@ use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_perception::synth::{render_frame, SceneSpec};
 use lfd_ros::call::{call, call_resending};
 use lfd_ros::process::NodeProcess;
-use lfd_ros::ros2_client::{Client, Message, Node};
+use lfd_ros::ros2_client::Client;
 use lfd_ros::{qos, testing};
 
 const T: Duration = Duration::from_secs(60);
 
 fn spawn(bin: &str, domain: u32, extra: &[String]) -> NodeProcess {
     testing::spawn_node(Path::new(bin), domain, extra).unwrap()
-}
-
-fn client<Q: Message + Clone + 'static, R: Message + 'static>(
-    node: &mut Node,
-    name: &str,
-    ty: &str,
-) -> Client<Q, R> {
-    testing::client(node, name, "lfd_msgs", ty).unwrap()
 }
 
 fn time(ns: i64) -> Time {
@@ -95,14 +87,9 @@ async fn record_a_demonstration_over_dds() {
 
     // The head camera: latched pose, frames every 50 ms.
     let frame = render_frame(&SceneSpec::default());
-    let tf_static = testing::publisher::<TFMessage>(
-        &mut rt.node,
-        "/tf_static",
-        "tf2_msgs",
-        "TFMessage",
-        &qos::tf_static(),
-    )
-    .unwrap();
+    let tf_static = rt
+        .publisher::<TFMessage>("/tf_static", &qos::tf_static())
+        .unwrap();
     let cam_pose = lfd_ros::convert::iso_to_transform(&frame.base_from_camera);
     tf_static
         .async_publish(TFMessage {
@@ -118,14 +105,12 @@ async fn record_a_demonstration_over_dds() {
         .await
         .unwrap();
     let current: Arc<Mutex<PointCloud2>> = Arc::new(Mutex::new(frame.cloud.clone()));
-    let cam_pub = testing::publisher::<PointCloud2>(
-        &mut rt.node,
-        "/head_mount_kinect/depth_registered/points",
-        "sensor_msgs",
-        "PointCloud2",
-        &qos::sensor_data(),
-    )
-    .unwrap();
+    let cam_pub = rt
+        .publisher::<PointCloud2>(
+            "/head_mount_kinect/depth_registered/points",
+            &qos::sensor_data(),
+        )
+        .unwrap();
     let cur = current.clone();
     let camera = tokio::spawn(async move {
         loop {
@@ -136,13 +121,13 @@ async fn record_a_demonstration_over_dds() {
     });
 
     let rec: Client<RecordDemoRequest, RecordDemoResponse> =
-        client(&mut rt.node, "/demo_library/record", "RecordDemo");
+        rt.client::<RecordDemo>("/demo_library/record").unwrap();
     let list: Client<ListDemosRequest, ListDemosResponse> =
-        client(&mut rt.node, "/demo_library/list", "ListDemos");
+        rt.client::<ListDemos>("/demo_library/list").unwrap();
     let get: Client<GetDemoRequest, GetDemoResponse> =
-        client(&mut rt.node, "/demo_library/get", "GetDemo");
+        rt.client::<GetDemo>("/demo_library/get").unwrap();
     let delete: Client<DeleteDemoRequest, DeleteDemoResponse> =
-        client(&mut rt.node, "/demo_library/delete", "DeleteDemo");
+        rt.client::<DeleteDemo>("/demo_library/delete").unwrap();
 
     // CANCEL with nothing recorded is harmless: it also shows that replies get through.
     let r = call_resending(
@@ -239,24 +224,11 @@ async fn record_a_demonstration_over_dds() {
     // Publishers that can wait for the node's acknowledgment: STOP is sent only once every
     // scripted sample is in the node's reader (reliable delivery repairs losses under load,
     // but a repair may come after a STOP sent right after the burst).
-    let js_pub = testing::AckedPublisher::<JointState>::new(
-        &rt.context,
-        &rt.node,
-        "/joint_states",
-        "sensor_msgs",
-        "JointState",
-        &qos::recording(),
-    )
-    .unwrap();
-    let tf_pub = testing::AckedPublisher::<TFMessage>::new(
-        &rt.context,
-        &rt.node,
-        "/tf",
-        "tf2_msgs",
-        "TFMessage",
-        &qos::recording(),
-    )
-    .unwrap();
+    let js_pub =
+        testing::AckedPublisher::<JointState>::new(&mut rt, "/joint_states", &qos::recording())
+            .unwrap();
+    let tf_pub =
+        testing::AckedPublisher::<TFMessage>::new(&mut rt, "/tf", &qos::recording()).unwrap();
     // Publish only once every reader has matched (volatile topics drop what is sent before):
     // on /joint_states the library's; on /tf the library's recorder and TF listener and
     // perception's TF listener.
@@ -529,11 +501,9 @@ async fn find_nearest_over_dds_and_bad_scenes() {
         ],
     );
     let mut rt = testing::test_node("demo_test_client", domain).unwrap();
-    let find: Client<FindNearestDemoRequest, FindNearestDemoResponse> = client(
-        &mut rt.node,
-        "/demo_library/find_nearest",
-        "FindNearestDemo",
-    );
+    let find: Client<FindNearestDemoRequest, FindNearestDemoResponse> = rt
+        .client::<FindNearestDemo>("/demo_library/find_nearest")
+        .unwrap();
     let cloud = |pts: &[[f64; 3]]| {
         lfd_ros::cloud2::encode(
             Header {
@@ -637,7 +607,7 @@ async fn find_nearest_over_dds_and_bad_scenes() {
 
     // The node whose library file is unreadable answers every request with the reason.
     let list: Client<ListDemosRequest, ListDemosResponse> =
-        client(&mut rt.node, "/broken_library/list", "ListDemos");
+        rt.client::<ListDemos>("/broken_library/list").unwrap();
     let r = call_resending(
         &list,
         ListDemosRequest::default(),

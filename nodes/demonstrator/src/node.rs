@@ -9,15 +9,18 @@ use std::time::{Duration, Instant};
 
 use futures::StreamExt;
 use lfd_msgs::builtin_interfaces::Duration as RosDuration;
+use lfd_msgs::control_msgs::{FollowJointTrajectory, GripperCommandAction};
 use lfd_msgs::control_msgs::{
     FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
     GripperCommand, GripperCommandFeedback, GripperCommandGoal, GripperCommandResult,
 };
+use lfd_msgs::lfd::{DeleteDemo, ListDemos, RecordDemo};
 use lfd_msgs::lfd::{
     DeleteDemoRequest, DeleteDemoResponse, ListDemosRequest, ListDemosResponse, RecordDemoRequest,
     RecordDemoResponse,
 };
 use lfd_msgs::sensor_msgs::JointState;
+use lfd_msgs::sim::{SimGetRope, SimJudgeKnot, SimPerturb, SimReset, SimStep};
 use lfd_msgs::sim::{
     SimGetRopeRequest, SimGetRopeResponse, SimJudgeKnotRequest, SimJudgeKnotResponse,
     SimPerturbRequest, SimPerturbResponse, SimResetRequest, SimResetResponse, SimStepRequest,
@@ -26,7 +29,7 @@ use lfd_msgs::sim::{
 use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 use lfd_robot::RobotModel;
 use lfd_ros::ros2_client::action::{ActionClient, GoalStatusEnum};
-use lfd_ros::ros2_client::{Client, MessageTypeName};
+use lfd_ros::ros2_client::Client;
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, Params, RuntimeError};
 use nalgebra::Vector3;
 
@@ -202,71 +205,27 @@ pub async fn connect(
     let js_name = p.str("joint_states_topic")?;
     let arm_names = p.str_array("arm_actions")?;
     let grip_names = p.str_array("gripper_actions")?;
-    let node = &mut rt.node;
-    use lfd_ros::testing::client;
-    let reset = client(node, &format!("{ns}/reset"), "lfd_msgs", "SimReset")?;
-    let perturb = client(node, &format!("{ns}/perturb"), "lfd_msgs", "SimPerturb")?;
-    let get_rope = client(node, &format!("{ns}/get_rope"), "lfd_msgs", "SimGetRope")?;
-    let step = client(node, &format!("{ns}/step"), "lfd_msgs", "SimStep")?;
-    let judge = client(
-        node,
-        &format!("{ns}/judge_knot"),
-        "lfd_msgs",
-        "SimJudgeKnot",
-    )?;
-    let record = lfd_ros::testing::client(node, &record_name, "lfd_msgs", "RecordDemo")?;
-    let list = lfd_ros::testing::client(node, &list_name, "lfd_msgs", "ListDemos")?;
+    let reset = rt.client::<SimReset>(&format!("{ns}/reset"))?;
+    let perturb = rt.client::<SimPerturb>(&format!("{ns}/perturb"))?;
+    let get_rope = rt.client::<SimGetRope>(&format!("{ns}/get_rope"))?;
+    let step = rt.client::<SimStep>(&format!("{ns}/step"))?;
+    let judge = rt.client::<SimJudgeKnot>(&format!("{ns}/judge_knot"))?;
+    let record = rt.client::<RecordDemo>(&record_name)?;
+    let list = rt.client::<ListDemos>(&list_name)?;
     let delete_name = list_name
         .rsplit_once('/')
         .map(|(ns, _)| format!("{ns}/delete"))
         .unwrap_or_else(|| "/demo_library/delete".into());
-    let delete = lfd_ros::testing::client(node, &delete_name, "lfd_msgs", "DeleteDemo")?;
-    let mapping = rt.config.service_mapping;
+    let delete = rt.client::<DeleteDemo>(&delete_name)?;
     let mut arms = Vec::new();
     for n in &arm_names {
-        let name = rt.name(n)?;
-        arms.push(
-            rt.node
-                .create_action_client(
-                    mapping,
-                    &name,
-                    &lfd_ros::ros2_client::ActionTypeName::new(
-                        "control_msgs",
-                        "FollowJointTrajectory",
-                    ),
-                    lfd_ros::action::client_qos(),
-                )
-                .map_err(lfd_ros::ros_err(
-                    "cannot create a FollowJointTrajectory client",
-                ))?,
-        );
+        arms.push(rt.action_client::<FollowJointTrajectory>(n)?);
     }
     let mut grippers = Vec::new();
     for n in &grip_names {
-        let name = rt.name(n)?;
-        grippers.push(
-            rt.node
-                .create_action_client(
-                    mapping,
-                    &name,
-                    &lfd_ros::ros2_client::ActionTypeName::new("control_msgs", "GripperCommand"),
-                    lfd_ros::action::client_qos(),
-                )
-                .map_err(lfd_ros::ros_err("cannot create a GripperCommand client"))?,
-        );
+        grippers.push(rt.action_client::<GripperCommandAction>(n)?);
     }
-    let js_topic = rt
-        .node
-        .create_topic(
-            &rt.name(&js_name)?,
-            MessageTypeName::new("sensor_msgs", "JointState"),
-            &qos::reliable(),
-        )
-        .map_err(lfd_ros::ros_err("cannot create the joint states topic"))?;
-    let sub = rt
-        .node
-        .create_subscription::<JointState>(&js_topic, None)
-        .map_err(lfd_ros::ros_err("cannot subscribe to the joint states"))?;
+    let sub = rt.subscription::<JointState>(&js_name, &qos::reliable())?;
     let latest = Arc::new(Mutex::new(Latest::default()));
     let l2 = latest.clone();
     tokio::spawn(async move {

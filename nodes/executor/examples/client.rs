@@ -13,13 +13,10 @@ use std::time::Duration;
 use futures::StreamExt;
 use lfd_msgs::geometry_msgs::{Point, Pose, PoseArray, Quaternion};
 use lfd_msgs::lfd::{
-    ExecuteTaskFeedback, ExecuteTaskGoal, ExecuteTaskResult, RegistrationParams,
-    TransferTrajectoryRequest, TransferTrajectoryResponse,
+    ExecuteTask, ExecuteTaskGoal, RegistrationParams, TransferTrajectory, TransferTrajectoryRequest,
 };
 use lfd_msgs::point_cloud2::{encode, EncodeOptions};
 use lfd_msgs::std_msgs::Header;
-use lfd_ros::ros2_client::action::ActionClient;
-use lfd_ros::ros2_client::{ActionTypeName, Client, Name, ServiceMapping, ServiceTypeName};
 use lfd_ros::{NodeRuntime, RosArgs, RuntimeError};
 
 fn main() -> Result<(), RuntimeError> {
@@ -31,16 +28,7 @@ fn main() -> Result<(), RuntimeError> {
         let mut ros = NodeRuntime::start("lfd_client_example", &[], &args)?;
 
         // TransferTrajectory: warp a gripper path from a demo rope onto a moved rope.
-        let client: Client<TransferTrajectoryRequest, TransferTrajectoryResponse> = ros
-            .node
-            .create_client(
-                ServiceMapping::Enhanced,
-                &Name::new("/registration", "transfer_trajectory").map_err(lfd_ros::ros_err("name"))?,
-                &ServiceTypeName::new("lfd_msgs", "TransferTrajectory"),
-                lfd_ros::qos::services(),
-                lfd_ros::qos::services(),
-            )
-            .map_err(lfd_ros::ros_err("client"))?;
+        let client = ros.client::<TransferTrajectory>("/registration/transfer_trajectory")?;
         let header = Header { frame_id: "base_footprint".into(), ..Default::default() };
         let demo: Vec<[f64; 3]> = (0..100).map(|i| [0.7, -0.5 + 0.01 * i as f64, 0.755]).collect();
         let scene: Vec<[f64; 3]> = demo.iter().map(|p| [p[0] + 0.05, p[1], p[2]]).collect();
@@ -72,15 +60,7 @@ fn main() -> Result<(), RuntimeError> {
         }
 
         // ExecuteTask: the whole policy loop, with feedback per phase.
-        let action: ActionClient<ExecuteTaskGoal, ExecuteTaskResult, ExecuteTaskFeedback> = ros
-            .node
-            .create_action_client(
-                ServiceMapping::Enhanced,
-                &Name::new("/executor", "execute_task").map_err(lfd_ros::ros_err("name"))?,
-                &ActionTypeName::new("lfd_msgs", "ExecuteTask"),
-                lfd_ros::action::client_qos(),
-            )
-            .map_err(lfd_ros::ros_err("action client"))?;
+        let action = ros.action_client::<ExecuteTask>("/executor/execute_task")?;
         lfd_ros::action::wait_for_server(&action, &ros.node, Duration::from_secs(30)).await?;
         let goal = ExecuteTaskGoal { task: "overhand_knot".into(), step_limit: 0 };
         let (id, accepted) = action.async_send_goal(goal).await.map_err(lfd_ros::ros_err("send goal"))?;

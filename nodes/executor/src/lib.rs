@@ -1,25 +1,30 @@
 //! The executor of the lfd pipeline: the learning-from-demonstrations policy of paper §4.
 //!
-//! Each step: look (the rope cloud from perception), choose the nearest demonstration segment
-//! by registration cost (eq. 12), transfer its gripper trajectory onto the current rope
-//! (eq. 3–4), split it at its gripper events into mini-segments, and for each set the grippers
+//! Each step: look (the rope cloud), choose the nearest demonstration segment by
+//! registration cost (eq. 12), transfer its gripper trajectory onto the current rope
+//! (eq. 3–4), split it at its gripper events into mini-segments and for each set the grippers
 //! as demonstrated, plan the moving arms by trajectory optimization (§3.2 step 3) and execute;
 //! repeat until a segment marked "done" has been executed.
 //!
+//! - [`policy`]: the loop itself over a [`Robot`](policy::Robot), without DDS;
 //! - [`segment`]: the demonstration segment as the executor uses it, mini-segments, trajopt
-//!   requests — plain data, tested without DDS;
+//!   requests — plain data;
 //! - [`select`]: the segment chosen from the nearest-demonstration ranking (a "done" state
 //!   only counts up to `done_max_cost`);
 //! - [`error`]: [`ExecutorError`] and its `ExecuteTask` result codes;
-//! - `node` (feature `node`): the loop over DDS and the executor's parameters.
+//! - `config` and `dds` (feature `node`): the node's parameters and the robot over DDS.
 #![warn(missing_docs)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
-pub mod error;
 #[cfg(feature = "node")]
-pub mod node;
+pub mod config;
+#[cfg(feature = "node")]
+pub mod dds;
+pub mod error;
+pub mod policy;
 pub mod segment;
 pub mod select;
 
 pub use error::ExecutorError;
+pub use policy::{Policy, PolicyConfig, Robot};
 pub use segment::{ArmConfig, DemoMotion, MiniSegment};

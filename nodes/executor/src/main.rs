@@ -1,5 +1,5 @@
 //! The `executor` node: serves `lfd_msgs/action/ExecuteTask` at `~/execute_task` — the
-//! learning-from-demonstrations policy loop of paper §4 (see `lfd_executor::node`).
+//! learning-from-demonstrations policy loop of paper §4 (see `lfd_executor::policy`).
 //!
 //! One goal runs at a time; a goal sent while another runs is aborted with `INVALID_GOAL`.
 //! Cancel stops the arms (the driver goals are canceled) and ends the goal `CANCELED`; any
@@ -15,11 +15,12 @@ use std::pin::Pin;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use lfd_executor::node::{specs, Executor, ExecutorConfig, Failure, Outcome};
-use lfd_msgs::lfd::{ExecuteTaskFeedback, ExecuteTaskGoal, ExecuteTaskResult};
-use lfd_ros::ros2_client::action::{AsyncActionServer, ExecutingGoalHandle, GoalEndStatus};
-use lfd_ros::ros2_client::ActionTypeName;
-use lfd_ros::{NodeRuntime, RosArgs, RuntimeError};
+use lfd_executor::config::{specs, ExecutorConfig};
+use lfd_executor::dds::DdsRobot;
+use lfd_executor::policy::{check_goal, task_result, Failure, Outcome, Policy};
+use lfd_msgs::lfd::{ExecuteTask, ExecuteTaskFeedback, ExecuteTaskGoal, ExecuteTaskResult};
+use lfd_ros::ros2_client::action::{ExecutingGoalHandle, GoalEndStatus};
+use lfd_ros::{ActionServerOf, NodeRuntime, RosArgs, RuntimeError};
 use tokio::sync::{mpsc, watch};
 
 fn main() -> ExitCode {
@@ -31,7 +32,7 @@ fn main() -> ExitCode {
     )
 }
 
-type Server = AsyncActionServer<ExecuteTaskGoal, ExecuteTaskResult, ExecuteTaskFeedback>;
+type Server = ActionServerOf<ExecuteTask>;
 type Running<'a> = Pin<Box<dyn Future<Output = Result<Outcome, Failure>> + 'a>>;
 
 /// Sends a goal's result, waiting at most 30 s for the client to ask for it.
@@ -49,50 +50,24 @@ async fn finish(
 }
 
 fn result_of(r: &Result<Outcome, Failure>) -> (GoalEndStatus, ExecuteTaskResult) {
-    match r {
-        Ok(o) => (
-            GoalEndStatus::Succeeded,
-            ExecuteTaskResult {
-                success: true,
-                error_code: ExecuteTaskResult::SUCCESSFUL,
-                steps: o.steps,
-                error_string: o.message.clone(),
-            },
-        ),
-        Err(f) => (
-            if f.error.code() == ExecuteTaskResult::CANCELED {
-                GoalEndStatus::Canceled
-            } else {
-                GoalEndStatus::Aborted
-            },
-            ExecuteTaskResult {
-                success: false,
-                error_code: f.error.code(),
-                steps: f.steps,
-                error_string: f.error.to_string(),
-            },
-        ),
-    }
+    let result = task_result(r);
+    let status = match r {
+        Ok(_) => GoalEndStatus::Succeeded,
+        Err(_) if result.error_code == ExecuteTaskResult::CANCELED => GoalEndStatus::Canceled,
+        Err(_) => GoalEndStatus::Aborted,
+    };
+    (status, result)
 }
 
 async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let mut rt = NodeRuntime::start("executor", &specs(), &args)?;
     let config = ExecutorConfig::from_params(&rt.params)?;
-    let name = rt.private_name("execute_task")?;
-    let server = rt
-        .node
-        .create_action_server::<ExecuteTaskGoal, ExecuteTaskResult, ExecuteTaskFeedback>(
-            rt.config.service_mapping,
-            &name,
-            &ActionTypeName::new("lfd_msgs", "ExecuteTask"),
-            lfd_ros::action::server_qos(),
-        )
-        .map_err(lfd_ros::ros_err("cannot create the ExecuteTask server"))?;
-    let server: Server = AsyncActionServer::new(server);
-    let executor = Executor::new(rt, config)?;
+    let server = rt.action_server::<ExecuteTask>("~/execute_task")?;
+    let robot = DdsRobot::new(rt, config)?;
+    let policy = Policy::new(&robot, &robot.config().policy);
     log::info!(
         "serving ExecuteTask (default step limit {})",
-        executor.config().step_limit
+        robot.config().policy.step_limit
     );
 
     let (fb_tx, mut fb_rx) = mpsc::unbounded_channel::<ExecuteTaskFeedback>();
@@ -125,7 +100,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 let invalid = if running.is_some() {
                     Some("another ExecuteTask goal is executing; cancel it first".to_string())
                 } else {
-                    executor.check_goal(&goal).err()
+                    check_goal(&goal).err()
                 };
                 if let Some(message) = invalid {
                     log::warn!("ExecuteTask goal aborted: {message}");
@@ -140,8 +115,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 log::info!("ExecuteTask goal: task {:?}, step limit {}", goal.task, goal.step_limit);
                 let (cancel_tx, cancel_rx) = watch::channel(false);
                 let fb = fb_tx.clone();
-                let ex = &executor;
-                let fut: Running<'_> = Box::pin(async move { ex.run_goal(&goal, cancel_rx, fb).await });
+                let p = &policy;
+                let fut: Running<'_> = Box::pin(async move { p.run_goal(&goal, cancel_rx, fb).await });
                 running = Some((fut, exec, cancel_tx));
             }
             cancel = server.receive_cancel_request() => {
@@ -184,7 +159,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     }
     // Results still waiting for their clients (at most 30 s each, all at once).
     while finishing.next().await.is_some() {}
-    executor.stop_arms().await;
+    robot.stop_arms().await;
     log::info!("executor stopped");
     Ok(())
 }

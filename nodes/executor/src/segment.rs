@@ -7,7 +7,10 @@
 
 use lfd_msgs::builtin_interfaces::Duration as RosDuration;
 use lfd_msgs::geometry_msgs::{Pose, PoseArray};
-use lfd_msgs::lfd::{GetDemoResponse, PlanFollowTrajectoryRequest};
+use lfd_msgs::lfd::{
+    GetDemoResponse, PlanFollowTrajectoryRequest, RegistrationParams, TransferTrajectoryRequest,
+};
+use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::std_msgs::Header;
 use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 
@@ -448,6 +451,57 @@ pub fn duration(traj: &JointTrajectory) -> f64 {
         .last()
         .map(|p| p.time_from_start.as_secs_f64())
         .unwrap_or(0.0)
+}
+
+/// The `TransferTrajectory` request that moves every tool trajectory of `motion` from the rope
+/// of `look` (the segment's look cloud) onto the rope of `scene`, registering with the preset
+/// `setting` and `rot_reg` (all 0: the preset's).
+///
+/// # Example
+/// ```
+/// use lfd_executor::segment::transfer_request;
+/// use lfd_executor::DemoMotion;
+/// let motion = DemoMotion {
+///     demo_id: "d".into(), segment_index: 0, frame_id: "base_footprint".into(),
+///     joint_names: vec![], positions_tj: vec![vec![]], times_t: vec![0.0],
+///     tool_frames: vec!["r_gripper_tool_frame".into()],
+///     tool_poses_ft: vec![vec![Default::default()]], grippers_tf: vec![vec![0.08]],
+/// };
+/// let req = transfer_request(&motion, &Default::default(), &Default::default(), "transfer", [0.1; 3]);
+/// assert_eq!(req.trajectories.len(), 1);
+/// assert_eq!(req.trajectories[0].header.frame_id, "base_footprint");
+/// assert_eq!(req.params.setting, "transfer");
+/// ```
+pub fn transfer_request(
+    motion: &DemoMotion,
+    look: &PointCloud2,
+    scene: &PointCloud2,
+    setting: &str,
+    rot_reg: [f64; 3],
+) -> TransferTrajectoryRequest {
+    TransferTrajectoryRequest {
+        use_transform: false,
+        source: look.clone(),
+        target: scene.clone(),
+        params: RegistrationParams {
+            setting: setting.to_string(),
+            rot_reg,
+            ..Default::default()
+        },
+        trajectories: motion
+            .tool_poses_ft
+            .iter()
+            .map(|poses| PoseArray {
+                header: Header {
+                    frame_id: motion.frame_id.clone(),
+                    ..Default::default()
+                },
+                poses: poses.clone(),
+            })
+            .collect(),
+        arm_names: motion.tool_frames.clone(),
+        ..Default::default()
+    }
 }
 
 #[cfg(test)]

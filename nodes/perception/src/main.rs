@@ -11,12 +11,12 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use futures::{FutureExt, StreamExt};
-use lfd_msgs::lfd::{GetRopeCloudRequest, GetRopeCloudResponse};
+use lfd_msgs::lfd::{GetRopeCloud, GetRopeCloudResponse};
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_perception::node::{params_from, process_frame, specs, FrameResult};
-use lfd_ros::ros2_client::{MessageTypeName, RmwRequestId, ServiceTypeName};
+use lfd_ros::ros2_client::RmwRequestId;
 use lfd_ros::tf_listener::TfListener;
-use lfd_ros::{qos, ros_err, NodeRuntime, RosArgs, RuntimeError};
+use lfd_ros::{qos, NodeRuntime, RosArgs, RuntimeError};
 
 fn main() -> ExitCode {
     lfd_ros::run_node(
@@ -39,38 +39,13 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let base_frame = rt.params.str("base_frame")?;
     let input = rt.params.str("input_topic")?;
     let default_wait = rt.params.f64("wait_timeout")?;
-    let mapping = rt.config.service_mapping;
     let input_name = rt.name(&input)?;
     let out_name = rt.private_name("rope_cloud")?;
     let srv_name = rt.private_name("get_rope_cloud")?;
     let tf = TfListener::start(&mut rt.node)?;
-    let cloud_type = || MessageTypeName::new("sensor_msgs", "PointCloud2");
-    let in_topic = rt
-        .node
-        .create_topic(&input_name, cloud_type(), &qos::sensor_data())
-        .map_err(ros_err("cannot create the input topic"))?;
-    let frames = rt
-        .node
-        .create_subscription::<PointCloud2>(&in_topic, None)
-        .map_err(ros_err("cannot subscribe to the camera"))?;
-    let out_topic = rt
-        .node
-        .create_topic(&out_name, cloud_type(), &qos::reliable())
-        .map_err(ros_err("cannot create ~/rope_cloud"))?;
-    let rope_pub = rt
-        .node
-        .create_publisher::<PointCloud2>(&out_topic, None)
-        .map_err(ros_err("cannot create the rope cloud publisher"))?;
-    let server = rt
-        .node
-        .create_server::<GetRopeCloudRequest, GetRopeCloudResponse>(
-            mapping,
-            &srv_name,
-            &ServiceTypeName::new("lfd_msgs", "GetRopeCloud"),
-            qos::services(),
-            qos::services(),
-        )
-        .map_err(ros_err("cannot create ~/get_rope_cloud"))?;
+    let frames = rt.subscription::<PointCloud2>(&input, &qos::sensor_data())?;
+    let rope_pub = rt.publisher::<PointCloud2>("~/rope_cloud", &qos::reliable())?;
+    let server = rt.server::<GetRopeCloud>("~/get_rope_cloud")?;
     log::info!(
         "perception: {} -> {out_name:?} in '{base_frame}', serving {srv_name:?}",
         input_name

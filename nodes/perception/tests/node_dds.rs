@@ -10,13 +10,12 @@ use std::time::Duration;
 
 use lfd_msgs::builtin_interfaces::Time;
 use lfd_msgs::geometry_msgs::TransformStamped;
-use lfd_msgs::lfd::{GetRopeCloudRequest, GetRopeCloudResponse};
+use lfd_msgs::lfd::{GetRopeCloud, GetRopeCloudRequest};
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::std_msgs::Header;
 use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_perception::synth::{render_frame, SceneSpec};
 use lfd_ros::call::call_resending;
-use lfd_ros::ros2_client::{Name, ServiceMapping, ServiceTypeName};
 use lfd_ros::{qos, testing};
 
 fn dist_to(p: &[f64; 3], lines: &[Vec<[f64; 3]>]) -> f64 {
@@ -44,14 +43,9 @@ async fn rope_cloud_over_dds() {
     };
 
     // The camera's pose, latched on /tf_static.
-    let tf_pub = testing::publisher::<TFMessage>(
-        &mut rt.node,
-        "/tf_static",
-        "tf2_msgs",
-        "TFMessage",
-        &qos::tf_static(),
-    )
-    .unwrap();
+    let tf_pub = rt
+        .publisher::<TFMessage>("/tf_static", &qos::tf_static())
+        .unwrap();
     tf_pub
         .async_publish(TFMessage {
             transforms: vec![TransformStamped {
@@ -70,14 +64,12 @@ async fn rope_cloud_over_dds() {
     let mut good = frame.cloud.clone();
     good.header.stamp = stamp;
     let current = Arc::new(Mutex::new(Some(good.clone())));
-    let cam_pub = testing::publisher::<PointCloud2>(
-        &mut rt.node,
-        "/head_mount_kinect/depth_registered/points",
-        "sensor_msgs",
-        "PointCloud2",
-        &qos::sensor_data(),
-    )
-    .unwrap();
+    let cam_pub = rt
+        .publisher::<PointCloud2>(
+            "/head_mount_kinect/depth_registered/points",
+            &qos::sensor_data(),
+        )
+        .unwrap();
     let cur = current.clone();
     let camera = tokio::spawn(async move {
         loop {
@@ -90,14 +82,7 @@ async fn rope_cloud_over_dds() {
     });
 
     let client = rt
-        .node
-        .create_client::<GetRopeCloudRequest, GetRopeCloudResponse>(
-            ServiceMapping::Enhanced,
-            &Name::new("/perception", "get_rope_cloud").unwrap(),
-            &ServiceTypeName::new("lfd_msgs", "GetRopeCloud"),
-            qos::services(),
-            qos::services(),
-        )
+        .client::<GetRopeCloud>("/perception/get_rope_cloud")
         .unwrap();
     // Requests wait up to 10 s for a fresh frame: large best-effort frames are lost under load
     // (9.8 MB every 50 ms), and the node's default 2 s was sometimes not enough here.

@@ -10,15 +10,11 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use futures::StreamExt;
-use lfd_msgs::lfd::{
-    RegisterCloudsRequest, RegisterCloudsResponse, TransferTrajectoryRequest,
-    TransferTrajectoryResponse,
-};
+use lfd_msgs::lfd::{RegisterClouds, TransferTrajectory};
 use lfd_msgs::visualization_msgs::MarkerArray;
 use lfd_registration::node::{handle_register, handle_transfer, markers, RegistrationRecord};
 use lfd_ros::pace::Pacer;
-use lfd_ros::ros2_client::{MessageTypeName, ServiceTypeName};
-use lfd_ros::{qos, ros_err, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
+use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 
 fn specs() -> Vec<ParamSpec> {
     vec![
@@ -54,39 +50,9 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let mapping = rt.config.service_mapping;
     let register_name = rt.private_name("register_clouds")?;
     let transfer_name = rt.private_name("transfer_trajectory")?;
-    let markers_name = rt.private_name("markers")?;
-    let register = rt
-        .node
-        .create_server::<RegisterCloudsRequest, RegisterCloudsResponse>(
-            mapping,
-            &register_name,
-            &ServiceTypeName::new("lfd_msgs", "RegisterClouds"),
-            qos::services(),
-            qos::services(),
-        )
-        .map_err(ros_err("cannot create ~/register_clouds"))?;
-    let transfer = rt
-        .node
-        .create_server::<TransferTrajectoryRequest, TransferTrajectoryResponse>(
-            mapping,
-            &transfer_name,
-            &ServiceTypeName::new("lfd_msgs", "TransferTrajectory"),
-            qos::services(),
-            qos::services(),
-        )
-        .map_err(ros_err("cannot create ~/transfer_trajectory"))?;
-    let topic = rt
-        .node
-        .create_topic(
-            &markers_name,
-            MessageTypeName::new("visualization_msgs", "MarkerArray"),
-            &qos::latched(),
-        )
-        .map_err(ros_err("cannot create ~/markers"))?;
-    let marker_pub = rt
-        .node
-        .create_publisher::<MarkerArray>(&topic, None)
-        .map_err(ros_err("cannot create the markers publisher"))?;
+    let register = rt.server::<RegisterClouds>("~/register_clouds")?;
+    let transfer = rt.server::<TransferTrajectory>("~/transfer_trajectory")?;
+    let marker_pub = rt.publisher::<MarkerArray>("~/markers", &qos::latched())?;
     let mut pacer = Pacer::new(Duration::from_millis(20));
     log::info!("serving {register_name:?} and {transfer_name:?} ({mapping:?} service mapping)");
 

@@ -11,6 +11,7 @@ pub mod action;
 pub mod call;
 pub mod cloud2;
 pub mod convert;
+pub mod entities;
 pub mod error;
 pub mod main_loop;
 pub mod netns;
@@ -24,6 +25,7 @@ pub mod testing;
 pub mod tf;
 pub mod tf_listener;
 
+pub use entities::{ActionClientOf, ActionServerOf, ClientOf, Msg, ServerOf};
 pub use error::{ros_err, RuntimeError};
 pub use main_loop::{block_on_node, mute_teardown_logs, run_node};
 pub use node::{common_specs, NodeConfig, NodeRuntime};

@@ -1,13 +1,10 @@
 //! Helpers for tests that drive nodes over real DDS: the ROS arguments of a loopback-only node
-//! on a test domain, a test process's own node, node processes, clients and publishers by
-//! full name. (Tests run inside a private network namespace; see the README.)
+//! on a test domain, a test process's own node, node processes, and a publisher that waits
+//! for its subscribers' acknowledgments. (Tests run inside a private network namespace; see the README.)
 
 use std::path::Path;
 
-use ros2_client::{
-    Client, Message, MessageTypeName, Name, Node, Publisher, QosProfile, ServiceMapping,
-    ServiceTypeName,
-};
+use ros2_client::QosProfile;
 
 use crate::error::{ros_err, RuntimeError};
 use crate::node::NodeRuntime;
@@ -60,55 +57,6 @@ pub fn spawn_node(bin: &Path, domain: u32, extra: &[String]) -> std::io::Result<
     NodeProcess::spawn(bin, &refs, &[])
 }
 
-fn split(full: &str) -> Result<Name, RuntimeError> {
-    let (ns, base) = full.rsplit_once('/').unwrap_or(("", full));
-    let ns = if ns.is_empty() { "/" } else { ns };
-    Name::new(ns, base).map_err(|e| RuntimeError::Ros(format!("invalid name {full:?}: {e:?}")))
-}
-
-/// A client of the service `full_name` (e.g. `/demo_library/record`) of type
-/// `package/srv/ty`, enhanced mapping, ROS 2 service QoS.
-///
-/// # Errors
-/// An invalid name or the client cannot be created.
-pub fn client<Q, R>(
-    node: &mut Node,
-    full_name: &str,
-    package: &str,
-    ty: &str,
-) -> Result<Client<Q, R>, RuntimeError>
-where
-    Q: Message + Clone + 'static,
-    R: Message + 'static,
-{
-    node.create_client::<Q, R>(
-        ServiceMapping::Enhanced,
-        &split(full_name)?,
-        &ServiceTypeName::new(package, ty),
-        crate::qos::services(),
-        crate::qos::services(),
-    )
-    .map_err(ros_err("cannot create the client"))
-}
-
-/// A publisher on the topic `full_name` of type `package/msg/ty` with `qos`.
-///
-/// # Errors
-/// An invalid name or the topic or publisher cannot be created.
-pub fn publisher<M: Message>(
-    node: &mut Node,
-    full_name: &str,
-    package: &str,
-    ty: &str,
-    qos: &QosProfile,
-) -> Result<Publisher<M>, RuntimeError> {
-    let topic = node
-        .create_topic(&split(full_name)?, MessageTypeName::new(package, ty), qos)
-        .map_err(ros_err("cannot create the topic"))?;
-    node.create_publisher::<M>(&topic, Some(qos.clone()))
-        .map_err(ros_err("cannot create the publisher"))
-}
-
 /// A publisher that can wait until every matched reliable subscriber has acknowledged what it
 /// wrote (a ROS 2 publisher does not expose this). Tests use it to know that a burst of
 /// messages has reached the node's reader before they send the request that consumes them,
@@ -118,24 +66,18 @@ pub struct AckedPublisher<M: serde::Serialize + std::fmt::Debug> {
 }
 
 impl<M: serde::Serialize + std::fmt::Debug> AckedPublisher<M> {
-    /// A reliable publisher on the topic `full_name` of type `package/msg/ty` with `qos`, in
-    /// the participant of `context`.
+    /// A reliable publisher on the topic `name` with `qos`, in the participant of `rt`.
     ///
     /// # Errors
     /// An invalid name, or the topic, DDS publisher or writer cannot be created.
-    pub fn new(
-        context: &ros2_client::Context,
-        node: &Node,
-        full_name: &str,
-        package: &str,
-        ty: &str,
-        qos: &QosProfile,
-    ) -> Result<Self, RuntimeError> {
-        let topic = node
-            .create_topic(&split(full_name)?, MessageTypeName::new(package, ty), qos)
-            .map_err(ros_err("cannot create the topic"))?;
+    pub fn new(rt: &mut NodeRuntime, name: &str, qos: &QosProfile) -> Result<Self, RuntimeError>
+    where
+        M: crate::Msg,
+    {
+        let topic = rt.topic::<M>(name, qos)?;
         let dds_qos = rustdds::QosPolicies::from(qos.clone());
-        let writer = context
+        let writer = rt
+            .context
             .domain_participant()
             .create_publisher(&dds_qos)
             .map_err(ros_err("cannot create the DDS publisher"))?
@@ -187,4 +129,48 @@ impl<M: serde::Serialize + std::fmt::Debug> AckedPublisher<M> {
             .map(|_| ())
             .map_err(|e| RuntimeError::Ros(format!("wait for acknowledgments: {e:?}")))
     }
+}
+
+/// A DDS domain id for one test's nodes that no other running test process holds and that
+/// this process has not handed out before, so that test binaries run side by side (a parallel
+/// runner, two checkouts) never hear each other's nodes.
+///
+/// Each id is leased by a file in `$TMPDIR/lfd-test-domains/` holding the leasing process's
+/// id; a lease whose process is gone is taken over. Ids are 100 to 232.
+///
+/// # Errors
+/// The lease folder cannot be written, or every id is leased.
+pub fn domain_id() -> std::io::Result<u32> {
+    use std::io::Write;
+    let dir = std::env::temp_dir().join("lfd-test-domains");
+    std::fs::create_dir_all(&dir)?;
+    let me = std::process::id();
+    for id in 100..=232u32 {
+        let path = dir.join(id.to_string());
+        let taken = std::fs::read_to_string(&path)
+            .ok()
+            .and_then(|s| s.trim().parse::<u32>().ok());
+        if let Some(pid) = taken {
+            if pid == me || Path::new(&format!("/proc/{pid}")).exists() {
+                continue;
+            }
+            // The process that leased it is gone.
+            let _ = std::fs::remove_file(&path);
+        }
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&path)
+        {
+            Ok(mut f) => {
+                f.write_all(format!("{me}\n").as_bytes())?;
+                return Ok(id);
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(std::io::Error::other(
+        "every test DDS domain id (100 to 232) is leased by a running process",
+    ))
 }

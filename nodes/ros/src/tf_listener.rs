@@ -6,7 +6,7 @@ use futures::StreamExt;
 use lfd_msgs::geometry_msgs::TransformStamped;
 use lfd_msgs::tf2_msgs::TFMessage;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
-use ros2_client::{MessageTypeName, Name, Node};
+use ros2_client::{Name, Node};
 
 use crate::error::RuntimeError;
 use crate::qos;
@@ -78,7 +78,7 @@ impl TfListener {
             let topic = node
                 .create_topic(
                     &topic_name,
-                    MessageTypeName::new("tf2_msgs", "TFMessage"),
+                    crate::entities::message_type::<TFMessage>(),
                     &profile,
                 )
                 .map_err(|e| RuntimeError::Ros(format!("topic /{name}: {e:?}")))?;

@@ -8,33 +8,17 @@
 
 use std::time::Duration;
 
-use lfd_msgs::std_srvs::{TriggerRequest, TriggerResponse};
+use lfd_msgs::std_srvs::{Trigger, TriggerRequest, TriggerResponse};
 use lfd_ros::call::call_resending;
-use lfd_ros::ros2_client::{Name, ServiceMapping, ServiceTypeName};
-use lfd_ros::testing::{client, runtime, test_node};
+use lfd_ros::testing::{domain_id, runtime, test_node};
 
 #[test]
 fn a_resending_call_takes_the_reply_to_an_earlier_copy() {
-    let domain = 77;
+    let domain = domain_id().unwrap();
     let mut server_rt = test_node("slow_server", domain).unwrap();
-    let server = server_rt
-        .node
-        .create_server::<TriggerRequest, TriggerResponse>(
-            ServiceMapping::Enhanced,
-            &Name::new("/", "slow_trigger").unwrap(),
-            &ServiceTypeName::new("std_srvs", "Trigger"),
-            lfd_ros::qos::services(),
-            lfd_ros::qos::services(),
-        )
-        .unwrap();
+    let server = server_rt.server::<Trigger>("/slow_trigger").unwrap();
     let mut client_rt = test_node("impatient_client", domain).unwrap();
-    let cl = client::<TriggerRequest, TriggerResponse>(
-        &mut client_rt.node,
-        "/slow_trigger",
-        "std_srvs",
-        "Trigger",
-    )
-    .unwrap();
+    let cl = client_rt.client::<Trigger>("/slow_trigger").unwrap();
     let rt = runtime().unwrap();
     // Always one request behind: request k is answered when request k + 1 arrives.
     rt.spawn(async move {

@@ -20,23 +20,18 @@ use std::time::{Duration, Instant};
 use futures::stream::FuturesUnordered;
 use futures::StreamExt;
 use lfd_msgs::control_msgs::{
-    FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
-    GripperCommandFeedback, GripperCommandGoal, GripperCommandResult,
+    FollowJointTrajectory, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
+    GripperCommandAction, GripperCommandGoal,
 };
 use lfd_msgs::sensor_msgs::{JointState, PointCloud2};
 use lfd_msgs::sim::{
-    Clock, SimGetRopeRequest, SimGetRopeResponse, SimJudgeKnotRequest, SimJudgeKnotResponse,
-    SimPerturbRequest, SimPerturbResponse, SimResetRequest, SimResetResponse, SimStepRequest,
-    SimStepResponse, StringMsg,
+    Clock, SimGetRope, SimJudgeKnot, SimPerturb, SimReset, SimStep, SimStepResponse, StringMsg,
 };
-use lfd_msgs::std_srvs::{SetBoolRequest, SetBoolResponse};
+use lfd_msgs::std_srvs::{SetBool, SetBoolResponse};
 use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_robot::RobotModel;
 use lfd_ros::ros2_client::action::{AsyncActionServer, ExecutingGoalHandle, GoalEndStatus};
-use lfd_ros::ros2_client::{
-    ActionTypeName, MessageTypeName, Node, ServiceMapping, ServiceTypeName,
-};
-use lfd_ros::{qos, NodeRuntime, RosArgs, RuntimeError};
+use lfd_ros::{qos, ActionServerOf, NodeRuntime, RosArgs, RuntimeError};
 use lfd_sim::node;
 use lfd_sim::robot::ArmStatus;
 use lfd_sim::scenario::read_polyline;
@@ -136,46 +131,14 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             Duration::ZERO
         },
     });
-    let mapping = rt.config.service_mapping;
 
     // Topics.
-    let node_ref = &mut rt.node;
-    let js_pub = publisher::<JointState>(
-        node_ref,
-        "/joint_states",
-        "sensor_msgs",
-        "JointState",
-        &qos::reliable(),
-    )?;
-    let tf_pub = publisher::<TFMessage>(node_ref, "/tf", "tf2_msgs", "TFMessage", &qos::tf())?;
-    let tf_static_pub = publisher::<TFMessage>(
-        node_ref,
-        "/tf_static",
-        "tf2_msgs",
-        "TFMessage",
-        &qos::tf_static(),
-    )?;
-    let clock_pub = publisher::<Clock>(
-        node_ref,
-        "/clock",
-        "rosgraph_msgs",
-        "Clock",
-        &qos::reliable(),
-    )?;
-    let desc_pub = publisher::<StringMsg>(
-        node_ref,
-        "/robot_description",
-        "std_msgs",
-        "String",
-        &qos::latched(),
-    )?;
-    let cloud_pub = publisher::<PointCloud2>(
-        node_ref,
-        &cam_topic,
-        "sensor_msgs",
-        "PointCloud2",
-        &qos::sensor_data(),
-    )?;
+    let js_pub = rt.publisher::<JointState>("/joint_states", &qos::reliable())?;
+    let tf_pub = rt.publisher::<TFMessage>("/tf", &qos::tf())?;
+    let tf_static_pub = rt.publisher::<TFMessage>("/tf_static", &qos::tf_static())?;
+    let clock_pub = rt.publisher::<Clock>("/clock", &qos::reliable())?;
+    let desc_pub = rt.publisher::<StringMsg>("/robot_description", &qos::latched())?;
+    let cloud_pub = rt.publisher::<PointCloud2>(&cam_topic, &qos::sensor_data())?;
     desc_pub
         .publish(StringMsg { data: urdf })
         .map_err(ros_err("cannot publish robot_description"))?;
@@ -284,71 +247,23 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     // Action servers.
     let mut tasks = Vec::new();
     for (arm, side) in [(0usize, "l"), (1usize, "r")] {
-        let name = rt.name(&format!("/{side}_arm_controller/follow_joint_trajectory"))?;
-        let server = rt
-            .node
-            .create_action_server::<FollowJointTrajectoryGoal, FollowJointTrajectoryResult, FollowJointTrajectoryFeedback>(
-                mapping,
-                &name,
-                &ActionTypeName::new("control_msgs", "FollowJointTrajectory"),
-                lfd_ros::action::server_qos(),
-            )
-            .map_err(ros_err("cannot create a FollowJointTrajectory server"))?;
-        tasks.push(tokio::spawn(arm_server(
-            AsyncActionServer::new(server),
-            shared.clone(),
-            arm,
-        )));
-        let name = rt.name(&format!("/{side}_gripper_controller/gripper_cmd"))?;
-        let server = rt
-            .node
-            .create_action_server::<GripperCommandGoal, GripperCommandResult, GripperCommandFeedback>(
-                mapping,
-                &name,
-                &ActionTypeName::new("control_msgs", "GripperCommand"),
-                lfd_ros::action::server_qos(),
-            )
-            .map_err(ros_err("cannot create a GripperCommand server"))?;
-        tasks.push(tokio::spawn(gripper_server(
-            AsyncActionServer::new(server),
-            shared.clone(),
-            arm,
-        )));
+        let server = rt.action_server::<FollowJointTrajectory>(&format!(
+            "/{side}_arm_controller/follow_joint_trajectory"
+        ))?;
+        tasks.push(tokio::spawn(arm_server(server, shared.clone(), arm)));
+        let server = rt.action_server::<GripperCommandAction>(&format!(
+            "/{side}_gripper_controller/gripper_cmd"
+        ))?;
+        tasks.push(tokio::spawn(gripper_server(server, shared.clone(), arm)));
     }
 
     // Services.
-    let reset =
-        service::<SimResetRequest, SimResetResponse>(&mut rt, mapping, "reset", "SimReset")?;
-    let perturb = service::<SimPerturbRequest, SimPerturbResponse>(
-        &mut rt,
-        mapping,
-        "perturb",
-        "SimPerturb",
-    )?;
-    let step = service::<SimStepRequest, SimStepResponse>(&mut rt, mapping, "step", "SimStep")?;
-    let get_rope = service::<SimGetRopeRequest, SimGetRopeResponse>(
-        &mut rt,
-        mapping,
-        "get_rope",
-        "SimGetRope",
-    )?;
-    let judge = service::<SimJudgeKnotRequest, SimJudgeKnotResponse>(
-        &mut rt,
-        mapping,
-        "judge_knot",
-        "SimJudgeKnot",
-    )?;
-    let pause_name = rt.private_name("pause")?;
-    let pause = rt
-        .node
-        .create_server::<SetBoolRequest, SetBoolResponse>(
-            mapping,
-            &pause_name,
-            &ServiceTypeName::new("std_srvs", "SetBool"),
-            qos::services(),
-            qos::services(),
-        )
-        .map_err(ros_err("cannot create ~/pause"))?;
+    let reset = rt.server::<SimReset>("~/reset")?;
+    let perturb = rt.server::<SimPerturb>("~/perturb")?;
+    let step = rt.server::<SimStep>("~/step")?;
+    let get_rope = rt.server::<SimGetRope>("~/get_rope")?;
+    let judge = rt.server::<SimJudgeKnot>("~/judge_knot")?;
+    let pause = rt.server::<SetBool>("~/pause")?;
     log::info!("simulating (real-time factor {rtf}, camera on {cam_topic} at {cam_rate} Hz)");
 
     let mut reset_rq = reset.receive_request_stream();
@@ -408,52 +323,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     Ok(())
 }
 
-fn publisher<M: lfd_msgs::RosMessage + lfd_ros::ros2_client::Message>(
-    node: &mut Node,
-    topic: &str,
-    package: &str,
-    type_name: &str,
-    qos: &lfd_ros::ros2_client::QosProfile,
-) -> Result<lfd_ros::ros2_client::Publisher<M>, RuntimeError> {
-    let name = lfd_ros::ros2_client::Name::parse(topic).map_err(|e| RuntimeError::Parameter {
-        message: format!("invalid topic {topic:?}: {e:?}"),
-    })?;
-    let t = node
-        .create_topic(&name, MessageTypeName::new(package, type_name), qos)
-        .map_err(ros_err("cannot create a topic"))?;
-    node.create_publisher::<M>(&t, None)
-        .map_err(ros_err("cannot create a publisher"))
-}
-
-fn service<Q, P>(
-    rt: &mut NodeRuntime,
-    mapping: ServiceMapping,
-    base: &str,
-    type_name: &str,
-) -> Result<lfd_ros::ros2_client::Server<Q, P>, RuntimeError>
-where
-    Q: lfd_ros::ros2_client::Message + Clone + 'static,
-    P: lfd_ros::ros2_client::Message + 'static,
-{
-    let name = rt.private_name(base)?;
-    rt.node
-        .create_server::<Q, P>(
-            mapping,
-            &name,
-            &ServiceTypeName::new("lfd_msgs", type_name),
-            qos::services(),
-            qos::services(),
-        )
-        .map_err(ros_err("cannot create a service"))
-}
-
-type FjtServer = AsyncActionServer<
-    FollowJointTrajectoryGoal,
-    FollowJointTrajectoryResult,
-    FollowJointTrajectoryFeedback,
->;
-type GripServer =
-    AsyncActionServer<GripperCommandGoal, GripperCommandResult, GripperCommandFeedback>;
+type FjtServer = ActionServerOf<FollowJointTrajectory>;
+type GripServer = ActionServerOf<GripperCommandAction>;
 
 /// Sends a result, waiting at most 30 s for the client to ask for it.
 async fn finish<G, R, F>(

@@ -11,20 +11,19 @@ use std::time::Duration;
 
 use lfd_msgs::builtin_interfaces::Duration as RosDuration;
 use lfd_msgs::control_msgs::{
-    FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
-    GripperCommand, GripperCommandFeedback, GripperCommandGoal, GripperCommandResult,
+    FollowJointTrajectory, FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal,
+    FollowJointTrajectoryResult, GripperCommand, GripperCommandAction, GripperCommandFeedback,
+    GripperCommandGoal, GripperCommandResult,
 };
 use lfd_msgs::geometry_msgs::Point;
 use lfd_msgs::sensor_msgs::JointState;
-use lfd_msgs::sim::{SimGetRopeRequest, SimGetRopeResponse, SimResetRequest, SimResetResponse};
+use lfd_msgs::sim::{SimGetRope, SimGetRopeRequest, SimReset, SimResetRequest};
 use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 use lfd_robot::ik::{solve, IkOptions};
 use lfd_robot::RobotModel;
 use lfd_ros::ros2_client::action::{ActionClient, GoalStatusEnum};
-use lfd_ros::ros2_client::{
-    ActionTypeName, MessageTypeName, Name, Node, ServiceMapping, ServiceTypeName,
-};
+use lfd_ros::ros2_client::Node;
 use lfd_ros::{qos, NodeRuntime, RosArgs};
 use lfd_sim::script::tool_rotation;
 use nalgebra::{Isometry3, Translation3, Vector3};
@@ -137,68 +136,28 @@ fn client() {
         )
         .unwrap();
         let mut nr = NodeRuntime::start("driver_test", &[], &args).unwrap();
-        let node: &mut Node = &mut nr.node;
-        let mapping = ServiceMapping::Enhanced;
-        let js_topic = node
-            .create_topic(
-                &Name::parse("/joint_states").unwrap(),
-                MessageTypeName::new("sensor_msgs", "JointState"),
-                &qos::reliable(),
-            )
+        let js = nr
+            .subscription::<JointState>("/joint_states", &qos::reliable())
             .unwrap();
-        let js = node
-            .create_subscription::<JointState>(&js_topic, None)
-            .unwrap();
-        let tf_topic = node
-            .create_topic(
-                &Name::parse("/tf").unwrap(),
-                MessageTypeName::new("tf2_msgs", "TFMessage"),
-                &qos::tf(),
-            )
-            .unwrap();
-        let tf = node
-            .create_subscription::<TFMessage>(&tf_topic, None)
-            .unwrap();
-        let fjt = |node: &mut Node, side: &str| -> Fjt {
-            node.create_action_client(
-                mapping,
-                &Name::parse(&format!("/{side}_arm_controller/follow_joint_trajectory")).unwrap(),
-                &ActionTypeName::new("control_msgs", "FollowJointTrajectory"),
-                lfd_ros::action::client_qos(),
-            )
+        let tf = nr.subscription::<TFMessage>("/tf", &qos::tf()).unwrap();
+        let fjt = |nr: &mut NodeRuntime, side: &str| -> Fjt {
+            nr.action_client::<FollowJointTrajectory>(&format!(
+                "/{side}_arm_controller/follow_joint_trajectory"
+            ))
             .unwrap()
         };
-        let gripc = |node: &mut Node, side: &str| -> Grip {
-            node.create_action_client(
-                mapping,
-                &Name::parse(&format!("/{side}_gripper_controller/gripper_cmd")).unwrap(),
-                &ActionTypeName::new("control_msgs", "GripperCommand"),
-                lfd_ros::action::client_qos(),
-            )
+        let gripc = |nr: &mut NodeRuntime, side: &str| -> Grip {
+            nr.action_client::<GripperCommandAction>(&format!(
+                "/{side}_gripper_controller/gripper_cmd"
+            ))
             .unwrap()
         };
-        let r_arm = fjt(node, "r");
-        let r_grip = gripc(node, "r");
-        let l_grip = gripc(node, "l");
-        let reset = node
-            .create_client::<SimResetRequest, SimResetResponse>(
-                mapping,
-                &Name::parse("/sim/reset").unwrap(),
-                &ServiceTypeName::new("lfd_msgs", "SimReset"),
-                qos::services(),
-                qos::services(),
-            )
-            .unwrap();
-        let get_rope = node
-            .create_client::<SimGetRopeRequest, SimGetRopeResponse>(
-                mapping,
-                &Name::parse("/sim/get_rope").unwrap(),
-                &ServiceTypeName::new("lfd_msgs", "SimGetRope"),
-                qos::services(),
-                qos::services(),
-            )
-            .unwrap();
-        let node: &Node = node;
+        let r_arm = fjt(&mut nr, "r");
+        let r_grip = gripc(&mut nr, "r");
+        let l_grip = gripc(&mut nr, "l");
+        let reset = nr.client::<SimReset>("/sim/reset").unwrap();
+        let get_rope = nr.client::<SimGetRope>("/sim/get_rope").unwrap();
+        let node: &Node = &nr.node;
         let wait = Duration::from_secs(60);
         tokio::time::timeout(wait, reset.wait_for_service(node))
             .await

@@ -12,10 +12,10 @@
 use std::process::ExitCode;
 
 use futures::StreamExt;
-use lfd_msgs::lfd::{PlanFollowTrajectoryRequest, PlanFollowTrajectoryResponse};
+use lfd_msgs::lfd::PlanFollowTrajectory;
 use lfd_msgs::sensor_msgs::JointState;
+use lfd_msgs::sim::StringMsg;
 use lfd_robot::RobotModel;
-use lfd_ros::ros2_client::{MessageTypeName, ServiceTypeName};
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 use lfd_trajopt::node::{
     configuration_from_joint_state, fit_reply, handle_plan, obstacles_from_params, Planner,
@@ -134,22 +134,11 @@ fn main() -> ExitCode {
     )
 }
 
-fn ros_err(what: &str) -> impl Fn(lfd_ros::ros2_client::CreateError) -> RuntimeError + '_ {
-    move |e| RuntimeError::Ros(format!("{what}: {e:?}"))
-}
-
 fn param_err(e: impl std::fmt::Display) -> RuntimeError {
     RuntimeError::Parameter {
         message: e.to_string(),
     }
 }
-
-/// `std_msgs/msg/String`.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-struct StringMsg {
-    data: String,
-}
-impl lfd_ros::ros2_client::Message for StringMsg {}
 
 fn planner_from(rt: &NodeRuntime, model: RobotModel) -> Result<Planner, RuntimeError> {
     let p = &rt.params;
@@ -197,46 +186,13 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let descriptions = if desc_topic_name.is_empty() {
         None
     } else {
-        let name = rt.name(&desc_topic_name)?;
-        let topic = rt
-            .node
-            .create_topic(
-                &name,
-                MessageTypeName::new("std_msgs", "String"),
-                &qos::latched(),
-            )
-            .map_err(ros_err("cannot create the robot description topic"))?;
-        Some(
-            rt.node
-                .create_subscription::<StringMsg>(&topic, None)
-                .map_err(ros_err("cannot subscribe to the robot description"))?,
-        )
+        Some(rt.subscription::<StringMsg>(&desc_topic_name, &qos::latched())?)
     };
     let mapping = rt.config.service_mapping;
     let srv_name = rt.private_name("plan_follow_trajectory")?;
-    let js_name = rt.name(&rt.params.str("joint_states_topic")?)?;
-    let js_topic = rt
-        .node
-        .create_topic(
-            &js_name,
-            MessageTypeName::new("sensor_msgs", "JointState"),
-            &qos::reliable(),
-        )
-        .map_err(ros_err("cannot create the joint states topic"))?;
-    let joint_states = rt
-        .node
-        .create_subscription::<JointState>(&js_topic, None)
-        .map_err(ros_err("cannot subscribe to the joint states"))?;
-    let server = rt
-        .node
-        .create_server::<PlanFollowTrajectoryRequest, PlanFollowTrajectoryResponse>(
-            mapping,
-            &srv_name,
-            &ServiceTypeName::new("lfd_msgs", "PlanFollowTrajectory"),
-            qos::services(),
-            qos::services(),
-        )
-        .map_err(ros_err("cannot create ~/plan_follow_trajectory"))?;
+    let js_name = rt.params.str("joint_states_topic")?;
+    let joint_states = rt.subscription::<JointState>(&js_name, &qos::reliable())?;
+    let server = rt.server::<PlanFollowTrajectory>("~/plan_follow_trajectory")?;
     log::info!(
         "trajopt: robot {:?} ({} joints, {} obstacles), serving {srv_name:?} ({mapping:?} mapping), joint states from {js_name:?}",
         planner.model.name(),

@@ -10,14 +10,13 @@ use std::time::Duration;
 
 use lfd_msgs::builtin_interfaces::Duration as RosDuration;
 use lfd_msgs::geometry_msgs::PoseArray;
-use lfd_msgs::lfd::{PlanFollowTrajectoryRequest, PlanFollowTrajectoryResponse};
+use lfd_msgs::lfd::{PlanFollowTrajectory, PlanFollowTrajectoryRequest};
 use lfd_msgs::sensor_msgs::JointState;
 use lfd_msgs::std_msgs::Header;
 use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
 use lfd_robot::RobotModel;
 use lfd_ros::call::call_resending;
 use lfd_ros::process::NodeProcess;
-use lfd_ros::ros2_client::{MessageTypeName, Name, ServiceMapping, ServiceTypeName};
 use lfd_ros::{qos, NodeRuntime, RosArgs};
 use lfd_trajopt::scenario;
 
@@ -84,17 +83,8 @@ async fn plan_follow_trajectory_over_dds() {
             .collect(),
         ..Default::default()
     };
-    let js_topic = rt
-        .node
-        .create_topic(
-            &Name::new("/", "joint_states").unwrap(),
-            MessageTypeName::new("sensor_msgs", "JointState"),
-            &qos::reliable(),
-        )
-        .unwrap();
     let js_pub = rt
-        .node
-        .create_publisher::<JointState>(&js_topic, None)
+        .publisher::<JointState>("/joint_states", &qos::reliable())
         .unwrap();
     let js_msg = js.clone();
     let publisher = tokio::spawn(async move {
@@ -105,14 +95,7 @@ async fn plan_follow_trajectory_over_dds() {
     });
 
     let client = rt
-        .node
-        .create_client::<PlanFollowTrajectoryRequest, PlanFollowTrajectoryResponse>(
-            ServiceMapping::Enhanced,
-            &Name::new("/trajopt", "plan_follow_trajectory").unwrap(),
-            &ServiceTypeName::new("lfd_msgs", "PlanFollowTrajectory"),
-            qos::services(),
-            qos::services(),
-        )
+        .client::<PlanFollowTrajectory>("/trajopt/plan_follow_trajectory")
         .unwrap();
     let mut req = PlanFollowTrajectoryRequest {
         arms: vec!["right".into()],

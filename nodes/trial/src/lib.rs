@@ -7,20 +7,24 @@
 //! Used by `knot_trial` (and so `launch_scripts/sim_knot.sh`) and by the end-to-end tests.
 #![warn(missing_docs)]
 
+pub mod in_process;
+
 use std::path::Path;
 use std::time::Duration;
 
 use futures::StreamExt;
 use lfd_demonstrator::scenes::{StartLayout, StartState};
 use lfd_msgs::geometry_msgs::Point;
+use lfd_msgs::lfd::ExecuteTask;
 use lfd_msgs::lfd::{ExecuteTaskFeedback, ExecuteTaskGoal, ExecuteTaskResult};
+use lfd_msgs::sim::{SimGetRope, SimJudgeKnot, SimPerturb, SimReset, SimStep};
 use lfd_msgs::sim::{
     SimGetRopeRequest, SimGetRopeResponse, SimJudgeKnotRequest, SimJudgeKnotResponse,
     SimPerturbRequest, SimPerturbResponse, SimResetRequest, SimResetResponse, SimStepRequest,
     SimStepResponse,
 };
 use lfd_ros::ros2_client::action::{ActionClient, GoalId, GoalStatusEnum};
-use lfd_ros::ros2_client::{ActionTypeName, Client};
+use lfd_ros::ros2_client::Client;
 use lfd_ros::{NodeRuntime, RuntimeError};
 
 /// Why a trial could not be run (not: the knot was not tied).
@@ -288,23 +292,13 @@ impl Trial {
     /// # Errors
     /// An invalid name, or a client cannot be created.
     pub fn new(mut rt: NodeRuntime, names: TrialNames) -> Result<Self> {
-        let node = &mut rt.node;
         let s = |b: &str| format!("{}/{b}", names.sim.trim_end_matches('/'));
-        let reset = lfd_ros::testing::client(node, &s("reset"), "lfd_msgs", "SimReset")?;
-        let perturb = lfd_ros::testing::client(node, &s("perturb"), "lfd_msgs", "SimPerturb")?;
-        let get_rope = lfd_ros::testing::client(node, &s("get_rope"), "lfd_msgs", "SimGetRope")?;
-        let judge = lfd_ros::testing::client(node, &s("judge_knot"), "lfd_msgs", "SimJudgeKnot")?;
-        let step = lfd_ros::testing::client(node, &s("step"), "lfd_msgs", "SimStep")?;
-        let name = rt.name(&names.execute_task)?;
-        let execute = rt
-            .node
-            .create_action_client(
-                rt.config.service_mapping,
-                &name,
-                &ActionTypeName::new("lfd_msgs", "ExecuteTask"),
-                lfd_ros::action::client_qos(),
-            )
-            .map_err(lfd_ros::ros_err("cannot create the ExecuteTask client"))?;
+        let reset = rt.client::<SimReset>(&s("reset"))?;
+        let perturb = rt.client::<SimPerturb>(&s("perturb"))?;
+        let get_rope = rt.client::<SimGetRope>(&s("get_rope"))?;
+        let judge = rt.client::<SimJudgeKnot>(&s("judge_knot"))?;
+        let step = rt.client::<SimStep>(&s("step"))?;
+        let execute = rt.action_client::<ExecuteTask>(&names.execute_task)?;
         Ok(Self {
             rt,
             reset,

@@ -12,7 +12,6 @@ use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::std_msgs::Header;
 use lfd_ros::cloud2::{encode, EncodeOptions};
 use lfd_ros::pace::Pacer;
-use lfd_ros::ros2_client::MessageTypeName;
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 
 fn specs() -> Vec<ParamSpec> {
@@ -68,24 +67,13 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         EncodeOptions::default(),
     )?;
     let rate = node.params.f64("rate")?;
-    let topic_name = node.name(&node.params.str("topic")?)?;
+    let topic_name = node.params.str("topic")?;
     let profile = if rate > 0.0 {
         qos::sensor_data()
     } else {
         qos::latched()
     };
-    let topic = node
-        .node
-        .create_topic(
-            &topic_name,
-            MessageTypeName::new("sensor_msgs", "PointCloud2"),
-            &profile,
-        )
-        .map_err(|e| RuntimeError::Ros(format!("cannot create topic: {e:?}")))?;
-    let publisher = node
-        .node
-        .create_publisher::<PointCloud2>(&topic, None)
-        .map_err(|e| RuntimeError::Ros(format!("cannot create publisher: {e:?}")))?;
+    let publisher = node.publisher::<PointCloud2>(&topic_name, &profile)?;
     log::info!(
         "publishing {} points of {file} on {topic_name:?}",
         cloud.points.len()

@@ -1,0 +1,325 @@
+//! The executor node's parameters (`config/executor.yaml`) and the settings read from them.
+
+use std::time::Duration;
+
+use lfd_ros::{ParamSpec, ParamValue, Params, RuntimeError};
+
+use crate::policy::PolicyConfig;
+use crate::segment::ArmConfig;
+
+/// The executor's parameters (`config/executor.yaml`).
+pub fn specs() -> Vec<ParamSpec> {
+    let s = |v: &str| ParamValue::String(v.into());
+    vec![
+        ParamSpec::new(
+            "perception_service",
+            s("/perception/get_rope_cloud"),
+            "lfd_msgs/srv/GetRopeCloud: the current rope cloud (robot base frame)",
+        ),
+        ParamSpec::new(
+            "find_nearest_service",
+            s("/demo_library/find_nearest"),
+            "lfd_msgs/srv/FindNearestDemo: segments ranked by registration cost",
+        ),
+        ParamSpec::new(
+            "get_demo_service",
+            s("/demo_library/get"),
+            "lfd_msgs/srv/GetDemo: one stored segment",
+        ),
+        ParamSpec::new(
+            "transfer_service",
+            s("/registration/transfer_trajectory"),
+            "lfd_msgs/srv/TransferTrajectory: registration + pose warping",
+        ),
+        ParamSpec::new(
+            "plan_service",
+            s("/trajopt/plan_follow_trajectory"),
+            "lfd_msgs/srv/PlanFollowTrajectory: trajectory optimization",
+        ),
+        ParamSpec::new(
+            "arms",
+            ParamValue::StringArray(vec!["right".into(), "left".into()]),
+            "arm names (as trajopt and the demonstrations name them)",
+        ),
+        ParamSpec::new(
+            "tool_frames",
+            ParamValue::StringArray(vec![
+                "r_gripper_tool_frame".into(),
+                "l_gripper_tool_frame".into(),
+            ]),
+            "tool frame of each arm, as recorded with the demonstrations",
+        ),
+        ParamSpec::new(
+            "joint_prefixes",
+            ParamValue::StringArray(vec!["r_".into(), "l_".into()]),
+            "prefix of each arm's joint names (names containing \"gripper\" excluded)",
+        ),
+        ParamSpec::new(
+            "arm_actions",
+            ParamValue::StringArray(vec![
+                "/r_arm_controller/follow_joint_trajectory".into(),
+                "/l_arm_controller/follow_joint_trajectory".into(),
+            ]),
+            "control_msgs/action/FollowJointTrajectory server of each arm",
+        ),
+        ParamSpec::new(
+            "gripper_actions",
+            ParamValue::StringArray(vec![
+                "/r_gripper_controller/gripper_cmd".into(),
+                "/l_gripper_controller/gripper_cmd".into(),
+            ]),
+            "control_msgs/action/GripperCommand server of each arm",
+        ),
+        ParamSpec::new(
+            "step_limit",
+            ParamValue::Integer(8),
+            "most segments per goal when the goal gives 0",
+        )
+        .range(1.0, 1000.0),
+        ParamSpec::new(
+            "transfer_setting",
+            s("transfer"),
+            "registration preset of the transfer (see msg/RegistrationParams.msg)",
+        )
+        .one_of(&["transfer", "cost"]),
+        ParamSpec::new(
+            "transfer_rot_reg",
+            ParamValue::DoubleArray(vec![0.1, 0.1, 0.1]),
+            "penalty on the transfer map's linear part deviating from the identity, per axis (x, y, z); overrides the preset's (rapprentice: 1e-4, 1e-4, 0.1, which lets a straight rope's cloud shear the map across the rope: 178 mm between two looks at the same straight rope); [0, 0, 0] = the preset's",
+        )
+        .length(3),
+        ParamSpec::new(
+            "done_max_cost",
+            ParamValue::Double(1.5e-4),
+            "a segment marked \"done\" is chosen (and ends the task) only while its registration cost is at most this; nearer done segments above it are passed over for the next nearest segment (0 = no limit). The knot's done state costs 5.7e-5 to 1.23e-4 where a trial from a rope perturbed by 3 cm reaches it (offline_replay --costs, seeds 1-12); the former, pulled-tight knot's cost 1.64e-4 to 2.45e-4 against untied ropes",
+        )
+        .range(0.0, 1e9),
+        ParamSpec::new(
+            "gripper_closed_below",
+            ParamValue::Double(0.04),
+            "a recorded gripper value below this (m) is a closed gripper (rapprentice: 0.04)",
+        )
+        .range(0.0, 1.0),
+        ParamSpec::new(
+            "moved_threshold",
+            ParamValue::Double(0.02),
+            "an arm moves in a mini-segment if one of its joints travels more (rad)",
+        )
+        .range(0.0, 10.0),
+        ParamSpec::new(
+            "max_waypoints",
+            ParamValue::Integer(40),
+            "most demonstration samples per mini-segment given to trajopt (both ends kept)",
+        )
+        .range(2.0, 10000.0),
+        ParamSpec::new(
+            "pose_weight",
+            ParamValue::Double(0.0),
+            "trajopt's mu (0 = the planner's default)",
+        )
+        .range(0.0, 1e9),
+        ParamSpec::new(
+            "collision_margin",
+            ParamValue::Double(0.0),
+            "trajopt's d_safe in metres (0 = the planner's default)",
+        )
+        .range(0.0, 1.0),
+        ParamSpec::new(
+            "gripper_closed_position",
+            ParamValue::Double(0.0),
+            "GripperCommand position for a closed gripper (m)",
+        )
+        .range(0.0, 1.0),
+        ParamSpec::new(
+            "gripper_max_effort",
+            ParamValue::Double(50.0),
+            "GripperCommand max_effort when closing (N)",
+        )
+        .range(0.0, 1e4),
+        ParamSpec::new(
+            "perception_timeout",
+            ParamValue::Double(10.0),
+            "seconds to wait for a rope cloud",
+        )
+        .range(0.1, 3600.0),
+        ParamSpec::new(
+            "lookup_timeout",
+            ParamValue::Double(120.0),
+            "seconds to wait for find_nearest (registration against every segment)",
+        )
+        .range(0.1, 3600.0),
+        ParamSpec::new(
+            "get_demo_timeout",
+            ParamValue::Double(10.0),
+            "seconds to wait for a stored segment",
+        )
+        .range(0.1, 3600.0),
+        ParamSpec::new(
+            "transfer_timeout",
+            ParamValue::Double(30.0),
+            "seconds to wait for the trajectory transfer",
+        )
+        .range(0.1, 3600.0),
+        ParamSpec::new(
+            "plan_timeout",
+            ParamValue::Double(60.0),
+            "seconds to wait for one trajopt plan",
+        )
+        .range(0.1, 3600.0),
+        ParamSpec::new(
+            "execution_timeout",
+            ParamValue::Double(30.0),
+            "seconds beyond a trajectory's duration to wait for the arm drivers",
+        )
+        .range(0.1, 3600.0),
+        ParamSpec::new(
+            "gripper_timeout",
+            ParamValue::Double(10.0),
+            "seconds to wait for a gripper command",
+        )
+        .range(0.1, 3600.0),
+        ParamSpec::new(
+            "server_timeout",
+            ParamValue::Double(10.0),
+            "seconds to wait for an action server to be discovered",
+        )
+        .range(0.1, 3600.0),
+        ParamSpec::new(
+            "resend_interval",
+            ParamValue::Double(3.0),
+            "a query without a reply is sent again after this many seconds (DDS discovery is not symmetric)",
+        )
+        .range(0.05, 3600.0),
+        ParamSpec::new(
+            "markers_topic",
+            s("~/markers"),
+            "visualization_msgs/MarkerArray of each step: scene, demo look cloud, demo and transferred tool paths (empty = off)",
+        ),
+    ]
+}
+
+/// The executor's settings, read from its parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExecutorConfig {
+    /// The policy's settings (arms, step limit, "done" rule, mini-segments, trajopt, grippers).
+    pub policy: PolicyConfig,
+    /// Service names.
+    pub perception_service: String,
+    /// See [`specs`].
+    pub find_nearest_service: String,
+    /// See [`specs`].
+    pub get_demo_service: String,
+    /// See [`specs`].
+    pub transfer_service: String,
+    /// See [`specs`].
+    pub plan_service: String,
+    /// Registration preset of the transfer.
+    pub transfer_setting: String,
+    /// The transfer's rot_reg override (all 0: the preset's).
+    pub transfer_rot_reg: [f64; 3],
+    /// Timeouts.
+    pub perception_timeout: Duration,
+    /// See [`specs`].
+    pub lookup_timeout: Duration,
+    /// See [`specs`].
+    pub get_demo_timeout: Duration,
+    /// See [`specs`].
+    pub transfer_timeout: Duration,
+    /// See [`specs`].
+    pub plan_timeout: Duration,
+    /// See [`specs`].
+    pub execution_timeout: Duration,
+    /// See [`specs`].
+    pub gripper_timeout: Duration,
+    /// See [`specs`].
+    pub server_timeout: Duration,
+    /// See [`specs`].
+    pub resend_interval: Duration,
+    /// Markers topic ("" = off).
+    pub markers_topic: String,
+}
+
+impl ExecutorConfig {
+    /// Reads and checks the parameters.
+    ///
+    /// # Errors
+    /// [`RuntimeError::Parameter`] naming a per-arm list whose length differs from `arms`.
+    pub fn from_params(p: &Params) -> std::result::Result<Self, RuntimeError> {
+        let names = p.str_array("arms")?;
+        let lists = [
+            ("tool_frames", p.str_array("tool_frames")?),
+            ("joint_prefixes", p.str_array("joint_prefixes")?),
+            ("arm_actions", p.str_array("arm_actions")?),
+            ("gripper_actions", p.str_array("gripper_actions")?),
+        ];
+        if names.is_empty() {
+            return Err(RuntimeError::Parameter {
+                message: "arms must name at least one arm".into(),
+            });
+        }
+        for (what, l) in &lists {
+            if l.len() != names.len() {
+                return Err(RuntimeError::Parameter {
+                    message: format!(
+                        "{what} has {} entries but arms has {} ({names:?})",
+                        l.len(),
+                        names.len()
+                    ),
+                });
+            }
+        }
+        let arms = (0..names.len())
+            .map(|i| ArmConfig {
+                name: names[i].clone(),
+                tool_frame: lists[0].1[i].clone(),
+                joint_prefix: lists[1].1[i].clone(),
+                arm_action: lists[2].1[i].clone(),
+                gripper_action: lists[3].1[i].clone(),
+            })
+            .collect();
+        let secs = |n: &str| p.f64(n).map(Duration::from_secs_f64);
+        Ok(Self {
+            policy: PolicyConfig {
+                arms,
+                step_limit: p.int("step_limit")? as u32,
+                done_max_cost: p.f64("done_max_cost")?,
+                closed_below: p.f64("gripper_closed_below")?,
+                moved_threshold: p.f64("moved_threshold")?,
+                max_waypoints: p.int("max_waypoints")? as usize,
+                pose_weight: p.f64("pose_weight")?,
+                collision_margin: p.f64("collision_margin")?,
+                gripper_closed_position: p.f64("gripper_closed_position")?,
+                gripper_max_effort: p.f64("gripper_max_effort")?,
+            },
+            perception_service: p.str("perception_service")?,
+            find_nearest_service: p.str("find_nearest_service")?,
+            get_demo_service: p.str("get_demo_service")?,
+            transfer_service: p.str("transfer_service")?,
+            plan_service: p.str("plan_service")?,
+            transfer_setting: p.str("transfer_setting")?,
+            transfer_rot_reg: {
+                let v = p.f64_array("transfer_rot_reg")?;
+                match v.as_slice() {
+                    &[x, y, z] if v.iter().all(|r| r.is_finite() && *r >= 0.0) => [x, y, z],
+                    _ => {
+                        return Err(RuntimeError::Parameter {
+                            message: format!(
+                                "transfer_rot_reg {v:?}: must be 3 finite values >= 0"
+                            ),
+                        })
+                    }
+                }
+            },
+            perception_timeout: secs("perception_timeout")?,
+            lookup_timeout: secs("lookup_timeout")?,
+            get_demo_timeout: secs("get_demo_timeout")?,
+            transfer_timeout: secs("transfer_timeout")?,
+            plan_timeout: secs("plan_timeout")?,
+            execution_timeout: secs("execution_timeout")?,
+            gripper_timeout: secs("gripper_timeout")?,
+            server_timeout: secs("server_timeout")?,
+            resend_interval: secs("resend_interval")?,
+            markers_topic: p.str("markers_topic")?,
+        })
+    }
+}

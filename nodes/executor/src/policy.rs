@@ -1,0 +1,586 @@
+//! The policy loop of paper §4, without DDS: each step looks, chooses the nearest
+//! demonstration segment by registration cost (eq. 12), transfers its tool poses onto the
+//! current rope (eq. 3–4), splits it at its gripper events into mini-segments and, for each,
+//! sets the grippers as demonstrated, plans the moving arms and executes them. The task ends
+//! with success once a segment marked "done" has been executed (or is the nearest and has no
+//! motion), and fails after the step limit.
+//!
+//! The robot is behind the [`Robot`] trait: over DDS (`lfd_executor::dds`) or in-process
+//! (registration, trajopt and the simulator as libraries, in `lfd_trial`). The policy owns
+//! the decisions (what to call, in which order, what ends a goal with which result code) and
+//! cancellation: a cancel wins over any call in flight, and one during the grippers or the
+//! arms also calls [`Robot::stop`].
+
+use std::time::Instant;
+
+use lfd_msgs::geometry_msgs::Pose;
+use lfd_msgs::lfd::{
+    ExecuteTaskFeedback, ExecuteTaskGoal, ExecuteTaskResult, PlanFollowTrajectoryRequest,
+};
+use lfd_msgs::sensor_msgs::PointCloud2;
+use lfd_msgs::trajectory_msgs::JointTrajectory;
+use tokio::sync::{mpsc, watch};
+
+use crate::error::{ExecutorError, Result};
+use crate::segment::{plan_request, split_mini_segments, waypoints, ArmConfig, DemoMotion};
+use crate::select::{choose, Candidate};
+
+/// How a robot call failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CallError {
+    /// No usable reply; the message says which call and why ("… did not answer: …").
+    NoReply(String),
+    /// The robot answered that it cannot: the reply's message. The policy adds what was
+    /// asked (the segment, the mini-segment) where the phase needs it.
+    Refused(String),
+    /// An error with its own result code, passed on as it is (e.g. an unusable segment).
+    Error(ExecutorError),
+}
+
+/// The result of a robot call.
+pub type CallResult<T> = std::result::Result<T, CallError>;
+
+/// What the robot sees: the rope cloud in the robot's base frame.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Look {
+    /// The rope cloud.
+    pub cloud: PointCloud2,
+    /// Its number of points.
+    pub num_points: u32,
+}
+
+/// A stored demonstration segment, ready to transfer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// Its motion.
+    pub motion: DemoMotion,
+    /// The rope as it was seen when the segment started.
+    pub look: PointCloud2,
+}
+
+/// One gripper command of a mini-segment: the arm (an index into [`PolicyConfig::arms`]),
+/// the position (m) and the effort (N, 0 when opening).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GripperGoal {
+    /// Index of the arm in [`PolicyConfig::arms`].
+    pub arm: usize,
+    /// Target opening (m).
+    pub position: f64,
+    /// Maximum effort (N).
+    pub max_effort: f64,
+}
+
+/// The robot as the policy uses it. Every method returns when its work is done; the policy
+/// may drop a call in flight when the goal is canceled.
+#[allow(async_fn_in_trait)]
+pub trait Robot {
+    /// The rope as the robot sees it now.
+    async fn look(&self) -> CallResult<Look>;
+    /// The stored segments ranked by registration cost against `scene`, nearest first
+    /// (task `task`, or any task when empty).
+    async fn nearest(&self, scene: &PointCloud2, task: &str) -> CallResult<Vec<Candidate>>;
+    /// A stored segment.
+    async fn segment(&self, demo_id: &str, segment_index: u32) -> CallResult<Segment>;
+    /// The segment's tool poses moved onto `scene` (one trajectory per tool frame, as many
+    /// poses as the segment has samples).
+    async fn transfer(&self, segment: &Segment, scene: &PointCloud2) -> CallResult<Vec<Vec<Pose>>>;
+    /// A joint trajectory for the moving arms.
+    async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<JointTrajectory>;
+    /// Sends every command at once and waits for all.
+    async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<()>;
+    /// Executes `plan` on the moving `arms` at once and waits for all.
+    async fn execute(&self, arms: &[&ArmConfig], plan: &JointTrajectory) -> CallResult<()>;
+    /// Stops every arm (after a cancel while grippers or arms were commanded).
+    async fn stop(&self);
+    /// Shows the step: the scene, the segment and its transferred tool paths (markers).
+    fn show(&self, _scene: &PointCloud2, _segment: &Segment, _transferred: &[Vec<Pose>]) {}
+}
+
+/// The policy's settings (the executor node's parameters of the same names).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PolicyConfig {
+    /// The arms, in the order the demonstrations record them.
+    pub arms: Vec<ArmConfig>,
+    /// Default step limit.
+    pub step_limit: u32,
+    /// Highest cost at which a "done" segment counts (0 = any).
+    pub done_max_cost: f64,
+    /// Closed-gripper threshold (m).
+    pub closed_below: f64,
+    /// Moving-arm threshold (rad).
+    pub moved_threshold: f64,
+    /// Waypoints per mini-segment.
+    pub max_waypoints: usize,
+    /// trajopt μ (0 = default).
+    pub pose_weight: f64,
+    /// trajopt d_safe (0 = default).
+    pub collision_margin: f64,
+    /// Closed gripper command (m).
+    pub gripper_closed_position: f64,
+    /// Closing effort (N).
+    pub gripper_max_effort: f64,
+}
+
+impl Default for PolicyConfig {
+    /// The executor node's defaults.
+    fn default() -> Self {
+        Self {
+            arms: ArmConfig::pr2(),
+            step_limit: 8,
+            done_max_cost: 1.5e-4,
+            closed_below: 0.04,
+            moved_threshold: 0.02,
+            max_waypoints: 40,
+            pose_weight: 0.0,
+            collision_margin: 0.0,
+            gripper_closed_position: 0.0,
+            gripper_max_effort: 50.0,
+        }
+    }
+}
+
+/// Seconds each phase of one step took (reported in the feedback and the log).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepTimes {
+    /// Getting the rope cloud.
+    pub perception: f64,
+    /// Finding the nearest segment (and fetching it).
+    pub lookup: f64,
+    /// Transferring the tool poses.
+    pub transfer: f64,
+    /// Planning (all mini-segments).
+    pub planning: f64,
+    /// Executing (arms and grippers).
+    pub execution: f64,
+}
+
+/// How a goal ended well.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// Segments executed.
+    pub steps: u32,
+    /// What the last step did.
+    pub message: String,
+}
+
+/// A failed goal: the error and how many segments had been executed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    /// Why.
+    pub error: ExecutorError,
+    /// Segments executed before.
+    pub steps: u32,
+}
+
+/// The `ExecuteTask` result of a goal that ended as `r`: success with the steps and the last
+/// step's message, or the error's result code and message.
+///
+/// # Example
+/// ```
+/// use lfd_executor::policy::{task_result, Failure, Outcome};
+/// use lfd_executor::ExecutorError;
+/// use lfd_msgs::lfd::ExecuteTaskResult;
+/// let ok = task_result(&Ok(Outcome { steps: 3, message: "done".into() }));
+/// assert_eq!((ok.success, ok.error_code, ok.steps), (true, ExecuteTaskResult::SUCCESSFUL, 3));
+/// let failed = task_result(&Err(Failure { error: ExecutorError::StepLimit(8), steps: 8 }));
+/// assert_eq!(failed.error_code, ExecuteTaskResult::STEP_LIMIT);
+/// assert!(!failed.success);
+/// ```
+pub fn task_result(r: &std::result::Result<Outcome, Failure>) -> ExecuteTaskResult {
+    match r {
+        Ok(o) => ExecuteTaskResult {
+            success: true,
+            error_code: ExecuteTaskResult::SUCCESSFUL,
+            steps: o.steps,
+            error_string: o.message.clone(),
+        },
+        Err(f) => ExecuteTaskResult {
+            success: false,
+            error_code: f.error.code(),
+            steps: f.steps,
+            error_string: f.error.to_string(),
+        },
+    }
+}
+
+/// How a step ended.
+enum StepEnd {
+    /// The nearest segment is a "done" state without motion: nothing executed.
+    Done(String),
+    /// A segment marked "done" was executed.
+    ExecutedDone(String),
+    /// A segment was executed; go on.
+    Continue,
+}
+
+/// Checks a goal before it runs.
+///
+/// # Errors
+/// A message saying what is wrong.
+///
+/// # Example
+/// ```
+/// use lfd_msgs::lfd::ExecuteTaskGoal;
+/// let bad = ExecuteTaskGoal { task: "knot\n".into(), ..Default::default() };
+/// assert!(lfd_executor::policy::check_goal(&bad).is_err());
+/// ```
+pub fn check_goal(goal: &ExecuteTaskGoal) -> std::result::Result<(), String> {
+    if goal.task.chars().any(char::is_control) {
+        return Err(format!("task {:?} contains control characters", goal.task));
+    }
+    Ok(())
+}
+
+/// Returns once the cancel flag is up (never, once nobody can raise it).
+pub async fn canceled(cancel: &mut watch::Receiver<bool>) {
+    loop {
+        if *cancel.borrow_and_update() {
+            return;
+        }
+        if cancel.changed().await.is_err() {
+            // The sender is gone: nobody can cancel any more.
+            futures::future::pending::<()>().await;
+        }
+    }
+}
+
+fn secs_since(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64()
+}
+
+/// The policy loop over a [`Robot`].
+pub struct Policy<'a, R> {
+    robot: &'a R,
+    config: &'a PolicyConfig,
+}
+
+impl<'a, R: Robot> Policy<'a, R> {
+    /// The policy of `config` driving `robot`.
+    pub fn new(robot: &'a R, config: &'a PolicyConfig) -> Self {
+        Self { robot, config }
+    }
+
+    /// Runs one goal: steps until a "done" segment, the step limit, an error or a cancel.
+    /// Feedback goes to `feedback`.
+    ///
+    /// # Errors
+    /// The [`Failure`]: the error (with its result code) and the steps executed before.
+    pub async fn run_goal(
+        &self,
+        goal: &ExecuteTaskGoal,
+        mut cancel: watch::Receiver<bool>,
+        feedback: mpsc::UnboundedSender<ExecuteTaskFeedback>,
+    ) -> std::result::Result<Outcome, Failure> {
+        let limit = if goal.step_limit == 0 {
+            self.config.step_limit
+        } else {
+            goal.step_limit
+        };
+        let mut steps = 0u32;
+        let mut grippers: Vec<Option<f64>> = vec![None; self.config.arms.len()];
+        for step in 0..limit {
+            let fut = self.step(goal, step, &mut grippers, &mut cancel, &feedback);
+            match fut.await {
+                Ok(StepEnd::Done(message)) => return Ok(Outcome { steps, message }),
+                Ok(StepEnd::ExecutedDone(message)) => {
+                    return Ok(Outcome {
+                        steps: steps + 1,
+                        message,
+                    })
+                }
+                Ok(StepEnd::Continue) => steps += 1,
+                Err(error) => return Err(Failure { error, steps }),
+            }
+        }
+        Err(Failure {
+            error: ExecutorError::StepLimit(steps),
+            steps,
+        })
+    }
+
+    /// A robot call, abandoned on cancel; its failure becomes the phase's error through
+    /// `phase` (for [`CallError::NoReply`] and [`CallError::Refused`]).
+    async fn call<T>(
+        &self,
+        call: impl std::future::Future<Output = CallResult<T>>,
+        cancel: &mut watch::Receiver<bool>,
+        phase: impl FnOnce(CallError) -> ExecutorError,
+    ) -> Result<T> {
+        tokio::select! {
+            r = call => r.map_err(|e| match e {
+                CallError::Error(e) => e,
+                other => phase(other),
+            }),
+            _ = canceled(cancel) => Err(ExecutorError::Canceled),
+        }
+    }
+
+    /// A call that commands the robot: on cancel the robot is stopped.
+    async fn command(
+        &self,
+        call: impl std::future::Future<Output = CallResult<()>>,
+        cancel: &mut watch::Receiver<bool>,
+    ) -> Result<()> {
+        let r = self
+            .call(call, cancel, message(ExecutorError::Execution))
+            .await;
+        if r == Err(ExecutorError::Canceled) {
+            self.robot.stop().await;
+        }
+        r
+    }
+
+    async fn step(
+        &self,
+        goal: &ExecuteTaskGoal,
+        step: u32,
+        grippers: &mut [Option<f64>],
+        cancel: &mut watch::Receiver<bool>,
+        feedback: &mpsc::UnboundedSender<ExecuteTaskFeedback>,
+    ) -> Result<StepEnd> {
+        let c = self.config;
+        let robot = self.robot;
+        let mut times = StepTimes::default();
+        let mut fb = ExecuteTaskFeedback {
+            step,
+            phase: "look".into(),
+            ..Default::default()
+        };
+        let send = |fb: &ExecuteTaskFeedback, times: &StepTimes| {
+            let mut f = fb.clone();
+            f.perception_time = times.perception;
+            f.lookup_time = times.lookup;
+            f.transfer_time = times.transfer;
+            f.planning_time = times.planning;
+            f.execution_time = times.execution;
+            let _ = feedback.send(f);
+        };
+        send(&fb, &times);
+
+        // 1. Look.
+        let t = Instant::now();
+        let look = self
+            .call(robot.look(), cancel, message(ExecutorError::Perception))
+            .await?;
+        times.perception = secs_since(t);
+        let scene = look.cloud;
+        log::info!(
+            "step {step}: looked at the camera frame of {:.3} s ({} rope points)",
+            scene.header.stamp.as_nanos() as f64 * 1e-9,
+            look.num_points
+        );
+
+        // 2. Select: the nearest segment by registration cost (eq. 12).
+        fb.phase = "select".into();
+        send(&fb, &times);
+        let t = Instant::now();
+        let ranking = self
+            .call(
+                robot.nearest(&scene, &goal.task),
+                cancel,
+                message(ExecutorError::NoDemo),
+            )
+            .await?;
+        let choice = choose(&ranking, c.done_max_cost, &goal.task)?;
+        for d in &choice.passed_over {
+            log::warn!(
+                "step {step}: passing over {} segment {}, a \"done\" state at cost {:.3e} (above done_max_cost {:.3e}): the rope does not match it",
+                d.demo_id,
+                d.segment_index,
+                d.cost,
+                c.done_max_cost
+            );
+        }
+        let Candidate {
+            demo_id,
+            segment_index,
+            cost,
+            is_done,
+        } = choice.chosen;
+        fb.demo_id = demo_id.clone();
+        fb.segment_index = segment_index;
+        fb.cost = cost;
+        // The runners-up, for the log (the passed-over "done" states among them).
+        let chosen_at = choice.passed_over.len();
+        let alternatives: Vec<String> = ranking
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != chosen_at)
+            .take(3)
+            .map(|(_, a)| format!("{}/{} {:.2e}", a.demo_id, a.segment_index, a.cost))
+            .collect();
+        log::info!(
+            "step {step}: chose {demo_id} segment {segment_index} cost {cost:.2e}{}{}",
+            if is_done { " (done)" } else { "" },
+            if alternatives.is_empty() {
+                String::new()
+            } else {
+                format!("; next {}", alternatives.join(", "))
+            }
+        );
+        let seg = self
+            .call(robot.segment(&demo_id, segment_index), cancel, |e| {
+                ExecutorError::NoDemo(match e {
+                    CallError::Refused(m) => format!("{demo_id} segment {segment_index}: {m}"),
+                    CallError::NoReply(m) => m,
+                    CallError::Error(e) => e.to_string(),
+                })
+            })
+            .await?;
+        times.lookup = secs_since(t);
+        let motion = &seg.motion;
+        let mini = split_mini_segments(motion, &c.arms, c.closed_below, c.moved_threshold);
+        fb.mini_segments = mini.len() as u32;
+        if is_done && mini.iter().all(|m| !m.moving.iter().any(|&x| x)) {
+            fb.phase = "done".into();
+            send(&fb, &times);
+            return Ok(StepEnd::Done(format!(
+                "the nearest segment ({demo_id} segment {segment_index}, cost {cost:.2e}) is a \"done\" state"
+            )));
+        }
+
+        // 3. Transfer the tool poses (eq. 3–4).
+        fb.phase = "transfer".into();
+        send(&fb, &times);
+        let t = Instant::now();
+        let transferred = self
+            .call(
+                robot.transfer(&seg, &scene),
+                cancel,
+                message(ExecutorError::Transfer),
+            )
+            .await?;
+        times.transfer = secs_since(t);
+        let frames = motion.tool_frames.len();
+        if transferred.len() != frames || transferred.iter().any(|p| p.len() != motion.len()) {
+            return Err(ExecutorError::Transfer(format!(
+                "the transfer returned {} trajectories for {frames} tool frames of {} poses",
+                transferred.len(),
+                motion.len()
+            )));
+        }
+        robot.show(&scene, &seg, &transferred);
+
+        // 4. Mini-segments: grippers as demonstrated, then plan and execute the moving arms.
+        for (k, m) in mini.iter().enumerate() {
+            fb.mini_segment = k as u32;
+            for (i, arm) in c.arms.iter().enumerate() {
+                let Some(closed) = m.closed[i] else { continue };
+                let was_closed = grippers[i].map(|p| p < c.closed_below);
+                if was_closed == Some(closed) || (was_closed.is_none() && !closed) {
+                    continue;
+                }
+                if let Some(f) = motion.tool_index(arm) {
+                    let (d, p) = (
+                        &motion.tool_poses_ft[f][m.start].position,
+                        &transferred[f][m.start].position,
+                    );
+                    log::info!(
+                        "step {step}: mini-segment {k}: {} gripper {} at ({:.3}, {:.3}, {:.3}) (demonstration: ({:.3}, {:.3}, {:.3}))",
+                        arm.name,
+                        if closed { "closes" } else { "opens" },
+                        p.x, p.y, p.z, d.x, d.y, d.z
+                    );
+                }
+            }
+            let t = Instant::now();
+            let commands = self.gripper_goals(m, grippers);
+            if !commands.is_empty() {
+                self.command(robot.grippers(&commands), cancel).await?;
+                for g in &commands {
+                    grippers[g.arm] = Some(g.position);
+                }
+            }
+            times.execution += secs_since(t);
+            let moving = m.moving_arms(&c.arms);
+            if moving.is_empty() {
+                continue;
+            }
+            fb.phase = "plan".into();
+            send(&fb, &times);
+            let t = Instant::now();
+            let idx = waypoints(&motion.times_t, m.start, m.end, c.max_waypoints);
+            let req = plan_request(
+                motion,
+                &transferred,
+                &moving,
+                &idx,
+                c.pose_weight,
+                c.collision_margin,
+            )?;
+            let plan = self
+                .call(robot.plan(req), cancel, |e| {
+                    ExecutorError::Planning(match e {
+                        CallError::Refused(m) => {
+                            format!("mini-segment {k} of {demo_id} segment {segment_index}: {m}")
+                        }
+                        CallError::NoReply(m) => m,
+                        CallError::Error(e) => e.to_string(),
+                    })
+                })
+                .await?;
+            times.planning += secs_since(t);
+            fb.phase = "execute".into();
+            fb.planned = plan.clone();
+            send(&fb, &times);
+            let t = Instant::now();
+            let r = self.command(robot.execute(&moving, &plan), cancel).await;
+            times.execution += secs_since(t);
+            r?;
+        }
+        fb.phase = if is_done { "done" } else { "execute" }.into();
+        send(&fb, &times);
+        log::info!(
+            "step {step}: executed {demo_id} segment {segment_index} (cost {cost:.2e}, {} mini-segments): perception {:.3} s, lookup {:.3} s, transfer {:.3} s, planning {:.3} s, execution {:.3} s",
+            mini.len(),
+            times.perception,
+            times.lookup,
+            times.transfer,
+            times.planning,
+            times.execution
+        );
+        if is_done {
+            Ok(StepEnd::ExecutedDone(format!(
+                "executed the \"done\" segment {demo_id} segment {segment_index}"
+            )))
+        } else {
+            Ok(StepEnd::Continue)
+        }
+    }
+
+    /// The gripper commands of mini-segment `m`: every gripper whose demonstrated state
+    /// differs from its last command.
+    fn gripper_goals(
+        &self,
+        m: &crate::segment::MiniSegment,
+        last: &[Option<f64>],
+    ) -> Vec<GripperGoal> {
+        let c = self.config;
+        (0..c.arms.len())
+            .filter_map(|i| {
+                let closed = m.closed[i]?;
+                let position = if closed {
+                    c.gripper_closed_position
+                } else {
+                    m.opening[i].max(c.closed_below)
+                };
+                if last[i].is_some_and(|p| (p - position).abs() < 1e-4) {
+                    return None;
+                }
+                Some(GripperGoal {
+                    arm: i,
+                    position,
+                    max_effort: if closed { c.gripper_max_effort } else { 0.0 },
+                })
+            })
+            .collect()
+    }
+}
+
+/// The phase error of a [`CallError`] that carries only a message.
+fn message(phase: fn(String) -> ExecutorError) -> impl FnOnce(CallError) -> ExecutorError {
+    move |e| match e {
+        CallError::NoReply(m) | CallError::Refused(m) => phase(m),
+        CallError::Error(e) => e,
+    }
+}

@@ -1,0 +1,446 @@
+//! The policy loop on a scripted fake robot, without DDS: every `ExecuteTask` result code, a
+//! cancel in every phase (the robot is stopped when it was commanded), the "done" rule and the
+//! step limit.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::cell::{Cell, RefCell};
+
+use lfd_executor::policy::{task_result, CallError, CallResult, GripperGoal, Look, Robot, Segment};
+use lfd_executor::select::Candidate;
+use lfd_executor::{ArmConfig, DemoMotion, ExecutorError, Policy, PolicyConfig};
+use lfd_msgs::builtin_interfaces::Duration as RosDuration;
+use lfd_msgs::geometry_msgs::Pose;
+use lfd_msgs::lfd::{
+    ExecuteTaskFeedback, ExecuteTaskGoal, ExecuteTaskResult, PlanFollowTrajectoryRequest,
+};
+use lfd_msgs::sensor_msgs::PointCloud2;
+use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
+use tokio::sync::{mpsc, watch};
+
+/// A phase of a step, as the fake robot sees its calls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Call {
+    Look,
+    Nearest,
+    Segment,
+    Transfer,
+    Grippers,
+    Plan,
+    Execute,
+}
+
+const CALLS: [Call; 7] = [
+    Call::Look,
+    Call::Nearest,
+    Call::Segment,
+    Call::Transfer,
+    Call::Grippers,
+    Call::Plan,
+    Call::Execute,
+];
+
+/// A segment of `t_len` samples: the right arm's joint travels 0.5 rad while its gripper
+/// closes halfway (two mini-segments, the second carrying); the left arm stays.
+fn motion(segment_index: u32, moving: bool) -> DemoMotion {
+    let t_len = 6;
+    DemoMotion {
+        demo_id: "demo-1".into(),
+        segment_index,
+        frame_id: "base_footprint".into(),
+        joint_names: vec!["r_shoulder_pan_joint".into(), "l_shoulder_pan_joint".into()],
+        positions_tj: (0..t_len)
+            .map(|t| vec![if moving { 0.1 * t as f64 } else { 0.0 }, 0.3])
+            .collect(),
+        times_t: (0..t_len).map(|t| 0.5 * t as f64).collect(),
+        tool_frames: vec!["r_gripper_tool_frame".into(), "l_gripper_tool_frame".into()],
+        tool_poses_ft: vec![vec![Pose::default(); t_len]; 2],
+        grippers_tf: (0..t_len)
+            .map(|t| vec![if t < 3 { 0.08 } else { 0.0 }, 0.08])
+            .collect(),
+    }
+}
+
+/// A fake robot: the ranking it returns per step, failures and a blocking call on request.
+struct Fake {
+    /// The ranking of step k (the last one repeats).
+    rankings: Vec<Vec<Candidate>>,
+    /// This call fails with this error.
+    fail: Option<(Call, CallError)>,
+    /// This call raises the cancel flag and never returns.
+    block: Option<Call>,
+    /// Transfer returns this many trajectories instead of one per tool frame.
+    transfer_count: Option<usize>,
+    cancel: watch::Sender<bool>,
+    calls: RefCell<Vec<Call>>,
+    step: Cell<usize>,
+    stopped: Cell<bool>,
+    gripper_goals: RefCell<Vec<GripperGoal>>,
+}
+
+fn candidate(segment_index: u32, cost: f64, is_done: bool) -> Candidate {
+    Candidate {
+        demo_id: "demo-1".into(),
+        segment_index,
+        cost,
+        is_done,
+    }
+}
+
+impl Fake {
+    fn new(rankings: Vec<Vec<Candidate>>) -> (Self, watch::Receiver<bool>) {
+        let (cancel, rx) = watch::channel(false);
+        (
+            Self {
+                rankings,
+                fail: None,
+                block: None,
+                transfer_count: None,
+                cancel,
+                calls: RefCell::new(Vec::new()),
+                step: Cell::new(0),
+                stopped: Cell::new(false),
+                gripper_goals: RefCell::new(Vec::new()),
+            },
+            rx,
+        )
+    }
+
+    async fn enter(&self, call: Call) -> CallResult<()> {
+        self.calls.borrow_mut().push(call);
+        if self.block == Some(call) {
+            let _ = self.cancel.send(true);
+            futures::future::pending::<()>().await;
+        }
+        match &self.fail {
+            Some((c, e)) if *c == call => Err(e.clone()),
+            _ => Ok(()),
+        }
+    }
+}
+
+impl Robot for Fake {
+    async fn look(&self) -> CallResult<Look> {
+        self.enter(Call::Look).await?;
+        Ok(Look {
+            cloud: PointCloud2::default(),
+            num_points: 100,
+        })
+    }
+
+    async fn nearest(&self, _scene: &PointCloud2, _task: &str) -> CallResult<Vec<Candidate>> {
+        self.enter(Call::Nearest).await?;
+        let k = self.step.get().min(self.rankings.len() - 1);
+        self.step.set(self.step.get() + 1);
+        Ok(self.rankings[k].clone())
+    }
+
+    async fn segment(&self, _demo_id: &str, segment_index: u32) -> CallResult<Segment> {
+        self.enter(Call::Segment).await?;
+        // Segment 9 is a "done" state without motion; every other one moves.
+        Ok(Segment {
+            motion: motion(segment_index, segment_index != 9),
+            look: PointCloud2::default(),
+        })
+    }
+
+    async fn transfer(
+        &self,
+        segment: &Segment,
+        _scene: &PointCloud2,
+    ) -> CallResult<Vec<Vec<Pose>>> {
+        self.enter(Call::Transfer).await?;
+        let n = self
+            .transfer_count
+            .unwrap_or(segment.motion.tool_frames.len());
+        Ok(vec![segment.motion.tool_poses_ft[0].clone(); n])
+    }
+
+    async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<JointTrajectory> {
+        self.enter(Call::Plan).await?;
+        assert_eq!(request.arms, vec!["right".to_string()]);
+        Ok(JointTrajectory {
+            joint_names: request.initial.joint_names.clone(),
+            points: vec![JointTrajectoryPoint {
+                positions: vec![0.0, 0.3],
+                time_from_start: RosDuration::from_secs_f64(1.0),
+                ..Default::default()
+            }],
+            ..Default::default()
+        })
+    }
+
+    async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<()> {
+        self.enter(Call::Grippers).await?;
+        self.gripper_goals.borrow_mut().extend_from_slice(commands);
+        Ok(())
+    }
+
+    async fn execute(&self, arms: &[&ArmConfig], _plan: &JointTrajectory) -> CallResult<()> {
+        self.enter(Call::Execute).await?;
+        assert_eq!(arms.len(), 1);
+        Ok(())
+    }
+
+    async fn stop(&self) {
+        self.stopped.set(true);
+    }
+}
+
+fn run(
+    fake: &Fake,
+    cancel: watch::Receiver<bool>,
+    step_limit: u32,
+) -> (
+    Result<lfd_executor::policy::Outcome, lfd_executor::policy::Failure>,
+    Vec<ExecuteTaskFeedback>,
+) {
+    let config = PolicyConfig::default();
+    let (tx, mut rx) = mpsc::unbounded_channel();
+    let goal = ExecuteTaskGoal {
+        task: "overhand_knot".into(),
+        step_limit,
+    };
+    let r = futures::executor::block_on(Policy::new(fake, &config).run_goal(&goal, cancel, tx));
+    let mut feedback = Vec::new();
+    while let Ok(f) = rx.try_recv() {
+        feedback.push(f);
+    }
+    (r, feedback)
+}
+
+/// The usual library: segment 0 nearest, the "done" state (9) behind it.
+fn knot_then_done() -> Vec<Vec<Candidate>> {
+    vec![
+        vec![candidate(0, 5e-5, false), candidate(9, 2e-4, true)],
+        vec![candidate(9, 6e-5, true), candidate(0, 1e-4, false)],
+    ]
+}
+
+#[test]
+fn a_done_state_nearest_ends_the_goal_with_success() {
+    let (fake, cancel) = Fake::new(knot_then_done());
+    let (r, feedback) = run(&fake, cancel, 0);
+    let result = task_result(&r);
+    assert_eq!(result.error_code, ExecuteTaskResult::SUCCESSFUL);
+    assert!(result.success);
+    assert_eq!(result.steps, 1, "{}", result.error_string);
+    assert!(
+        result
+            .error_string
+            .contains("demo-1 segment 9, cost 6.00e-5"),
+        "{}",
+        result.error_string
+    );
+    // One executed step (two mini-segments: the approach, then the carry with the gripper
+    // closed), then a step that ends on the "done" state without executing anything.
+    let calls = fake.calls.borrow().clone();
+    use Call::*;
+    assert_eq!(
+        calls,
+        vec![
+            Look, Nearest, Segment, Transfer, Grippers, Plan, Execute, Grippers, Plan, Execute,
+            Look, Nearest, Segment
+        ]
+    );
+    // Both grippers are opened as demonstrated first (nothing was commanded before), then the
+    // right one (arm 0) closes with the closing effort; the left one, unchanged, is not sent
+    // again.
+    let goals: Vec<(usize, f64, f64)> = fake
+        .gripper_goals
+        .borrow()
+        .iter()
+        .map(|g| (g.arm, g.position, g.max_effort))
+        .collect();
+    assert_eq!(goals, vec![(0, 0.08, 0.0), (1, 0.08, 0.0), (0, 0.0, 50.0)]);
+    let last = feedback.last().unwrap();
+    assert_eq!(
+        (last.step, last.phase.as_str(), last.segment_index),
+        (1, "done", 9)
+    );
+    assert!(!fake.stopped.get());
+}
+
+#[test]
+fn a_done_state_above_done_max_cost_is_passed_over() {
+    // The nearest is the "done" state, but at 2e-4 (> 1.5e-4) the rope does not match it:
+    // segment 0 runs, until the step limit.
+    let (fake, cancel) = Fake::new(vec![vec![
+        candidate(9, 2e-4, true),
+        candidate(0, 2.1e-4, false),
+    ]]);
+    let (r, _) = run(&fake, cancel, 2);
+    let f = r.unwrap_err();
+    assert_eq!(f.error, ExecutorError::StepLimit(2));
+    assert_eq!(
+        task_result(&Err(f)).error_code,
+        ExecuteTaskResult::STEP_LIMIT
+    );
+    let executed = fake
+        .calls
+        .borrow()
+        .iter()
+        .filter(|c| **c == Call::Execute)
+        .count();
+    assert_eq!(executed, 4, "two steps of two mini-segments each");
+}
+
+#[test]
+fn an_executed_done_segment_ends_the_goal() {
+    // A "done" segment that moves (segment 5) is executed, then the goal succeeds.
+    let (fake, cancel) = Fake::new(vec![vec![candidate(5, 1e-5, true)]]);
+    let (r, _) = run(&fake, cancel, 0);
+    let o = r.unwrap();
+    assert_eq!(o.steps, 1);
+    assert_eq!(o.message, "executed the \"done\" segment demo-1 segment 5");
+}
+
+#[test]
+fn the_step_limit_of_the_goal_and_of_the_config() {
+    let (fake, cancel) = Fake::new(vec![vec![candidate(0, 5e-5, false)]]);
+    let (r, _) = run(&fake, cancel, 3);
+    let f = r.unwrap_err();
+    assert_eq!((f.error.clone(), f.steps), (ExecutorError::StepLimit(3), 3));
+    // 0: the config's (8).
+    let (fake, cancel) = Fake::new(vec![vec![candidate(0, 5e-5, false)]]);
+    let (r, _) = run(&fake, cancel, 0);
+    assert_eq!(r.unwrap_err().steps, 8);
+}
+
+/// The result of a goal whose `call` fails with `error`, on the usual library.
+fn failing(call: Call, error: CallError) -> ExecuteTaskResult {
+    let (mut fake, cancel) = Fake::new(knot_then_done());
+    fake.fail = Some((call, error));
+    let (r, _) = run(&fake, cancel, 0);
+    task_result(&r)
+}
+
+#[test]
+fn every_failing_call_ends_with_the_code_of_its_phase() {
+    let no_reply = |m: &str| CallError::NoReply(m.into());
+    let refused = |m: &str| CallError::Refused(m.into());
+    let cases = [
+        (
+            Call::Look,
+            no_reply("/perception/get_rope_cloud did not answer: no reply within 10 s"),
+            ExecuteTaskResult::PERCEPTION_FAILED,
+            "perception failed: /perception/get_rope_cloud did not answer: no reply within 10 s",
+        ),
+        (
+            Call::Look,
+            refused("no rope in view"),
+            ExecuteTaskResult::PERCEPTION_FAILED,
+            "perception failed: no rope in view",
+        ),
+        (
+            Call::Nearest,
+            refused("the library is empty"),
+            ExecuteTaskResult::NO_DEMO,
+            "no demonstration: the library is empty",
+        ),
+        (
+            Call::Segment,
+            refused("no such segment"),
+            ExecuteTaskResult::NO_DEMO,
+            "no demonstration: demo-1 segment 0: no such segment",
+        ),
+        (
+            Call::Segment,
+            no_reply("/demo_library/get did not answer: x"),
+            ExecuteTaskResult::NO_DEMO,
+            "no demonstration: /demo_library/get did not answer: x",
+        ),
+        (
+            Call::Segment,
+            CallError::Error(ExecutorError::BadSegment {
+                demo: "demo-1".into(),
+                segment: 0,
+                message: "it has no samples".into(),
+            }),
+            ExecuteTaskResult::NO_DEMO,
+            "demonstration demo-1 segment 0 is unusable: it has no samples",
+        ),
+        (
+            Call::Transfer,
+            refused("registration diverged"),
+            ExecuteTaskResult::PLANNING_FAILED,
+            "trajectory transfer failed: registration diverged",
+        ),
+        (
+            Call::Plan,
+            refused("collision"),
+            ExecuteTaskResult::PLANNING_FAILED,
+            "planning failed: mini-segment 0 of demo-1 segment 0: collision",
+        ),
+        (
+            Call::Grippers,
+            refused("gripper stalled"),
+            ExecuteTaskResult::EXECUTION_FAILED,
+            "execution failed: gripper stalled",
+        ),
+        (
+            Call::Execute,
+            refused("arm aborted"),
+            ExecuteTaskResult::EXECUTION_FAILED,
+            "execution failed: arm aborted",
+        ),
+    ];
+    for (call, error, code, message) in cases {
+        let r = failing(call, error);
+        assert!(!r.success);
+        assert_eq!(
+            (r.error_code, r.error_string.as_str()),
+            (code, message),
+            "{call:?}"
+        );
+    }
+}
+
+#[test]
+fn an_empty_ranking_and_a_short_transfer_are_errors() {
+    let (fake, cancel) = Fake::new(vec![Vec::new()]);
+    let r = task_result(&run(&fake, cancel, 0).0);
+    assert_eq!(r.error_code, ExecuteTaskResult::NO_DEMO);
+    assert_eq!(
+        r.error_string,
+        "no demonstration: the library has no segment of task \"overhand_knot\""
+    );
+    let (mut fake, cancel) = Fake::new(knot_then_done());
+    fake.transfer_count = Some(1);
+    let r = task_result(&run(&fake, cancel, 0).0);
+    assert_eq!(r.error_code, ExecuteTaskResult::PLANNING_FAILED);
+    assert_eq!(
+        r.error_string,
+        "trajectory transfer failed: the transfer returned 1 trajectories for 2 tool frames of 6 poses"
+    );
+}
+
+#[test]
+fn a_cancel_in_every_phase_ends_the_goal_canceled() {
+    for call in CALLS {
+        let (mut fake, cancel) = Fake::new(knot_then_done());
+        fake.block = Some(call);
+        let (r, _) = run(&fake, cancel, 0);
+        let f = r.unwrap_err();
+        assert_eq!(f.error, ExecutorError::Canceled, "{call:?}");
+        assert_eq!(f.steps, 0);
+        assert_eq!(task_result(&Err(f)).error_code, ExecuteTaskResult::CANCELED);
+        // The robot is stopped only when it was being commanded.
+        let commanded = matches!(call, Call::Grippers | Call::Execute);
+        assert_eq!(fake.stopped.get(), commanded, "{call:?}");
+        assert_eq!(fake.calls.borrow().last(), Some(&call));
+    }
+}
+
+#[test]
+fn a_goal_with_control_characters_is_invalid() {
+    let goal = ExecuteTaskGoal {
+        task: "knot\u{7}".into(),
+        step_limit: 0,
+    };
+    let message = lfd_executor::policy::check_goal(&goal).unwrap_err();
+    assert_eq!(message, "task \"knot\\u{7}\" contains control characters");
+    assert_eq!(
+        ExecutorError::InvalidGoal(message).code(),
+        ExecuteTaskResult::INVALID_GOAL
+    );
+}

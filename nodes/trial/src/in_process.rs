@@ -1,0 +1,427 @@
+//! The policy's robot in one process, without DDS: the simulator, perception, registration,
+//! the nearest-segment ranking and trajopt called as libraries, each through the same request
+//! handling as its node. `offline_replay` and in-process trials run the executor's
+//! [`Policy`](lfd_executor::Policy) on it, so the step logic is the node's.
+//!
+//! ```no_run
+//! use lfd_executor::{Policy, PolicyConfig};
+//! use lfd_trial::in_process::InProcessRobot;
+//! # fn f(robot: InProcessRobot) {
+//! let config = PolicyConfig::default();
+//! let (outcome, feedback) = robot.run(&config, "overhand_knot", 0);
+//! # }
+//! ```
+
+use std::cell::RefCell;
+
+use lfd_demonstrator::backend::ArmTrajectory;
+use lfd_demonstrator::traced::TracedDemo;
+use lfd_demonstrator::{RobotBackend, SimBackend};
+use lfd_executor::policy::{
+    CallError, CallResult, Failure, GripperGoal, Look, Outcome, Robot, Segment,
+};
+use lfd_executor::segment::{arm_trajectory, transfer_request};
+use lfd_executor::select::Candidate;
+use lfd_executor::{ArmConfig, DemoMotion, Policy, PolicyConfig};
+use lfd_msgs::geometry_msgs::{Pose, Quaternion};
+use lfd_msgs::lfd::{ExecuteTaskFeedback, ExecuteTaskGoal, PlanFollowTrajectoryRequest};
+use lfd_msgs::point_cloud2::{self, EncodeOptions};
+use lfd_msgs::sensor_msgs::PointCloud2;
+use lfd_msgs::std_msgs::Header;
+use lfd_msgs::trajectory_msgs::JointTrajectory;
+use lfd_perception::PerceptionParams;
+use lfd_registration::{registration_cost, RpmParams};
+use lfd_robot::RobotModel;
+use lfd_sim::robot::{JointTrajectory as SimTrajectory, TrajectoryPoint};
+use lfd_sim::sim::Sim;
+use lfd_sim::world::World;
+use lfd_trajopt::node::Planner;
+use nalgebra::Isometry3;
+
+/// The frame of clouds and tool poses (the robot's base).
+pub const BASE_FRAME: &str = "base_footprint";
+
+/// How the robot looks at the rope.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LookMode {
+    /// The simulated camera's frame through perception, as the nodes do.
+    #[default]
+    Camera,
+    /// The rope's nodes themselves (what a perfect perception would give).
+    RopeNodes,
+}
+
+/// How tool poses are moved onto the scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TransferMode {
+    /// TPS-RPM registration of the segment's look onto the scene (the registration node's
+    /// `TransferTrajectory`).
+    #[default]
+    Registration,
+    /// As demonstrated (no transfer).
+    AsDemonstrated,
+}
+
+/// Where joint trajectories come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlanMode {
+    /// trajopt (the trajopt node's `PlanFollowTrajectory`).
+    #[default]
+    Trajopt,
+    /// The demonstration's joints at the waypoints (trajopt's initialization).
+    Demonstrated,
+}
+
+/// One stored segment of an in-process library.
+#[derive(Debug, Clone)]
+pub struct LibrarySegment {
+    /// Whether it is a "done" state.
+    pub is_done: bool,
+    /// The segment.
+    pub segment: Segment,
+    /// Its look cloud's points (for the ranking).
+    pub look_points: Vec<[f64; 3]>,
+}
+
+/// The policy's robot over an in-process simulator (see the module doc).
+pub struct InProcessRobot {
+    /// The arms, as the policy's [`PolicyConfig::arms`].
+    pub arms: Vec<ArmConfig>,
+    /// The simulated robot and rope.
+    pub backend: RefCell<SimBackend>,
+    /// The stored segments, ranked by [`RpmParams::cost`] against each look.
+    pub library: Vec<LibrarySegment>,
+    /// trajopt, as the simulated launches configure it.
+    pub planner: Planner,
+    /// Perception's filters.
+    pub perception: PerceptionParams,
+    /// The transfer's registration preset and rot_reg (the executor's `transfer_setting` and
+    /// `transfer_rot_reg`).
+    pub transfer_setting: (String, [f64; 3]),
+    /// How the robot looks.
+    pub look_mode: LookMode,
+    /// How poses are transferred.
+    pub transfer_mode: TransferMode,
+    /// How arms are planned.
+    pub plan_mode: PlanMode,
+    /// When `Some`, the world after every executed mini-segment.
+    pub frames: RefCell<Option<Vec<World>>>,
+}
+
+/// Isometry → `geometry_msgs/Pose`.
+pub fn to_pose(p: &Isometry3<f64>) -> Pose {
+    let t = p.translation.vector;
+    let q = p.rotation.quaternion();
+    Pose {
+        position: lfd_msgs::geometry_msgs::Point {
+            x: t.x,
+            y: t.y,
+            z: t.z,
+        },
+        orientation: Quaternion {
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
+        },
+    }
+}
+
+/// The rope cloud of `sim` as `look_mode` sees it, in [`BASE_FRAME`], with perception's reply
+/// message on failure.
+///
+/// # Errors
+/// Perception found no rope (its message).
+pub fn look_at(
+    sim: &Sim,
+    look_mode: LookMode,
+    perception: &PerceptionParams,
+) -> Result<Look, String> {
+    match look_mode {
+        LookMode::Camera => {
+            let mut sim = sim.clone();
+            let frame = sim.render();
+            let msg = lfd_sim::node::cloud_message(
+                &frame,
+                "head_mount_kinect_rgb_optical_frame",
+                lfd_sim::node::sim_time(sim.time()),
+            );
+            let r = lfd_perception::node::process_frame(
+                &msg,
+                Ok(sim.camera_pose()),
+                BASE_FRAME,
+                perception,
+            )
+            .response();
+            if r.success {
+                Ok(Look {
+                    cloud: r.cloud,
+                    num_points: r.num_points,
+                })
+            } else {
+                Err(r.message)
+            }
+        }
+        LookMode::RopeNodes => {
+            let points: Vec<[f64; 3]> = sim.world.rope.x.iter().map(|p| [p.x, p.y, p.z]).collect();
+            let header = Header {
+                frame_id: BASE_FRAME.into(),
+                ..Default::default()
+            };
+            let cloud = point_cloud2::encode(header, &points, None, EncodeOptions::default())
+                .map_err(|e| e.to_string())?;
+            Ok(Look {
+                cloud,
+                num_points: points.len() as u32,
+            })
+        }
+    }
+}
+
+fn points_of(cloud: &PointCloud2) -> Result<Vec<[f64; 3]>, String> {
+    point_cloud2::decode(cloud)
+        .map(|d| d.points)
+        .map_err(|e| e.to_string())
+}
+
+/// Segment `s` of a traced demonstration as the demo library would hand it out, sampled at
+/// `rate` Hz, with the tool poses of `arms` computed from the recorded joints.
+///
+/// # Errors
+/// A tool frame the model lacks.
+pub fn traced_motion(
+    demo: &TracedDemo,
+    model: &RobotModel,
+    s: usize,
+    rate: f64,
+    arms: &[ArmConfig],
+) -> Result<DemoMotion, String> {
+    // Past the last segment: the "done" state, the last sample alone.
+    let ks = if s < demo.segments() {
+        demo.sampled(s, rate)
+    } else {
+        Vec::new()
+    };
+    let ks = if ks.is_empty() {
+        vec![demo.trace.len().saturating_sub(1)]
+    } else {
+        ks
+    };
+    let t0 = demo.trace[ks[0]].time;
+    let mut tool_poses_ft = Vec::new();
+    for a in arms {
+        let mut poses = Vec::new();
+        for &k in &ks {
+            let p = model
+                .link_pose(&demo.trace[k].q, &a.tool_frame)
+                .map_err(|e| format!("{}: {e}", a.tool_frame))?;
+            poses.push(to_pose(&p));
+        }
+        tool_poses_ft.push(poses);
+    }
+    Ok(DemoMotion {
+        demo_id: "traced".into(),
+        segment_index: s as u32,
+        frame_id: BASE_FRAME.into(),
+        joint_names: model.joints().iter().map(|j| j.name.clone()).collect(),
+        positions_tj: ks.iter().map(|&k| demo.trace[k].q.clone()).collect(),
+        times_t: ks.iter().map(|&k| demo.trace[k].time - t0).collect(),
+        tool_frames: arms.iter().map(|a| a.tool_frame.clone()).collect(),
+        tool_poses_ft,
+        grippers_tf: ks
+            .iter()
+            .map(|&k| {
+                arms.iter()
+                    .map(|a| demo.trace[k].openings[sim_gripper(a)])
+                    .collect()
+            })
+            .collect(),
+    })
+}
+
+/// The simulator's gripper index of an arm (0 = left, 1 = right).
+fn sim_gripper(arm: &ArmConfig) -> usize {
+    if arm.name == "left" {
+        0
+    } else {
+        1
+    }
+}
+
+impl InProcessRobot {
+    /// The library of a traced demonstration: every segment, then the "done" state (the
+    /// rope where the demonstration ended), each with its look taken in a copy of `scene`
+    /// (the replay's simulator, arms parked) holding the demonstrated rope.
+    ///
+    /// # Errors
+    /// A look found no rope, or a tool frame the model lacks.
+    pub fn library_from_traced(
+        demo: &TracedDemo,
+        model: &RobotModel,
+        scene: &Sim,
+        rate: f64,
+        arms: &[ArmConfig],
+        look_mode: LookMode,
+        perception: &PerceptionParams,
+    ) -> Result<Vec<LibrarySegment>, String> {
+        let segments = demo.segments();
+        (0..=segments)
+            .map(|s| {
+                let mut sim = scene.clone();
+                sim.world.rope.x = demo.ropes[s].clone();
+                let look = look_at(&sim, look_mode, perception)
+                    .map_err(|e| format!("the look of segment {s}: {e}"))?;
+                let mut motion = traced_motion(demo, model, s, rate, arms)?;
+                motion.segment_index = s as u32;
+                Ok(LibrarySegment {
+                    is_done: s == segments,
+                    look_points: points_of(&look.cloud)?,
+                    segment: Segment {
+                        motion,
+                        look: look.cloud,
+                    },
+                })
+            })
+            .collect()
+    }
+
+    /// Runs one goal of task `task` (`step_limit` 0: the config's) to its end.
+    ///
+    /// # Returns
+    /// How it ended and every feedback message, in order.
+    pub fn run(
+        &self,
+        config: &PolicyConfig,
+        task: &str,
+        step_limit: u32,
+    ) -> (Result<Outcome, Failure>, Vec<ExecuteTaskFeedback>) {
+        let (_cancel_tx, cancel_rx) = tokio::sync::watch::channel(false);
+        let (fb_tx, mut fb_rx) = tokio::sync::mpsc::unbounded_channel();
+        let goal = ExecuteTaskGoal {
+            task: task.into(),
+            step_limit,
+        };
+        let policy = Policy::new(self, config);
+        let r = futures::executor::block_on(policy.run_goal(&goal, cancel_rx, fb_tx));
+        let mut feedback = Vec::new();
+        while let Ok(f) = fb_rx.try_recv() {
+            feedback.push(f);
+        }
+        (r, feedback)
+    }
+
+    fn keep_frame(&self) {
+        if let Some(frames) = self.frames.borrow_mut().as_mut() {
+            frames.push(self.backend.borrow().sim.world.clone());
+        }
+    }
+}
+
+fn refused<E: std::fmt::Display>(e: E) -> CallError {
+    CallError::Refused(e.to_string())
+}
+
+impl Robot for InProcessRobot {
+    async fn look(&self) -> CallResult<Look> {
+        look_at(&self.backend.borrow().sim, self.look_mode, &self.perception)
+            .map_err(CallError::Refused)
+    }
+
+    async fn nearest(&self, scene: &PointCloud2, _task: &str) -> CallResult<Vec<Candidate>> {
+        let scene = points_of(scene).map_err(CallError::Refused)?;
+        let mut ranked = Vec::new();
+        for (k, s) in self.library.iter().enumerate() {
+            let c =
+                registration_cost(&s.look_points, &scene, &RpmParams::cost()).map_err(refused)?;
+            ranked.push((
+                c.total,
+                Candidate {
+                    demo_id: s.segment.motion.demo_id.clone(),
+                    segment_index: k as u32,
+                    cost: c.total,
+                    is_done: s.is_done,
+                },
+            ));
+        }
+        ranked.sort_by(|a, b| {
+            a.0.total_cmp(&b.0)
+                .then(a.1.segment_index.cmp(&b.1.segment_index))
+        });
+        Ok(ranked.into_iter().map(|(_, c)| c).collect())
+    }
+
+    async fn segment(&self, _demo_id: &str, segment_index: u32) -> CallResult<Segment> {
+        self.library
+            .get(segment_index as usize)
+            .map(|s| s.segment.clone())
+            .ok_or_else(|| CallError::Refused("no such segment".into()))
+    }
+
+    async fn transfer(&self, segment: &Segment, scene: &PointCloud2) -> CallResult<Vec<Vec<Pose>>> {
+        if self.transfer_mode == TransferMode::AsDemonstrated {
+            return Ok(segment.motion.tool_poses_ft.clone());
+        }
+        let (setting, rot_reg) = &self.transfer_setting;
+        let req = transfer_request(&segment.motion, &segment.look, scene, setting, *rot_reg);
+        let (resp, _) = lfd_registration::node::handle_transfer(&req);
+        if !resp.success {
+            return Err(CallError::Refused(resp.message));
+        }
+        Ok(resp.trajectories.into_iter().map(|p| p.poses).collect())
+    }
+
+    async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<JointTrajectory> {
+        let q = self.backend.borrow().sim.robot.q.clone();
+        let plan = lfd_trajopt::node::handle_plan(&self.planner, Some(&q), &request);
+        if !plan.success {
+            return Err(CallError::Refused(plan.message));
+        }
+        Ok(match self.plan_mode {
+            PlanMode::Trajopt => plan.trajectory,
+            PlanMode::Demonstrated => request.initial,
+        })
+    }
+
+    async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<()> {
+        let mut backend = self.backend.borrow_mut();
+        for g in commands {
+            let arm = self
+                .arms
+                .get(g.arm)
+                .ok_or_else(|| CallError::Refused(format!("no arm {}", g.arm)))?;
+            backend
+                .gripper(sim_gripper(arm), g.position)
+                .map_err(refused)?;
+        }
+        Ok(())
+    }
+
+    async fn execute(&self, arms: &[&ArmConfig], plan: &JointTrajectory) -> CallResult<()> {
+        let mut trajectories = Vec::new();
+        for a in arms {
+            let t = arm_trajectory(plan, a).map_err(CallError::Error)?;
+            trajectories.push(ArmTrajectory {
+                arm: sim_gripper(a),
+                trajectory: SimTrajectory {
+                    joint_names: t.joint_names.clone(),
+                    points: t
+                        .points
+                        .iter()
+                        .map(|p| TrajectoryPoint {
+                            time: p.time_from_start.as_secs_f64(),
+                            positions: p.positions.clone(),
+                            velocities: p.velocities.clone(),
+                        })
+                        .collect(),
+                },
+            });
+        }
+        let r = self.backend.borrow_mut().follow(&trajectories);
+        self.keep_frame();
+        r.map_err(refused)
+    }
+
+    async fn stop(&self) {
+        // Execution is synchronous: nothing runs once a call has returned.
+    }
+}
