@@ -30,7 +30,7 @@ fn the_executor_chooses_among_demonstrations_by_cost_and_stops_at_done() {
     // The scene of part 3, computed before the nodes start.
     let draped = demonstrated_rope(2);
     let dir = scratch("choose");
-    let domain = 64;
+    let domain = lfd_ros::testing::domain_id().unwrap();
     let _p = Pipeline::start(domain, &dir.join("demos.db"), &[]);
     let out = record(domain, &["--demos", "2", "--seed", "1"]);
     println!("{out}");

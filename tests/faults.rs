@@ -117,7 +117,7 @@ fn assert_still(a: &[f64], b: &[f64], what: &str) {
 fn cancel_and_killed_nodes_stop_the_robot_and_a_restart_recovers() {
     let _g = serial();
     let dir = scratch("faults");
-    let domain = 62;
+    let domain = lfd_ros::testing::domain_id().unwrap();
     let mut p = Pipeline::start(
         domain,
         &dir.join("demos.db"),

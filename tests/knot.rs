@@ -5,15 +5,24 @@
 //! registration cost, transfers, plans and executes until a "done" segment; the simulator's
 //! judge must see a trefoil.
 //!
+//! Every node, the demonstrator and the trial client use the Cyclone service mapping
+//! (`service_mapping:=cyclone`, what rmw_cyclonedds peers speak): a client that ignored the
+//! parameter would not be understood (the other end-to-end tests use the default, enhanced).
+//!
 //! Run inside a private network namespace (the README's test command does).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::time::Duration;
 
-use lfd_e2e::{record, run_knot_goal, runtime, scratch, serial, trial, Pipeline, WAIT};
+use lfd_e2e::{
+    record_mapped, run_knot_goal, runtime, scratch, serial, trial_mapped, Pipeline, WAIT,
+};
 use lfd_msgs::lfd::ExecuteTaskResult;
 use lfd_ros::ros2_client::action::GoalStatusEnum;
 use lfd_trial::{median_times, StepReport};
+
+/// The service mapping of every process.
+const MAPPING: &str = "cyclone";
 
 /// Runs one trial: straight start, perturbation, ExecuteTask; returns the steps, the result and
 /// the judge's verdict.
@@ -23,7 +32,7 @@ fn run_trial(
     seed: i64,
 ) -> (Vec<StepReport>, GoalStatusEnum, ExecuteTaskResult, String) {
     let rt = runtime();
-    let t = trial(domain);
+    let t = trial_mapped(domain, MAPPING);
     rt.block_on(async {
         t.reset_straight(seed, WAIT).await.unwrap();
         t.perturb(d_pert, 5, seed, WAIT).await.unwrap();
@@ -44,9 +53,9 @@ fn run_trial(
 fn one_demonstration_ties_an_overhand_knot_on_a_perturbed_rope() {
     let _g = serial();
     let dir = scratch("one_demo");
-    let domain = 61;
-    let _p = Pipeline::start(domain, &dir.join("demos.db"), &[]);
-    let out = record(domain, &["--demos", "1", "--seed", "1"]);
+    let domain = lfd_ros::testing::domain_id().unwrap();
+    let _p = Pipeline::start_mapped(domain, &dir.join("demos.db"), &[], MAPPING);
+    let out = record_mapped(domain, &["--demos", "1", "--seed", "1"], MAPPING);
     println!("{out}");
     assert!(out.contains("trefoil"), "{out}");
 

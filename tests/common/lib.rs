@@ -18,7 +18,7 @@ use lfd_demonstrator::{
 use lfd_msgs::lfd::ExecuteTaskGoal;
 use lfd_robot::RobotModel;
 use lfd_ros::process::{sibling_binary, NodeProcess};
-use lfd_ros::testing::{ros_args, test_node};
+use lfd_ros::testing::{ros_args, test_node_with};
 use lfd_sim::sim::SimParams;
 use lfd_trial::{steps, Execution, StepReport, Trial, TrialNames};
 
@@ -63,6 +63,8 @@ pub struct Pipeline {
     pub library: PathBuf,
     /// Extra `-p` overrides per node name.
     pub overrides: BTreeMap<&'static str, Vec<String>>,
+    /// Every node's `service_mapping`.
+    pub mapping: &'static str,
     procs: BTreeMap<&'static str, NodeProcess>,
 }
 
@@ -78,6 +80,17 @@ impl Pipeline {
     /// Starts every node on `domain` with the library at `library`, the simulator as fast as
     /// it can go; `overrides` adds `-p name:=value` per node.
     pub fn start(domain: u32, library: &Path, overrides: &[(&'static str, &str)]) -> Self {
+        Self::start_mapped(domain, library, overrides, "enhanced")
+    }
+
+    /// As [`Pipeline::start`], every node with the service mapping `mapping` (`enhanced`,
+    /// `cyclone`, `basic`).
+    pub fn start_mapped(
+        domain: u32,
+        library: &Path,
+        overrides: &[(&'static str, &str)],
+        mapping: &'static str,
+    ) -> Self {
         let mut map: BTreeMap<&'static str, Vec<String>> = BTreeMap::new();
         for (n, kv) in overrides {
             map.entry(n).or_default().push(kv.to_string());
@@ -86,6 +99,7 @@ impl Pipeline {
             domain,
             library: library.to_path_buf(),
             overrides: map,
+            mapping,
             procs: BTreeMap::new(),
         };
         for (name, _, _) in NODES {
@@ -122,6 +136,7 @@ impl Pipeline {
             "demo_library" => p(format!("library:={}", self.library.display())),
             _ => {}
         }
+        p(format!("service_mapping:={}", self.mapping));
         for kv in self.overrides.get(name).cloned().unwrap_or_default() {
             p(kv);
         }
@@ -148,6 +163,11 @@ impl Pipeline {
 /// # Returns
 /// Its standard output (one line per demonstration).
 pub fn record(domain: u32, extra: &[&str]) -> String {
+    record_mapped(domain, extra, "enhanced")
+}
+
+/// As [`record`], the demonstrator with the service mapping `mapping`.
+pub fn record_mapped(domain: u32, extra: &[&str], mapping: &str) -> String {
     let exe = sibling_binary("demonstrator", "lfd_demonstrator").unwrap();
     let mut cmd = Command::new(exe);
     // The demonstrator reads urdf/pr2.urdf relative to the repository root.
@@ -155,6 +175,7 @@ pub fn record(domain: u32, extra: &[&str]) -> String {
     cmd.args(extra);
     cmd.args(["--ros-args", "--params-file", &config("demonstrator")]);
     cmd.args(ros_args(domain).into_iter().skip(1));
+    cmd.args(["-p", &format!("service_mapping:={mapping}")]);
     let out = cmd.output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout).to_string();
     assert!(
@@ -168,8 +189,14 @@ pub fn record(domain: u32, extra: &[&str]) -> String {
 
 /// A trial client on `domain`.
 pub fn trial(domain: u32) -> Trial {
+    trial_mapped(domain, "enhanced")
+}
+
+/// As [`trial`], with the service mapping `mapping`.
+pub fn trial_mapped(domain: u32, mapping: &str) -> Trial {
+    let m = format!("service_mapping:={mapping}");
     Trial::new(
-        test_node("e2e_trial", domain).unwrap(),
+        test_node_with("e2e_trial", domain, &["-p", &m]).unwrap(),
         TrialNames::default(),
     )
     .unwrap()

@@ -72,7 +72,7 @@ fn record(cmd: u8, task: &str, is_done: bool) -> RecordDemoRequest {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn record_a_demonstration_over_dds() {
-    let domain = 62;
+    let domain = lfd_ros::testing::domain_id().unwrap();
     let dir = temp_dir("dds_record");
     let lib_path = dir.join("demos.db");
     let perception_bin =
@@ -467,7 +467,7 @@ async fn record_a_demonstration_over_dds() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn find_nearest_over_dds_and_bad_scenes() {
-    let domain = 63;
+    let domain = lfd_ros::testing::domain_id().unwrap();
     let (clouds, scene, want) = library148();
     let dir = temp_dir("dds_nearest");
     let lib_path = dir.join("demos.db");

@@ -18,6 +18,7 @@ use lfd_demonstrator::{
     Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, RobotBackend, SimBackend,
     TraceSample,
 };
+use lfd_robot::pr2::Arm;
 use lfd_robot::RobotModel;
 use lfd_sim::robot::{JointTrajectory, TrajectoryPoint};
 use lfd_sim::sim::SimParams;
@@ -66,14 +67,12 @@ fn replay(r: &mut SimBackend, trace: &[TraceSample], ks: &[usize]) {
         }
     }
     cuts.push(ks.len() - 1);
-    let arm_joints = [
-        r.sim.robot.arm_joint_indices(0).to_vec(),
-        r.sim.robot.arm_joint_indices(1).to_vec(),
-    ];
+    let arm_joints = Arm::BOTH.map(|a| r.sim.robot.arm_joint_indices(a).to_vec());
     for w in cuts.windows(2) {
         let (i0, i1) = (w[0], w[1]);
         let state = closed(&trace[ks[i0]]);
-        for (g, &is_closed) in state.iter().enumerate() {
+        for (g, &is_closed) in Arm::BOTH.iter().zip(state.iter()) {
+            let g = *g;
             let want = if is_closed {
                 0.0
             } else {
@@ -86,7 +85,7 @@ fn replay(r: &mut SimBackend, trace: &[TraceSample], ks: &[usize]) {
             }
         }
         let mut trajs = Vec::new();
-        for (arm, joints) in arm_joints.iter().enumerate() {
+        for (arm, joints) in Arm::BOTH.into_iter().zip(&arm_joints) {
             let travel: f64 = (i0..i1)
                 .map(|i| {
                     joints

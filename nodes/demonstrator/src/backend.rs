@@ -3,6 +3,7 @@
 //! judge. [`SimBackend`] implements it over an in-process [`lfd_sim::sim::Sim`]; the `node`
 //! feature adds one over DDS (`crate::node::DdsBackend`).
 
+use lfd_robot::pr2::Arm;
 use lfd_sim::robot::{ArmStatus, JointTrajectory};
 use lfd_sim::sim::Sim;
 use lfd_sim::KnotKind;
@@ -39,11 +40,11 @@ impl Verdict {
     }
 }
 
-/// A joint trajectory for one arm (0 = l, 1 = r).
+/// A joint trajectory for one arm.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmTrajectory {
-    /// 0 = l, 1 = r.
-    pub arm: usize,
+    /// Which arm.
+    pub arm: Arm,
     /// The trajectory (controller joint names, times from the start).
     pub trajectory: JointTrajectory,
 }
@@ -70,7 +71,7 @@ pub trait RobotBackend {
     ///
     /// # Errors
     /// The command failed or timed out.
-    fn gripper(&mut self, gripper: usize, position: f64) -> Result<(), DemoError>;
+    fn gripper(&mut self, gripper: Arm, position: f64) -> Result<(), DemoError>;
     /// Lets `seconds` of (simulated) time pass.
     ///
     /// # Errors
@@ -108,7 +109,7 @@ pub struct TraceSample {
     pub time: f64,
     /// Every joint of the robot model.
     pub q: Vec<f64>,
-    /// Jaw openings of the left (0) and right (1) gripper (m).
+    /// Jaw openings of the grippers, indexed by arm (m).
     pub openings: [f64; 2],
 }
 
@@ -132,7 +133,7 @@ impl SimBackend {
             trace.push(TraceSample {
                 time: self.sim.time(),
                 q: self.sim.robot.q.clone(),
-                openings: [w.grippers[0].opening, w.grippers[1].opening],
+                openings: Arm::BOTH.map(|a| w.grippers[a].opening),
             });
         }
     }
@@ -170,7 +171,7 @@ impl RobotBackend for SimBackend {
 
     fn rope(&mut self) -> Result<RopeState, DemoError> {
         let w = &self.sim.world;
-        let held = |g: usize| {
+        let held = |g: Arm| {
             let mut v: Vec<usize> = w.grippers[g].held.iter().map(|h| h.node).collect();
             v.sort_unstable();
             v
@@ -178,7 +179,7 @@ impl RobotBackend for SimBackend {
         Ok(RopeState {
             nodes: w.rope.x.clone(),
             radius: w.rope.params.radius,
-            held: [held(0), held(1)],
+            held: Arm::BOTH.map(held),
         })
     }
 
@@ -232,8 +233,8 @@ impl RobotBackend for SimBackend {
         Ok(())
     }
 
-    fn gripper(&mut self, gripper: usize, position: f64) -> Result<(), DemoError> {
-        let g = gripper.min(1);
+    fn gripper(&mut self, gripper: Arm, position: f64) -> Result<(), DemoError> {
+        let g = gripper;
         self.pass(self.latency);
         self.sim.command_gripper(g, position, 0.0);
         let period = self.sim.params.control_period;

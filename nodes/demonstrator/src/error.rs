@@ -1,5 +1,6 @@
 //! The error type of the demonstrator.
 
+use lfd_robot::pr2::Arm;
 use thiserror::Error;
 
 /// Everything that can go wrong while demonstrating: an unreachable pose, a failed
@@ -12,7 +13,7 @@ pub enum DemoError {
     #[error("arm {arm}: cannot reach the pose at {position:?} (IK error {position_error:.4} m, {rotation_error:.4} rad)")]
     Unreachable {
         /// 0 = l, 1 = r.
-        arm: usize,
+        arm: Arm,
         /// The tool position asked for (m, base_footprint).
         position: [f64; 3],
         /// Remaining IK position error (m).
@@ -24,7 +25,7 @@ pub enum DemoError {
     #[error("arm {arm}: joint {joint} jumps {jump:.3} rad between samples {sample} and {next} of a move", next = sample + 1)]
     Discontinuous {
         /// 0 = l, 1 = r.
-        arm: usize,
+        arm: Arm,
         /// The joint's name.
         joint: String,
         /// Sample index.
@@ -36,7 +37,7 @@ pub enum DemoError {
     #[error("arm {arm}: trajectory failed with code {code}: {message}")]
     Trajectory {
         /// 0 = l, 1 = r.
-        arm: usize,
+        arm: Arm,
         /// control_msgs error code.
         code: i32,
         /// What the controller said.
@@ -46,7 +47,7 @@ pub enum DemoError {
     #[error("gripper {gripper}: the grasp in {step} took no rope node")]
     MissedGrasp {
         /// 0 = l, 1 = r.
-        gripper: usize,
+        gripper: Arm,
         /// Which step (phase and step index).
         step: String,
     },

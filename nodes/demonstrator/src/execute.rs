@@ -3,6 +3,7 @@
 //! [`Planner`] and sent to the backend as joint trajectories; opens and closes are gripper
 //! commands, and every close must take rope nodes.
 
+use lfd_robot::pr2::Arm;
 use lfd_sim::script::{PoseSpec, ScriptStep};
 use nalgebra::{Isometry3, Vector3};
 
@@ -26,8 +27,8 @@ pub trait Script {
 pub struct Grasp {
     /// Phase of the script.
     pub phase: usize,
-    /// 0 = l, 1 = r.
-    pub gripper: usize,
+    /// Which gripper.
+    pub gripper: Arm,
     /// Rope nodes held after the close.
     pub nodes: Vec<usize>,
 }
@@ -68,7 +69,7 @@ pub struct Demonstrator<B> {
 fn resolve(
     rope: &RopeState,
     tool: &[Isometry3<f64>; 2],
-    g: usize,
+    g: Arm,
     spec: &PoseSpec,
 ) -> Result<Isometry3<f64>, DemoError> {
     spec.resolve(&rope.nodes, &tool[g])
@@ -103,15 +104,15 @@ impl<B: RobotBackend> Demonstrator<B> {
     fn tool_poses(&mut self) -> Result<(Vec<f64>, [Isometry3<f64>; 2]), DemoError> {
         let q = self.backend.joint_positions()?;
         let t = [
-            self.planner.tool_pose(&q, 0)?,
-            self.planner.tool_pose(&q, 1)?,
+            self.planner.tool_pose(&q, Arm::Left)?,
+            self.planner.tool_pose(&q, Arm::Right)?,
         ];
         Ok((q, t))
     }
 
     fn move_arms(
         &mut self,
-        specs: &[(usize, PoseSpec)],
+        specs: &[(Arm, PoseSpec)],
         duration: f64,
         report: &mut RunReport,
     ) -> Result<(), DemoError> {
@@ -183,7 +184,7 @@ impl<B: RobotBackend> Demonstrator<B> {
             if let (ScriptStep::Close { gripper }, Err(DemoError::MissedGrasp { .. })) =
                 (step, &result)
             {
-                let g = (*gripper).min(1);
+                let g = *gripper;
                 if let Some(approach) = last_move[g].clone() {
                     for _ in 0..self.grasp_retries {
                         report.retries += 1;
@@ -195,10 +196,8 @@ impl<B: RobotBackend> Demonstrator<B> {
                 }
             }
             match step {
-                ScriptStep::Move { gripper, .. } => {
-                    last_move[(*gripper).min(1)] = Some(step.clone())
-                }
-                ScriptStep::MoveToHeight { gripper, .. } => last_move[(*gripper).min(1)] = None,
+                ScriptStep::Move { gripper, .. } => last_move[*gripper] = Some(step.clone()),
+                ScriptStep::MoveToHeight { gripper, .. } => last_move[*gripper] = None,
                 ScriptStep::MoveBoth { .. } => last_move = [None, None],
                 _ => {}
             }
@@ -217,7 +216,7 @@ impl<B: RobotBackend> Demonstrator<B> {
 
     fn retry_grasp(
         &mut self,
-        g: usize,
+        g: Arm,
         approach: &ScriptStep,
         phase: usize,
         k: usize,
@@ -246,23 +245,25 @@ impl<B: RobotBackend> Demonstrator<B> {
                     gripper,
                     to,
                     duration,
-                } => self.move_arms(&[((*gripper).min(1), *to)], *duration, report)?,
-                ScriptStep::MoveBoth { to, duration } => {
-                    self.move_arms(&[(0, to[0]), (1, to[1])], *duration, report)?
-                }
+                } => self.move_arms(&[(*gripper, *to)], *duration, report)?,
+                ScriptStep::MoveBoth { to, duration } => self.move_arms(
+                    &[(Arm::Left, to[0]), (Arm::Right, to[1])],
+                    *duration,
+                    report,
+                )?,
                 ScriptStep::MoveToHeight {
                     gripper,
                     z,
                     duration,
                 } => {
-                    let g = (*gripper).min(1);
+                    let g = *gripper;
                     let (_, tool) = self.tool_poses()?;
                     let mut p = tool[g];
                     p.translation.vector.z = *z;
                     self.move_arms(&[(g, PoseSpec::Fixed(p))], *duration, report)?;
                 }
                 ScriptStep::Close { gripper } => {
-                    let g = (*gripper).min(1);
+                    let g = *gripper;
                     self.backend.gripper(g, 0.0)?;
                     let nodes = self.backend.rope()?.held[g].clone();
                     if nodes.is_empty() {
@@ -278,7 +279,7 @@ impl<B: RobotBackend> Demonstrator<B> {
                     });
                 }
                 ScriptStep::Open { gripper, opening } => {
-                    self.backend.gripper((*gripper).min(1), *opening)?;
+                    self.backend.gripper(*gripper, *opening)?;
                 }
                 ScriptStep::Wait { duration } => self.backend.wait(*duration)?,
             }

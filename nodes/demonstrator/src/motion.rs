@@ -4,8 +4,9 @@
 //! joint exceeds a fraction of its URDF velocity limit.
 
 use lfd_robot::ik::{solve, IkOptions};
+use lfd_robot::pr2::Arm;
 use lfd_robot::RobotModel;
-use lfd_sim::robot::{JointTrajectory, TrajectoryPoint, ARM_JOINTS};
+use lfd_sim::robot::{JointTrajectory, TrajectoryPoint};
 use nalgebra::{Isometry3, Translation3};
 
 use crate::backend::ArmTrajectory;
@@ -59,8 +60,8 @@ pub struct Planner {
 /// The move of one arm: from where the tool is to `goal`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ArmMove {
-    /// 0 = l, 1 = r.
-    pub arm: usize,
+    /// Which arm.
+    pub arm: Arm,
     /// The tool pose at the end.
     pub goal: Isometry3<f64>,
 }
@@ -78,17 +79,13 @@ impl Planner {
     pub fn new(model: RobotModel, params: PlannerParams) -> Result<Self, DemoError> {
         let mut vars = [Vec::new(), Vec::new()];
         let mut names = [Vec::new(), Vec::new()];
-        for (a, side) in ["l", "r"].iter().enumerate() {
-            for j in ARM_JOINTS {
-                let n = format!("{side}_{j}");
-                vars[a].push(model.joint_index(&n).map_err(err)?);
-                names[a].push(n);
+        for arm in Arm::BOTH {
+            for n in arm.joints() {
+                vars[arm].push(model.joint_index(&n).map_err(err)?);
+                names[arm].push(n);
             }
         }
-        let tips = [
-            "l_gripper_tool_frame".to_string(),
-            "r_gripper_tool_frame".to_string(),
-        ];
+        let tips = Arm::BOTH.map(|a| a.tool_frame().to_string());
         for t in &tips {
             model.link_index(t).map_err(err)?;
         }
@@ -105,13 +102,13 @@ impl Planner {
     ///
     /// # Errors
     /// A configuration of the wrong size.
-    pub fn tool_pose(&self, q: &[f64], arm: usize) -> Result<Isometry3<f64>, DemoError> {
-        self.model.link_pose(q, &self.tips[arm.min(1)]).map_err(err)
+    pub fn tool_pose(&self, q: &[f64], arm: Arm) -> Result<Isometry3<f64>, DemoError> {
+        self.model.link_pose(q, &self.tips[arm]).map_err(err)
     }
 
     /// The controller joint names of arm `arm`.
-    pub fn joint_names(&self, arm: usize) -> &[String] {
-        &self.names[arm.min(1)]
+    pub fn joint_names(&self, arm: Arm) -> &[String] {
+        &self.names[arm]
     }
 
     /// Joint trajectories moving each arm of `moves` from its tool pose at `q` to its goal
@@ -149,14 +146,14 @@ impl Planner {
         let mut cur = q.to_vec();
         let mut samples: Vec<Vec<Vec<f64>>> = vec![moves
             .iter()
-            .map(|m| self.vars[m.arm.min(1)].iter().map(|&i| q[i]).collect())
+            .map(|m| self.vars[m.arm].iter().map(|&i| q[i]).collect())
             .collect()];
         for k in 1..=n {
             let t = k as f64 / n as f64;
             let t = t * t * (3.0 - 2.0 * t);
             let mut row = Vec::with_capacity(moves.len());
             for (mi, (m, a)) in moves.iter().zip(&starts).enumerate() {
-                let arm = m.arm.min(1);
+                let arm = m.arm;
                 let tr = a.translation.vector.lerp(&m.goal.translation.vector, t);
                 let rot = a.rotation.slerp(&m.goal.rotation, t);
                 let target = Isometry3::from_parts(Translation3::from(tr), rot);
@@ -222,7 +219,7 @@ impl Planner {
         let mut ends = Vec::with_capacity(moves.len());
         let mut n = (duration / p.max_dt).ceil().max(1.0) as usize;
         for m in moves {
-            let arm = m.arm.min(1);
+            let arm = m.arm;
             let sol = self.comfortable_ik(arm, &m.goal, q, &opts)?;
             if sol.position_error > p.position_tolerance
                 || sol.rotation_error > p.rotation_tolerance
@@ -260,7 +257,7 @@ impl Planner {
     /// Joint trajectories taking both arms from `q` to their configuration in `home` (eased,
     /// timed to the velocity limits, about `duration` seconds at least).
     pub fn plan_home(&self, q: &[f64], home: &[f64], duration: f64) -> Vec<ArmTrajectory> {
-        let moves = [0, 1].map(|arm| ArmMove {
+        let moves = Arm::BOTH.map(|arm| ArmMove {
             arm,
             goal: Isometry3::identity(),
         });
@@ -294,8 +291,8 @@ impl Planner {
 
     /// How close configuration `q` of arm `arm` is to its joint limits (lower is better):
     /// Σ 1 / (margin + 0.05) over the limited joints, margins as fractions of the range.
-    pub fn limit_penalty(&self, arm: usize, q: &[f64]) -> f64 {
-        self.vars[arm.min(1)]
+    pub fn limit_penalty(&self, arm: Arm, q: &[f64]) -> f64 {
+        self.vars[arm]
             .iter()
             .map(|&i| {
                 let j = &self.model.joints()[i];
@@ -315,13 +312,13 @@ impl Planner {
     /// joint limits ([`Planner::limit_penalty`]), so that the moves that follow have room.
     fn comfortable_ik(
         &self,
-        arm: usize,
+        arm: Arm,
         goal: &Isometry3<f64>,
         q: &[f64],
         opts: &IkOptions,
     ) -> Result<lfd_robot::ik::IkSolution, DemoError> {
         let p = &self.params;
-        let s = if arm == 0 { 1.0 } else { -1.0 };
+        let s = if arm == Arm::Left { 1.0 } else { -1.0 };
         let nominal = [s * 0.3, 0.4, s * 0.3, -1.6, s * 0.5, -1.0, 0.0];
         let mut seeds = vec![q.to_vec()];
         let mut seed = q.to_vec();
@@ -329,7 +326,7 @@ impl Planner {
             seed[i] = self.model.joints()[i].clamp(v);
         }
         seeds.push(seed);
-        let mut state: u64 = 0x2545_F491_4F6C_DD1D ^ arm as u64;
+        let mut state: u64 = 0x2545_F491_4F6C_DD1D ^ arm.index() as u64;
         for _ in 0..24 {
             let mut r = q.to_vec();
             for &i in &self.vars[arm] {
@@ -395,7 +392,7 @@ impl Planner {
         for k in 1..=n {
             let mut dt: f64 = dt0;
             for (mi, m) in moves.iter().enumerate() {
-                for (j, &vi) in self.vars[m.arm.min(1)].iter().enumerate() {
+                for (j, &vi) in self.vars[m.arm].iter().enumerate() {
                     let v = self.model.joints()[vi].velocity;
                     let vmax = if v.is_finite() && v > 0.0 { v } else { 1.0 } * p.velocity_fraction;
                     let dq = (samples[k][mi][j] - samples[k - 1][mi][j]).abs();
@@ -409,9 +406,9 @@ impl Planner {
             .iter()
             .enumerate()
             .map(|(mi, m)| ArmTrajectory {
-                arm: m.arm.min(1),
+                arm: m.arm,
                 trajectory: JointTrajectory {
-                    joint_names: self.names[m.arm.min(1)].clone(),
+                    joint_names: self.names[m.arm].clone(),
                     points: (1..=n)
                         .map(|k| TrajectoryPoint {
                             time: times[k - 1],

@@ -27,6 +27,7 @@ use lfd_msgs::sim::{
     SimStepResponse,
 };
 use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
+use lfd_robot::pr2::Arm;
 use lfd_robot::RobotModel;
 use lfd_ros::ros2_client::action::{ActionClient, GoalStatusEnum};
 use lfd_ros::ros2_client::Client;
@@ -433,7 +434,7 @@ impl RobotBackend for DdsBackend {
                     },
                     ..FollowJointTrajectoryGoal::default()
                 };
-                let arm = tr.arm.min(1);
+                let arm = tr.arm;
                 async move {
                     let r = lfd_ros::action::send_goal_and_wait(
                         &arms[arm],
@@ -465,8 +466,8 @@ impl RobotBackend for DdsBackend {
         Ok(())
     }
 
-    fn gripper(&mut self, gripper: usize, position: f64) -> Result<(), DemoError> {
-        let g = gripper.min(1);
+    fn gripper(&mut self, gripper: Arm, position: f64) -> Result<(), DemoError> {
+        let g = gripper;
         let goal = GripperCommandGoal {
             command: GripperCommand {
                 position,

@@ -16,6 +16,7 @@
 //! 4. with a [`KnotParams::pull`], both hands take the standing part and the end and pull
 //!    apart; 5. both let go.
 
+use lfd_robot::pr2::Arm;
 use lfd_sim::script::{tool_rotation, PoseSpec, ScriptStep};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -199,7 +200,7 @@ fn at(p: Vector3<f64>, rot: UnitQuaternion<f64>) -> PoseSpec {
 
 /// Picks rope node `node` from above with gripper `g`, the jaws across the rope: open,
 /// approach, descend, close, lift by `lift`.
-pub fn pick(g: usize, node: usize, lift: f64, open: f64) -> Vec<ScriptStep> {
+pub fn pick(g: Arm, node: usize, lift: f64, open: f64) -> Vec<ScriptStep> {
     vec![
         ScriptStep::Open {
             gripper: g,
@@ -232,7 +233,7 @@ pub fn pick(g: usize, node: usize, lift: f64, open: f64) -> Vec<ScriptStep> {
 }
 
 /// Lowers gripper `g` to just above the table, opens it and moves it up by 12 cm.
-pub fn place(g: usize, table_top: f64, radius: f64, open: f64) -> Vec<ScriptStep> {
+pub fn place(g: Arm, table_top: f64, radius: f64, open: f64) -> Vec<ScriptStep> {
     vec![
         ScriptStep::MoveToHeight {
             gripper: g,
@@ -261,7 +262,7 @@ pub struct OverhandScript {
     pub open: f64,
     phase: usize,
     frame: Option<RopeFrame>,
-    arms: (usize, usize),
+    arms: (Arm, Arm),
 }
 
 /// The horizontal part of `a`.
@@ -277,7 +278,7 @@ impl OverhandScript {
             open: 0.06,
             phase: 0,
             frame: None,
-            arms: (0, 1),
+            arms: (Arm::Left, Arm::Right),
         }
     }
 
@@ -286,8 +287,8 @@ impl OverhandScript {
         self.frame
     }
 
-    /// (pinning arm, end arm): 0 = l, 1 = r.
-    pub fn arms(&self) -> (usize, usize) {
+    /// (pinning arm, end arm).
+    pub fn arms(&self) -> (Arm, Arm) {
         self.arms
     }
 
@@ -424,7 +425,11 @@ impl Script for OverhandScript {
             // The arm on the side of the free end carries it.
             let end = rope.nodes[f.node(p.end_node)];
             let pin = rope.nodes[f.node(p.pin_node)];
-            self.arms = if end.y >= pin.y { (1, 0) } else { (0, 1) };
+            self.arms = if end.y >= pin.y {
+                (Arm::Right, Arm::Left)
+            } else {
+                (Arm::Left, Arm::Right)
+            };
         }
         let Some(f) = self.frame else {
             return Err(DemoError::Script("no rope frame".into()));

@@ -5,6 +5,7 @@
 //! lift them a little and carry them to the standard line's ends, pulling the rope straight
 //! along the table, then lay them down and let go.
 
+use lfd_robot::pr2::Arm;
 use lfd_sim::script::{PoseSpec, ScriptStep};
 use nalgebra::{Isometry3, Translation3, Vector3};
 
@@ -76,11 +77,11 @@ impl Script for RecoveryScript {
         // nearest its shoulder among the `search` + 1 from `grip_from_end` on.
         let (lo, hi) = (self.grip_from_end, n - 1 - self.grip_from_end);
         let right_end_low = rope.nodes[lo].y <= rope.nodes[hi].y;
-        let reach = |arm: usize, k: usize| {
+        let reach = |arm: Arm, k: usize| {
             let q = rope.nodes[k];
             (q.x - SHOULDERS[arm][0]).hypot(q.y - SHOULDERS[arm][1])
         };
-        let nearest = |arm: usize, ks: Vec<usize>| {
+        let nearest = |arm: Arm, ks: Vec<usize>| {
             ks.into_iter()
                 .min_by(|x, y| reach(arm, *x).total_cmp(&reach(arm, *y)))
                 .unwrap_or(lo)
@@ -88,9 +89,9 @@ impl Script for RecoveryScript {
         let low_end: Vec<usize> = (lo..=lo + self.search).collect();
         let high_end: Vec<usize> = (hi - self.search..=hi).collect();
         let (right_node, left_node) = if right_end_low {
-            (nearest(1, low_end), nearest(0, high_end))
+            (nearest(Arm::Right, low_end), nearest(Arm::Left, high_end))
         } else {
-            (nearest(1, high_end), nearest(0, low_end))
+            (nearest(Arm::Right, high_end), nearest(Arm::Left, low_end))
         };
         let (a, b) = (right_node.min(left_node), right_node.max(left_node));
         let seg = {
@@ -108,8 +109,8 @@ impl Script for RecoveryScript {
         let pose = |y: f64, z: f64| {
             PoseSpec::Fixed(Isometry3::from_parts(Translation3::new(x0, y, z), rot))
         };
-        let mut s = pick(1, right_node, self.carry_height, self.open);
-        s.extend(pick(0, left_node, self.carry_height, self.open));
+        let mut s = pick(Arm::Right, right_node, self.carry_height, self.open);
+        s.extend(pick(Arm::Left, left_node, self.carry_height, self.open));
         s.push(ScriptStep::MoveBoth {
             to: [pose(y_left, z), pose(y_right, z)],
             duration: 2.5,
@@ -119,7 +120,7 @@ impl Script for RecoveryScript {
             to: [pose(y_left, low), pose(y_right, low)],
             duration: 0.5,
         });
-        for g in [0, 1] {
+        for g in Arm::BOTH {
             s.push(ScriptStep::Open {
                 gripper: g,
                 opening: self.open,

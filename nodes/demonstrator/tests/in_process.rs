@@ -3,6 +3,7 @@
 //! rope moved and turned a little (the script adapts to the rope as it lies).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+use lfd_robot::pr2::Arm;
 use std::time::Instant;
 
 use lfd_demonstrator::scenes::{StartLayout, StartState};
@@ -61,13 +62,13 @@ fn tie(start: StartState) {
     assert_eq!(report.grasps.len(), 4, "{:?}", report.grasps);
     assert!(report.grasps.iter().all(|g| !g.nodes.is_empty()));
     // The end hand (left, the rope's free end is at +y) took the end by node 78.
-    assert_eq!(script.arms(), (1, 0));
+    assert_eq!(script.arms(), (Arm::Right, Arm::Left));
     assert!(
         report.grasps[1].nodes.contains(&78),
         "{:?}",
         report.grasps[1]
     );
-    assert_eq!(report.grasps[1].gripper, 0);
+    assert_eq!(report.grasps[1].gripper, Arm::Left);
     // The knot was tied by the arms: both hands are open and hold nothing at the end.
     let rope = d.backend.rope().unwrap();
     assert!(rope.held.iter().all(|h| h.is_empty()));
@@ -144,7 +145,7 @@ fn a_backend_keeping_frames_keeps_the_world_after_every_command() {
     let mut d = hands(StartState::Standard);
     d.backend.frames = Some(Vec::new());
     d.backend.wait(0.2).unwrap();
-    d.backend.gripper(0, 0.03).unwrap();
+    d.backend.gripper(Arm::Left, 0.03).unwrap();
     let frames = d.backend.frames.take().unwrap();
     assert_eq!(frames.len(), 2);
     // The second frame is the world once the left jaws reached 3 cm; the first is before.

@@ -1,9 +1,9 @@
 //! The demonstrator over real DDS, every node a separate process: `sim_node` (as fast as
 //! possible), `perception_node`, `demo_library_node` (library in a temporary directory) and
 //! the `demonstrator` binary recording a recovery demonstration (one segment, is_recovery, its
-//! look cloud non-empty), then one knot attempt from the standard start: kept with 3 segments
-//! (the last is_done) if the judge calls it a trefoil, else cancelled with nothing stored and
-//! exit status 1. (Over DDS the knot is not tied yet: see the README.)
+//! look cloud non-empty), then one knot attempt from the standard start, which the judge must
+//! call a trefoil: kept with 4 segments (the last is_done). The simulator runs in lockstep
+//! (`freeze_when_idle`), so the recording is the same every run.
 //!
 //! The test re-runs itself inside a private network namespace (`unshare -n`, only `lo` up) so
 //! no DDS traffic leaves loopback.
@@ -17,7 +17,12 @@ use lfd_ros::process::{sibling_binary, NodeProcess};
 use lfd_ros::testing::{ros_args, spawn_node};
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-const DOMAIN: u32 = 71;
+
+/// This test's DDS domain (leased once per process).
+fn domain() -> u32 {
+    static DOMAIN: std::sync::OnceLock<u32> = std::sync::OnceLock::new();
+    *DOMAIN.get_or_init(|| lfd_ros::testing::domain_id().unwrap())
+}
 
 fn temp_dir() -> PathBuf {
     let d = std::env::temp_dir().join(format!("lfd_demonstrator_dds_{}", std::process::id()));
@@ -27,7 +32,7 @@ fn temp_dir() -> PathBuf {
 
 fn spawn(name: &str, package: &str, extra: &[String]) -> NodeProcess {
     let bin = sibling_binary(name, package).unwrap();
-    spawn_node(&bin, DOMAIN, extra).unwrap()
+    spawn_node(&bin, domain(), extra).unwrap()
 }
 
 #[test]
@@ -62,7 +67,7 @@ fn demonstrator(extra: &[&str]) -> (bool, String, String, f64) {
         "--params-file",
         &format!("{ROOT}/config/demonstrator.yaml"),
     ]);
-    cmd.args(ros_args(DOMAIN).into_iter().skip(1));
+    cmd.args(ros_args(domain()).into_iter().skip(1));
     cmd.args(["-p", &format!("urdf_path:={ROOT}/urdf/pr2.urdf")]);
     cmd.args(extra.iter().skip_while(|a| **a != "--ros-args").skip(1));
     let out = cmd.output().unwrap();
@@ -92,6 +97,8 @@ fn inner() {
     let camera_rate = if r > 0.0 { (1.0 / r).min(10.0) } else { 1.0 };
     sim_args.extend(p(&format!("camera_rate:={camera_rate}")));
     sim_args.extend(p("seed:=1"));
+    // Lockstep: time stands still while the robot is idle, as in the launch scripts.
+    sim_args.extend(p("freeze_when_idle:=true"));
     let mut sim = spawn("sim_node", "lfd_sim", &sim_args);
     let mut perception = spawn("perception_node", "lfd_perception", &[]);
     let mut library = spawn(
@@ -105,8 +112,8 @@ fn inner() {
     let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("demo ")).collect();
     assert_eq!(lines.len(), 1, "{stdout}");
     assert!(lines[0].contains(": 1 segments, recovery"), "{}", lines[0]);
-    // One knot from the standard start, one attempt: kept only if the judge says trefoil,
-    // otherwise cancelled (nothing stored) and the demonstrator exits 1 saying so.
+    // One knot from the standard start, one attempt: the judge must say trefoil (otherwise
+    // the attempt is cancelled, nothing stored, and the demonstrator exits 1 saying so).
     let (tied, stdout, stderr, knot_s) = demonstrator(&[
         "--demos",
         "1",
@@ -118,56 +125,41 @@ fn inner() {
         "-r",
         "__node:=demonstrator_knot",
     ]);
-    if tied {
-        let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("demo ")).collect();
-        assert_eq!(lines.len(), 1, "{stdout}");
-        // A segment per round (arms parked between phases): three with motion, then the
-        // "done" state.
-        assert!(lines[0].contains(": 4 segments, trefoil"), "{}", lines[0]);
-    } else {
-        assert!(stderr.contains("attempt 1 (demo-"), "{stderr}");
-        assert!(stderr.contains("cancelled: "), "{stderr}");
-        assert!(
-            stderr.contains("demonstration 1 was not tied in 1 attempt(s)"),
-            "{stderr}"
-        );
-    }
+    assert!(tied, "the knot was not tied:\n{stdout}\n{stderr}");
+    let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("demo ")).collect();
+    assert_eq!(lines.len(), 1, "{stdout}");
+    // A segment per round (arms parked between phases): three with motion, then the "done"
+    // state.
+    assert!(lines[0].contains(": 4 segments, trefoil"), "{}", lines[0]);
     for n in [&mut sim, &mut perception, &mut library] {
         n.stop(std::time::Duration::from_secs(10)).unwrap();
     }
-    check_library(&lib_path, tied);
+    check_library(&lib_path);
     println!(
-        "node_dds: all checks passed (recovery {recovery_s:.1} s, knot attempt {knot_s:.1} s, {})",
-        if tied {
-            "trefoil, 4 segments"
-        } else {
-            "not tied, cancelled"
-        }
+        "node_dds: all checks passed (recovery {recovery_s:.1} s, knot attempt {knot_s:.1} s, trefoil, 4 segments)"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn check_library(path: &Path, tied: bool) {
+fn check_library(path: &Path) {
     let lib = lfd_demo_library::Library::open_existing(path).unwrap();
     let segs = lib.list(Some("overhand_knot")).unwrap();
     let mut demos: Vec<String> = segs.iter().map(|s| s.key.demo_id.clone()).collect();
     demos.dedup();
-    assert_eq!(demos.len(), if tied { 2 } else { 1 }, "{segs:?}");
+    assert_eq!(demos.len(), 2, "{segs:?}");
     let rec: Vec<_> = segs.iter().filter(|s| s.key.demo_id == demos[0]).collect();
     assert_eq!(rec.len(), 1, "{rec:?}");
     assert!(rec[0].is_recovery && !rec[0].is_done && rec[0].num_points > 10);
-    if tied {
-        let knot: Vec<_> = segs.iter().filter(|s| s.key.demo_id == demos[1]).collect();
-        assert_eq!(knot.len(), 4, "{knot:?}");
-        assert_eq!(
-            knot.iter().map(|s| s.is_done).collect::<Vec<_>>(),
-            [false, false, false, true]
-        );
-        assert!(
-            knot.iter().all(|s| !s.is_recovery && s.num_points > 0),
-            "{knot:?}"
-        );
-    }
+    let knot: Vec<_> = segs.iter().filter(|s| s.key.demo_id == demos[1]).collect();
+    assert_eq!(knot.len(), 4, "{knot:?}");
+    assert_eq!(
+        knot.iter().map(|s| s.is_done).collect::<Vec<_>>(),
+        [false, false, false, true]
+    );
+    assert!(
+        knot.iter().all(|s| !s.is_recovery && s.num_points > 0),
+        "{knot:?}"
+    );
     for s in segs.iter() {
         let cloud = lib.look_cloud(&s.key).unwrap();
         println!(

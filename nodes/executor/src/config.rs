@@ -4,6 +4,8 @@ use std::time::Duration;
 
 use lfd_ros::{ParamSpec, ParamValue, Params, RuntimeError};
 
+use lfd_robot::pr2::Arm;
+
 use crate::policy::PolicyConfig;
 use crate::segment::ArmConfig;
 
@@ -268,15 +270,24 @@ impl ExecutorConfig {
                 });
             }
         }
-        let arms = (0..names.len())
-            .map(|i| ArmConfig {
-                name: names[i].clone(),
+        let mut arms = Vec::with_capacity(names.len());
+        for (i, n) in names.iter().enumerate() {
+            let arm = n.parse::<Arm>().map_err(|e| RuntimeError::Parameter {
+                message: format!("arms[{i}]: {e}"),
+            })?;
+            if arms.iter().any(|a: &ArmConfig| a.arm == arm) {
+                return Err(RuntimeError::Parameter {
+                    message: format!("arms names {arm} twice ({names:?})"),
+                });
+            }
+            arms.push(ArmConfig {
+                arm,
                 tool_frame: lists[0].1[i].clone(),
                 joint_prefix: lists[1].1[i].clone(),
                 arm_action: lists[2].1[i].clone(),
                 gripper_action: lists[3].1[i].clone(),
-            })
-            .collect();
+            });
+        }
         let secs = |n: &str| p.f64(n).map(Duration::from_secs_f64);
         Ok(Self {
             policy: PolicyConfig {

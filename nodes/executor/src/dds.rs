@@ -326,8 +326,8 @@ impl Robot for DdsRobot {
                 .policy
                 .arms
                 .iter()
-                .position(|a| a.name == arm.name)
-                .ok_or_else(|| CallError::Refused(format!("unknown arm {:?}", arm.name)))?;
+                .position(|a| a.arm == arm.arm)
+                .ok_or_else(|| CallError::Refused(format!("unknown arm {}", arm.arm)))?;
             let traj = arm_trajectory(plan, arm).map_err(CallError::Error)?;
             let client = &self.arm_clients[i];
             if lfd_ros::action::wait_for_server(client, &self.rt.node, c.server_timeout)

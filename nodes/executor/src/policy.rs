@@ -477,7 +477,7 @@ impl<'a, R: Robot> Policy<'a, R> {
                     );
                     log::info!(
                         "step {step}: mini-segment {k}: {} gripper {} at ({:.3}, {:.3}, {:.3}) (demonstration: ({:.3}, {:.3}, {:.3}))",
-                        arm.name,
+                        arm.arm,
                         if closed { "closes" } else { "opens" },
                         p.x, p.y, p.z, d.x, d.y, d.z
                     );

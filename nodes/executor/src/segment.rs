@@ -13,14 +13,15 @@ use lfd_msgs::lfd::{
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::std_msgs::Header;
 use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
+use lfd_robot::pr2::Arm;
 
 use crate::error::{ExecutorError, Result};
 
 /// One arm as the executor drives it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ArmConfig {
-    /// The arm's name in trajopt requests and demonstrations: `right`, `left`.
-    pub name: String,
+    /// Which arm (named `right`, `left` in trajopt requests and demonstrations).
+    pub arm: Arm,
     /// Its tool frame, as recorded with the demonstrations: `r_gripper_tool_frame`.
     pub tool_frame: String,
     /// Prefix of its joints' names: `r_` (joints whose name contains `gripper` are not arm
@@ -43,14 +44,14 @@ impl ArmConfig {
     /// assert_eq!(arms[1].tool_frame, "l_gripper_tool_frame");
     /// ```
     pub fn pr2() -> Vec<ArmConfig> {
-        [("right", "r"), ("left", "l")]
+        [Arm::Right, Arm::Left]
             .into_iter()
-            .map(|(name, s)| ArmConfig {
-                name: name.into(),
-                tool_frame: format!("{s}_gripper_tool_frame"),
-                joint_prefix: format!("{s}_"),
-                arm_action: format!("/{s}_arm_controller/follow_joint_trajectory"),
-                gripper_action: format!("/{s}_gripper_controller/gripper_cmd"),
+            .map(|arm| ArmConfig {
+                arm,
+                tool_frame: arm.tool_frame().into(),
+                joint_prefix: arm.prefix().into(),
+                arm_action: arm.arm_controller().into(),
+                gripper_action: arm.gripper_controller().into(),
             })
             .collect()
     }
@@ -359,7 +360,8 @@ pub fn plan_request(
         let f = motion.tool_index(a).ok_or_else(|| {
             ExecutorError::Planning(format!(
                 "arm {:?} moves but its tool frame {:?} was not recorded",
-                a.name, a.tool_frame
+                a.arm.name(),
+                a.tool_frame
             ))
         })?;
         let traj = transferred_f.get(f).ok_or_else(|| {
@@ -384,7 +386,7 @@ pub fn plan_request(
             .collect(),
     };
     Ok(PlanFollowTrajectoryRequest {
-        arms: arms.iter().map(|a| a.name.clone()).collect(),
+        arms: arms.iter().map(|a| a.arm.name().to_string()).collect(),
         target_poses,
         initial,
         pose_weight,
@@ -409,7 +411,8 @@ pub fn arm_trajectory(plan: &JointTrajectory, arm: &ArmConfig) -> Result<JointTr
     if cols.is_empty() {
         return Err(ExecutorError::Planning(format!(
             "the planned trajectory has no joints of arm {:?} (joints {:?})",
-            arm.name, plan.joint_names
+            arm.arm.name(),
+            plan.joint_names
         )));
     }
     let pick = |v: &[f64], i: usize, what: &str| -> Result<Vec<f64>> {
@@ -564,7 +567,7 @@ mod tests {
         assert_eq!(mini[0].moving, vec![true, false]);
         assert_eq!(mini[1].opening[0], 0.06); // sample 8 opens again
         assert_eq!(mini[0].opening[1], 0.08);
-        assert_eq!(mini[1].moving_arms(&arms)[0].name, "right");
+        assert_eq!(mini[1].moving_arms(&arms)[0].arm, Arm::Right);
     }
 
     #[test]

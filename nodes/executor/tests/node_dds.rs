@@ -31,7 +31,7 @@ fn config(n: &str) -> String {
 
 #[test]
 fn failing_goals_end_with_their_codes_and_the_node_keeps_serving() {
-    let domain = 63;
+    let domain = lfd_ros::testing::domain_id().unwrap();
     let dir = std::env::temp_dir().join(format!("lfd_executor_dds_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();

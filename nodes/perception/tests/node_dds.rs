@@ -28,7 +28,7 @@ fn dist_to(p: &[f64; 3], lines: &[Vec<[f64; 3]>]) -> f64 {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn rope_cloud_over_dds() {
-    let domain = 61;
+    let domain = lfd_ros::testing::domain_id().unwrap();
     let _node = testing::spawn_node(
         Path::new(env!("CARGO_BIN_EXE_perception_node")),
         domain,

@@ -43,12 +43,14 @@ pub mod error;
 pub mod ik;
 pub mod kinematics;
 pub mod model;
+pub mod pr2;
 
 pub use chain::Chain;
 pub use collision::{Contact, LinkShape, Obstacle, Primitive};
 pub use error::RobotError;
 pub use kinematics::LinkPoses;
 pub use model::{JointInfo, JointKind, RobotModel};
+pub use pr2::Arm;
 
 /// Re-export of the linear algebra crate of the public API.
 pub use nalgebra;

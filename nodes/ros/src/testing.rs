@@ -30,7 +30,22 @@ pub fn ros_args(domain: u32) -> Vec<String> {
 /// # Errors
 /// The node cannot be created.
 pub fn test_node(name: &str, domain: u32) -> Result<NodeRuntime, RuntimeError> {
-    let args = RosArgs::parse(ros_args(domain))?;
+    test_node_with(name, domain, &[])
+}
+
+/// As [`test_node`], with `extra` ROS arguments after [`ros_args`] (e.g. `-p`,
+/// `service_mapping:=cyclone`).
+///
+/// # Errors
+/// The node cannot be created.
+pub fn test_node_with(
+    name: &str,
+    domain: u32,
+    extra: &[&str],
+) -> Result<NodeRuntime, RuntimeError> {
+    let mut a = ros_args(domain);
+    a.extend(extra.iter().map(|s| s.to_string()));
+    let args = RosArgs::parse(a)?;
     NodeRuntime::start(name, &[], &args)
 }
 

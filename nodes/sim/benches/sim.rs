@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use lfd_robot::pr2::Arm;
 use lfd_sim::camera::{look_at, Camera, CameraParams};
 use lfd_sim::rope::{Rope, RopeParams};
 use lfd_sim::scenario::{seeded_shape, Workspace};
@@ -48,10 +49,10 @@ fn rope_alone(c: &mut Criterion) {
     let p = held.rope.x[40];
     let rot = tool_rotation(-Vector3::z(), Vector3::x());
     held.teleport_gripper(
-        1,
+        Arm::Right,
         Isometry3::from_parts(Translation3::from(p - Vector3::new(0.0, 0.0, 0.012)), rot),
     );
-    held.close_gripper(1, 0.0, 0.0);
+    held.close_gripper(Arm::Right, 0.0, 0.0);
     c.bench_function("rope_dragged_1s_simulated", |b| {
         b.iter_batched(
             || held.clone(),
@@ -59,7 +60,10 @@ fn rope_alone(c: &mut Criterion) {
                 for k in 1..=100 {
                     let t = k as f64 / 100.0;
                     let q = p + Vector3::new(0.1 * t, 0.2 * (3.0 * t).sin(), 0.1 * t);
-                    w.set_gripper_target(1, Isometry3::from_parts(Translation3::from(q), rot));
+                    w.set_gripper_target(
+                        Arm::Right,
+                        Isometry3::from_parts(Translation3::from(q), rot),
+                    );
                     w.step(0.01);
                 }
                 w

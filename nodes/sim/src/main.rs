@@ -29,6 +29,7 @@ use lfd_msgs::sim::{
 };
 use lfd_msgs::std_srvs::{SetBool, SetBoolResponse};
 use lfd_msgs::tf2_msgs::TFMessage;
+use lfd_robot::pr2::Arm;
 use lfd_robot::RobotModel;
 use lfd_ros::ros2_client::action::{AsyncActionServer, ExecutingGoalHandle, GoalEndStatus};
 use lfd_ros::{qos, ActionServerOf, NodeRuntime, RosArgs, RuntimeError};
@@ -246,14 +247,10 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
 
     // Action servers.
     let mut tasks = Vec::new();
-    for (arm, side) in [(0usize, "l"), (1usize, "r")] {
-        let server = rt.action_server::<FollowJointTrajectory>(&format!(
-            "/{side}_arm_controller/follow_joint_trajectory"
-        ))?;
+    for arm in Arm::BOTH {
+        let server = rt.action_server::<FollowJointTrajectory>(arm.arm_controller())?;
         tasks.push(tokio::spawn(arm_server(server, shared.clone(), arm)));
-        let server = rt.action_server::<GripperCommandAction>(&format!(
-            "/{side}_gripper_controller/gripper_cmd"
-        ))?;
+        let server = rt.action_server::<GripperCommandAction>(arm.gripper_controller())?;
         tasks.push(tokio::spawn(gripper_server(server, shared.clone(), arm)));
     }
 
@@ -344,7 +341,7 @@ async fn finish<G, R, F>(
     }
 }
 
-async fn arm_server(server: FjtServer, shared: Arc<Shared>, arm: usize) {
+async fn arm_server(server: FjtServer, shared: Arc<Shared>, arm: Arm) {
     let mut active: Option<ExecutingGoalHandle<FollowJointTrajectoryGoal>> = None;
     let mut tick = tokio::time::interval(Duration::from_millis(10));
     // Results being handed over: each waits until its client asks (up to 30 s), which must not
@@ -413,7 +410,7 @@ async fn arm_server(server: FjtServer, shared: Arc<Shared>, arm: usize) {
     }
 }
 
-async fn gripper_server(server: GripServer, shared: Arc<Shared>, g: usize) {
+async fn gripper_server(server: GripServer, shared: Arc<Shared>, g: Arm) {
     let mut active: Option<(ExecutingGoalHandle<GripperCommandGoal>, f64)> = None;
     let mut tick = tokio::time::interval(Duration::from_millis(10));
     // Results being handed over: each waits until its client asks (up to 30 s), which must not

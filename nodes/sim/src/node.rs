@@ -15,6 +15,7 @@ use lfd_msgs::sim::{
 };
 use lfd_msgs::std_msgs::Header;
 use lfd_msgs::tf2_msgs::TFMessage;
+use lfd_robot::pr2::Arm;
 use lfd_ros::{ParamSpec, ParamValue, Params, RuntimeError};
 use nalgebra::Isometry3;
 
@@ -256,7 +257,7 @@ pub fn cloud_message(frame: &Frame, frame_id: &str, stamp: Time) -> PointCloud2 
 /// the trajectory's length is already past.
 pub fn trajectory_from_goal(
     sim: &Sim,
-    arm: usize,
+    arm: Arm,
     goal: &FollowJointTrajectoryGoal,
 ) -> Result<crate::robot::PreparedTrajectory, TrajectoryError> {
     let tr = &goal.trajectory;
@@ -298,12 +299,12 @@ pub fn trajectory_from_goal(
 
 /// The GripperCommand result now for gripper `g`: the jaw opening, the grasp force, whether the
 /// jaws stopped on the rope (`stalled`), whether they reached the commanded position.
-pub fn gripper_result(sim: &Sim, g: usize, commanded: f64) -> GripperCommandResult {
-    let gr = &sim.world.grippers[g.min(1)];
+pub fn gripper_result(sim: &Sim, g: Arm, commanded: f64) -> GripperCommandResult {
+    let gr = &sim.world.grippers[g];
     let holding = !gr.held.is_empty();
     GripperCommandResult {
         position: gr.opening,
-        effort: sim.world.stats.grasp_force[g.min(1)],
+        effort: sim.world.stats.grasp_force[g],
         stalled: holding,
         reached_goal: (gr.opening - commanded).abs() < 1e-3,
     }
@@ -331,7 +332,7 @@ pub fn handle_reset(sim: &mut Sim, req: &SimResetRequest) -> SimResetResponse {
                 &sim.robot.model,
                 sim.params.head_tilt,
             );
-            for arm in 0..2 {
+            for arm in Arm::BOTH {
                 sim.robot.cancel(arm);
             }
             sim.robot.q = q0;

@@ -13,6 +13,7 @@
 //! Steps are computed from the rope as it lies after each phase ([`OverhandKnot::next_phase`]),
 //! so the script adapts to where the physics put the rope.
 
+use lfd_robot::pr2::Arm;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::rope::RopeParams;
@@ -79,7 +80,7 @@ fn at(x: f64, y: f64, z: f64, rot: UnitQuaternion<f64>) -> PoseSpec {
 
 /// Picks node `node` from above, the jaws across the rope: approach, descend, close, lift by
 /// `lift`.
-fn pick(g: usize, node: usize, lift: f64) -> Vec<ScriptStep> {
+fn pick(g: Arm, node: usize, lift: f64) -> Vec<ScriptStep> {
     vec![
         ScriptStep::Open {
             gripper: g,
@@ -113,7 +114,7 @@ fn pick(g: usize, node: usize, lift: f64) -> Vec<ScriptStep> {
 
 /// Lowers gripper `g` to just above the table (its fingertips clear of a rope lying there),
 /// opens it and moves it up and away.
-fn place(g: usize, table_top: f64, radius: f64) -> Vec<ScriptStep> {
+fn place(g: Arm, table_top: f64, radius: f64) -> Vec<ScriptStep> {
     vec![
         ScriptStep::Wait { duration: 0.01 },
         ScriptStep::Move {
@@ -193,9 +194,9 @@ impl OverhandKnot {
                 let x0 = lay.x0;
                 let pin = lay.pin_node.min(world.rope.x.len() - 1);
                 let yc = world.rope.x[pin].y;
-                let mut s = pick(0, pin, 0.0);
+                let mut s = pick(Arm::Left, pin, 0.0);
                 let rot = down(Vector3::x());
-                s.extend(pick(1, lay.end_node, 0.08));
+                s.extend(pick(Arm::Right, lay.end_node, 0.08));
                 for (x, y) in [
                     (x0 + 0.10, yc + 0.3),
                     (x0 + 0.14, yc + 0.1),
@@ -205,13 +206,13 @@ impl OverhandKnot {
                     (x0 - 0.14, yc - 0.07),
                 ] {
                     s.push(ScriptStep::Move {
-                        gripper: 1,
+                        gripper: Arm::Right,
                         to: at(x, y, zt + 0.08 - GRIP_DEPTH, rot),
                         duration: 0.7,
                     });
                 }
-                s.extend(place(1, lay.table_top, r));
-                s.extend(place(0, lay.table_top, r));
+                s.extend(place(Arm::Right, lay.table_top, r));
+                s.extend(place(Arm::Left, lay.table_top, r));
                 s.push(ScriptStep::Wait { duration: 0.5 });
                 Some(s)
             }
@@ -220,8 +221,8 @@ impl OverhandKnot {
                 let (i, _j) = find_loop_crossing(world)?;
                 let lift_node = (i + 4).min(world.rope.x.len() - 1);
                 let xs = world.rope.x[lift_node];
-                let mut s = pick(1, lay.end_node, 0.0);
-                s.extend(pick(0, lift_node, 0.12));
+                let mut s = pick(Arm::Right, lay.end_node, 0.0);
+                s.extend(pick(Arm::Left, lift_node, 0.12));
                 // The far side of the loop along the tunnel line.
                 let (i, j) = find_loop_crossing(world)?;
                 let x_far = world.rope.x[i..=j + 1]
@@ -235,44 +236,44 @@ impl OverhandKnot {
                 let high = zt + 0.05 - GRIP_DEPTH;
                 s.extend([
                     ScriptStep::Move {
-                        gripper: 1,
+                        gripper: Arm::Right,
                         to: at(xs.x - 0.08, y, low + 0.02, rot),
                         duration: 0.8,
                     },
                     ScriptStep::MoveToHeight {
-                        gripper: 1,
+                        gripper: Arm::Right,
                         z: low,
                         duration: 0.3,
                     },
                     ScriptStep::Move {
-                        gripper: 1,
+                        gripper: Arm::Right,
                         to: at(xs.x + 0.03, y, low, rot),
                         duration: 1.0,
                     },
                 ]);
                 // Lay the strand back down over the end, then lift the end over the loop's
                 // far arc and put it down outside.
-                s.extend(place(0, lay.table_top, r));
+                s.extend(place(Arm::Left, lay.table_top, r));
                 s.extend([
                     ScriptStep::MoveToHeight {
-                        gripper: 1,
+                        gripper: Arm::Right,
                         z: high,
                         duration: 0.4,
                     },
                     ScriptStep::Move {
-                        gripper: 1,
+                        gripper: Arm::Right,
                         to: at(x_far.max(xs.x + 0.04) + 0.05, y, high, rot),
                         duration: 0.8,
                     },
                 ]);
-                s.extend(place(1, lay.table_top, r));
+                s.extend(place(Arm::Right, lay.table_top, r));
                 s.push(ScriptStep::Wait { duration: 0.5 });
                 Some(s)
             }
             2 => {
                 // Pull tight: standing part and end, apart.
-                let mut s = pick(0, 20, 0.03);
-                s.extend(pick(1, lay.end_node, 0.03));
+                let mut s = pick(Arm::Left, 20, 0.03);
+                s.extend(pick(Arm::Right, lay.end_node, 0.03));
                 s.push(ScriptStep::MoveBoth {
                     to: [
                         PoseSpec::Relative(Vector3::new(0.0, -0.15, 0.0)),
@@ -284,8 +285,8 @@ impl OverhandKnot {
                 Some(s)
             }
             3 => {
-                let mut s = place(0, lay.table_top, r);
-                s.extend(place(1, lay.table_top, r));
+                let mut s = place(Arm::Left, lay.table_top, r);
+                s.extend(place(Arm::Right, lay.table_top, r));
                 s.push(ScriptStep::Wait { duration: 1.0 });
                 Some(s)
             }

@@ -13,16 +13,8 @@ use crate::error::SimError;
 use crate::geometry::Capsule;
 use crate::world::Obstacle;
 
-/// The seven joints of a PR2 arm, without the `r_` / `l_` prefix.
-pub const ARM_JOINTS: [&str; 7] = [
-    "shoulder_pan_joint",
-    "shoulder_lift_joint",
-    "upper_arm_roll_joint",
-    "elbow_flex_joint",
-    "forearm_roll_joint",
-    "wrist_flex_joint",
-    "wrist_roll_joint",
-];
+pub use lfd_robot::pr2::ARM_JOINTS;
+use lfd_robot::pr2::{Arm, CAMERA_FRAME};
 
 /// `control_msgs/action/FollowJointTrajectory` result codes.
 pub mod error_code {
@@ -72,7 +64,7 @@ pub struct TrajectoryError {
 /// A validated trajectory, reordered to the controller's joints.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PreparedTrajectory {
-    arm: usize,
+    arm: Arm,
     points: Vec<TrajectoryPoint>,
     delay: f64,
 }
@@ -196,30 +188,17 @@ impl RobotSim {
             .check_configuration(&q0, "initial configuration")
             .map_err(robot_err)?;
         let mut arm_joints = [Vec::new(), Vec::new()];
-        for (a, side) in ["l", "r"].iter().enumerate() {
-            for j in ARM_JOINTS {
-                arm_joints[a].push(
-                    model
-                        .joint_index(&format!("{side}_{j}"))
-                        .map_err(robot_err)?,
-                );
+        let mut tool_links = [0; 2];
+        let mut gripper_joints = [0; 2];
+        for arm in Arm::BOTH {
+            for j in arm.joints() {
+                arm_joints[arm.index()].push(model.joint_index(&j).map_err(robot_err)?);
             }
+            tool_links[arm.index()] = model.link_index(arm.tool_frame()).map_err(robot_err)?;
+            gripper_joints[arm.index()] =
+                model.joint_index(arm.gripper_joint()).map_err(robot_err)?;
         }
-        let tool_links = [
-            model
-                .link_index("l_gripper_tool_frame")
-                .map_err(robot_err)?,
-            model
-                .link_index("r_gripper_tool_frame")
-                .map_err(robot_err)?,
-        ];
-        let gripper_joints = [
-            model.joint_index("l_gripper_joint").map_err(robot_err)?,
-            model.joint_index("r_gripper_joint").map_err(robot_err)?,
-        ];
-        let camera_link = model
-            .link_index("head_mount_kinect_rgb_optical_frame")
-            .map_err(robot_err)?;
+        let camera_link = model.link_index(CAMERA_FRAME).map_err(robot_err)?;
         let shapes: Vec<(usize, Capsule)> = model
             .collision_shapes()
             .iter()
@@ -273,14 +252,14 @@ impl RobotSim {
         q
     }
 
-    /// The configuration indices of arm `arm`'s seven joints (0 = l, 1 = r).
-    pub fn arm_joint_indices(&self, arm: usize) -> &[usize] {
-        &self.arm_joints[arm.min(1)]
+    /// The configuration indices of arm `arm`'s seven joints.
+    pub fn arm_joint_indices(&self, arm: Arm) -> &[usize] {
+        &self.arm_joints[arm.index()]
     }
 
-    /// The controller joint names of arm `arm` (0 = l, 1 = r).
-    pub fn arm_joint_names(&self, arm: usize) -> Vec<String> {
-        self.arm_joints[arm.min(1)]
+    /// The controller joint names of arm `arm`.
+    pub fn arm_joint_names(&self, arm: Arm) -> Vec<String> {
+        self.arm_joints[arm.index()]
             .iter()
             .map(|&i| self.model.joints()[i].name.clone())
             .collect()
@@ -296,11 +275,10 @@ impl RobotSim {
     /// positions outside the joint limits.
     pub fn validate(
         &self,
-        arm: usize,
+        arm: Arm,
         traj: &JointTrajectory,
     ) -> Result<PreparedTrajectory, TrajectoryError> {
-        let arm = arm.min(1);
-        let joints = &self.arm_joints[arm];
+        let joints = &self.arm_joints[arm.index()];
         let names = self.arm_joint_names(arm);
         let invalid = |code: i32, message: String| TrajectoryError { code, message };
         if traj.joint_names.len() != joints.len() {
@@ -445,7 +423,7 @@ impl RobotSim {
     /// "preempted" for the caller to report); a [`PreparedTrajectory::delayed`] one holds the
     /// arm where it is until its start.
     pub fn start(&mut self, traj: PreparedTrajectory) {
-        let arm = traj.arm;
+        let arm = traj.arm.index();
         let start_q = self.arm_joints[arm].iter().map(|&i| self.q[i]).collect();
         self.done[arm] = None;
         let elapsed = -traj.delay;
@@ -457,15 +435,15 @@ impl RobotSim {
     }
 
     /// Stops arm `arm` where it is.
-    pub fn cancel(&mut self, arm: usize) {
-        let arm = arm.min(1);
+    pub fn cancel(&mut self, arm: Arm) {
+        let arm = arm.index();
         self.active[arm] = None;
         self.done[arm] = None;
     }
 
     /// What arm `arm`'s controller is doing.
-    pub fn status(&self, arm: usize) -> ArmStatus {
-        let arm = arm.min(1);
+    pub fn status(&self, arm: Arm) -> ArmStatus {
+        let arm = arm.index();
         if let Some(a) = &self.active[arm] {
             let duration = a.traj.points.last().map_or(0.0, |p| p.time);
             return ArmStatus::Running {
@@ -480,8 +458,8 @@ impl RobotSim {
     }
 
     /// Takes the result of a finished trajectory (once).
-    pub fn take_result(&mut self, arm: usize) -> Option<Result<(), TrajectoryError>> {
-        self.done[arm.min(1)].take()
+    pub fn take_result(&mut self, arm: Arm) -> Option<Result<(), TrajectoryError>> {
+        self.done[arm.index()].take()
     }
 
     /// The desired positions of an active trajectory at `t` seconds from its start: from the
@@ -577,8 +555,8 @@ impl RobotSim {
     }
 
     /// Sets the gripper joint of arm `arm` (the jaw opening, m).
-    pub fn set_gripper_opening(&mut self, arm: usize, opening: f64) {
-        let ji = self.gripper_joints[arm.min(1)];
+    pub fn set_gripper_opening(&mut self, arm: Arm, opening: f64) {
+        let ji = self.gripper_joints[arm.index()];
         self.q[ji] = self.model.joints()[ji].clamp(opening);
     }
 
@@ -606,9 +584,9 @@ impl RobotSim {
     }
 
     /// The tool-frame pose of arm `arm` now.
-    pub fn tool_pose(&self, arm: usize) -> Isometry3<f64> {
+    pub fn tool_pose(&self, arm: Arm) -> Isometry3<f64> {
         self.poses
-            .get(self.tool_links[arm.min(1)])
+            .get(self.tool_links[arm.index()])
             .copied()
             .unwrap_or_else(Isometry3::identity)
     }

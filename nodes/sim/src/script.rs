@@ -4,6 +4,7 @@
 //!
 //! [`crate::overhand`] uses these steps to tie an overhand knot.
 
+use lfd_robot::pr2::Arm;
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use crate::world::World;
@@ -54,8 +55,8 @@ pub enum ScriptStep {
     /// Move gripper `gripper` linearly (translation, and slerp of the orientation) to `to`
     /// over `duration` seconds.
     Move {
-        /// 0 = l, 1 = r.
-        gripper: usize,
+        /// Which gripper.
+        gripper: Arm,
         /// The goal pose.
         to: PoseSpec,
         /// Seconds.
@@ -70,21 +71,21 @@ pub enum ScriptStep {
     },
     /// Close a gripper (capturing the rope between its jaws, if any).
     Close {
-        /// 0 = l, 1 = r.
-        gripper: usize,
+        /// Which gripper.
+        gripper: Arm,
     },
     /// Open a gripper to `opening` metres, releasing the rope.
     Open {
-        /// 0 = l, 1 = r.
-        gripper: usize,
+        /// Which gripper.
+        gripper: Arm,
         /// Jaw opening (m).
         opening: f64,
     },
     /// Move gripper `gripper` straight up or down to height `z` (tool origin) over
     /// `duration` seconds.
     MoveToHeight {
-        /// 0 = l, 1 = r.
-        gripper: usize,
+        /// Which gripper.
+        gripper: Arm,
         /// Height (m).
         z: f64,
         /// Seconds.
@@ -173,7 +174,7 @@ impl PoseSpec {
 
 /// `spec` for gripper `g` of `world` (its rope always has at least 5 nodes; a spec that
 /// could not be resolved keeps the gripper where it is).
-fn resolve(world: &World, g: usize, spec: &PoseSpec) -> Isometry3<f64> {
+fn resolve(world: &World, g: Arm, spec: &PoseSpec) -> Isometry3<f64> {
     let tool = world.grippers[g].pose;
     spec.resolve(&world.rope.x, &tool).unwrap_or(tool)
 }
@@ -197,9 +198,8 @@ pub fn run_script(
                 to,
                 duration,
             } => {
-                let g = (*gripper).min(1);
                 let mut specs: [Option<PoseSpec>; 2] = [None, None];
-                specs[g] = Some(*to);
+                specs[*gripper] = Some(*to);
                 move_grippers(world, specs, *duration, tick, &mut observe);
             }
             ScriptStep::MoveBoth { to, duration } => {
@@ -216,19 +216,18 @@ pub fn run_script(
                 z,
                 duration,
             } => {
-                let g = (*gripper).min(1);
-                let mut p = world.grippers[g].pose;
+                let mut p = world.grippers[*gripper].pose;
                 p.translation.vector.z = *z;
                 let mut specs: [Option<PoseSpec>; 2] = [None, None];
-                specs[g] = Some(PoseSpec::Fixed(p));
+                specs[*gripper] = Some(PoseSpec::Fixed(p));
                 move_grippers(world, specs, *duration, tick, &mut observe);
             }
             ScriptStep::Close { gripper } => {
-                let out = world.close_gripper((*gripper).min(1), 0.0, 0.0);
+                let out = world.close_gripper(*gripper, 0.0, 0.0);
                 grasps.push(out.nodes);
             }
             ScriptStep::Open { gripper, opening } => {
-                world.open_gripper((*gripper).min(1), *opening);
+                world.open_gripper(*gripper, *opening);
             }
             ScriptStep::Wait { duration } => {
                 let n = (duration / tick).round().max(1.0) as usize;
@@ -249,17 +248,15 @@ fn move_grippers(
     tick: f64,
     observe: &mut impl FnMut(&World),
 ) {
-    let starts = [world.grippers[0].pose, world.grippers[1].pose];
-    let goals: [Option<Isometry3<f64>>; 2] = [
-        specs[0].map(|s| resolve(world, 0, &s)),
-        specs[1].map(|s| resolve(world, 1, &s)),
-    ];
+    let starts = Arm::BOTH.map(|g| world.grippers[g].pose);
+    let goals: [Option<Isometry3<f64>>; 2] =
+        Arm::BOTH.map(|g| specs[g].map(|s| resolve(world, g, &s)));
     let n = (duration / tick).round().max(1.0) as usize;
     for k in 1..=n {
         let t = k as f64 / n as f64;
         // Smooth start and stop (cubic ease).
         let t = t * t * (3.0 - 2.0 * t);
-        for g in 0..2 {
+        for g in Arm::BOTH {
             if let Some(goal) = goals[g] {
                 let a = starts[g];
                 let tr = a.translation.vector.lerp(&goal.translation.vector, t);

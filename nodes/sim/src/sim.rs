@@ -2,6 +2,7 @@
 //! robot (arms driven by trajectories, grippers at the tool frames, links as obstacles) and the
 //! head camera, stepped together in simulated time.
 
+use lfd_robot::pr2::Arm;
 use lfd_robot::RobotModel;
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
@@ -93,7 +94,7 @@ impl Sim {
         let rope = Rope::from_polyline(params.rope, shape)?;
         let q0 = RobotSim::default_configuration(&model, params.head_tilt);
         let robot = RobotSim::new(model, q0, ControllerParams::default())?;
-        let parked = [robot.tool_pose(0), robot.tool_pose(1)];
+        let parked = Arm::BOTH.map(|a| robot.tool_pose(a));
         let world = World::new(rope, params.physics, params.table, params.gripper, parked);
         let camera = Camera::new(params.camera, seed)?;
         let mut sim = Self {
@@ -117,7 +118,7 @@ impl Sim {
     }
 
     fn sync_grippers(&mut self) {
-        for g in 0..2 {
+        for g in Arm::BOTH {
             let pose = self.robot.tool_pose(g);
             self.world.teleport_gripper(g, pose);
             let opening = self.world.grippers[g].opening;
@@ -132,7 +133,7 @@ impl Sim {
 
     /// True while no arm trajectory runs and every gripper has reached its commanded opening.
     pub fn is_idle(&self) -> bool {
-        (0..2).all(|a| {
+        Arm::BOTH.iter().all(|&a| {
             !matches!(
                 self.robot.status(a),
                 crate::robot::ArmStatus::Running { .. }
@@ -151,24 +152,23 @@ impl Sim {
         let n = ((duration / period).round() as usize).max(1);
         for _ in 0..n {
             self.robot.step(period);
-            for g in 0..2 {
+            for g in Arm::BOTH {
                 let pose = self.robot.tool_pose(g);
                 self.world.set_gripper_target(g, pose);
             }
             self.world.obstacles = self.robot.obstacles();
             self.world.step(period);
-            for g in 0..2 {
+            for g in Arm::BOTH {
                 let opening = self.world.grippers[g].opening;
                 self.robot.set_gripper_opening(g, opening);
             }
         }
     }
 
-    /// Commands gripper `g` (0 = l, 1 = r) to `position` (jaw opening, m) with at most
-    /// `max_effort` newtons (≤ 0: the configured cap): narrower than now closes and grasps the
-    /// rope between the jaws, if any; wider opens and releases.
-    pub fn command_gripper(&mut self, g: usize, position: f64, max_effort: f64) -> GripperResult {
-        let g = g.min(1);
+    /// Commands gripper `g` to `position` (jaw opening, m) with at most `max_effort` newtons
+    /// (≤ 0: the configured cap): narrower than now closes and grasps the rope between the
+    /// jaws, if any; wider opens and releases.
+    pub fn command_gripper(&mut self, g: Arm, position: f64, max_effort: f64) -> GripperResult {
         if position < self.world.grippers[g].opening - 1e-9 {
             let out = self.world.close_gripper(g, position, max_effort);
             GripperResult {
@@ -221,7 +221,7 @@ impl Sim {
     /// Puts the robot back in its start pose at once (trajectories stopped, grippers at the
     /// new tool frames).
     pub fn reset_robot(&mut self) {
-        for arm in 0..2 {
+        for arm in Arm::BOTH {
             self.robot.cancel(arm);
         }
         let q0 = RobotSim::default_configuration(&self.robot.model, self.params.head_tilt);

@@ -15,6 +15,7 @@
 //! then velocities from positions and damping. Everything runs in a fixed order on one thread:
 //! the same start state and commands give bit-identical results.
 
+use lfd_robot::pr2::Arm;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -204,18 +205,15 @@ impl World {
     }
 
     /// Sets where gripper `g` moves during the next [`World::step`] (its tool-frame pose).
-    pub fn set_gripper_target(&mut self, g: usize, pose: Isometry3<f64>) {
-        if let Some(gr) = self.grippers.get_mut(g) {
-            gr.target_pose = pose;
-        }
+    pub fn set_gripper_target(&mut self, g: Arm, pose: Isometry3<f64>) {
+        self.grippers[g].target_pose = pose;
     }
 
     /// Moves gripper `g` there at once (no sweep; for resets and parking).
-    pub fn teleport_gripper(&mut self, g: usize, pose: Isometry3<f64>) {
-        if let Some(gr) = self.grippers.get_mut(g) {
-            gr.pose = pose;
-            gr.target_pose = pose;
-        }
+    pub fn teleport_gripper(&mut self, g: Arm, pose: Isometry3<f64>) {
+        let gr = &mut self.grippers[g];
+        gr.pose = pose;
+        gr.target_pose = pose;
     }
 
     /// Closes gripper `g` to `opening` (0 = fully closed) with at most `max_force` newtons of
@@ -223,14 +221,9 @@ impl World {
     /// and held where they are relative to the jaws, centred between them; the jaws then stop
     /// at the rope's diameter. With no rope between the jaws nothing is held and the outcome's
     /// `nodes` is empty.
-    pub fn close_gripper(&mut self, g: usize, opening: f64, max_force: f64) -> GraspOutcome {
+    pub fn close_gripper(&mut self, g: Arm, opening: f64, max_force: f64) -> GraspOutcome {
         let r = self.rope.params.radius;
-        let Some(gr) = self.grippers.get_mut(g) else {
-            return GraspOutcome {
-                nodes: Vec::new(),
-                final_opening: 0.0,
-            };
-        };
+        let gr = &mut self.grippers[g];
         let opening = opening.clamp(0.0, gr.params.max_opening);
         let nodes: Vec<usize> = (0..self.rope.x.len())
             .filter(|&i| gr.between_jaws(&self.rope.x[i], r))
@@ -264,15 +257,14 @@ impl World {
     }
 
     /// Opens gripper `g` to `opening`, releasing whatever it holds.
-    pub fn open_gripper(&mut self, g: usize, opening: f64) {
-        if let Some(gr) = self.grippers.get_mut(g) {
-            let held: Vec<usize> = gr.held.iter().map(|h| h.node).collect();
-            gr.releasing.extend(held);
-            gr.releasing.sort_unstable();
-            gr.releasing.dedup();
-            gr.held.clear();
-            gr.target_opening = opening.clamp(0.0, gr.params.max_opening);
-        }
+    pub fn open_gripper(&mut self, g: Arm, opening: f64) {
+        let gr = &mut self.grippers[g];
+        let held: Vec<usize> = gr.held.iter().map(|h| h.node).collect();
+        gr.releasing.extend(held);
+        gr.releasing.sort_unstable();
+        gr.releasing.dedup();
+        gr.held.clear();
+        gr.target_opening = opening.clamp(0.0, gr.params.max_opening);
     }
 
     /// Advances the world by `duration` seconds (rounded to whole substeps, at least one),

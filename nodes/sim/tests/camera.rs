@@ -2,6 +2,7 @@
 //! NaN where nothing is hit, noise of the configured size.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+use lfd_robot::pr2::Arm;
 use lfd_sim::camera::{look_at, Camera, CameraParams, Surface};
 use lfd_sim::geometry::segment_distance;
 use lfd_sim::rope::{Rope, RopeParams};
@@ -101,7 +102,7 @@ fn rope_and_table_points_lie_on_their_surfaces_with_the_right_colours() {
 fn grippers_are_grey_and_depth_noise_has_the_configured_size() {
     let mut w = scene();
     w.teleport_gripper(
-        1,
+        Arm::Right,
         nalgebra::Isometry3::from_parts(
             nalgebra::Translation3::new(0.7, 0.0, 0.9),
             lfd_sim::script::tool_rotation(-Vector3::z(), Vector3::y()),

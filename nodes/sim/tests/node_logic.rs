@@ -3,6 +3,7 @@
 
 use lfd_msgs::geometry_msgs::Point;
 use lfd_msgs::sim::{SimPerturbRequest, SimResetRequest};
+use lfd_robot::pr2::Arm;
 use lfd_robot::RobotModel;
 use lfd_sim::node;
 use lfd_sim::sim::{Sim, SimParams};
@@ -163,10 +164,10 @@ fn stamped_goal(
     dq: f64,
 ) -> (lfd_msgs::control_msgs::FollowJointTrajectoryGoal, f64) {
     use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
-    let names = s.robot.arm_joint_names(0);
+    let names = s.robot.arm_joint_names(Arm::Left);
     let q: Vec<f64> = s
         .robot
-        .arm_joint_indices(0)
+        .arm_joint_indices(Arm::Left)
         .iter()
         .map(|&i| s.robot.q[i])
         .collect();
@@ -192,12 +193,12 @@ fn stamped_goal(
 
 #[test]
 fn a_stamped_goal_starts_at_its_stamp_as_on_a_ros_controller() {
-    let first = |s: &Sim| s.robot.q[s.robot.arm_joint_indices(0)[0]];
+    let first = |s: &Sim| s.robot.q[s.robot.arm_joint_indices(Arm::Left)[0]];
     // Stamped 0.5 s ahead: the arm holds still until then, then takes its second.
     let mut s = sim();
     let (goal, q0) = stamped_goal(&s, s.time() + 0.5, 0.2);
     s.robot
-        .start(node::trajectory_from_goal(&s, 0, &goal).unwrap());
+        .start(node::trajectory_from_goal(&s, Arm::Left, &goal).unwrap());
     s.step(0.45);
     assert!(
         (first(&s) - q0).abs() < 1e-9,
@@ -214,7 +215,7 @@ fn a_stamped_goal_starts_at_its_stamp_as_on_a_ros_controller() {
     let mut s = sim();
     let (goal, q0) = stamped_goal(&s, 0.0, 0.2);
     s.robot
-        .start(node::trajectory_from_goal(&s, 0, &goal).unwrap());
+        .start(node::trajectory_from_goal(&s, Arm::Left, &goal).unwrap());
     s.step(0.5);
     let half = first(&s) - q0;
     assert!((0.08..0.12).contains(&half), "half way at 0.5 s: {half}");
@@ -227,7 +228,7 @@ fn a_stamped_goal_starts_at_its_stamp_as_on_a_ros_controller() {
         let stamp = stamp_back.map_or(0.0, |b| s.time() - b);
         let (goal, q0) = stamped_goal(&s, stamp, 0.2);
         s.robot
-            .start(node::trajectory_from_goal(&s, 0, &goal).unwrap());
+            .start(node::trajectory_from_goal(&s, Arm::Left, &goal).unwrap());
         s.step(0.02);
         first(&s) - q0
     };
@@ -239,7 +240,7 @@ fn a_stamped_goal_starts_at_its_stamp_as_on_a_ros_controller() {
     let mut s = sim();
     s.step(2.0);
     let (goal, _) = stamped_goal(&s, s.time() - 1.5, 0.2);
-    let e = node::trajectory_from_goal(&s, 0, &goal).unwrap_err();
+    let e = node::trajectory_from_goal(&s, Arm::Left, &goal).unwrap_err();
     assert_eq!(
         e.code,
         lfd_sim::robot::error_code::OLD_HEADER_TIMESTAMP,

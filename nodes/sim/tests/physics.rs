@@ -2,6 +2,7 @@
 //! grasping, determinism.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+use lfd_robot::pr2::Arm;
 use lfd_sim::judge::{gauss_code, judge_knot, KnotKind};
 use lfd_sim::rope::{Rope, RopeParams};
 use lfd_sim::scenario::{perturb, seeded_shape, Perturbation, Workspace};
@@ -91,10 +92,13 @@ fn grasp_tension_stays_bounded_when_two_grippers_pull_apart() {
     let mut w = world_with(&[[0.75, -0.4, z], [0.75, 0.6, z]]);
     let (a, b) = (w.rope.x[2], w.rope.x[78]);
     let jaw = Vector3::x();
-    w.teleport_gripper(0, down_pose(a - Vector3::new(0.0, 0.0, 0.012), jaw));
-    w.teleport_gripper(1, down_pose(b - Vector3::new(0.0, 0.0, 0.012), jaw));
-    let ga = w.close_gripper(0, 0.0, 0.0);
-    let gb = w.close_gripper(1, 0.0, 0.0);
+    w.teleport_gripper(Arm::Left, down_pose(a - Vector3::new(0.0, 0.0, 0.012), jaw));
+    w.teleport_gripper(
+        Arm::Right,
+        down_pose(b - Vector3::new(0.0, 0.0, 0.012), jaw),
+    );
+    let ga = w.close_gripper(Arm::Left, 0.0, 0.0);
+    let gb = w.close_gripper(Arm::Right, 0.0, 0.0);
     assert!(!ga.nodes.is_empty() && !gb.nodes.is_empty());
     let cap = w.grippers[0].params.max_grasp_force;
     // Lift and pull the grippers 40 cm further apart than the rope is long.
@@ -104,8 +108,8 @@ fn grasp_tension_stays_bounded_when_two_grippers_pull_apart() {
         let t = k as f64 / 300.0;
         let pa = a + Vector3::new(0.0, -0.2 * t, 0.1 * t) - Vector3::new(0.0, 0.0, 0.012);
         let pb = b + Vector3::new(0.0, 0.2 * t, 0.1 * t) - Vector3::new(0.0, 0.0, 0.012);
-        w.set_gripper_target(0, down_pose(pa, jaw));
-        w.set_gripper_target(1, down_pose(pb, jaw));
+        w.set_gripper_target(Arm::Left, down_pose(pa, jaw));
+        w.set_gripper_target(Arm::Right, down_pose(pb, jaw));
         w.step(0.01);
         worst = worst.max(w.stats.max_tension);
         worst_stretch = worst_stretch.max(w.rope.max_stretch());
@@ -121,27 +125,33 @@ fn grasp_tension_stays_bounded_when_two_grippers_pull_apart() {
 #[test]
 fn closing_where_there_is_no_rope_grasps_nothing() {
     let mut w = world_with(&[[0.75, -0.5, 0.755], [0.75, 0.5, 0.755]]);
-    w.teleport_gripper(1, down_pose(Vector3::new(0.9, 0.0, 0.743), Vector3::x()));
-    let out = w.close_gripper(1, 0.0, 0.0);
+    w.teleport_gripper(
+        Arm::Right,
+        down_pose(Vector3::new(0.9, 0.0, 0.743), Vector3::x()),
+    );
+    let out = w.close_gripper(Arm::Right, 0.0, 0.0);
     assert!(out.nodes.is_empty());
     assert_eq!(out.final_opening, 0.0);
     // Over the rope it grasps the nodes between the jaws and stops at the rope's diameter.
-    w.open_gripper(1, 0.09);
-    w.teleport_gripper(1, down_pose(Vector3::new(0.75, 0.0, 0.743), Vector3::x()));
-    let out = w.close_gripper(1, 0.0, 0.0);
+    w.open_gripper(Arm::Right, 0.09);
+    w.teleport_gripper(
+        Arm::Right,
+        down_pose(Vector3::new(0.75, 0.0, 0.743), Vector3::x()),
+    );
+    let out = w.close_gripper(Arm::Right, 0.0, 0.0);
     assert!(out.nodes.contains(&40), "{:?}", out.nodes);
     assert!((out.final_opening - 0.01).abs() < 1e-12);
     // Lifting carries the rope.
     for k in 1..=50 {
         let p = Vector3::new(0.75, 0.0, 0.743 + 0.1 * k as f64 / 50.0);
-        w.set_gripper_target(1, down_pose(p, Vector3::x()));
+        w.set_gripper_target(Arm::Right, down_pose(p, Vector3::x()));
         w.step(0.01);
     }
     assert!(w.rope.x[40].z > 0.83, "node 40 at {}", w.rope.x[40].z);
     // Opening lets it go: below the fingertips (0.843 m) and 3 cm down within 0.5 s. (On the
     // default soft rope it then sinks the rest of the way slowly: 0.815 m after 0.5 s, 0.796 m
     // after 3.5 s.)
-    w.open_gripper(1, 0.09);
+    w.open_gripper(Arm::Right, 0.09);
     for _ in 0..50 {
         w.step(0.01);
     }
@@ -155,15 +165,15 @@ fn gripper_body_pushes_the_rope_aside() {
     // A closed gripper pointing down, fingertips on the table, sweeps across the rope.
     let jaw = Vector3::y();
     let start = Vector3::new(0.65, 0.0, 0.752);
-    w.teleport_gripper(1, down_pose(start, jaw));
-    w.close_gripper(1, 0.0, 0.0);
+    w.teleport_gripper(Arm::Right, down_pose(start, jaw));
+    w.close_gripper(Arm::Right, 0.0, 0.0);
     for _ in 0..20 {
         w.step(0.01);
     }
     let mut worst_pen: f64 = 0.0;
     for k in 1..=100 {
         let p = start + Vector3::new(0.2 * k as f64 / 100.0, 0.0, 0.0);
-        w.set_gripper_target(1, down_pose(p, jaw));
+        w.set_gripper_target(Arm::Right, down_pose(p, jaw));
         w.step(0.01);
         let g = &w.grippers[1];
         for c in g.colliders(&g.pose, g.opening) {

@@ -5,6 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use lfd_robot::ik::{solve, IkOptions};
+use lfd_robot::pr2::Arm;
 use lfd_robot::RobotModel;
 use lfd_sim::camera::Surface;
 use lfd_sim::robot::{error_code, ArmStatus, JointTrajectory, TrajectoryPoint};
@@ -23,7 +24,7 @@ fn sim() -> Sim {
     Sim::new(params, model(), &shape, 3).unwrap()
 }
 
-fn goal(s: &Sim, arm: usize, points: &[(f64, Vec<f64>)]) -> JointTrajectory {
+fn goal(s: &Sim, arm: Arm, points: &[(f64, Vec<f64>)]) -> JointTrajectory {
     JointTrajectory {
         joint_names: s.robot.arm_joint_names(arm),
         points: points
@@ -37,7 +38,7 @@ fn goal(s: &Sim, arm: usize, points: &[(f64, Vec<f64>)]) -> JointTrajectory {
     }
 }
 
-fn arm_q(s: &Sim, arm: usize) -> Vec<f64> {
+fn arm_q(s: &Sim, arm: Arm) -> Vec<f64> {
     s.robot
         .arm_joint_indices(arm)
         .iter()
@@ -46,12 +47,8 @@ fn arm_q(s: &Sim, arm: usize) -> Vec<f64> {
 }
 
 /// The arm configuration putting the tool at `target` (IK from the current configuration).
-fn ik(s: &Sim, arm: usize, target: &Isometry3<f64>) -> Vec<f64> {
-    let tip = if arm == 0 {
-        "l_gripper_tool_frame"
-    } else {
-        "r_gripper_tool_frame"
-    };
+fn ik(s: &Sim, arm: Arm, target: &Isometry3<f64>) -> Vec<f64> {
+    let tip = arm.tool_frame();
     let vars = s.robot.arm_joint_indices(arm).to_vec();
     let sol = solve(
         &s.robot.model,
@@ -69,11 +66,7 @@ fn ik(s: &Sim, arm: usize, target: &Isometry3<f64>) -> Vec<f64> {
     vars.iter().map(|&i| sol.q[i]).collect()
 }
 
-fn run_until_done(
-    s: &mut Sim,
-    arm: usize,
-    max: f64,
-) -> Result<(), lfd_sim::robot::TrajectoryError> {
+fn run_until_done(s: &mut Sim, arm: Arm, max: f64) -> Result<(), lfd_sim::robot::TrajectoryError> {
     let mut t = 0.0;
     while t < max {
         s.step(0.02);
@@ -88,28 +81,32 @@ fn run_until_done(
 #[test]
 fn a_trajectory_moves_the_arm_and_the_tool_frame_and_succeeds() {
     let mut s = sim();
-    let start = arm_q(&s, 1);
+    let start = arm_q(&s, Arm::Right);
     let mut target = start.clone();
     target[0] -= 0.4; // shoulder pan
     target[3] += 0.5; // elbow flex
-    let tool0 = s.robot.tool_pose(1);
+    let tool0 = s.robot.tool_pose(Arm::Right);
     let traj = s
         .robot
         .validate(
-            1,
-            &goal(&s, 1, &[(1.0, target.clone()), (2.0, target.clone())]),
+            Arm::Right,
+            &goal(
+                &s,
+                Arm::Right,
+                &[(1.0, target.clone()), (2.0, target.clone())],
+            ),
         )
         .unwrap();
     s.robot.start(traj);
     // Half way the arm is between start and target.
     s.step(0.5);
-    let mid = arm_q(&s, 1);
+    let mid = arm_q(&s, Arm::Right);
     assert!(
         mid[0] < start[0] - 0.1 && mid[0] > target[0] + 0.1,
         "{mid:?}"
     );
-    run_until_done(&mut s, 1, 5.0).unwrap();
-    let end = arm_q(&s, 1);
+    run_until_done(&mut s, Arm::Right, 5.0).unwrap();
+    let end = arm_q(&s, Arm::Right);
     for k in 0..7 {
         assert!(
             (end[k] - target[k]).abs() <= 0.02,
@@ -124,25 +121,27 @@ fn a_trajectory_moves_the_arm_and_the_tool_frame_and_succeeds() {
         .model
         .link_pose(&s.robot.q, "r_gripper_tool_frame")
         .unwrap();
-    assert!((s.robot.tool_pose(1).translation.vector - fk.translation.vector).norm() < 1e-12);
+    assert!(
+        (s.robot.tool_pose(Arm::Right).translation.vector - fk.translation.vector).norm() < 1e-12
+    );
     assert!((tool0.translation.vector - fk.translation.vector).norm() > 0.05);
     assert!((s.world.grippers[1].pose.translation.vector - fk.translation.vector).norm() < 1e-9);
     // The other arm did not move.
-    assert_eq!(s.robot.status(0), ArmStatus::Idle);
+    assert_eq!(s.robot.status(Arm::Left), ArmStatus::Idle);
 }
 
 #[test]
 fn joints_move_no_faster_than_their_velocity_limits() {
     let mut s = sim();
-    let start = arm_q(&s, 1);
+    let start = arm_q(&s, Arm::Right);
     let mut target = start.clone();
     target[0] -= 1.0;
     let traj = s
         .robot
-        .validate(1, &goal(&s, 1, &[(0.1, target.clone())]))
+        .validate(Arm::Right, &goal(&s, Arm::Right, &[(0.1, target.clone())]))
         .unwrap();
     s.robot.start(traj);
-    let i = s.robot.arm_joint_indices(1)[0];
+    let i = s.robot.arm_joint_indices(Arm::Right)[0];
     let vmax = s.robot.model.joints()[i].velocity;
     let mut prev = s.robot.q[i];
     let mut code = None;
@@ -155,7 +154,7 @@ fn joints_move_no_faster_than_their_velocity_limits() {
             (q - prev).abs()
         );
         prev = q;
-        if let ArmStatus::Done(r) = s.robot.status(1) {
+        if let ArmStatus::Done(r) = s.robot.status(Arm::Right) {
             code = Some(r.err().map(|e| e.code));
             break;
         }
@@ -168,44 +167,47 @@ fn joints_move_no_faster_than_their_velocity_limits() {
     );
     // 3 rad in 0.1 s plus a tolerance of 0.2 s cannot be reached.
     s.robot.controller.goal_time_tolerance = 0.2;
-    let mut far = arm_q(&s, 1);
+    let mut far = arm_q(&s, Arm::Right);
     far[4] += 3.0; // forearm roll (continuous)
-    let traj = s.robot.validate(1, &goal(&s, 1, &[(0.1, far)])).unwrap();
+    let traj = s
+        .robot
+        .validate(Arm::Right, &goal(&s, Arm::Right, &[(0.1, far)]))
+        .unwrap();
     s.robot.start(traj);
-    let r = run_until_done(&mut s, 1, 5.0);
+    let r = run_until_done(&mut s, Arm::Right, 5.0);
     assert_eq!(r.unwrap_err().code, error_code::GOAL_TOLERANCE_VIOLATED);
 }
 
 #[test]
 fn invalid_goals_get_the_controller_error_codes() {
     let s = sim();
-    let q = arm_q(&s, 1);
-    let ok = goal(&s, 1, &[(1.0, q.clone())]);
-    assert!(s.robot.validate(1, &ok).is_ok());
+    let q = arm_q(&s, Arm::Right);
+    let ok = goal(&s, Arm::Right, &[(1.0, q.clone())]);
+    assert!(s.robot.validate(Arm::Right, &ok).is_ok());
     // Left-arm names sent to the right arm.
     let wrong = JointTrajectory {
-        joint_names: s.robot.arm_joint_names(0),
+        joint_names: s.robot.arm_joint_names(Arm::Left),
         ..ok.clone()
     };
     assert_eq!(
-        s.robot.validate(1, &wrong).unwrap_err().code,
+        s.robot.validate(Arm::Right, &wrong).unwrap_err().code,
         error_code::INVALID_JOINTS
     );
     let mut dup = ok.clone();
     dup.joint_names[1] = dup.joint_names[0].clone();
     assert_eq!(
-        s.robot.validate(1, &dup).unwrap_err().code,
+        s.robot.validate(Arm::Right, &dup).unwrap_err().code,
         error_code::INVALID_JOINTS
     );
     let mut short = ok.clone();
     short.joint_names.pop();
     assert_eq!(
-        s.robot.validate(1, &short).unwrap_err().code,
+        s.robot.validate(Arm::Right, &short).unwrap_err().code,
         error_code::INVALID_JOINTS
     );
     // Times not strictly increasing.
-    let same = goal(&s, 1, &[(1.0, q.clone()), (1.0, q.clone())]);
-    let e = s.robot.validate(1, &same).unwrap_err();
+    let same = goal(&s, Arm::Right, &[(1.0, q.clone()), (1.0, q.clone())]);
+    let e = s.robot.validate(Arm::Right, &same).unwrap_err();
     assert_eq!(e.code, error_code::INVALID_GOAL);
     assert!(e.message.contains("increase"), "{}", e.message);
     // Outside a limit (elbow flex ≤ 0 on the PR2).
@@ -213,7 +215,7 @@ fn invalid_goals_get_the_controller_error_codes() {
     bad[3] = 1.0;
     let e = s
         .robot
-        .validate(1, &goal(&s, 1, &[(1.0, bad)]))
+        .validate(Arm::Right, &goal(&s, Arm::Right, &[(1.0, bad)]))
         .unwrap_err();
     assert_eq!(e.code, error_code::INVALID_GOAL);
     assert!(e.message.contains("r_elbow_flex_joint"), "{}", e.message);
@@ -221,19 +223,19 @@ fn invalid_goals_get_the_controller_error_codes() {
     let mut size = ok.clone();
     size.points[0].positions.pop();
     assert_eq!(
-        s.robot.validate(1, &size).unwrap_err().code,
+        s.robot.validate(Arm::Right, &size).unwrap_err().code,
         error_code::INVALID_GOAL
     );
-    let empty = goal(&s, 1, &[]);
+    let empty = goal(&s, Arm::Right, &[]);
     assert_eq!(
-        s.robot.validate(1, &empty).unwrap_err().code,
+        s.robot.validate(Arm::Right, &empty).unwrap_err().code,
         error_code::INVALID_GOAL
     );
     // Reordered names are fine (matched by name).
     let mut perm = ok.clone();
     perm.joint_names.swap(0, 1);
     perm.points[0].positions.swap(0, 1);
-    assert!(s.robot.validate(1, &perm).is_ok());
+    assert!(s.robot.validate(Arm::Right, &perm).is_ok());
 }
 
 #[test]
@@ -249,18 +251,21 @@ fn a_gripper_closed_on_the_rope_holds_it_while_the_arm_lifts() {
         Translation3::from(node - Vector3::new(0.0, 0.0, 0.012)),
         rot,
     );
-    let q_above = ik(&s, 1, &above);
+    let q_above = ik(&s, Arm::Right, &above);
     let traj = s
         .robot
-        .validate(1, &goal(&s, 1, &[(3.0, q_above)]))
+        .validate(Arm::Right, &goal(&s, Arm::Right, &[(3.0, q_above)]))
         .unwrap();
     s.robot.start(traj);
-    run_until_done(&mut s, 1, 6.0).unwrap();
-    let q_at = ik(&s, 1, &at);
-    let traj = s.robot.validate(1, &goal(&s, 1, &[(1.5, q_at)])).unwrap();
+    run_until_done(&mut s, Arm::Right, 6.0).unwrap();
+    let q_at = ik(&s, Arm::Right, &at);
+    let traj = s
+        .robot
+        .validate(Arm::Right, &goal(&s, Arm::Right, &[(1.5, q_at)]))
+        .unwrap();
     s.robot.start(traj);
-    run_until_done(&mut s, 1, 4.0).unwrap();
-    let out = s.command_gripper(1, 0.0, 0.0);
+    run_until_done(&mut s, Arm::Right, 4.0).unwrap();
+    let out = s.command_gripper(Arm::Right, 0.0, 0.0);
     let held = out.grasp.unwrap().nodes;
     assert!(held.contains(&36), "held {held:?}");
     s.step(0.6);
@@ -275,10 +280,13 @@ fn a_gripper_closed_on_the_rope_holds_it_while_the_arm_lifts() {
         Translation3::from(node + Vector3::new(-0.05, 0.0, 0.12)),
         rot,
     );
-    let q_lift = ik(&s, 1, &lift);
-    let traj = s.robot.validate(1, &goal(&s, 1, &[(2.0, q_lift)])).unwrap();
+    let q_lift = ik(&s, Arm::Right, &lift);
+    let traj = s
+        .robot
+        .validate(Arm::Right, &goal(&s, Arm::Right, &[(2.0, q_lift)]))
+        .unwrap();
     s.robot.start(traj);
-    run_until_done(&mut s, 1, 5.0).unwrap();
+    run_until_done(&mut s, Arm::Right, 5.0).unwrap();
     let p = s.world.rope.x[36];
     assert!(
         p.z > node.z + 0.1,
@@ -289,7 +297,7 @@ fn a_gripper_closed_on_the_rope_holds_it_while_the_arm_lifts() {
         "node 36 at {p:?}"
     );
     // Closing the other gripper in the air grasps nothing.
-    let out = s.command_gripper(0, 0.0, 0.0);
+    let out = s.command_gripper(Arm::Left, 0.0, 0.0);
     assert!(out.grasp.unwrap().nodes.is_empty());
     assert_eq!(out.final_opening, 0.0);
 }

@@ -41,7 +41,7 @@ fn client_node(domain: u32) -> NodeRuntime {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn plan_follow_trajectory_over_dds() {
-    let domain = 71;
+    let domain = lfd_ros::testing::domain_id().unwrap();
     let urdf = format!("{ROOT}/urdf/pr2.urdf");
     let params = format!("{ROOT}/config/trajopt.yaml");
     let _node = NodeProcess::spawn(

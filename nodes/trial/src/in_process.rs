@@ -230,22 +230,9 @@ pub fn traced_motion(
         tool_poses_ft,
         grippers_tf: ks
             .iter()
-            .map(|&k| {
-                arms.iter()
-                    .map(|a| demo.trace[k].openings[sim_gripper(a)])
-                    .collect()
-            })
+            .map(|&k| arms.iter().map(|a| demo.trace[k].openings[a.arm]).collect())
             .collect(),
     })
-}
-
-/// The simulator's gripper index of an arm (0 = left, 1 = right).
-fn sim_gripper(arm: &ArmConfig) -> usize {
-    if arm.name == "left" {
-        0
-    } else {
-        1
-    }
 }
 
 impl InProcessRobot {
@@ -389,9 +376,7 @@ impl Robot for InProcessRobot {
                 .arms
                 .get(g.arm)
                 .ok_or_else(|| CallError::Refused(format!("no arm {}", g.arm)))?;
-            backend
-                .gripper(sim_gripper(arm), g.position)
-                .map_err(refused)?;
+            backend.gripper(arm.arm, g.position).map_err(refused)?;
         }
         Ok(())
     }
@@ -401,7 +386,7 @@ impl Robot for InProcessRobot {
         for a in arms {
             let t = arm_trajectory(plan, a).map_err(CallError::Error)?;
             trajectories.push(ArmTrajectory {
-                arm: sim_gripper(a),
+                arm: a.arm,
                 trajectory: SimTrajectory {
                     joint_names: t.joint_names.clone(),
                     points: t
