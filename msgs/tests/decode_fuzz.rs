@@ -66,13 +66,16 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
 
-/// Decodes `bytes` as the sample's type and returns the largest allocation it made.
-fn decode_measured(sample: &samples::Sample, bytes: &[u8]) -> usize {
+/// Decodes `bytes` as the sample's type; returns the largest allocation it made and the result.
+fn decode_measured(
+    sample: &samples::Sample,
+    bytes: &[u8],
+) -> (usize, Result<(), lfd_msgs::MsgError>) {
     LARGEST.with(|l| l.set(0));
     TRACKING.with(|t| t.set(true));
-    let _ok = (sample.decode)(bytes);
+    let result = (sample.decode)(bytes);
     TRACKING.with(|t| t.set(false));
-    LARGEST.with(|l| l.get())
+    (LARGEST.with(|l| l.get()), result)
 }
 
 /// The most a decode may allocate at once: every element of a sequence takes at least one input
@@ -83,7 +86,7 @@ fn allocation_limit(input_len: usize) -> usize {
 }
 
 fn check_decode(sample: &samples::Sample, bytes: &[u8]) -> Result<(), TestCaseError> {
-    let largest = decode_measured(sample, bytes);
+    let (largest, _result) = decode_measured(sample, bytes);
     let limit = allocation_limit(bytes.len());
     if largest > limit {
         return Err(TestCaseError::fail(format!(
@@ -259,12 +262,25 @@ fn mutated_encodings_never_panic_or_overallocate() {
 }
 
 /// Every 4-aligned payload word of every valid encoding replaced by 4·10⁹ (and by u32::MAX, and
-/// big-endian): wherever a length prefix sits, the decoder must say "end of input".
+/// big-endian): no decode allocates more than the input can hold, and wherever a length prefix
+/// sits (found by tracing the layout, see `samples::prefixes`) the decode is an error. A string
+/// or byte block claiming more bytes than are left says "end of input"; a sequence claiming
+/// 4·10⁹ elements decodes elements from the bytes that follow until one fails, by reaching the
+/// end of the input or by reading bytes that are not a valid element (a string that is not
+/// UTF-8).
 #[test]
 fn huge_length_prefixes_are_errors() {
+    use cdr_encoding::Error as Cdr;
+    use lfd_msgs::MsgError;
+    use samples::prefixes::PrefixKind;
+
     let mut checked = 0usize;
+    let mut prefixes_checked = 0usize;
+    // Sequences: how many ended at the end of input, how many at a bad element.
+    let (mut seq_eof, mut seq_bad_utf8) = (0usize, 0usize);
     for sample in samples::requests() {
         for offset in (4..sample.cdr.len().saturating_sub(3)).step_by(4) {
+            let prefix = sample.prefixes.iter().find(|p| p.offset == offset);
             for (header, word) in [
                 (CDR_LE, 4_000_000_000u32.to_le_bytes()),
                 (CDR_LE, u32::MAX.to_le_bytes()),
@@ -273,20 +289,40 @@ fn huge_length_prefixes_are_errors() {
                 let mut bytes = sample.cdr.clone();
                 bytes[..4].copy_from_slice(&header);
                 bytes[offset..offset + 4].copy_from_slice(&word);
-                let largest = decode_measured(&sample, &bytes);
+                let (largest, result) = decode_measured(&sample, &bytes);
                 let limit = allocation_limit(bytes.len());
-                assert!(
-                    largest <= limit,
-                    "{} with 0x{:08x} at offset {offset}: allocated {largest} bytes (limit {limit})",
+                let what = format!(
+                    "{} with 0x{:08x} at offset {offset}",
                     sample.type_name,
                     u32::from_le_bytes(word)
                 );
+                assert!(
+                    largest <= limit,
+                    "{what}: allocated {largest} bytes (limit {limit})"
+                );
                 checked += 1;
+                let Some(prefix) = prefix else { continue };
+                prefixes_checked += 1;
+                match (prefix.kind, &result) {
+                    (PrefixKind::Str | PrefixKind::Bytes, Err(MsgError::Decode(Cdr::Eof))) => {}
+                    (PrefixKind::Seq, Err(MsgError::Decode(Cdr::Eof))) => seq_eof += 1,
+                    (PrefixKind::Seq, Err(MsgError::Decode(Cdr::BadUTF8(_)))) => seq_bad_utf8 += 1,
+                    (kind, other) => panic!("{what}, a {kind:?} length prefix: got {other:?}"),
+                }
             }
         }
     }
-    println!("huge lengths: {checked} decodes checked");
+    println!(
+        "huge lengths: {checked} decodes checked, {prefixes_checked} at length prefixes; \
+         sequences: {seq_eof} end of input, {seq_bad_utf8} bad UTF-8"
+    );
     assert!(checked > 1000);
+    // Every length prefix of every sample was hit, with each of the three words.
+    let prefixes: usize = samples::requests().iter().map(|s| s.prefixes.len()).sum();
+    assert_eq!(prefixes_checked, 3 * prefixes);
+    assert!(prefixes > 200, "{prefixes}");
+    // Most sequences run out of input; a bad element ending one first is the exception.
+    assert!(seq_eof > 10 * seq_bad_utf8, "{seq_eof} vs {seq_bad_utf8}");
 }
 
 #[test]

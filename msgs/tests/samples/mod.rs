@@ -6,6 +6,8 @@
 
 #![allow(dead_code)] // each test binary uses a part
 
+pub mod prefixes;
+
 use lfd_msgs::builtin_interfaces::{Duration, Time};
 use lfd_msgs::control_msgs::*;
 use lfd_msgs::geometry_msgs::*;
@@ -37,12 +39,34 @@ pub struct Sample {
     pub cdr: Vec<u8>,
     /// Decodes bytes with `from_cdr` and compares with the value.
     pub check: Check,
-    /// Decodes bytes with `from_cdr` and reports only whether it errored (for fuzzing).
-    pub decode: fn(&[u8]) -> bool,
+    /// Decodes bytes with `from_cdr` and returns only its error (for fuzzing).
+    pub decode: fn(&[u8]) -> Result<(), lfd_msgs::MsgError>,
+    /// The length prefixes of `cdr` (strings, byte blocks, sequences), in order.
+    pub prefixes: Vec<prefixes::Prefix>,
 }
 
-fn decode_only<T: RosMessage>(bytes: &[u8]) -> bool {
-    lfd_msgs::from_cdr::<T>(bytes).is_ok()
+fn decode_only<T: RosMessage>(bytes: &[u8]) -> Result<(), lfd_msgs::MsgError> {
+    lfd_msgs::from_cdr::<T>(bytes).map(|_| ())
+}
+
+/// The length prefixes of `value`'s encoding `cdr`, checked against `cdr`: the traced layout
+/// must end where `cdr` ends and each prefix must hold its length.
+fn checked_prefixes<T: RosMessage>(value: &T, cdr: &[u8]) -> Vec<prefixes::Prefix> {
+    let (found, len) = match prefixes::length_prefixes(value) {
+        Ok(traced) => traced,
+        Err(e) => panic!("{}: tracing the layout failed: {e}", T::TYPE_NAME),
+    };
+    assert_eq!(len, cdr.len(), "{}: traced length", T::TYPE_NAME);
+    for p in &found {
+        let o = p.offset;
+        assert_eq!(
+            u32::from_le_bytes([cdr[o], cdr[o + 1], cdr[o + 2], cdr[o + 3]]),
+            p.len,
+            "{}: {p:?} does not hold its length",
+            T::TYPE_NAME
+        );
+    }
+    found
 }
 
 /// Adds `T::default()` and `values` to `out`.
@@ -53,6 +77,7 @@ fn add<T: RosMessage + 'static>(out: &mut Vec<Sample>, values: Vec<T>) {
             Err(e) => panic!("{}: serde_json failed: {e}", T::TYPE_NAME),
         };
         let cdr = lfd_msgs::to_cdr(&value);
+        let prefixes = checked_prefixes(&value, &cdr);
         let check: Check = Box::new(move |bytes: &[u8]| match lfd_msgs::from_cdr::<T>(bytes) {
             Ok(decoded) if decoded == value => Ok(()),
             Ok(decoded) => Err(format!("decoded {decoded:?}\n  expected {value:?}")),
@@ -64,6 +89,7 @@ fn add<T: RosMessage + 'static>(out: &mut Vec<Sample>, values: Vec<T>) {
             cdr,
             check,
             decode: decode_only::<T>,
+            prefixes,
         });
     }
 }

@@ -626,25 +626,33 @@ fn no_prefix_or_corruption_of_a_valid_file_panics() {
     }
 }
 
-fn bench_file(name: &str) -> Option<PathBuf> {
-    let relative = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/bench/pairs");
-    [relative, PathBuf::from("/work/shared/bench/pairs")]
-        .into_iter()
-        .map(|dir| dir.join(name))
-        .find(|p| p.is_file())
+/// A file under `tests/data/`: copies of three files of the benchmark's case `h200000_N200`
+/// (a 200-point rope on a table, written by the benchmark's numpy generator).
+fn data_file(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 #[test]
-fn reads_the_benchmark_files_when_present() {
-    let Some(path) = bench_file("h200000_N200_src.pcd") else {
-        return;
-    };
+fn reads_a_benchmark_file_written_by_numpy() {
+    let path = data_file("h200000_N200_src.pcd");
     let cloud = read_pcd(&path).unwrap();
     assert_eq!(cloud.len(), 200);
     assert!(cloud.rgb.is_none());
+    let f = |v: f32| f64::from(v);
+    // The first and last data lines of the file.
+    assert_eq!(cloud.points[0], [f(0.676_787), f(0.066_167), f(0.779_814)]);
+    assert_eq!(
+        cloud.points[199],
+        [f(0.940_112), f(-0.015_588), f(0.782_287)]
+    );
     let bb = cloud.bounding_box().unwrap();
-    assert!(bb.min[2] > 0.76 && bb.max[2] < 0.82, "{bb:?}");
-    // Our writer's output of it reads back identically.
-    let back = read_pcd_from(encode(&cloud, PcdEncoding::Ascii).as_slice()).unwrap();
-    assert_eq!(back, cloud);
+    assert_eq!(bb.min, [f(0.384_355), f(-0.121_528), f(0.769_707)]);
+    assert_eq!(bb.max, [f(0.940_112), f(0.149_496), f(0.785_466)]);
+    // Our writer's output of it reads back identically, in both encodings.
+    for encoding in [PcdEncoding::Ascii, PcdEncoding::Binary] {
+        let back = read_pcd_from(encode(&cloud, encoding).as_slice()).unwrap();
+        assert_eq!(back, cloud, "{encoding:?}");
+    }
 }

@@ -216,30 +216,37 @@ fn writes_nine_decimals() {
     );
 }
 
-fn bench_file(name: &str) -> Option<PathBuf> {
-    let relative = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/bench/pairs");
-    [relative, PathBuf::from("/work/shared/bench/pairs")]
-        .into_iter()
-        .map(|dir| dir.join(name))
-        .find(|p| p.is_file())
+/// A file under `tests/data/`: copies of three files of the benchmark's case `h200000_N200`.
+fn data_file(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 /// The benchmark's poses point the gripper's x axis down (the PR2 tool frame convention that
 /// `synth::sample_poses` follows) and sit 1–8 cm above the rope.
 #[test]
-fn reads_the_benchmark_poses_when_present() {
-    let (Some(poses), Some(gt), Some(src)) = (
-        bench_file("h200000_N200_poses.csv"),
-        bench_file("h200000_N200_poses_gt.csv"),
-        bench_file("h200000_N200_src.pcd"),
-    ) else {
-        return;
-    };
-    let poses = read_poses_csv(poses).unwrap();
-    let gt = read_poses_csv(gt).unwrap();
-    let src = read_pcd(src).unwrap();
-    assert_eq!(poses.len(), gt.len());
-    assert!(!poses.is_empty());
+fn reads_the_benchmark_poses() {
+    let poses = read_poses_csv(data_file("h200000_N200_poses.csv")).unwrap();
+    let gt = read_poses_csv(data_file("h200000_N200_poses_gt.csv")).unwrap();
+    let src = read_pcd(data_file("h200000_N200_src.pcd")).unwrap();
+    assert_eq!(poses.len(), 12);
+    assert_eq!(gt.len(), 12);
+    // First line of each file, exactly as written (the quaternions are unit to 6 decimals).
+    let first = Isometry3::from_parts(
+        Translation3::new(0.444_941, 0.134_807, 0.856_264),
+        UnitQuaternion::new_normalize(Quaternion::new(0.690_345, -0.153_048, 0.690_345, 0.153_048)),
+    );
+    assert_close(&poses[0], &first);
+    let first_gt = Isometry3::from_parts(
+        Translation3::new(0.426_018, 0.153_788, 0.849_102),
+        UnitQuaternion::new_normalize(Quaternion::new(0.683_117, -0.098_552, 0.717_354, 0.095_089)),
+    );
+    assert_close(&gt[0], &first_gt);
+    assert_eq!(
+        poses[11].translation.vector,
+        Vector3::new(0.906_059, -0.024_797, 0.839_048)
+    );
     for pose in &poses {
         let x_axis = pose.rotation * Vector3::x();
         assert!(
@@ -257,6 +264,6 @@ fn reads_the_benchmark_poses_when_present() {
             })
             .unwrap();
         let height = p.z - nearest[2];
-        assert!((0.0..0.1).contains(&height), "height {height}");
+        assert!((0.01..0.08).contains(&height), "height {height}");
     }
 }

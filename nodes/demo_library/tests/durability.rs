@@ -28,12 +28,18 @@ fn cloud(n: usize, seed: u64) -> Vec<[f64; 3]> {
 }
 
 /// The writer: commits demonstrations forever, printing `committed <id> <hash>` after each.
-/// Only runs as the child of the test below (the environment variable names its library).
+/// It is not a test of its own: `sigkill_at_random_moments_and_at_every_commit_step` runs it
+/// in a child process (`--ignored --exact child_writer`), with the environment variable naming
+/// its library. Run any other way, it fails rather than passing without checking anything.
 #[test]
+#[ignore = "the child process of sigkill_at_random_moments_and_at_every_commit_step, which runs it"]
 fn child_writer() {
-    let Ok(path) = std::env::var(CHILD_ENV) else {
-        return;
-    };
+    let path = std::env::var(CHILD_ENV).unwrap_or_else(|_| {
+        panic!(
+            "child_writer is the child of sigkill_at_random_moments_and_at_every_commit_step \
+             and needs {CHILD_ENV}; run that test instead"
+        )
+    });
     let mut lib = Library::open(&path).unwrap();
     let mut k = 0u64;
     loop {
@@ -50,6 +56,7 @@ fn child_writer() {
 fn spawn_child(path: &Path, crash_at: Option<&str>) -> std::process::Child {
     let mut cmd = Command::new(std::env::current_exe().unwrap());
     cmd.args([
+        "--ignored",
         "--exact",
         "child_writer",
         "--nocapture",
