@@ -13,6 +13,7 @@ pub mod cloud2;
 pub mod convert;
 pub mod entities;
 pub mod error;
+pub mod goals;
 pub mod main_loop;
 pub mod netns;
 pub mod node;

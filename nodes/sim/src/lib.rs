@@ -13,7 +13,9 @@
 //! - [`scenario`]: start shapes and the perturbation; [`script`], [`overhand`]: scripted
 //!   gripper motions and the two-gripper overhand knot;
 //! - [`judge`]: unknot / trefoil / figure-eight by the knot determinant;
-//! - [`sim`]: all of it stepped together; [`render`]: PNG pictures; [`cli`]: `lfd sim`.
+//! - [`sim`]: all of it stepped together; [`render`]: PNG pictures; [`cli`]: `lfd sim`;
+//! - `node` and `driver` (feature `node`): the node's messages and services, and the arm and
+//!   gripper action goal handlers.
 //!
 //! # Example
 //! ```
@@ -30,6 +32,8 @@
 
 pub mod camera;
 pub mod cli;
+#[cfg(feature = "node")]
+pub mod driver;
 pub mod error;
 pub mod geometry;
 pub mod gripper;

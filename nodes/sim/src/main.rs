@@ -12,17 +12,14 @@
 //! sim_node [--help-params] [--ros-args --params-file config/sim.yaml -p name:=value]
 //! ```
 
+use std::future::pending;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use futures::stream::FuturesUnordered;
 use futures::StreamExt;
-use lfd_msgs::control_msgs::{
-    FollowJointTrajectory, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
-    GripperCommandAction, GripperCommandGoal,
-};
+use lfd_msgs::control_msgs::{FollowJointTrajectory, GripperCommandAction};
 use lfd_msgs::sensor_msgs::{JointState, PointCloud2};
 use lfd_msgs::sim::{
     Clock, SimGetRope, SimJudgeKnot, SimPerturb, SimReset, SimStep, SimStepResponse, StringMsg,
@@ -31,10 +28,10 @@ use lfd_msgs::std_srvs::{SetBool, SetBoolResponse};
 use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_robot::pr2::Arm;
 use lfd_robot::RobotModel;
-use lfd_ros::ros2_client::action::{AsyncActionServer, ExecutingGoalHandle, GoalEndStatus};
-use lfd_ros::{qos, ActionServerOf, NodeRuntime, RosArgs, RuntimeError};
+use lfd_ros::goals::serve_goals;
+use lfd_ros::{qos, NodeRuntime, RosArgs, RuntimeError};
+use lfd_sim::driver::{ArmGoals, GripperGoals, Shared};
 use lfd_sim::node;
-use lfd_sim::robot::ArmStatus;
 use lfd_sim::scenario::read_polyline;
 use lfd_sim::sim::Sim;
 
@@ -49,49 +46,6 @@ fn main() -> ExitCode {
 
 fn ros_err<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> RuntimeError + '_ {
     move |e| RuntimeError::Ros(format!("{what}: {e:?}"))
-}
-
-struct Shared {
-    sim: Mutex<Sim>,
-    paused: AtomicBool,
-    stop: AtomicBool,
-    /// Lockstep: after a command starts the idle robot, time stays frozen until this wall
-    /// instant, so that commands sent together (both arms, both grippers) start at the same
-    /// simulated time however far apart DDS delivers them.
-    hold_until: Mutex<Option<Instant>>,
-    /// The start window (`lockstep_start_window`), zero when not in lockstep.
-    start_window: Duration,
-}
-
-impl Shared {
-    fn lock(&self) -> MutexGuard<'_, Sim> {
-        match self.sim.lock() {
-            Ok(g) => g,
-            Err(poisoned) => poisoned.into_inner(),
-        }
-    }
-
-    fn hold(&self) -> MutexGuard<'_, Option<Instant>> {
-        match self.hold_until.lock() {
-            Ok(g) => g,
-            Err(poisoned) => poisoned.into_inner(),
-        }
-    }
-
-    /// Called before a command starts the robot: opens the start window if it was idle.
-    fn starting(&self, sim: &Sim) {
-        if !self.start_window.is_zero() && sim.is_idle() {
-            let mut h = self.hold();
-            if h.is_none_or(|t| Instant::now() >= t) {
-                *h = Some(Instant::now() + self.start_window);
-            }
-        }
-    }
-
-    /// True while a start window is open.
-    fn held(&self) -> bool {
-        self.hold().is_some_and(|t| Instant::now() < t)
-    }
 }
 
 async fn run(args: RosArgs) -> Result<(), RuntimeError> {
@@ -121,17 +75,12 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let cam_topic = rt.params.str("camera_topic")?;
     let perturb_distance = rt.params.f64("perturb_distance")?;
     let perturb_settle = rt.params.f64("perturb_settle_time")?;
-    let shared = Arc::new(Shared {
-        sim: Mutex::new(sim),
-        paused: AtomicBool::new(rt.params.bool("paused")?),
-        stop: AtomicBool::new(false),
-        hold_until: Mutex::new(None),
-        start_window: if freeze {
-            Duration::from_secs_f64(rt.params.f64("lockstep_start_window")?)
-        } else {
-            Duration::ZERO
-        },
-    });
+    let start_window = if freeze {
+        Duration::from_secs_f64(rt.params.f64("lockstep_start_window")?)
+    } else {
+        Duration::ZERO
+    };
+    let shared = Arc::new(Shared::new(sim, rt.params.bool("paused")?, start_window));
 
     // Topics.
     let js_pub = rt.publisher::<JointState>("/joint_states", &qos::reliable())?;
@@ -249,9 +198,21 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let mut tasks = Vec::new();
     for arm in Arm::BOTH {
         let server = rt.action_server::<FollowJointTrajectory>(arm.arm_controller())?;
-        tasks.push(tokio::spawn(arm_server(server, shared.clone(), arm)));
+        let goals = ArmGoals {
+            shared: shared.clone(),
+            arm,
+        };
+        tasks.push(tokio::spawn(async move {
+            serve_goals::<FollowJointTrajectory, _>(&server, &goals, pending()).await
+        }));
         let server = rt.action_server::<GripperCommandAction>(arm.gripper_controller())?;
-        tasks.push(tokio::spawn(gripper_server(server, shared.clone(), arm)));
+        let goals = GripperGoals {
+            shared: shared.clone(),
+            arm,
+        };
+        tasks.push(tokio::spawn(async move {
+            serve_goals::<GripperCommandAction, _>(&server, &goals, pending()).await
+        }));
     }
 
     // Services.
@@ -318,169 +279,4 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let _ = stepper.join();
     log::info!("sim node stopped");
     Ok(())
-}
-
-type FjtServer = ActionServerOf<FollowJointTrajectory>;
-type GripServer = ActionServerOf<GripperCommandAction>;
-
-/// Sends a result, waiting at most 30 s for the client to ask for it.
-async fn finish<G, R, F>(
-    server: &AsyncActionServer<G, R, F>,
-    handle: ExecutingGoalHandle<G>,
-    status: GoalEndStatus,
-    result: R,
-) where
-    G: lfd_ros::ros2_client::Message + Clone + 'static,
-    R: lfd_ros::ros2_client::Message + Clone + 'static,
-    F: lfd_ros::ros2_client::Message + 'static,
-{
-    if let Err(e) =
-        lfd_ros::action::send_result(server, handle, status, result, Duration::from_secs(30)).await
-    {
-        log::warn!("action result: {e}");
-    }
-}
-
-async fn arm_server(server: FjtServer, shared: Arc<Shared>, arm: Arm) {
-    let mut active: Option<ExecutingGoalHandle<FollowJointTrajectoryGoal>> = None;
-    let mut tick = tokio::time::interval(Duration::from_millis(10));
-    // Results being handed over: each waits until its client asks (up to 30 s), which must not
-    // hold up the next goal, so they run beside the loop.
-    let mut finishing = FuturesUnordered::new();
-    loop {
-        tokio::select! {
-            Some(()) = finishing.next(), if !finishing.is_empty() => {}
-            new = server.receive_new_goal() => {
-                let Ok(handle) = new else { continue };
-                let Some(goal) = server.get_new_goal(handle.clone()) else { continue };
-                let checked = {
-                    let sim = shared.lock();
-                    node::trajectory_from_goal(&sim, arm, &goal)
-                };
-                let Ok(accepted) = server.accept_goal(handle).await else { continue };
-                let Ok(exec) = server.start_executing_goal(accepted).await else { continue };
-                match checked {
-                    Err(e) => {
-                        log::warn!("arm {arm}: goal rejected ({}): {}", e.code, e.message);
-                        finishing.push(finish(&server, exec, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: e.code, error_string: e.message }));
-                    }
-                    Ok(prepared) => {
-                        if let Some(old) = active.take() {
-                            finishing.push(finish(&server, old, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: FollowJointTrajectoryResult::SUCCESSFUL, error_string: "preempted by a new goal".into() }));
-                        }
-                        {
-                            let mut sim = shared.lock();
-                            shared.starting(&sim);
-                            sim.robot.start(prepared);
-                        }
-                        active = Some(exec);
-                    }
-                }
-            }
-            cancel = server.receive_cancel_request() => {
-                let Ok(cancel) = cancel else { continue };
-                let ours: Vec<_> = active.iter().map(|h| h.goal_id()).filter(|id| cancel.contains_goal(id)).collect();
-                let _ = server.respond_to_cancel_requests(&cancel, ours.clone().into_iter()).await;
-                if !ours.is_empty() {
-                    {
-                        shared.lock().robot.cancel(arm);
-                    }
-                    if let Some(h) = active.take() {
-                        finishing.push(finish(&server, h, GoalEndStatus::Canceled, FollowJointTrajectoryResult { error_code: FollowJointTrajectoryResult::SUCCESSFUL, error_string: "canceled".into() }));
-                    }
-                }
-            }
-            _ = tick.tick(), if active.is_some() => {
-                let done = {
-                    let mut sim = shared.lock();
-                    match sim.robot.status(arm) {
-                        ArmStatus::Done(_) => sim.robot.take_result(arm),
-                        _ => None,
-                    }
-                };
-                if let Some(r) = done {
-                    let Some(h) = active.take() else { continue };
-                    match r {
-                        Ok(()) => finishing.push(finish(&server, h, GoalEndStatus::Succeeded, FollowJointTrajectoryResult::default())),
-                        Err(e) => finishing.push(finish(&server, h, GoalEndStatus::Aborted, FollowJointTrajectoryResult { error_code: e.code, error_string: e.message })),
-                    }
-                }
-            }
-        }
-    }
-}
-
-async fn gripper_server(server: GripServer, shared: Arc<Shared>, g: Arm) {
-    let mut active: Option<(ExecutingGoalHandle<GripperCommandGoal>, f64)> = None;
-    let mut tick = tokio::time::interval(Duration::from_millis(10));
-    // Results being handed over: each waits until its client asks (up to 30 s), which must not
-    // hold up the next goal, so they run beside the loop.
-    let mut finishing = FuturesUnordered::new();
-    loop {
-        tokio::select! {
-            Some(()) = finishing.next(), if !finishing.is_empty() => {}
-            new = server.receive_new_goal() => {
-                let Ok(handle) = new else { continue };
-                let Some(goal) = server.get_new_goal(handle) else { continue };
-                let Ok(accepted) = server.accept_goal(handle).await else { continue };
-                let Ok(exec) = server.start_executing_goal(accepted).await else { continue };
-                let c = goal.command;
-                if !(c.position.is_finite() && c.max_effort.is_finite()) {
-                    let r = node::gripper_result(&shared.lock(), g, c.position);
-                    finishing.push(finish(&server, exec, GoalEndStatus::Aborted, r));
-                    continue;
-                }
-                let out = {
-                    let mut sim = shared.lock();
-                    shared.starting(&sim);
-                    sim.command_gripper(g, c.position, c.max_effort)
-                };
-                if let Some(grasp) = &out.grasp {
-                    if grasp.nodes.is_empty() {
-                        // Where the rope was: the nearest node in the gripper's frame (x
-                        // along the fingers, y between the jaws, z across the fingers).
-                        let sim = shared.lock();
-                        let gr = &sim.world.grippers[g];
-                        let nearest = sim
-                            .world
-                            .rope
-                            .x
-                            .iter()
-                            .enumerate()
-                            .map(|(k, p)| {
-                                (k, gr.pose.inverse_transform_point(&(*p).into()).coords)
-                            })
-                            .min_by(|a, b| a.1.norm().total_cmp(&b.1.norm()));
-                        match nearest {
-                            Some((k, l)) => log::info!(
-                                "gripper {g}: closed on nothing (nearest rope node {k} at ({:.3}, {:.3}, {:.3}) m in the gripper frame)",
-                                l.x, l.y, l.z
-                            ),
-                            None => log::info!("gripper {g}: closed on nothing"),
-                        }
-                    } else {
-                        log::info!("gripper {g}: holding rope nodes {:?}", grasp.nodes);
-                    }
-                }
-                if let Some((old, pos)) = active.take() {
-                    let r = node::gripper_result(&shared.lock(), g, pos);
-                    finishing.push(finish(&server, old, GoalEndStatus::Aborted, r));
-                }
-                active = Some((exec, c.position));
-            }
-            _ = tick.tick(), if active.is_some() => {
-                let settled = {
-                    let sim = shared.lock();
-                    let gr = &sim.world.grippers[g];
-                    (gr.opening - gr.target_opening).abs() < 1e-6
-                };
-                if settled {
-                    if let Some((h, pos)) = active.take() {
-                        let r = node::gripper_result(&shared.lock(), g, pos);
-                        finishing.push(finish(&server, h, GoalEndStatus::Succeeded, r));
-                    }
-                }
-            }
-        }
-    }
 }

@@ -248,3 +248,71 @@ fn a_stamped_goal_starts_at_its_stamp_as_on_a_ros_controller() {
         e.message
     );
 }
+
+/// Steps `shared`'s simulator by 20 ms until `stop` is set (the node's stepping thread).
+fn stepping(
+    shared: std::sync::Arc<lfd_sim::driver::Shared>,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+            shared.lock().step(0.02);
+            std::thread::yield_now();
+        }
+    })
+}
+
+#[test]
+fn the_arm_goal_handler_checks_runs_preempts_and_cancels_without_dds() {
+    use lfd_msgs::control_msgs::{FollowJointTrajectory, FollowJointTrajectoryResult};
+    use lfd_ros::goals::GoalHandler;
+    use lfd_ros::ros2_client::action::GoalEndStatus;
+    use lfd_sim::driver::{ArmGoals, Shared};
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+
+    let s = sim();
+    let (goal, q0) = stamped_goal(&s, 0.0, 0.2);
+    let shared = Arc::new(Shared::new(s, false, std::time::Duration::ZERO));
+    let arm = ArmGoals {
+        shared: shared.clone(),
+        arm: Arm::Left,
+    };
+    // A goal naming the wrong joints is refused with the controller's code.
+    let mut bad = goal.clone();
+    bad.trajectory.joint_names[0] = "r_shoulder_pan_joint".into();
+    let e = GoalHandler::<FollowJointTrajectory>::check(&arm, &bad, false).unwrap_err();
+    assert_eq!(e.error_code, FollowJointTrajectoryResult::INVALID_JOINTS);
+    GoalHandler::<FollowJointTrajectory>::check(&arm, &goal, false).unwrap();
+    let preempted = GoalHandler::<FollowJointTrajectory>::preempted(&arm, &goal);
+    assert_eq!(preempted.error_string, "preempted by a new goal");
+
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_time()
+        .build()
+        .unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let stepper = stepping(shared.clone(), stop.clone());
+    // Run to the end: the arm's first joint moves by 0.2 rad.
+    let (_cancel_tx, cancel) = tokio::sync::watch::channel(false);
+    let (fb, _fb_rx) = tokio::sync::mpsc::unbounded_channel();
+    let (status, result) = rt.block_on(arm.run(goal.clone(), cancel, fb.clone()));
+    assert_eq!(status, GoalEndStatus::Succeeded, "{result:?}");
+    let first = |s: &Sim| s.robot.q[s.robot.arm_joint_indices(Arm::Left)[0]];
+    assert!((first(&shared.lock()) - (q0 + 0.2)).abs() < 5e-3);
+    // A cancel stops the arm where it is and ends the goal canceled.
+    let (back, _) = stamped_goal(&shared.lock(), 0.0, -0.2);
+    let (cancel_tx, cancel) = tokio::sync::watch::channel(false);
+    cancel_tx.send(true).unwrap();
+    let (status, result) = rt.block_on(arm.run(back, cancel, fb));
+    assert_eq!(
+        (status, result.error_string.as_str()),
+        (GoalEndStatus::Canceled, "canceled")
+    );
+    assert!(matches!(
+        shared.lock().robot.status(Arm::Left),
+        lfd_sim::robot::ArmStatus::Idle
+    ));
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    stepper.join().unwrap();
+}

@@ -44,7 +44,6 @@ pub(super) fn check_positive(name: &str, v: f64, allow_zero: bool) -> Result<(),
     }
 }
 
-
 impl<'a> Ctx<'a> {
     pub(super) fn new(
         model: &'a RobotModel,

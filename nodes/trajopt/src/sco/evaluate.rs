@@ -153,7 +153,6 @@ pub(super) struct StepEval {
     pub(super) spheres: Vec<Option<(Point3<f64>, f64)>>,
 }
 
-
 impl Ctx<'_> {
     pub(super) fn eval_step(
         &self,

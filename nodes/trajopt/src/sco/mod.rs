@@ -52,7 +52,6 @@ use crate::qp::{QpBuilder, QpCache};
 use context::*;
 use evaluate::*;
 
-
 /// Optimizes the trajectory of `problem` (see the module documentation).
 ///
 /// # Arguments
@@ -308,4 +307,3 @@ mod tests {
         assert!(worst_ratio > 0.01, "{worst_ratio}");
     }
 }
-
