@@ -40,7 +40,7 @@ pub enum Command {
     Demos(crate::demos::DemosCommand),
     /// Run a simulated rope scenario headless (optionally tie the scripted overhand knot or
     /// perturb), write PNGs of it and print the knot judge's verdict.
-    Sim(lfd_sim::cli::Args),
+    Sim(crate::sim::Args),
 }
 
 /// A registration parameter preset.

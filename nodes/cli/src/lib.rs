@@ -27,6 +27,7 @@ pub mod nearest;
 pub mod output;
 pub mod plot;
 pub mod register;
+pub mod sim;
 pub mod synth;
 pub mod warp;
 
@@ -51,7 +52,7 @@ pub fn run(cli: &Cli) -> Result<Output, CliError> {
         Command::Synth(SynthCommand::Pair(a)) => synth::pair(a).map(Output::SynthPair),
         Command::Synth(SynthCommand::Library(a)) => synth::library(a).map(Output::SynthLibrary),
         Command::Demos(c) => demos::demos(c).map(Output::Demos),
-        Command::Sim(a) => lfd_sim::cli::run(a)
+        Command::Sim(a) => crate::sim::run(a)
             .map(Output::Sim)
             .map_err(|e| CliError::Sim(e.to_string())),
     }

@@ -31,7 +31,7 @@ pub enum Output {
     /// `lfd demos ...`.
     Demos(crate::demos::DemosReport),
     /// `lfd sim`.
-    Sim(lfd_sim::cli::Summary),
+    Sim(crate::sim::Summary),
 }
 
 impl Output {

@@ -25,6 +25,8 @@ pub mod node;
 pub mod overhand;
 pub mod recovery;
 pub mod scenes;
+#[cfg(feature = "node")]
+pub mod session;
 pub mod traced;
 
 pub use backend::{RobotBackend, RopeState, SimBackend, TraceSample, Verdict};

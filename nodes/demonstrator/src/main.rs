@@ -11,7 +11,8 @@
 
 use std::process::ExitCode;
 
-use lfd_demonstrator::node::{connect, run_session, specs, DemoOutcome, SessionConfig};
+use lfd_demonstrator::node::{connect, specs};
+use lfd_demonstrator::session::{run_session, DemoOutcome, SessionConfig};
 use lfd_demonstrator::{Demonstrator, Planner, PlannerParams};
 use lfd_robot::RobotModel;
 use lfd_ros::{NodeRuntime, RosArgs, RuntimeError};

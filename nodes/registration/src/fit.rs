@@ -17,7 +17,7 @@
 
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side};
-use nalgebra::{Matrix3, Matrix4, SymmetricEigen};
+use nalgebra::{Matrix3, Matrix4};
 
 use crate::error::{RegistrationError, Result};
 use crate::scaling::Scaling;
@@ -127,12 +127,12 @@ pub(crate) fn kernel_matrix(x: &[[f64; 3]]) -> Mat<f64> {
 }
 
 /// The affine design matrix X̃ = [1 X] (n × 4).
-fn affine_design(x: &[[f64; 3]]) -> Mat<f64> {
+pub(crate) fn affine_design(x: &[[f64; 3]]) -> Mat<f64> {
     Mat::from_fn(x.len(), 4, |i, j| if j == 0 { 1.0 } else { x[i][j - 1] })
 }
 
 /// Q₁ (n×4), N (n×(n−4)) and R (4×4) of the Householder QR of X̃.
-fn null_space(xt: &Mat<f64>) -> (Mat<f64>, Mat<f64>, Matrix4<f64>) {
+pub(crate) fn null_space(xt: &Mat<f64>) -> (Mat<f64>, Mat<f64>, Matrix4<f64>) {
     let n = xt.nrows();
     let qr = xt.qr();
     let q = qr.compute_Q();
@@ -175,7 +175,7 @@ pub(crate) fn mul_t_thin(a: &Mat<f64>, y: &Mat<f64>) -> Mat<f64> {
 }
 
 #[inline(always)]
-fn axpy3(cols: &[&[f64]], bk: &[[f64; 3]], o: &mut [Vec<f64>; 3]) {
+pub(crate) fn axpy3(cols: &[&[f64]], bk: &[[f64; 3]], o: &mut [Vec<f64>; 3]) {
     let [o0, o1, o2] = o;
     for (ak, b) in cols.iter().zip(bk) {
         for (((x0, x1), x2), v) in o0
@@ -192,7 +192,7 @@ fn axpy3(cols: &[&[f64]], bk: &[[f64; 3]], o: &mut [Vec<f64>; 3]) {
 }
 
 #[inline(always)]
-fn dot3(cols: &[&[f64]], ys: &[&[f64]; 3], out: &mut [[f64; 3]]) {
+pub(crate) fn dot3(cols: &[&[f64]], ys: &[&[f64]; 3], out: &mut [[f64; 3]]) {
     const L: usize = 8;
     for (ak, o) in cols.iter().zip(out.iter_mut()) {
         let mut acc = [[0.0f64; L]; 3];
@@ -220,14 +220,14 @@ fn dot3(cols: &[&[f64]], ys: &[&[f64]; 3], out: &mut [[f64; 3]]) {
 /// Hⱼ = I − τⱼ vⱼ vⱼᵀ. Applying Q or Qᵀ costs O(n) per column, so QᵀKQ costs O(n²) instead of
 /// the O(n³) of multiplying by an explicit null-space basis.
 #[derive(Debug, Clone)]
-struct Householder {
-    v: [Vec<f64>; 4],
-    tau: [f64; 4],
-    r: Matrix4<f64>,
+pub(crate) struct Householder {
+    pub(crate) v: [Vec<f64>; 4],
+    pub(crate) tau: [f64; 4],
+    pub(crate) r: Matrix4<f64>,
 }
 
 impl Householder {
-    fn new(xt: &Mat<f64>) -> Self {
+    pub(crate) fn new(xt: &Mat<f64>) -> Self {
         let n = xt.nrows();
         let mut a: Vec<[f64; 4]> = (0..n)
             .map(|i| [xt[(i, 0)], xt[(i, 1)], xt[(i, 2)], xt[(i, 3)]])
@@ -268,7 +268,7 @@ impl Householder {
     }
 
     /// x ← Hⱼ x for every column of `m`.
-    fn reflect_cols(&self, j: usize, m: &mut Mat<f64>) {
+    pub(crate) fn reflect_cols(&self, j: usize, m: &mut Mat<f64>) {
         let (v, tau) = (&self.v[j], self.tau[j]);
         if tau == 0.0 {
             return;
@@ -285,14 +285,14 @@ impl Householder {
     }
 
     /// Qᵀ m (m has n rows).
-    fn qt_mul(&self, m: &mut Mat<f64>) {
+    pub(crate) fn qt_mul(&self, m: &mut Mat<f64>) {
         for j in 0..4 {
             self.reflect_cols(j, m);
         }
     }
 
     /// Q m (m has n rows).
-    fn q_mul(&self, m: &mut Mat<f64>) {
+    pub(crate) fn q_mul(&self, m: &mut Mat<f64>) {
         for j in (0..4).rev() {
             self.reflect_cols(j, m);
         }
@@ -300,19 +300,19 @@ impl Householder {
 }
 
 /// D̃ = diag(0, D): no penalty on the translation row of β = [cᵀ; Bᵀ].
-fn d_tilde(rot_reg: &[f64; 3]) -> Matrix4<f64> {
+pub(crate) fn d_tilde(rot_reg: &[f64; 3]) -> Matrix4<f64> {
     Matrix4::from_diagonal(&nalgebra::Vector4::new(
         0.0, rot_reg[0], rot_reg[1], rot_reg[2],
     ))
 }
 
 /// Ĩ = [0; I₃] (4×3): β of the identity map.
-fn i_tilde() -> Mat<f64> {
+pub(crate) fn i_tilde() -> Mat<f64> {
     Mat::from_fn(4, 3, |i, j| if i == j + 1 { 1.0 } else { 0.0 })
 }
 
 /// Assembles a [`Tps`] from A (n×3) and β (4×3) = [cᵀ; Bᵀ].
-fn make_tps(x: &[[f64; 3]], a: &Mat<f64>, beta: &Mat<f64>, scaling: Scaling) -> Tps {
+pub(crate) fn make_tps(x: &[[f64; 3]], a: &Mat<f64>, beta: &Mat<f64>, scaling: Scaling) -> Tps {
     let mut linear = [[0.0; 3]; 3];
     for (i, row) in linear.iter_mut().enumerate() {
         for (k, v) in row.iter_mut().enumerate() {
@@ -469,7 +469,7 @@ pub(crate) fn fit_exact(
     Ok(make_tps(x, &a, &beta, scaling))
 }
 
-fn solve_spd(h: &Mat<f64>, rhs: &Mat<f64>, what: &str) -> Result<Mat<f64>> {
+pub(crate) fn solve_spd(h: &Mat<f64>, rhs: &Mat<f64>, what: &str) -> Result<Mat<f64>> {
     let sol = match h.llt(Side::Lower) {
         Ok(llt) => llt.solve(rhs),
         Err(_) => h.partial_piv_lu().solve(rhs),
@@ -483,245 +483,7 @@ fn solve_spd(h: &Mat<f64>, rhs: &Mat<f64>, what: &str) -> Result<Mat<f64>> {
     }
 }
 
-/// Per-cloud precomputation for fast fits with equal weights (see the module docs).
-///
-/// Holds, for centres x̃ (n ≥ 5): M = NᵀKN = VΛVᵀ, NV, KNV, P̃ = Q₁ᵀKNV and R. Memory 2n² + O(n)
-/// numbers. Building it costs one symmetric eigendecomposition of size n−4.
-#[derive(Debug, Clone)]
-pub struct TpsBasis {
-    pub(crate) centres: Vec<[f64; 3]>,
-    xt: Mat<f64>,
-    qr: Householder,
-    r: Matrix4<f64>,
-    lambda: Vec<f64>,
-    nv: Mat<f64>,
-    knv: Mat<f64>,
-    p: Mat<f64>,
-}
-
-/// Coefficients of a fit in a [`TpsBasis`]: z̃ = Vᵀz ((n−4)×3) and β = [cᵀ; Bᵀ] (4×3).
-#[derive(Debug, Clone)]
-pub struct BasisCoeffs {
-    z: Mat<f64>,
-    beta: Mat<f64>,
-}
-
-impl BasisCoeffs {
-    /// The coefficients of the map x ↦ x + t.
-    pub(crate) fn translation(basis: &TpsBasis, t: [f64; 3]) -> Self {
-        let mut beta = i_tilde();
-        for c in 0..3 {
-            beta[(0, c)] = t[c];
-        }
-        Self {
-            z: Mat::zeros(basis.lambda.len(), 3),
-            beta,
-        }
-    }
-}
-
-impl TpsBasis {
-    /// Precomputes the basis for the given centres (already in the frame the fit works in).
-    ///
-    /// # Errors
-    /// Fewer than 5 points, non-finite or all-identical points.
-    pub fn new(centres: &[[f64; 3]]) -> Result<Self> {
-        check_cloud("cloud", centres, 5, None)?;
-        let n = centres.len();
-        let np = n - 4;
-        let k = kernel_matrix(centres);
-        let xt = affine_design(centres);
-        let qr = Householder::new(&xt);
-        // C = QᵀKQ: M = NᵀKN is its trailing block, Q₁ᵀKN its top-right block.
-        let mut c = k.clone();
-        qr.qt_mul(&mut c);
-        let mut ct = c.transpose().to_owned();
-        qr.qt_mul(&mut ct);
-        let m = ct.submatrix(4, 4, np, np).to_owned();
-        let evd = m.self_adjoint_eigen(Side::Lower).map_err(|e| {
-            RegistrationError::Singular(format!("eigendecomposition failed: {e:?}"))
-        })?;
-        let v = evd.U();
-        let lambda: Vec<f64> = (0..np).map(|i| evd.S()[i].max(0.0)).collect();
-        let mut nv = Mat::<f64>::zeros(n, np);
-        nv.submatrix_mut(4, 0, np, np).copy_from(v);
-        qr.q_mul(&mut nv);
-        let knv = &k * &nv;
-        let p = ct.submatrix(0, 4, 4, np) * v;
-        let r = qr.r;
-        Ok(Self {
-            centres: centres.to_vec(),
-            xt,
-            qr,
-            r,
-            lambda,
-            nv,
-            knv,
-            p,
-        })
-    }
-
-    /// Number of centres.
-    pub fn len(&self) -> usize {
-        self.centres.len()
-    }
-
-    /// Always false: a basis has at least 5 centres.
-    pub fn is_empty(&self) -> bool {
-        self.centres.is_empty()
-    }
-
-    /// Fit with every point weighted `weight` to targets `y` (n×3): the exact minimizer of (17)
-    /// with wᵢ = `weight`, in O(n²).
-    pub(crate) fn fit_uniform(
-        &self,
-        y: &Mat<f64>,
-        weight: f64,
-        params: &FitParams,
-    ) -> Result<BasisCoeffs> {
-        let l = weight;
-        let np = self.lambda.len();
-        let it = i_tilde();
-        let dt = d_tilde(&params.rot_reg);
-        let r = &self.r;
-        // H₄ = L RᵀR + D̃ and S = L I − L² R H₄⁻¹ Rᵀ (the affine part eliminated).
-        let h4 = r.transpose() * r * l + dt;
-        let h4_inv = h4.try_inverse().ok_or_else(|| {
-            RegistrationError::Singular("affine block is singular (degenerate points)".into())
-        })?;
-        let s = Matrix4::identity() * l - r * h4_inv * r.transpose() * (l * l);
-        let s = (s + s.transpose()) * 0.5;
-        let es = SymmetricEigen::new(s);
-        // G = U sqrt(Σ), S = G Gᵀ; U' = Gᵀ P̃ (4 × n').
-        let mut gt = Matrix4::zeros();
-        for a in 0..4 {
-            let sv = es.eigenvalues[a].max(0.0).sqrt();
-            for b in 0..4 {
-                gt[(a, b)] = es.eigenvectors[(b, a)] * sv;
-            }
-        }
-        let y_n = mul_t_thin(&self.nv, y); // n' × 3
-        let mut qty = y.clone();
-        self.qr.qt_mul(&mut qty);
-        let y_1 = qty.subrows(0, 4).to_owned(); // Q₁ᵀY, 4 × 3
-        let mut c = Mat::<f64>::zeros(4, 3);
-        for a in 0..4 {
-            for col in 0..3 {
-                let mut ri = 0.0;
-                for b in 0..4 {
-                    ri += r[(a, b)] * it[(b, col)];
-                }
-                c[(a, col)] = y_1[(a, col)] - ri;
-            }
-        }
-        // S c (4×3) then P̃ᵀ S c.
-        let mut sc = Mat::<f64>::zeros(4, 3);
-        for a in 0..4 {
-            for col in 0..3 {
-                sc[(a, col)] = (0..4).map(|b| s[(a, b)] * c[(b, col)]).sum();
-            }
-        }
-        let ptsc = self.p.transpose() * &sc; // n' × 3
-        let lmax = self.lambda.iter().cloned().fold(0.0, f64::max);
-        let eps = 1e-13 * (l * lmax * lmax + params.bend * lmax) + 1e-300;
-        let dinv: Vec<f64> = self
-            .lambda
-            .iter()
-            .map(|&lk| 1.0 / (l * lk * lk + params.bend * lk + eps))
-            .collect();
-        // U' rows.
-        let mut u = Mat::<f64>::zeros(4, np);
-        for a in 0..4 {
-            for k in 0..np {
-                let mut v = 0.0;
-                for b in 0..4 {
-                    v += gt[(a, b)] * self.p[(b, k)];
-                }
-                u[(a, k)] = v;
-            }
-        }
-        // small = I + U' D⁻¹ U'ᵀ
-        let mut small = Matrix4::<f64>::identity();
-        for a in 0..4 {
-            for b in 0..=a {
-                let v: f64 = (0..np).map(|k| u[(a, k)] * dinv[k] * u[(b, k)]).sum();
-                small[(a, b)] += v;
-                if a != b {
-                    small[(b, a)] += v;
-                }
-            }
-        }
-        let small_inv = small
-            .try_inverse()
-            .ok_or_else(|| RegistrationError::Singular("Woodbury system is singular".into()))?;
-        let mut z = Mat::<f64>::zeros(np, 3);
-        for col in 0..3 {
-            let t: Vec<f64> = (0..np)
-                .map(|k| (l * self.lambda[k] * y_n[(k, col)] + ptsc[(k, col)]) * dinv[k])
-                .collect();
-            let mut ut = nalgebra::Vector4::<f64>::zeros();
-            for a in 0..4 {
-                ut[a] = (0..np).map(|k| u[(a, k)] * t[k]).sum::<f64>();
-            }
-            let q = small_inv * ut;
-            for k in 0..np {
-                let corr: f64 = (0..4).map(|a| u[(a, k)] * q[a]).sum();
-                z[(k, col)] = t[k] - dinv[k] * corr;
-            }
-        }
-        // β = H₄⁻¹ (L Rᵀ (Ỹ₁ − P̃ z̃) + D̃ Ĩ)
-        let pz = &self.p * &z;
-        let mut beta = Mat::<f64>::zeros(4, 3);
-        for col in 0..3 {
-            let mut v = nalgebra::Vector4::zeros();
-            for a in 0..4 {
-                let mut acc = 0.0;
-                for b in 0..4 {
-                    acc += r[(b, a)] * (y_1[(b, col)] - pz[(b, col)]);
-                }
-                v[a] = l * acc + dt[(a, a)] * it[(a, col)];
-            }
-            let bcol = h4_inv * v;
-            for a in 0..4 {
-                beta[(a, col)] = bcol[a];
-            }
-        }
-        Ok(BasisCoeffs { z, beta })
-    }
-
-    /// f̃ at the centres: KNV z̃ + X̃ β (n×3).
-    pub(crate) fn eval_at_centres(&self, c: &BasisCoeffs) -> Mat<f64> {
-        let mut out = mul_thin(&self.knv, &c.z);
-        let aff = mul_thin(&self.xt, &c.beta);
-        for col in 0..out.ncols() {
-            for (o, a) in out
-                .col_as_slice_mut(col)
-                .iter_mut()
-                .zip(aff.col_as_slice(col))
-            {
-                *o += a;
-            }
-        }
-        out
-    }
-
-    /// Bending energy tr(AᵀKA) = Σ_k Λ_k ‖z̃_k‖².
-    pub(crate) fn bending(&self, c: &BasisCoeffs) -> f64 {
-        let mut e = 0.0;
-        for k in 0..self.lambda.len() {
-            for col in 0..3 {
-                e += self.lambda[k] * c.z[(k, col)] * c.z[(k, col)];
-            }
-        }
-        e
-    }
-
-    /// The map of the coefficients.
-    pub(crate) fn to_tps(&self, c: &BasisCoeffs, scaling: Scaling) -> Tps {
-        let a = mul_thin(&self.nv, &c.z);
-        make_tps(&self.centres, &a, &c.beta, scaling)
-    }
-}
+pub use crate::basis::{BasisCoeffs, TpsBasis};
 
 #[cfg(test)]
 mod tests {

@@ -51,6 +51,7 @@
 #![warn(missing_docs)]
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
+pub mod basis;
 pub mod correspondence;
 pub mod error;
 pub mod fit;

@@ -13,7 +13,7 @@
 //! - [`scenario`]: start shapes and the perturbation; [`script`], [`overhand`]: scripted
 //!   gripper motions and the two-gripper overhand knot;
 //! - [`judge`]: unknot / trefoil / figure-eight by the knot determinant;
-//! - [`sim`]: all of it stepped together; [`render`]: PNG pictures; [`cli`]: `lfd sim`;
+//! - [`sim`]: all of it stepped together; [`render`]: PNG pictures;
 //! - `node` and `driver` (feature `node`): the node's messages and services, and the arm and
 //!   gripper action goal handlers.
 //!
@@ -31,7 +31,6 @@
 #![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod camera;
-pub mod cli;
 #[cfg(feature = "node")]
 pub mod driver;
 pub mod error;

@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use clap::Parser;
-use lfd_sim::cli::{run, Args};
+use lfd_cli::sim::{run, Args};
 
 #[test]
 fn knot_scenario_writes_pngs_and_reports_a_trefoil() {

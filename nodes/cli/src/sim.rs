@@ -1,19 +1,19 @@
 //! `lfd sim`: run a scenario headless and write a PNG of the rope from above (beside a front
 //! view), optionally a sequence of PNGs, and print the knot judge's verdict as one JSON line.
 //!
-//! The logic lives here so that the `lfd` command line only parses [`Args`] and calls [`run`].
+//! The `lfd` command line only parses [`Args`] and calls [`run`].
 
 use std::path::PathBuf;
 
 use clap::Parser;
 
-use crate::error::SimError;
-use crate::judge::judge_knot;
-use crate::overhand::{OverhandKnot, OverhandLayout};
-use crate::render::{snapshot, Image};
-use crate::rope::{Rope, RopeParams};
-use crate::scenario::{perturb, read_polyline, seeded_shape, Perturbation, Workspace};
-use crate::world::{PhysicsParams, TableParams, World};
+use lfd_sim::error::SimError;
+use lfd_sim::judge::judge_knot;
+use lfd_sim::overhand::{OverhandKnot, OverhandLayout};
+use lfd_sim::render::{snapshot, Image};
+use lfd_sim::rope::{Rope, RopeParams};
+use lfd_sim::scenario::{perturb, read_polyline, seeded_shape, Perturbation, Workspace};
+use lfd_sim::world::{PhysicsParams, TableParams, World};
 
 /// Arguments of `lfd sim`.
 #[derive(Debug, Clone, Parser)]
@@ -95,7 +95,7 @@ pub fn run(args: &Args) -> Result<Summary, SimError> {
     }
     // The knot script's own rope (see `overhand::tuned_rope`), else the default.
     let params = if args.knot {
-        crate::overhand::tuned_rope()
+        lfd_sim::overhand::tuned_rope()
     } else {
         RopeParams::default()
     };

@@ -1,0 +1,489 @@
+//! A recording session over DDS (feature `node`): [`run_session`] sets start states up
+//! (`/sim/reset`, `/sim/perturb`), records through `/demo_library/record` (LOOK, START, the
+//! script, then STOP or CANCEL) and asks the judge (`/sim/judge_knot`).
+
+use std::time::Instant;
+
+use lfd_msgs::lfd::{DeleteDemoRequest, ListDemosRequest, RecordDemoRequest, RecordDemoResponse};
+use lfd_msgs::sim::{SimPerturbRequest, SimResetRequest};
+use lfd_ros::{Params, RuntimeError};
+
+use crate::backend::RobotBackend;
+use crate::error::DemoError;
+use crate::node::{refused, ros, DdsBackend, Services, Timeouts};
+
+impl Services {
+    #[allow(clippy::too_many_arguments)]
+    fn record(
+        &self,
+        handle: &tokio::runtime::Handle,
+        t: &Timeouts,
+        command: u8,
+        task: &str,
+        is_done: bool,
+        is_recovery: bool,
+        note: &str,
+    ) -> Result<RecordDemoResponse, DemoError> {
+        let req = RecordDemoRequest {
+            command,
+            task: task.into(),
+            is_done,
+            is_recovery,
+            note: note.into(),
+        };
+        let what = ["LOOK", "START", "STOP", "CANCEL"]
+            .get(command as usize)
+            .copied()
+            .unwrap_or("?");
+        // Not idempotent: sent once (first contact was made by a ListDemos query).
+        let r = handle
+            .block_on(lfd_ros::call::call(&self.record, req, t.service))
+            .map_err(|e| DemoError::Backend(format!("record {what}: {e}")))?;
+        refused(&format!("record {what}"), r.success, &r.message)?;
+        Ok(r)
+    }
+
+    /// Deletes a demonstration (the stored segments of a failed attempt).
+    ///
+    /// # Errors
+    /// No reply, or the library refused.
+    pub fn delete(
+        &self,
+        handle: &tokio::runtime::Handle,
+        t: &Timeouts,
+        demo_id: &str,
+    ) -> Result<(), DemoError> {
+        let req = DeleteDemoRequest {
+            demo_id: demo_id.into(),
+        };
+        let r = handle
+            .block_on(lfd_ros::call::call_resending(
+                &self.delete,
+                req,
+                t.service,
+                t.resend,
+            ))
+            .map_err(|e| DemoError::Backend(format!("delete {demo_id}: {e}")))?;
+        refused(&format!("delete {demo_id}"), r.success, &r.message)?;
+        Ok(())
+    }
+
+    /// Resets the scene with the rope along `shape` and `seed`.
+    ///
+    /// # Errors
+    /// No reply, or the sim refused.
+    pub fn reset(
+        &self,
+        handle: &tokio::runtime::Handle,
+        t: &Timeouts,
+        shape: &[[f64; 3]],
+        seed: i64,
+    ) -> Result<(), DemoError> {
+        let req = SimResetRequest::along(shape, seed);
+        let r = handle
+            .block_on(lfd_ros::call::call_resending(
+                &self.reset,
+                req,
+                t.service,
+                t.resend,
+            ))
+            .map_err(ros("reset"))?;
+        refused("reset", r.success, &r.message)?;
+        Ok(())
+    }
+
+    /// The paper's perturbation (sent once: it is not idempotent).
+    ///
+    /// # Errors
+    /// No reply, or the sim refused.
+    pub fn perturb(
+        &self,
+        handle: &tokio::runtime::Handle,
+        t: &Timeouts,
+        distance: f64,
+        seed: i64,
+    ) -> Result<(), DemoError> {
+        let req = SimPerturbRequest {
+            distance,
+            points: 5,
+            seed,
+            settle_time: 0.0,
+        };
+        let r = handle
+            .block_on(lfd_ros::call::call(&self.perturb, req, t.service))
+            .map_err(ros("perturb"))?;
+        refused("perturb", r.success, &r.message)?;
+        Ok(())
+    }
+
+    /// The segments the library holds of demonstration `id`.
+    ///
+    /// # Errors
+    /// No reply.
+    pub fn segments_of(
+        &self,
+        handle: &tokio::runtime::Handle,
+        t: &Timeouts,
+        id: &str,
+    ) -> Result<Vec<lfd_msgs::lfd::DemoSegment>, DemoError> {
+        let r = handle
+            .block_on(lfd_ros::call::call_resending(
+                &self.list,
+                ListDemosRequest::default(),
+                t.service,
+                t.resend,
+            ))
+            .map_err(ros("list"))?;
+        Ok(r.segments.into_iter().filter(|s| s.id == id).collect())
+    }
+}
+
+/// How often a failed LOOK is sent again.
+pub const LOOK_TRIES: usize = 3;
+
+/// One recorded (or dropped) demonstration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoOutcome {
+    /// The library's id ("" if none was given).
+    pub id: String,
+    /// Segments stored.
+    pub segments: u32,
+    /// The judge's verdict, or "recovery".
+    pub verdict: String,
+    /// Whether it was kept.
+    pub kept: bool,
+    /// Attempt number (1-based).
+    pub attempt: usize,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// Why it was dropped, if it was.
+    pub note: String,
+}
+
+/// Decides, from the script's result (and the backend, e.g. the judge), whether to keep a
+/// demonstration, and its verdict.
+pub type Decide<'a> = dyn FnMut(
+        &mut DdsBackend,
+        &Result<crate::execute::RunReport, DemoError>,
+    ) -> Result<(bool, String), DemoError>
+    + 'a;
+
+/// Records one demonstration: LOOK, START, `script` through `hands`, then `decide` (on the
+/// script's result) says whether to STOP (with is_done, is_recovery) or CANCEL.
+///
+/// # Errors
+/// Recording calls that fail (a failed script is a CANCEL, not an error).
+#[allow(clippy::too_many_arguments)]
+pub fn record_demo(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    task: &str,
+    script: &mut dyn crate::execute::Script,
+    recovery: bool,
+    attempt: usize,
+    decide: &mut Decide<'_>,
+) -> Result<DemoOutcome, DemoError> {
+    let t0 = Instant::now();
+    let handle = hands.backend.handle.clone();
+    let t = hands.backend.timeouts;
+    // A LOOK that failed (no camera frame yet, perception busy) stored nothing: try again.
+    let mut look = services.record(&handle, &t, RecordDemoRequest::LOOK, task, false, false, "");
+    for _ in 1..LOOK_TRIES {
+        if look.is_ok() {
+            break;
+        }
+        look = services.record(&handle, &t, RecordDemoRequest::LOOK, task, false, false, "");
+    }
+    let look = look?;
+    services.record(&handle, &t, RecordDemoRequest::START, "", false, false, "")?;
+    // A new recorded segment wherever both hands are empty between phases, as a person would
+    // do it: arms out of the camera's view, STOP, LOOK (the rope as it lies now), START. (A
+    // look taken by the library right after a release would see the arms over the rope.)
+    let mut rounds = 0u32;
+    let mut new_round = |h: &mut crate::execute::Demonstrator<DdsBackend>,
+                         _phase: usize,
+                         rope: &crate::backend::RopeState|
+     -> Result<(), DemoError> {
+        // (A recovery is one corrective motion: one segment.)
+        if recovery || !(rope.held[0].is_empty() && rope.held[1].is_empty()) {
+            return Ok(());
+        }
+        h.park()?;
+        if let (Some(a), Some(b)) = (rope.nodes.first(), rope.nodes.last()) {
+            log::info!(
+                "segment {rounds} ends; rope ends at ({:.3}, {:.3}, {:.3}) and ({:.3}, {:.3}, {:.3})",
+                a.x, a.y, a.z, b.x, b.y, b.z
+            );
+        }
+        services.record(
+            &handle,
+            &t,
+            RecordDemoRequest::STOP,
+            "",
+            false,
+            recovery,
+            "",
+        )?;
+        rounds += 1;
+        let mut look = services.record(&handle, &t, RecordDemoRequest::LOOK, "", false, false, "");
+        for _ in 1..LOOK_TRIES {
+            if look.is_ok() {
+                break;
+            }
+            look = services.record(&handle, &t, RecordDemoRequest::LOOK, "", false, false, "");
+        }
+        look?;
+        services.record(&handle, &t, RecordDemoRequest::START, "", false, false, "")?;
+        Ok(())
+    };
+    let run = hands.run_with(script, &mut new_round);
+    let (keep, verdict) = decide(&mut hands.backend, &run)?;
+    if keep {
+        let note = if recovery {
+            "simulated demonstrator: recovery"
+        } else {
+            "simulated demonstrator: overhand knot"
+        };
+        let r = services.record(
+            &handle,
+            &t,
+            RecordDemoRequest::STOP,
+            "",
+            !recovery,
+            recovery,
+            note,
+        )?;
+        Ok(DemoOutcome {
+            id: r.demo_id,
+            segments: r.segments_recorded,
+            verdict,
+            kept: true,
+            attempt,
+            seconds: t0.elapsed().as_secs_f64(),
+            note: String::new(),
+        })
+    } else {
+        // Best effort: a round may have failed between its STOP and START (nothing to cancel).
+        if let Err(e) =
+            services.record(&handle, &t, RecordDemoRequest::CANCEL, "", false, false, "")
+        {
+            log::warn!("{e}");
+        }
+        if rounds > 0 {
+            // Segments of this attempt already stored: a failed demonstration is not kept.
+            services.delete(&handle, &t, &look.demo_id)?;
+        }
+        // The arms may have stopped anywhere: back home for the next attempt.
+        let note = match &run {
+            Err(e) => e.to_string(),
+            Ok(_) => String::new(),
+        };
+        let _ = hands.park();
+        Ok(DemoOutcome {
+            id: look.demo_id,
+            segments: 0,
+            verdict,
+            kept: false,
+            attempt,
+            seconds: t0.elapsed().as_secs_f64(),
+            note,
+        })
+    }
+}
+
+/// What a session records.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SessionConfig {
+    /// Knot demonstrations to record.
+    pub demos: usize,
+    /// Seed of the start states.
+    pub seed: u64,
+    /// "none", "moved" or "perturbed".
+    pub variation: String,
+    /// d_pert of "perturbed" (m).
+    pub perturb_distance: f64,
+    /// Also record one recovery demonstration.
+    pub record_recovery: bool,
+    /// Attempts per demonstration.
+    pub max_attempts: usize,
+    /// Task name.
+    pub task: String,
+    /// Simulated seconds of settling after a reset or perturbation.
+    pub settle_time: f64,
+}
+
+impl SessionConfig {
+    /// From the parameters.
+    ///
+    /// # Errors
+    /// A missing parameter.
+    pub fn from_params(p: &Params) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            demos: p.int("demos")?.max(0) as usize,
+            seed: p.int("seed")? as u64,
+            variation: p.str("variation")?,
+            perturb_distance: p.f64("perturb_distance")?,
+            record_recovery: p.bool("record_recovery")?,
+            max_attempts: p.int("max_attempts")?.max(1) as usize,
+            task: p.str("task")?,
+            settle_time: p.f64("settle_time")?,
+        })
+    }
+}
+
+/// The failure state the recovery demonstration starts from: the standard rope moved 5 cm to
+/// the left, turned −0.12 rad and bunched by 8 cm drags (seed 2), as in the in-process test.
+pub const RECOVERY_FAILURE: (crate::scenes::StartState, f64, i64) = (
+    crate::scenes::StartState::Moved {
+        dx: 0.0,
+        dy: 0.05,
+        angle: -0.12,
+    },
+    0.08,
+    2,
+);
+
+fn set_up(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    start: &crate::scenes::StartState,
+    extra_perturbation: Option<(f64, i64)>,
+    seed: i64,
+    settle: f64,
+) -> Result<(), DemoError> {
+    let handle = hands.backend.handle.clone();
+    let t = hands.backend.timeouts;
+    let rope = hands.backend.rope_now()?;
+    let length: f64 = rope
+        .nodes
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (&w[0], &w[1]);
+            ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt()
+        })
+        .sum();
+    let shape = start.shape(&crate::scenes::StartLayout::default(), length, rope.radius);
+    services.reset(&handle, &t, &shape, seed)?;
+    hands.backend.forget();
+    if let Some((p, s)) = start.perturbation() {
+        services.perturb(&handle, &t, p.distance, s as i64)?;
+    }
+    if let Some((d, s)) = extra_perturbation {
+        services.perturb(&handle, &t, d, s)?;
+    }
+    hands.backend.wait(settle)
+}
+
+/// Records the session: `demos` knot demonstrations (each from the next start state of the
+/// series; a knot the judge does not call a trefoil is cancelled and tried again from a new
+/// start, up to `max_attempts`), then optionally one recovery demonstration. `report` is
+/// called after every attempt.
+///
+/// # Errors
+/// A recording call failed, or a demonstration had no success in `max_attempts`.
+pub fn run_session(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    cfg: &SessionConfig,
+    report: &mut dyn FnMut(&DemoOutcome),
+) -> Result<Vec<DemoOutcome>, DemoError> {
+    use crate::execute::RunReport;
+    let mut kept = Vec::new();
+    for k in 0..cfg.demos {
+        let mut done = false;
+        for attempt in 1..=cfg.max_attempts {
+            let index = k + cfg.demos * (attempt - 1);
+            let start = crate::scenes::StartState::series(
+                &cfg.variation,
+                index,
+                cfg.seed,
+                cfg.perturb_distance,
+            )
+            .map_err(|reason| DemoError::BadParameter {
+                name: "variation".into(),
+                reason,
+            })?;
+            set_up(
+                hands,
+                services,
+                &start,
+                None,
+                cfg.seed as i64,
+                cfg.settle_time,
+            )?;
+            let mut script = crate::overhand::OverhandScript::new(Default::default());
+            let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemoError>| {
+                if run.is_err() {
+                    return Ok((false, "failed".to_string()));
+                }
+                let v = b.judge()?;
+                Ok((v.is_trefoil(), v.kind))
+            };
+            let out = record_demo(
+                hands,
+                services,
+                &cfg.task,
+                &mut script,
+                false,
+                attempt,
+                &mut decide,
+            )?;
+            report(&out);
+            if out.kept {
+                kept.push(out);
+                done = true;
+                break;
+            }
+        }
+        if !done {
+            return Err(DemoError::Script(format!(
+                "demonstration {} was not tied in {} attempt(s)",
+                k + 1,
+                cfg.max_attempts
+            )));
+        }
+    }
+    if cfg.record_recovery {
+        let (start, d, s) = RECOVERY_FAILURE;
+        set_up(
+            hands,
+            services,
+            &start,
+            Some((d, s)),
+            cfg.seed as i64,
+            cfg.settle_time,
+        )?;
+        let layout = crate::scenes::StartLayout::default();
+        let mut script = crate::recovery::RecoveryScript::new(layout);
+        let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemoError>| {
+            if run.is_err() {
+                return Ok((false, "failed".to_string()));
+            }
+            let rope = b.rope()?;
+            let off = rope
+                .nodes
+                .iter()
+                .map(|p| (p.x - layout.start[0]).abs())
+                .fold(0.0, f64::max);
+            Ok((off < 0.03, "recovery".to_string()))
+        };
+        let out = record_demo(
+            hands,
+            services,
+            &cfg.task,
+            &mut script,
+            true,
+            1,
+            &mut decide,
+        )?;
+        report(&out);
+        if !out.kept {
+            return Err(DemoError::Script(format!(
+                "the recovery did not lay the rope back: {}",
+                out.note
+            )));
+        }
+        kept.push(out);
+    }
+    Ok(kept)
+}
