@@ -1,28 +1,49 @@
 # Parameters of the demo_library node (demo_library_node --help-params lists them all).
+# The comment above each key is the parameter's description in the node's specs()
+# (tests/params_doc.rs checks that they agree).
 demo_library:
   ros__parameters:
-    # The library file (SQLite); raw recordings go to <library>.bags/.
+    # restrict DDS to 127.0.0.1 (no multicast or traffic on other interfaces); on in tests and
+    # simulated launches
+    loopback_only: false
+    # DDS domain; -1 = ROS_DOMAIN_ID from the environment, or 0
+    domain_id: -1
+    # request/reply mapping of services: enhanced (rmw_fastrtps peers), cyclone (rmw_cyclonedds
+    # peers), basic
+    service_mapping: enhanced
+    # log level of this node: error, warn, info, debug or trace
+    log_level: info
+    # the library file (SQLite; raw recordings go to <library>.bags/); created if missing
     library: lfd_demos.db
+    # perception's GetRopeCloud service, called at LOOK and after each release
     rope_service: /perception/get_rope_cloud
-    # Raw camera cloud kept with each look in the bag ("" = do not keep). The first LOOK
-    # before any frame waits up to look_timeout for one.
+    # raw camera cloud kept with each look in the bag ("" = do not keep); the first LOOK before any
+    # frame waits up to look_timeout for one
     camera_topic: /head_mount_kinect/depth_registered/points
+    # frame of the recorded tool poses
     base_frame: base_footprint
+    # tool frames recorded, one per arm
     tool_frames: [r_gripper_tool_frame, l_gripper_tool_frame]
+    # gripper joints, one per arm (same order)
     gripper_joints: [r_gripper_joint, l_gripper_joint]
+    # arm names (same order)
     arms: [right, left]
+    # prefix of each arm's joint names (same order)
     arm_prefixes: [r_, l_]
+    # a gripper is closed below this opening, metres (rapprentice: 0.04)
     gripper_closed_below: 0.04
-    # Samples per second kept (Hz). 5 Hz keeps a segment's GetDemo reply under RustDDS's
-    # unfragmented datagram size (~64 kB on loopback) for segments up to ~25 s: RustDDS 0.15
-    # does not deliver reliable samples that need DATA_FRAG (malformed message, seen as
-    # "RTPS deserialize error ... failed to fill whole buffer" at the reader).
+    # most joint-state samples per second kept in a segment (Hz)
+    # Here: 5 Hz keeps the GetDemo reply of a segment up to about 25 s long in one unfragmented
+    # RustDDS datagram (about 64 kB on loopback): RustDDS 0.15 does not deliver reliable samples
+    # that need DATA_FRAG (the reader logs "RTPS deserialize error ... failed to fill whole
+    # buffer").
     max_record_rate: 5.0
+    # how long LOOK (and a look after a release) waits for the rope cloud, seconds
     look_timeout: 5.0
-    # At START and STOP, wait up to this long (s) for a /joint_states message published after
-    # the request arrived: a reliable publisher's earlier states have then all been received,
-    # so the first and last samples are the robot's state at START and STOP however late the
-    # last ones came (the source timestamps are wall clock: on another host, clock skew).
+    # at START and STOP, how long to wait for a /joint_states message published after the request
+    # arrived (by its source timestamp), so that every state the robot sent before it has been
+    # received, seconds (0 = take only those already received)
     state_sync_timeout: 1.0
-    # With more segments than this, register only the best this-many by shape descriptor.
+    # find_nearest: with more segments than this, register only the best this-many by shape
+    # descriptor (0 = register all)
     prefilter: 200

@@ -1,65 +1,86 @@
 # Parameters of the executor node (lfd_executor's executor_node): the policy loop of paper §4
 # behind the ExecuteTask action at ~/execute_task.
 # Run: executor_node --ros-args --params-file config/executor.yaml
+# The comment above each key is the parameter's description in the node's specs()
+# (tests/params_doc.rs checks that they agree).
 executor:
   ros__parameters:
-    # Restrict DDS to 127.0.0.1. On in tests and simulated launches.
+    # restrict DDS to 127.0.0.1 (no multicast or traffic on other interfaces); on in tests and
+    # simulated launches
+    # Here: on, for the simulated launches; set it false beside a real robot.
     loopback_only: true
-    # DDS domain; -1 = ROS_DOMAIN_ID from the environment (or 0).
+    # DDS domain; -1 = ROS_DOMAIN_ID from the environment, or 0
     domain_id: -1
-    # Service request/reply mapping: enhanced (rmw_fastrtps peers), cyclone (rmw_cyclonedds), basic.
+    # request/reply mapping of services: enhanced (rmw_fastrtps peers), cyclone (rmw_cyclonedds
+    # peers), basic
     service_mapping: enhanced
+    # log level of this node: error, warn, info, debug or trace
     log_level: info
-    # The services of the other nodes.
+    # lfd_msgs/srv/GetRopeCloud: the current rope cloud (robot base frame)
     perception_service: /perception/get_rope_cloud
+    # lfd_msgs/srv/FindNearestDemo: segments ranked by registration cost
     find_nearest_service: /demo_library/find_nearest
+    # lfd_msgs/srv/GetDemo: one stored segment
     get_demo_service: /demo_library/get
+    # lfd_msgs/srv/TransferTrajectory: registration + pose warping
     transfer_service: /registration/transfer_trajectory
+    # lfd_msgs/srv/PlanFollowTrajectory: trajectory optimization
     plan_service: /trajopt/plan_follow_trajectory
-    # The arms, in the order the demonstrations record them, with their tool frames, joint-name
-    # prefixes and driver actions (a PR2 driver's or the simulator's).
+    # arm names (as trajopt and the demonstrations name them)
     arms: [right, left]
+    # tool frame of each arm, as recorded with the demonstrations
     tool_frames: [r_gripper_tool_frame, l_gripper_tool_frame]
+    # prefix of each arm's joint names (names containing "gripper" excluded)
     joint_prefixes: [r_, l_]
+    # control_msgs/action/FollowJointTrajectory server of each arm
     arm_actions: [/r_arm_controller/follow_joint_trajectory, /l_arm_controller/follow_joint_trajectory]
+    # control_msgs/action/GripperCommand server of each arm
     gripper_actions: [/r_gripper_controller/gripper_cmd, /l_gripper_controller/gripper_cmd]
-    # Most segments per goal when the goal's step_limit is 0.
+    # most segments per goal when the goal gives 0
     step_limit: 8
-    # Registration preset of the trajectory transfer (msg/RegistrationParams.msg).
+    # registration preset of the transfer (see msg/RegistrationParams.msg)
     transfer_setting: transfer
-    # Penalty on the transfer map's linear part deviating from the identity (x, y, z); overrides
-    # the preset's 1e-4, 1e-4, 0.1, with which a straight rope's cloud (no extent across the
-    # rope) shears the map: 178 mm between two looks at the same straight rope. 0, 0, 0 = preset.
+    # penalty on the transfer map's linear part deviating from the identity, per axis (x, y, z),
+    # overriding the preset's (rapprentice: 1e-4, 1e-4, 0.1): with those, a straight rope's cloud,
+    # which has no extent across the rope, lets the map shear across it; [0, 0, 0] = the preset's
     transfer_rot_reg: [0.1, 0.1, 0.1]
-    # A segment marked "done" is chosen (and ends the task) only while its registration cost
-    # is at most this; nearer "done" segments above it are passed over for the next nearest
-    # (0 = no limit). The knot's done state costs 5.7e-5 to 1.23e-4 where a trial from a rope
-    # perturbed by 3 cm reaches it (offline_replay --costs, seeds 1-12); the former,
-    # pulled-tight knot's cost 1.64e-4 to 2.45e-4 against untied ropes.
+    # a segment marked "done" is chosen (and ends the task) only while its registration cost
+    # (unitless) is at most this; nearer done segments above it are passed over for the next nearest
+    # segment (0 = no limit); 1.5e-4 lies above a tied knot's cost against the done state and below
+    # an untied rope's
     done_max_cost: 1.5e-4
-    # Mini-segments: a recorded gripper value below this is closed (m); an arm moves in a
-    # mini-segment if one of its joints travels more than moved_threshold (rad).
+    # a recorded gripper value below this (m) is a closed gripper (rapprentice: 0.04)
     gripper_closed_below: 0.04
+    # an arm moves in a mini-segment if one of its joints travels more (rad)
     moved_threshold: 0.02
-    # Most demonstration samples per mini-segment handed to trajopt (it resamples further).
+    # most demonstration samples per mini-segment given to trajopt (both ends kept)
     max_waypoints: 40
-    # trajopt's mu and d_safe (0 = the trajopt node's own defaults).
+    # trajopt's mu, the weight of the L1 pose error (0 = the planner's default)
     pose_weight: 0.0
+    # trajopt's d_safe in metres (0 = the planner's default)
     collision_margin: 0.0
-    # GripperCommand: the closed position (m) and the closing effort (N).
+    # GripperCommand position for a closed gripper (m)
     gripper_closed_position: 0.0
+    # GripperCommand max_effort when closing (N)
     gripper_max_effort: 50.0
-    # Timeouts (s): per call; execution_timeout is added to each trajectory's duration.
+    # seconds to wait for a rope cloud
     perception_timeout: 10.0
+    # seconds to wait for find_nearest (registration against every segment)
     lookup_timeout: 120.0
+    # seconds to wait for a stored segment
     get_demo_timeout: 10.0
+    # seconds to wait for the trajectory transfer
     transfer_timeout: 30.0
+    # seconds to wait for one trajopt plan
     plan_timeout: 60.0
+    # seconds beyond a trajectory's duration to wait for the arm drivers
     execution_timeout: 30.0
+    # seconds to wait for a gripper command
     gripper_timeout: 10.0
+    # seconds to wait for an action server to be discovered
     server_timeout: 10.0
-    # A query without a reply is sent again after this many seconds (DDS discovery is not
-    # symmetric: the first reply can be lost).
+    # a query without a reply is sent again after this many seconds (DDS discovery is not symmetric)
     resend_interval: 3.0
-    # visualization_msgs/MarkerArray of each step (latched; empty = off).
+    # visualization_msgs/MarkerArray of each step: scene, demo look cloud, demo and transferred tool
+    # paths (empty = off)
     markers_topic: ~/markers

@@ -1,16 +1,20 @@
 # Parameters of the registration node (lfd_registration's registration_node).
 # Run: registration_node --ros-args --params-file config/registration.yaml
+# The comment above each key is the parameter's description in the node's specs()
+# (tests/params_doc.rs checks that they agree).
 registration:
   ros__parameters:
-    # Restrict DDS to 127.0.0.1. On in tests and simulated launches; off beside a real robot.
+    # restrict DDS to 127.0.0.1 (no multicast or traffic on other interfaces); on in tests and
+    # simulated launches
     loopback_only: false
-    # DDS domain; -1 = ROS_DOMAIN_ID from the environment (or 0).
+    # DDS domain; -1 = ROS_DOMAIN_ID from the environment, or 0
     domain_id: -1
-    # Service request/reply mapping: enhanced (rmw_fastrtps peers), cyclone (rmw_cyclonedds), basic.
+    # request/reply mapping of services: enhanced (rmw_fastrtps peers), cyclone (rmw_cyclonedds
+    # peers), basic
     service_mapping: enhanced
-    # error, warn, info, debug, trace
+    # log level of this node: error, warn, info, debug or trace
     log_level: info
-    # Publish the last registration (source, target, warped source, warped grid) on ~/markers.
+    # publish the last registration as a MarkerArray on ~/markers
     publish_markers: true
-    # Print the resolved parameters as one JSON line at start.
+    # print the resolved parameters as one JSON line on stdout at start
     print_parameters: false

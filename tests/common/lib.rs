@@ -13,7 +13,7 @@ use std::time::Duration;
 use lfd_demonstrator::scenes::StartState;
 use lfd_demonstrator::traced::tie_traced;
 use lfd_demonstrator::{
-    Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, SimBackend,
+    Demonstrator, KnotParams, MotionParams, MotionPlanner, OverhandScript, SimBackend,
 };
 use lfd_msgs::lfd::ExecuteTaskGoal;
 use lfd_robot::RobotModel;
@@ -245,7 +245,7 @@ pub fn demonstrated_rope(segment: usize) -> Vec<[f64; 3]> {
         .unwrap();
     let mut hands = Demonstrator::new(
         SimBackend::new(sim),
-        Planner::new(model, PlannerParams::default()).unwrap(),
+        MotionPlanner::new(model, MotionParams::default()).unwrap(),
     );
     let demo = tie_traced(&mut hands, &mut OverhandScript::new(KnotParams::default())).unwrap();
     assert!(demo.verdict.is_trefoil(), "{:?}", demo.verdict);

@@ -65,7 +65,7 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "max_record_rate",
             ParamValue::Double(50.0),
-            "most joint-state samples per second kept in a segment",
+            "most joint-state samples per second kept in a segment (Hz)",
         )
         .range(0.1, 10000.0),
         ParamSpec::new(

@@ -15,8 +15,8 @@ use lfd_demonstrator::backend::ArmTrajectory;
 use lfd_demonstrator::scenes::{settled_along, StartLayout, StartState};
 use lfd_demonstrator::traced::tie_traced;
 use lfd_demonstrator::{
-    Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, RobotBackend, SimBackend,
-    TraceSample,
+    Demonstrator, KnotParams, MotionParams, MotionPlanner, OverhandScript, RobotBackend,
+    SimBackend, TraceSample,
 };
 use lfd_robot::pr2::Arm;
 use lfd_robot::RobotModel;
@@ -133,7 +133,7 @@ fn main() {
     });
     let mut d = Demonstrator::new(
         fresh(0.0),
-        Planner::new(model(), PlannerParams::default()).unwrap(),
+        MotionPlanner::new(model(), MotionParams::default()).unwrap(),
     );
     let demo = tie_traced(&mut d, &mut script).unwrap();
     let grasps: Vec<_> = demo.grasps.iter().map(|g| (g.gripper, &g.nodes)).collect();

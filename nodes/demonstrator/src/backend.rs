@@ -9,7 +9,7 @@ use lfd_sim::sim::Sim;
 use lfd_sim::KnotKind;
 use nalgebra::Vector3;
 
-use crate::error::DemoError;
+use crate::error::DemonstratorError;
 
 /// The rope as it lies now.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,33 +55,33 @@ pub trait RobotBackend {
     ///
     /// # Errors
     /// The backend failed.
-    fn joint_positions(&mut self) -> Result<Vec<f64>, DemoError>;
+    fn joint_positions(&mut self) -> Result<Vec<f64>, DemonstratorError>;
     /// The rope now.
     ///
     /// # Errors
     /// The backend failed.
-    fn rope(&mut self) -> Result<RopeState, DemoError>;
+    fn rope(&mut self) -> Result<RopeState, DemonstratorError>;
     /// Executes the trajectories (at most one per arm, started together) and waits for all.
     ///
     /// # Errors
-    /// A goal failed ([`DemoError::Trajectory`]), timed out, or the backend failed.
-    fn follow(&mut self, trajectories: &[ArmTrajectory]) -> Result<(), DemoError>;
+    /// A goal failed ([`DemonstratorError::Trajectory`]), timed out, or the backend failed.
+    fn follow(&mut self, trajectories: &[ArmTrajectory]) -> Result<(), DemonstratorError>;
     /// Moves gripper `gripper` (0 = l, 1 = r) to jaw opening `position` (m; narrower than now
     /// closes on whatever lies between the jaws) and waits until the jaws stop.
     ///
     /// # Errors
     /// The command failed or timed out.
-    fn gripper(&mut self, gripper: Arm, position: f64) -> Result<(), DemoError>;
+    fn gripper(&mut self, gripper: Arm, position: f64) -> Result<(), DemonstratorError>;
     /// Lets `seconds` of (simulated) time pass.
     ///
     /// # Errors
     /// The backend failed.
-    fn wait(&mut self, seconds: f64) -> Result<(), DemoError>;
+    fn wait(&mut self, seconds: f64) -> Result<(), DemonstratorError>;
     /// Judges the rope's knot.
     ///
     /// # Errors
     /// The backend failed.
-    fn judge(&mut self) -> Result<Verdict, DemoError>;
+    fn judge(&mut self) -> Result<Verdict, DemonstratorError>;
 }
 
 /// [`RobotBackend`] over an in-process simulator, stepping it in its control period.
@@ -165,11 +165,11 @@ impl SimBackend {
 }
 
 impl RobotBackend for SimBackend {
-    fn joint_positions(&mut self) -> Result<Vec<f64>, DemoError> {
+    fn joint_positions(&mut self) -> Result<Vec<f64>, DemonstratorError> {
         Ok(self.sim.robot.q.clone())
     }
 
-    fn rope(&mut self) -> Result<RopeState, DemoError> {
+    fn rope(&mut self) -> Result<RopeState, DemonstratorError> {
         let w = &self.sim.world;
         let held = |g: Arm| {
             let mut v: Vec<usize> = w.grippers[g].held.iter().map(|h| h.node).collect();
@@ -183,13 +183,13 @@ impl RobotBackend for SimBackend {
         })
     }
 
-    fn follow(&mut self, trajectories: &[ArmTrajectory]) -> Result<(), DemoError> {
+    fn follow(&mut self, trajectories: &[ArmTrajectory]) -> Result<(), DemonstratorError> {
         self.pass(self.latency);
         let mut arms = Vec::new();
         let mut longest: f64 = 0.0;
         for t in trajectories {
             let prepared = self.sim.robot.validate(t.arm, &t.trajectory).map_err(|e| {
-                DemoError::Trajectory {
+                DemonstratorError::Trajectory {
                     arm: t.arm,
                     code: e.code,
                     message: e.message,
@@ -205,7 +205,7 @@ impl RobotBackend for SimBackend {
         let mut pending = arms.clone();
         while !pending.is_empty() {
             if t > limit {
-                return Err(DemoError::Timeout {
+                return Err(DemonstratorError::Timeout {
                     what: format!("trajectories of arms {pending:?}"),
                     seconds: limit,
                 });
@@ -218,7 +218,7 @@ impl RobotBackend for SimBackend {
                     ArmStatus::Running { .. } => still.push(arm),
                     ArmStatus::Done(r) => {
                         self.sim.robot.take_result(arm);
-                        r.map_err(|e| DemoError::Trajectory {
+                        r.map_err(|e| DemonstratorError::Trajectory {
                             arm,
                             code: e.code,
                             message: e.message,
@@ -233,7 +233,7 @@ impl RobotBackend for SimBackend {
         Ok(())
     }
 
-    fn gripper(&mut self, gripper: Arm, position: f64) -> Result<(), DemoError> {
+    fn gripper(&mut self, gripper: Arm, position: f64) -> Result<(), DemonstratorError> {
         let g = gripper;
         self.pass(self.latency);
         self.sim.command_gripper(g, position, 0.0);
@@ -246,7 +246,7 @@ impl RobotBackend for SimBackend {
                 return Ok(());
             }
             if t > self.timeout {
-                return Err(DemoError::Timeout {
+                return Err(DemonstratorError::Timeout {
                     what: format!("gripper {g} to {position} m"),
                     seconds: self.timeout,
                 });
@@ -256,17 +256,17 @@ impl RobotBackend for SimBackend {
         }
     }
 
-    fn wait(&mut self, seconds: f64) -> Result<(), DemoError> {
+    fn wait(&mut self, seconds: f64) -> Result<(), DemonstratorError> {
         self.pass(seconds);
         self.keep_frame();
         Ok(())
     }
 
-    fn judge(&mut self) -> Result<Verdict, DemoError> {
+    fn judge(&mut self) -> Result<Verdict, DemonstratorError> {
         let r = self
             .sim
             .judge()
-            .map_err(|e| DemoError::Backend(e.to_string()))?;
+            .map_err(|e| DemonstratorError::Backend(e.to_string()))?;
         Ok(Verdict {
             kind: r.kind.name().to_string(),
             crossings: r.crossings,

@@ -8,7 +8,7 @@ use thiserror::Error;
 /// Messages name the step and the values involved.
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]
-pub enum DemoError {
+pub enum DemonstratorError {
     /// IK found no configuration for a scripted pose (within tolerance, from the previous one).
     #[error("arm {arm}: cannot reach the pose at {position:?} (IK error {position_error:.4} m, {rotation_error:.4} rad)")]
     Unreachable {
@@ -82,7 +82,7 @@ pub enum DemoError {
         /// The step, briefly.
         what: String,
         /// What went wrong.
-        source: Box<DemoError>,
+        source: Box<DemonstratorError>,
     },
     /// The backend (simulator, robot model, DDS) failed.
     #[error("{0}")]

@@ -1,6 +1,6 @@
 //! Runs scripted gripper steps ([`lfd_sim::script::ScriptStep`]) through the arms: every move
 //! is resolved against the rope and the tool poses as they are when it starts, planned by the
-//! [`Planner`] and sent to the backend as joint trajectories; opens and closes are gripper
+//! [`MotionPlanner`] and sent to the backend as joint trajectories; opens and closes are gripper
 //! commands, and every close must take rope nodes.
 
 use lfd_robot::pr2::Arm;
@@ -8,16 +8,19 @@ use lfd_sim::script::{PoseSpec, ScriptStep};
 use nalgebra::{Isometry3, Vector3};
 
 use crate::backend::{RobotBackend, RopeState};
-use crate::error::DemoError;
-use crate::motion::{ArmMove, Planner};
+use crate::error::DemonstratorError;
+use crate::motion::{ArmMove, MotionPlanner};
 
 /// A script made of phases, each computed from the rope as it lies when the phase starts.
 pub trait Script {
     /// The steps of the next phase; `None` when the script is done.
     ///
     /// # Errors
-    /// [`DemoError::Script`] when the rope is not as the script needs it.
-    fn next_phase(&mut self, rope: &RopeState) -> Result<Option<Vec<ScriptStep>>, DemoError>;
+    /// [`DemonstratorError::Script`] when the rope is not as the script needs it.
+    fn next_phase(
+        &mut self,
+        rope: &RopeState,
+    ) -> Result<Option<Vec<ScriptStep>>, DemonstratorError>;
     /// A short name for messages.
     fn name(&self) -> &str;
 }
@@ -54,7 +57,7 @@ pub struct Demonstrator<B> {
     /// The robot.
     pub backend: B,
     /// IK planning of the moves.
-    pub planner: Planner,
+    pub planner: MotionPlanner,
     /// Jaw opening of an open gripper (m).
     pub open_width: f64,
     /// How often a missed grasp is tried again.
@@ -71,9 +74,10 @@ fn resolve(
     tool: &[Isometry3<f64>; 2],
     g: Arm,
     spec: &PoseSpec,
-) -> Result<Isometry3<f64>, DemoError> {
-    spec.resolve(&rope.nodes, &tool[g])
-        .ok_or_else(|| DemoError::Script(format!("the rope has {} node(s)", rope.nodes.len())))
+) -> Result<Isometry3<f64>, DemonstratorError> {
+    spec.resolve(&rope.nodes, &tool[g]).ok_or_else(|| {
+        DemonstratorError::Script(format!("the rope has {} node(s)", rope.nodes.len()))
+    })
 }
 
 /// A step in a few words, for messages.
@@ -90,7 +94,7 @@ pub fn step_name(step: &ScriptStep) -> String {
 
 impl<B: RobotBackend> Demonstrator<B> {
     /// Hands for `backend`, planning with `planner`.
-    pub fn new(backend: B, planner: Planner) -> Self {
+    pub fn new(backend: B, planner: MotionPlanner) -> Self {
         Self {
             backend,
             planner,
@@ -101,7 +105,7 @@ impl<B: RobotBackend> Demonstrator<B> {
         }
     }
 
-    fn tool_poses(&mut self) -> Result<(Vec<f64>, [Isometry3<f64>; 2]), DemoError> {
+    fn tool_poses(&mut self) -> Result<(Vec<f64>, [Isometry3<f64>; 2]), DemonstratorError> {
         let q = self.backend.joint_positions()?;
         let t = [
             self.planner.tool_pose(&q, Arm::Left)?,
@@ -115,7 +119,7 @@ impl<B: RobotBackend> Demonstrator<B> {
         specs: &[(Arm, PoseSpec)],
         duration: f64,
         report: &mut RunReport,
-    ) -> Result<(), DemoError> {
+    ) -> Result<(), DemonstratorError> {
         let rope = self.backend.rope()?;
         let (q, tool) = self.tool_poses()?;
         let moves = specs
@@ -126,7 +130,7 @@ impl<B: RobotBackend> Demonstrator<B> {
                     goal: resolve(&rope, &tool, *g, s)?,
                 })
             })
-            .collect::<Result<Vec<_>, DemoError>>()?;
+            .collect::<Result<Vec<_>, DemonstratorError>>()?;
         // Transit moves (nothing held, high above the table at both ends) go in joint space
         // to the goal's configuration farthest from the joint limits, leaving the arm room for
         // the straight moves that follow.
@@ -149,7 +153,10 @@ impl<B: RobotBackend> Demonstrator<B> {
         let trajs = match self.planner.plan(&q, &moves, duration) {
             Ok(t) => t,
             // A hand holding nothing may take another way there.
-            Err(e @ (DemoError::Unreachable { .. } | DemoError::Discontinuous { .. })) => {
+            Err(
+                e @ (DemonstratorError::Unreachable { .. }
+                | DemonstratorError::Discontinuous { .. }),
+            ) => {
                 if moves.iter().any(|m| !rope.held[m.arm].is_empty()) {
                     return Err(e);
                 }
@@ -168,20 +175,20 @@ impl<B: RobotBackend> Demonstrator<B> {
     /// Runs one list of steps (phase `phase` of a script, for the report and messages).
     ///
     /// # Errors
-    /// Planning, backend and grasp failures ([`DemoError::MissedGrasp`] for a close on
+    /// Planning, backend and grasp failures ([`DemonstratorError::MissedGrasp`] for a close on
     /// nothing).
     pub fn run_steps(
         &mut self,
         steps: &[ScriptStep],
         phase: usize,
         report: &mut RunReport,
-    ) -> Result<(), DemoError> {
+    ) -> Result<(), DemonstratorError> {
         let mut last_move: [Option<ScriptStep>; 2] = [None, None];
         for (k, step) in steps.iter().enumerate() {
             let mut result = self.run_step(step, phase, k, report);
             // A missed grasp is tried again: open, back up, the approach re-aimed at the
             // rope as it lies now, close.
-            if let (ScriptStep::Close { gripper }, Err(DemoError::MissedGrasp { .. })) =
+            if let (ScriptStep::Close { gripper }, Err(DemonstratorError::MissedGrasp { .. })) =
                 (step, &result)
             {
                 let g = *gripper;
@@ -203,7 +210,7 @@ impl<B: RobotBackend> Demonstrator<B> {
             }
             result
                 .map_err(|e| (k, step_name(step), e))
-                .map_err(|(k, what, e)| DemoError::Step {
+                .map_err(|(k, what, e)| DemonstratorError::Step {
                     script: String::new(),
                     phase,
                     step: k,
@@ -221,7 +228,7 @@ impl<B: RobotBackend> Demonstrator<B> {
         phase: usize,
         k: usize,
         report: &mut RunReport,
-    ) -> Result<(), DemoError> {
+    ) -> Result<(), DemonstratorError> {
         self.backend.gripper(g, self.open_width)?;
         self.move_arms(
             &[(g, PoseSpec::Relative(Vector3::new(0.0, 0.0, 0.03)))],
@@ -238,7 +245,7 @@ impl<B: RobotBackend> Demonstrator<B> {
         phase: usize,
         k: usize,
         report: &mut RunReport,
-    ) -> Result<(), DemoError> {
+    ) -> Result<(), DemonstratorError> {
         {
             match step {
                 ScriptStep::Move {
@@ -267,7 +274,7 @@ impl<B: RobotBackend> Demonstrator<B> {
                     self.backend.gripper(g, 0.0)?;
                     let nodes = self.backend.rope()?.held[g].clone();
                     if nodes.is_empty() {
-                        return Err(DemoError::MissedGrasp {
+                        return Err(DemonstratorError::MissedGrasp {
                             gripper: g,
                             step: format!("phase {phase}, step {k}"),
                         });
@@ -291,7 +298,7 @@ impl<B: RobotBackend> Demonstrator<B> {
     ///
     /// # Errors
     /// As [`Demonstrator::run_steps`], and the script's own errors.
-    pub fn run(&mut self, script: &mut dyn Script) -> Result<RunReport, DemoError> {
+    pub fn run(&mut self, script: &mut dyn Script) -> Result<RunReport, DemonstratorError> {
         self.run_with(script, &mut |_, _, _| Ok(()))
     }
 
@@ -303,8 +310,8 @@ impl<B: RobotBackend> Demonstrator<B> {
     pub fn run_with(
         &mut self,
         script: &mut dyn Script,
-        before_phase: &mut dyn FnMut(&mut Self, usize, &RopeState) -> Result<(), DemoError>,
-    ) -> Result<RunReport, DemoError> {
+        before_phase: &mut dyn FnMut(&mut Self, usize, &RopeState) -> Result<(), DemonstratorError>,
+    ) -> Result<RunReport, DemonstratorError> {
         let mut report = RunReport::default();
         if self.home.is_none() {
             self.home = Some(self.backend.joint_positions()?);
@@ -321,13 +328,13 @@ impl<B: RobotBackend> Demonstrator<B> {
             let phase = report.phases;
             self.run_steps(&steps, phase, &mut report)
                 .map_err(|e| match e {
-                    DemoError::Step {
+                    DemonstratorError::Step {
                         phase,
                         step,
                         what,
                         source,
                         ..
-                    } => DemoError::Step {
+                    } => DemonstratorError::Step {
                         script: script.name().to_string(),
                         phase,
                         step,
@@ -347,13 +354,13 @@ impl<B: RobotBackend> Demonstrator<B> {
     ///
     /// # Errors
     /// The backend failed.
-    pub fn park(&mut self) -> Result<(), DemoError> {
+    pub fn park(&mut self) -> Result<(), DemonstratorError> {
         let Some(home) = self.home.clone() else {
             return Ok(());
         };
         let q = self.backend.joint_positions()?;
         if q.len() != home.len() {
-            return Err(DemoError::Backend(format!(
+            return Err(DemonstratorError::Backend(format!(
                 "home has {} joints, the robot {}",
                 home.len(),
                 q.len()

@@ -30,7 +30,7 @@ pub mod session;
 pub mod traced;
 
 pub use backend::{RobotBackend, RopeState, SimBackend, TraceSample, Verdict};
-pub use error::DemoError;
+pub use error::DemonstratorError;
 pub use execute::{Demonstrator, RunReport, Script};
-pub use motion::{Planner, PlannerParams};
+pub use motion::{MotionParams, MotionPlanner};
 pub use overhand::{KnotParams, OverhandScript};

@@ -13,7 +13,7 @@ use std::process::ExitCode;
 
 use lfd_demonstrator::node::{connect, specs};
 use lfd_demonstrator::session::{run_session, DemoOutcome, SessionConfig};
-use lfd_demonstrator::{Demonstrator, Planner, PlannerParams};
+use lfd_demonstrator::{Demonstrator, MotionParams, MotionPlanner};
 use lfd_robot::RobotModel;
 use lfd_ros::{NodeRuntime, RosArgs, RuntimeError};
 
@@ -109,7 +109,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let bad = |m: String| RuntimeError::Parameter { message: m };
     let model =
         RobotModel::from_urdf_file(&urdf).map_err(|e| bad(format!("urdf_path {urdf:?}: {e}")))?;
-    let planner = Planner::new(model.clone(), PlannerParams::default())
+    let planner = MotionPlanner::new(model.clone(), MotionParams::default())
         .map_err(|e| bad(format!("urdf_path {urdf:?}: {e}")))?;
     let (backend, services) = connect(&mut rt, model).await?;
     let session = tokio::task::spawn_blocking(move || {

@@ -10,11 +10,11 @@ use lfd_sim::robot::{JointTrajectory, TrajectoryPoint};
 use nalgebra::{Isometry3, Translation3};
 
 use crate::backend::ArmTrajectory;
-use crate::error::DemoError;
+use crate::error::DemonstratorError;
 
-/// Settings of the [`Planner`].
+/// Settings of the [`MotionPlanner`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlannerParams {
+pub struct MotionParams {
     /// Largest tool translation between samples (m).
     pub max_step: f64,
     /// Largest tool rotation between samples (rad).
@@ -31,7 +31,7 @@ pub struct PlannerParams {
     pub velocity_fraction: f64,
 }
 
-impl Default for PlannerParams {
+impl Default for MotionParams {
     fn default() -> Self {
         Self {
             max_step: 0.02,
@@ -47,11 +47,11 @@ impl Default for PlannerParams {
 
 /// Turns tool-pose moves into arm joint trajectories for a PR2 model.
 #[derive(Debug, Clone)]
-pub struct Planner {
+pub struct MotionPlanner {
     /// The robot model.
     pub model: RobotModel,
     /// Settings.
-    pub params: PlannerParams,
+    pub params: MotionParams,
     tips: [String; 2],
     vars: [Vec<usize>; 2],
     names: [Vec<String>; 2],
@@ -66,17 +66,17 @@ pub struct ArmMove {
     pub goal: Isometry3<f64>,
 }
 
-fn err(e: impl std::fmt::Display) -> DemoError {
-    DemoError::Backend(e.to_string())
+fn err(e: impl std::fmt::Display) -> DemonstratorError {
+    DemonstratorError::Backend(e.to_string())
 }
 
-impl Planner {
-    /// A planner for the PR2 `model` (joints `{l,r}_` + [`ARM_JOINTS`], tips
+impl MotionPlanner {
+    /// A planner for the PR2 `model` (joints `{l,r}_` + [`lfd_robot::pr2::ARM_JOINTS`], tips
     /// `{l,r}_gripper_tool_frame`).
     ///
     /// # Errors
-    /// [`DemoError::Backend`] if the model lacks those joints or links.
-    pub fn new(model: RobotModel, params: PlannerParams) -> Result<Self, DemoError> {
+    /// [`DemonstratorError::Backend`] if the model lacks those joints or links.
+    pub fn new(model: RobotModel, params: MotionParams) -> Result<Self, DemonstratorError> {
         let mut vars = [Vec::new(), Vec::new()];
         let mut names = [Vec::new(), Vec::new()];
         for arm in Arm::BOTH {
@@ -102,7 +102,7 @@ impl Planner {
     ///
     /// # Errors
     /// A configuration of the wrong size.
-    pub fn tool_pose(&self, q: &[f64], arm: Arm) -> Result<Isometry3<f64>, DemoError> {
+    pub fn tool_pose(&self, q: &[f64], arm: Arm) -> Result<Isometry3<f64>, DemonstratorError> {
         self.model.link_pose(q, &self.tips[arm]).map_err(err)
     }
 
@@ -116,13 +116,13 @@ impl Planner {
     /// arms share the timing).
     ///
     /// # Errors
-    /// [`DemoError::Unreachable`] or [`DemoError::Discontinuous`] naming the arm and pose.
+    /// [`DemonstratorError::Unreachable`] or [`DemonstratorError::Discontinuous`] naming the arm and pose.
     pub fn plan(
         &self,
         q: &[f64],
         moves: &[ArmMove],
         duration: f64,
-    ) -> Result<Vec<ArmTrajectory>, DemoError> {
+    ) -> Result<Vec<ArmTrajectory>, DemonstratorError> {
         let p = &self.params;
         let starts: Vec<Isometry3<f64>> = moves
             .iter()
@@ -169,7 +169,7 @@ impl Planner {
                 if sol.position_error > p.position_tolerance
                     || sol.rotation_error > p.rotation_tolerance
                 {
-                    return Err(DemoError::Unreachable {
+                    return Err(DemonstratorError::Unreachable {
                         arm,
                         position: [tr.x, tr.y, tr.z],
                         position_error: sol.position_error,
@@ -180,7 +180,7 @@ impl Planner {
                 let prev = &samples[k - 1][mi];
                 for (j, (x, y)) in qa.iter().zip(prev).enumerate() {
                     if (x - y).abs() > p.max_joint_jump {
-                        return Err(DemoError::Discontinuous {
+                        return Err(DemonstratorError::Discontinuous {
                             arm,
                             joint: self.names[arm][j].clone(),
                             sample: k - 1,
@@ -203,13 +203,13 @@ impl Planner {
     /// stop. For transit moves (nothing held) whose straight tool line the arm cannot follow.
     ///
     /// # Errors
-    /// [`DemoError::Unreachable`] if IK finds no configuration for a goal.
+    /// [`DemonstratorError::Unreachable`] if IK finds no configuration for a goal.
     pub fn plan_joint(
         &self,
         q: &[f64],
         moves: &[ArmMove],
         duration: f64,
-    ) -> Result<Vec<ArmTrajectory>, DemoError> {
+    ) -> Result<Vec<ArmTrajectory>, DemonstratorError> {
         let p = &self.params;
         let opts = IkOptions {
             position_tolerance: 1e-5,
@@ -225,7 +225,7 @@ impl Planner {
                 || sol.rotation_error > p.rotation_tolerance
             {
                 let t = m.goal.translation.vector;
-                return Err(DemoError::Unreachable {
+                return Err(DemonstratorError::Unreachable {
                     arm,
                     position: [t.x, t.y, t.z],
                     position_error: sol.position_error,
@@ -309,14 +309,14 @@ impl Planner {
 
     /// IK of `goal` for arm `arm` from `q`, from a nominal reaching pose and from
     /// deterministic restarts; of the solutions within tolerance, the one farthest from the
-    /// joint limits ([`Planner::limit_penalty`]), so that the moves that follow have room.
+    /// joint limits ([`MotionPlanner::limit_penalty`]), so that the moves that follow have room.
     fn comfortable_ik(
         &self,
         arm: Arm,
         goal: &Isometry3<f64>,
         q: &[f64],
         opts: &IkOptions,
-    ) -> Result<lfd_robot::ik::IkSolution, DemoError> {
+    ) -> Result<lfd_robot::ik::IkSolution, DemonstratorError> {
         let p = &self.params;
         let s = if arm == Arm::Left { 1.0 } else { -1.0 };
         let nominal = [s * 0.3, 0.4, s * 0.3, -1.6, s * 0.5, -1.0, 0.0];
@@ -372,7 +372,7 @@ impl Planner {
         match (best, closest) {
             (Some((_, b)), _) => Ok(b),
             (None, Some(c)) => Ok(c),
-            (None, None) => Err(DemoError::Backend("IK: no seeds".into())),
+            (None, None) => Err(DemonstratorError::Backend("IK: no seeds".into())),
         }
     }
 

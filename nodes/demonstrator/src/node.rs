@@ -34,7 +34,7 @@ use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, Params, RuntimeError};
 use nalgebra::Vector3;
 
 use crate::backend::{ArmTrajectory, RobotBackend, RopeState, Verdict};
-use crate::error::DemoError;
+use crate::error::DemonstratorError;
 
 type Fjt = ActionClient<
     FollowJointTrajectoryGoal,
@@ -127,8 +127,8 @@ impl Timeouts {
     }
 }
 
-pub(crate) fn ros(what: &str) -> impl Fn(RuntimeError) -> DemoError + '_ {
-    move |e| DemoError::Backend(format!("{what}: {e}"))
+pub(crate) fn ros(what: &str) -> impl Fn(RuntimeError) -> DemonstratorError + '_ {
+    move |e| DemonstratorError::Backend(format!("{what}: {e}"))
 }
 
 fn dur(t: f64) -> RosDuration {
@@ -338,7 +338,7 @@ impl DdsBackend {
     ///
     /// # Errors
     /// No reply within the service timeout.
-    pub fn rope_now(&self) -> Result<SimGetRopeResponse, DemoError> {
+    pub fn rope_now(&self) -> Result<SimGetRopeResponse, DemonstratorError> {
         self.handle
             .block_on(lfd_ros::call::call_resending(
                 &self.get_rope,
@@ -351,7 +351,7 @@ impl DdsBackend {
 }
 
 impl RobotBackend for DdsBackend {
-    fn joint_positions(&mut self) -> Result<Vec<f64>, DemoError> {
+    fn joint_positions(&mut self) -> Result<Vec<f64>, DemonstratorError> {
         if let Some(q) = &self.known {
             return Ok(q.clone());
         }
@@ -367,12 +367,14 @@ impl RobotBackend for DdsBackend {
                         return self
                             .model
                             .configuration_from_names(&base, &m.name, &m.position)
-                            .map_err(|e| DemoError::Backend(format!("/joint_states: {e}")));
+                            .map_err(|e| {
+                                DemonstratorError::Backend(format!("/joint_states: {e}"))
+                            });
                     }
                 }
             }
             if t0.elapsed() > self.timeouts.joint_state {
-                return Err(DemoError::Timeout {
+                return Err(DemonstratorError::Timeout {
                     what: "a /joint_states message".into(),
                     seconds: self.timeouts.joint_state.as_secs_f64(),
                 });
@@ -381,7 +383,7 @@ impl RobotBackend for DdsBackend {
         }
     }
 
-    fn rope(&mut self) -> Result<RopeState, DemoError> {
+    fn rope(&mut self) -> Result<RopeState, DemonstratorError> {
         let r = self.rope_now()?;
         Ok(RopeState {
             nodes: r
@@ -397,7 +399,7 @@ impl RobotBackend for DdsBackend {
         })
     }
 
-    fn follow(&mut self, trajectories: &[ArmTrajectory]) -> Result<(), DemoError> {
+    fn follow(&mut self, trajectories: &[ArmTrajectory]) -> Result<(), DemonstratorError> {
         // Where the arms will hold: the start configuration with each goal's last point.
         let start = self.joint_positions()?;
         self.known = None;
@@ -407,7 +409,7 @@ impl RobotBackend for DdsBackend {
                 end = self
                     .model
                     .configuration_from_names(&end, &tr.trajectory.joint_names, &last.positions)
-                    .map_err(|e| DemoError::Backend(e.to_string()))?;
+                    .map_err(|e| DemonstratorError::Backend(e.to_string()))?;
             }
         }
         let t = self.timeouts;
@@ -446,13 +448,13 @@ impl RobotBackend for DdsBackend {
                 }
             });
             for (arm, r) in futures::future::join_all(goals).await {
-                let (_, status, result) = r.map_err(|e| DemoError::Trajectory {
+                let (_, status, result) = r.map_err(|e| DemonstratorError::Trajectory {
                     arm,
                     code: -100,
                     message: e.to_string(),
                 })?;
                 if status != GoalStatusEnum::Succeeded || result.error_code != 0 {
-                    return Err(DemoError::Trajectory {
+                    return Err(DemonstratorError::Trajectory {
                         arm,
                         code: result.error_code,
                         message: format!("{status:?}: {}", result.error_string),
@@ -465,7 +467,7 @@ impl RobotBackend for DdsBackend {
         Ok(())
     }
 
-    fn gripper(&mut self, gripper: Arm, position: f64) -> Result<(), DemoError> {
+    fn gripper(&mut self, gripper: Arm, position: f64) -> Result<(), DemonstratorError> {
         let g = gripper;
         let goal = GripperCommandGoal {
             command: GripperCommand {
@@ -483,14 +485,14 @@ impl RobotBackend for DdsBackend {
             ))
             .map_err(ros("gripper command"))?;
         if status != GoalStatusEnum::Succeeded {
-            return Err(DemoError::Backend(format!(
+            return Err(DemonstratorError::Backend(format!(
                 "gripper {g} to {position} m ended {status:?}"
             )));
         }
         Ok(())
     }
 
-    fn wait(&mut self, seconds: f64) -> Result<(), DemoError> {
+    fn wait(&mut self, seconds: f64) -> Result<(), DemonstratorError> {
         if seconds <= 0.0 {
             return Ok(());
         }
@@ -507,7 +509,7 @@ impl RobotBackend for DdsBackend {
             ))
             .map_err(ros("step"))?;
         if !r.success {
-            return Err(DemoError::Script(format!(
+            return Err(DemonstratorError::Script(format!(
                 "the sim refused to step: {}",
                 r.message
             )));
@@ -515,7 +517,7 @@ impl RobotBackend for DdsBackend {
         Ok(())
     }
 
-    fn judge(&mut self) -> Result<Verdict, DemoError> {
+    fn judge(&mut self) -> Result<Verdict, DemonstratorError> {
         let r = self
             .handle
             .block_on(lfd_ros::call::call_resending(
@@ -534,11 +536,11 @@ impl RobotBackend for DdsBackend {
     }
 }
 
-/// [`DemoError::Backend`] "`what`: `message`" for a reply that says it failed.
-pub(crate) fn refused(what: &str, success: bool, message: &str) -> Result<(), DemoError> {
+/// [`DemonstratorError::Backend`] "`what`: `message`" for a reply that says it failed.
+pub(crate) fn refused(what: &str, success: bool, message: &str) -> Result<(), DemonstratorError> {
     if success {
         Ok(())
     } else {
-        Err(DemoError::Backend(format!("{what}: {message}")))
+        Err(DemonstratorError::Backend(format!("{what}: {message}")))
     }
 }

@@ -21,7 +21,7 @@ use lfd_sim::script::{tool_rotation, PoseSpec, ScriptStep};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::backend::RopeState;
-use crate::error::DemoError;
+use crate::error::DemonstratorError;
 use crate::execute::Script;
 
 /// Height of the held rope axis above the fingertips (m), as in [`lfd_sim::overhand`].
@@ -331,11 +331,11 @@ impl OverhandScript {
         rope: &RopeState,
         x: &[Vector3<f64>],
         f: RopeFrame,
-    ) -> Result<Vec<ScriptStep>, DemoError> {
+    ) -> Result<Vec<ScriptStep>, DemonstratorError> {
         let p = self.params;
         let (pa, _) = self.arms;
         let (i, j) = find_loop_crossing(x)
-            .ok_or_else(|| DemoError::Script("the loop has no crossing".into()))?;
+            .ok_or_else(|| DemonstratorError::Script("the loop has no crossing".into()))?;
         let tip = x[x.len() - 1];
         let l = (i + 3..(i + 3 + p.drape_window).min(j))
             .min_by(|a, b| {
@@ -343,10 +343,10 @@ impl OverhandScript {
                     .norm()
                     .total_cmp(&flat(x[*b] - tip).norm())
             })
-            .ok_or_else(|| DemoError::Script("the loop is too short to drape".into()))?;
+            .ok_or_else(|| DemonstratorError::Script("the loop is too short to drape".into()))?;
         let d = flat(tip - x[l]);
         if d.norm() < 1e-3 {
-            return Err(DemoError::Script(format!(
+            return Err(DemonstratorError::Script(format!(
                 "the tail's tip lies on the loop's strand (node {l}): nothing to drape it over"
             )));
         }
@@ -416,11 +416,14 @@ impl Script for OverhandScript {
         "overhand knot"
     }
 
-    fn next_phase(&mut self, rope: &RopeState) -> Result<Option<Vec<ScriptStep>>, DemoError> {
+    fn next_phase(
+        &mut self,
+        rope: &RopeState,
+    ) -> Result<Option<Vec<ScriptStep>>, DemonstratorError> {
         let p = self.params;
         if self.phase == 0 {
             let f = RopeFrame::of(&rope.nodes)
-                .ok_or_else(|| DemoError::Script("the rope's ends coincide".into()))?;
+                .ok_or_else(|| DemonstratorError::Script("the rope's ends coincide".into()))?;
             self.frame = Some(f);
             // The arm on the side of the free end carries it.
             let end = rope.nodes[f.node(p.end_node)];
@@ -432,7 +435,7 @@ impl Script for OverhandScript {
             };
         }
         let Some(f) = self.frame else {
-            return Err(DemoError::Script("no rope frame".into()));
+            return Err(DemonstratorError::Script("no rope frame".into()));
         };
         let x = f.ordered(&rope.nodes);
         let phase = self.phase;

@@ -10,7 +10,7 @@ use lfd_sim::script::{PoseSpec, ScriptStep};
 use nalgebra::{Isometry3, Translation3, Vector3};
 
 use crate::backend::RopeState;
-use crate::error::DemoError;
+use crate::error::DemonstratorError;
 use crate::execute::Script;
 use crate::overhand::{down, pick, GRIP_DEPTH, SHOULDERS};
 use crate::scenes::StartLayout;
@@ -60,10 +60,13 @@ impl Script for RecoveryScript {
         "recovery"
     }
 
-    fn next_phase(&mut self, rope: &RopeState) -> Result<Option<Vec<ScriptStep>>, DemoError> {
+    fn next_phase(
+        &mut self,
+        rope: &RopeState,
+    ) -> Result<Option<Vec<ScriptStep>>, DemonstratorError> {
         let n = rope.nodes.len();
         if n < 2 * self.grip_from_end + 2 {
-            return Err(DemoError::Script(format!(
+            return Err(DemonstratorError::Script(format!(
                 "a rope of {n} nodes is too short"
             )));
         }

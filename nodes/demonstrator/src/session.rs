@@ -9,7 +9,7 @@ use lfd_msgs::sim::{SimPerturbRequest, SimResetRequest};
 use lfd_ros::{Params, RuntimeError};
 
 use crate::backend::RobotBackend;
-use crate::error::DemoError;
+use crate::error::DemonstratorError;
 use crate::node::{refused, ros, DdsBackend, Services, Timeouts};
 
 impl Services {
@@ -23,7 +23,7 @@ impl Services {
         is_done: bool,
         is_recovery: bool,
         note: &str,
-    ) -> Result<RecordDemoResponse, DemoError> {
+    ) -> Result<RecordDemoResponse, DemonstratorError> {
         let req = RecordDemoRequest {
             command,
             task: task.into(),
@@ -38,7 +38,7 @@ impl Services {
         // Not idempotent: sent once (first contact was made by a ListDemos query).
         let r = handle
             .block_on(lfd_ros::call::call(&self.record, req, t.service))
-            .map_err(|e| DemoError::Backend(format!("record {what}: {e}")))?;
+            .map_err(|e| DemonstratorError::Backend(format!("record {what}: {e}")))?;
         refused(&format!("record {what}"), r.success, &r.message)?;
         Ok(r)
     }
@@ -52,7 +52,7 @@ impl Services {
         handle: &tokio::runtime::Handle,
         t: &Timeouts,
         demo_id: &str,
-    ) -> Result<(), DemoError> {
+    ) -> Result<(), DemonstratorError> {
         let req = DeleteDemoRequest {
             demo_id: demo_id.into(),
         };
@@ -63,7 +63,7 @@ impl Services {
                 t.service,
                 t.resend,
             ))
-            .map_err(|e| DemoError::Backend(format!("delete {demo_id}: {e}")))?;
+            .map_err(|e| DemonstratorError::Backend(format!("delete {demo_id}: {e}")))?;
         refused(&format!("delete {demo_id}"), r.success, &r.message)?;
         Ok(())
     }
@@ -78,7 +78,7 @@ impl Services {
         t: &Timeouts,
         shape: &[[f64; 3]],
         seed: i64,
-    ) -> Result<(), DemoError> {
+    ) -> Result<(), DemonstratorError> {
         let req = SimResetRequest::along(shape, seed);
         let r = handle
             .block_on(lfd_ros::call::call_resending(
@@ -102,7 +102,7 @@ impl Services {
         t: &Timeouts,
         distance: f64,
         seed: i64,
-    ) -> Result<(), DemoError> {
+    ) -> Result<(), DemonstratorError> {
         let req = SimPerturbRequest {
             distance,
             points: 5,
@@ -125,7 +125,7 @@ impl Services {
         handle: &tokio::runtime::Handle,
         t: &Timeouts,
         id: &str,
-    ) -> Result<Vec<lfd_msgs::lfd::DemoSegment>, DemoError> {
+    ) -> Result<Vec<lfd_msgs::lfd::DemoSegment>, DemonstratorError> {
         let r = handle
             .block_on(lfd_ros::call::call_resending(
                 &self.list,
@@ -164,8 +164,8 @@ pub struct DemoOutcome {
 /// demonstration, and its verdict.
 pub type Decide<'a> = dyn FnMut(
         &mut DdsBackend,
-        &Result<crate::execute::RunReport, DemoError>,
-    ) -> Result<(bool, String), DemoError>
+        &Result<crate::execute::RunReport, DemonstratorError>,
+    ) -> Result<(bool, String), DemonstratorError>
     + 'a;
 
 /// Records one demonstration: LOOK, START, `script` through `hands`, then `decide` (on the
@@ -182,7 +182,7 @@ pub fn record_demo(
     recovery: bool,
     attempt: usize,
     decide: &mut Decide<'_>,
-) -> Result<DemoOutcome, DemoError> {
+) -> Result<DemoOutcome, DemonstratorError> {
     let t0 = Instant::now();
     let handle = hands.backend.handle.clone();
     let t = hands.backend.timeouts;
@@ -203,7 +203,7 @@ pub fn record_demo(
     let mut new_round = |h: &mut crate::execute::Demonstrator<DdsBackend>,
                          _phase: usize,
                          rope: &crate::backend::RopeState|
-     -> Result<(), DemoError> {
+     -> Result<(), DemonstratorError> {
         // (A recovery is one corrective motion: one segment.)
         if recovery || !(rope.held[0].is_empty() && rope.held[1].is_empty()) {
             return Ok(());
@@ -350,7 +350,7 @@ fn set_up(
     extra_perturbation: Option<(f64, i64)>,
     seed: i64,
     settle: f64,
-) -> Result<(), DemoError> {
+) -> Result<(), DemonstratorError> {
     let handle = hands.backend.handle.clone();
     let t = hands.backend.timeouts;
     let rope = hands.backend.rope_now()?;
@@ -386,7 +386,7 @@ pub fn run_session(
     services: &Services,
     cfg: &SessionConfig,
     report: &mut dyn FnMut(&DemoOutcome),
-) -> Result<Vec<DemoOutcome>, DemoError> {
+) -> Result<Vec<DemoOutcome>, DemonstratorError> {
     use crate::execute::RunReport;
     let mut kept = Vec::new();
     for k in 0..cfg.demos {
@@ -399,7 +399,7 @@ pub fn run_session(
                 cfg.seed,
                 cfg.perturb_distance,
             )
-            .map_err(|reason| DemoError::BadParameter {
+            .map_err(|reason| DemonstratorError::BadParameter {
                 name: "variation".into(),
                 reason,
             })?;
@@ -412,7 +412,7 @@ pub fn run_session(
                 cfg.settle_time,
             )?;
             let mut script = crate::overhand::OverhandScript::new(Default::default());
-            let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemoError>| {
+            let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemonstratorError>| {
                 if run.is_err() {
                     return Ok((false, "failed".to_string()));
                 }
@@ -436,7 +436,7 @@ pub fn run_session(
             }
         }
         if !done {
-            return Err(DemoError::Script(format!(
+            return Err(DemonstratorError::Script(format!(
                 "demonstration {} was not tied in {} attempt(s)",
                 k + 1,
                 cfg.max_attempts
@@ -455,7 +455,7 @@ pub fn run_session(
         )?;
         let layout = crate::scenes::StartLayout::default();
         let mut script = crate::recovery::RecoveryScript::new(layout);
-        let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemoError>| {
+        let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemonstratorError>| {
             if run.is_err() {
                 return Ok((false, "failed".to_string()));
             }
@@ -478,7 +478,7 @@ pub fn run_session(
         )?;
         report(&out);
         if !out.kept {
-            return Err(DemoError::Script(format!(
+            return Err(DemonstratorError::Script(format!(
                 "the recovery did not lay the rope back: {}",
                 out.note
             )));

@@ -6,7 +6,7 @@
 use nalgebra::Vector3;
 
 use crate::backend::{RobotBackend, SimBackend, TraceSample, Verdict};
-use crate::error::DemoError;
+use crate::error::DemonstratorError;
 use crate::execute::{Demonstrator, Grasp, Script};
 
 /// A traced demonstration.
@@ -71,7 +71,7 @@ impl TracedDemo {
 pub fn tie_traced(
     hands: &mut Demonstrator<SimBackend>,
     script: &mut dyn Script,
-) -> Result<TracedDemo, DemoError> {
+) -> Result<TracedDemo, DemonstratorError> {
     hands.backend.trace = Some(Vec::new());
     let mut bounds = vec![0];
     let mut ropes = vec![hands.backend.rope()?.nodes];

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use lfd_demonstrator::scenes::{StartLayout, StartState};
 use lfd_demonstrator::{
-    Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, RobotBackend, SimBackend,
+    Demonstrator, KnotParams, MotionParams, MotionPlanner, OverhandScript, RobotBackend, SimBackend,
 };
 use lfd_robot::RobotModel;
 use lfd_sim::sim::SimParams;
@@ -21,7 +21,7 @@ fn hands(start: StartState) -> Demonstrator<SimBackend> {
     let sim = start.sim(SimParams::default(), model(), 1).unwrap();
     Demonstrator::new(
         SimBackend::new(sim),
-        Planner::new(model(), PlannerParams::default()).unwrap(),
+        MotionPlanner::new(model(), MotionParams::default()).unwrap(),
     )
 }
 

@@ -39,7 +39,7 @@
 use lfd_demonstrator::scenes::StartState;
 use lfd_demonstrator::traced::tie_traced;
 use lfd_demonstrator::{
-    Demonstrator, KnotParams, OverhandScript, Planner, PlannerParams, RobotBackend, SimBackend,
+    Demonstrator, KnotParams, MotionParams, MotionPlanner, OverhandScript, RobotBackend, SimBackend,
 };
 use lfd_executor::{ArmConfig, PolicyConfig};
 use lfd_perception::PerceptionParams;
@@ -123,7 +123,7 @@ impl lfd_demonstrator::Script for Slowed {
     fn next_phase(
         &mut self,
         rope: &lfd_demonstrator::RopeState,
-    ) -> Result<Option<Vec<ScriptStep>>, lfd_demonstrator::DemoError> {
+    ) -> Result<Option<Vec<ScriptStep>>, lfd_demonstrator::DemonstratorError> {
         let k = self.factor;
         Ok(self.inner.next_phase(rope)?.map(|steps| {
             steps
@@ -154,7 +154,7 @@ fn main() {
     let seed: u64 = parsed("--seed", 1);
     let mut d = Demonstrator::new(
         fresh(1),
-        Planner::new(model.clone(), PlannerParams::default()).unwrap(),
+        MotionPlanner::new(model.clone(), MotionParams::default()).unwrap(),
     );
     let k = KnotParams::default();
     let knot = KnotParams {

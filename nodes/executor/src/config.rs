@@ -87,13 +87,13 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "transfer_rot_reg",
             ParamValue::DoubleArray(vec![0.1, 0.1, 0.1]),
-            "penalty on the transfer map's linear part deviating from the identity, per axis (x, y, z); overrides the preset's (rapprentice: 1e-4, 1e-4, 0.1, which lets a straight rope's cloud shear the map across the rope: 178 mm between two looks at the same straight rope); [0, 0, 0] = the preset's",
+            "penalty on the transfer map's linear part deviating from the identity, per axis (x, y, z), overriding the preset's (rapprentice: 1e-4, 1e-4, 0.1): with those, a straight rope's cloud, which has no extent across the rope, lets the map shear across it; [0, 0, 0] = the preset's",
         )
         .length(3),
         ParamSpec::new(
             "done_max_cost",
             ParamValue::Double(1.5e-4),
-            "a segment marked \"done\" is chosen (and ends the task) only while its registration cost is at most this; nearer done segments above it are passed over for the next nearest segment (0 = no limit). The knot's done state costs 5.7e-5 to 1.23e-4 where a trial from a rope perturbed by 3 cm reaches it (offline_replay --costs, seeds 1-12); the former, pulled-tight knot's cost 1.64e-4 to 2.45e-4 against untied ropes",
+            "a segment marked \"done\" is chosen (and ends the task) only while its registration cost (unitless) is at most this; nearer done segments above it are passed over for the next nearest segment (0 = no limit); 1.5e-4 lies above a tied knot's cost against the done state and below an untied rope's",
         )
         .range(0.0, 1e9),
         ParamSpec::new(
@@ -117,7 +117,7 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "pose_weight",
             ParamValue::Double(0.0),
-            "trajopt's mu (0 = the planner's default)",
+            "trajopt's mu, the weight of the L1 pose error (0 = the planner's default)",
         )
         .range(0.0, 1e9),
         ParamSpec::new(

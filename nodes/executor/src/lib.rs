@@ -6,7 +6,7 @@
 //! as demonstrated, plan the moving arms by trajectory optimization (§3.2 step 3) and execute;
 //! repeat until a segment marked "done" has been executed.
 //!
-//! - [`policy`]: the loop itself over a [`Robot`](policy::Robot), without DDS;
+//! - [`policy`]: the loop itself over a [`Robot`], without DDS;
 //! - [`segment`]: the demonstration segment as the executor uses it, mini-segments, trajopt
 //!   requests — plain data;
 //! - [`select`]: the segment chosen from the nearest-demonstration ranking (a "done" state

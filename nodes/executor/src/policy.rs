@@ -19,6 +19,7 @@ use lfd_msgs::lfd::{
 };
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::trajectory_msgs::JointTrajectory;
+use lfd_ros::goals::canceled;
 use tokio::sync::{mpsc, watch};
 
 use crate::error::{ExecutorError, Result};
@@ -229,19 +230,6 @@ pub fn check_goal(goal: &ExecuteTaskGoal) -> std::result::Result<(), String> {
         return Err(format!("task {:?} contains control characters", goal.task));
     }
     Ok(())
-}
-
-/// Returns once the cancel flag is up (never, once nobody can raise it).
-pub async fn canceled(cancel: &mut watch::Receiver<bool>) {
-    loop {
-        if *cancel.borrow_and_update() {
-            return;
-        }
-        if cancel.changed().await.is_err() {
-            // The sender is gone: nobody can cancel any more.
-            futures::future::pending::<()>().await;
-        }
-    }
 }
 
 fn secs_since(t: Instant) -> f64 {

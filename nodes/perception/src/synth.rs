@@ -79,7 +79,7 @@ impl Default for SceneSpec {
 
 /// A rendered frame.
 #[derive(Debug, Clone)]
-pub struct Frame {
+pub struct SyntheticFrame {
     /// The organized XYZRGB cloud (frame `head_mount_kinect_rgb_optical_frame`).
     pub cloud: PointCloud2,
     /// T_base_camera.
@@ -155,7 +155,7 @@ fn jitter(rng: &mut Rng, c: [u8; 3], amount: f64) -> [u8; 3] {
 /// let f = lfd_perception::synth::render_frame(&Default::default());
 /// assert_eq!((f.cloud.width, f.cloud.height), (640, 480));
 /// ```
-pub fn render_frame(spec: &SceneSpec) -> Frame {
+pub fn render_frame(spec: &SceneSpec) -> SyntheticFrame {
     let mut rng = Rng::seed_from_u64(spec.seed);
     let pose = look_at(spec.camera, spec.look_at);
     let rot = pose.rotation.to_rotation_matrix();
@@ -331,7 +331,7 @@ pub fn render_frame(spec: &SceneSpec) -> Frame {
         data,
         is_dense: false,
     };
-    Frame {
+    SyntheticFrame {
         cloud,
         base_from_camera: pose,
         centrelines,

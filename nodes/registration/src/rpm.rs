@@ -78,16 +78,17 @@ impl RpmParams {
         }
     }
 
-    /// The setting used to rank demonstrations ([`crate::registration_cost`]): the paper's
-    /// schedule of σ (0.1 → 0.005 m, 20 iterations, rot_reg 1e-3, metres), but λ annealed
-    /// 10 → 1 instead of 0.1 → 0.001, and the paper's Gaussian kernel (eq. 19).
+    /// The setting lfd ranks demonstrations with ([`crate::registration_cost`]): 20
+    /// iterations in metres (no scaling), σ 0.1 → 0.005 m, λ 10 → 1, rot_reg 1e-3, the
+    /// Gaussian kernel of eq. 19, clouds voxel-downsampled at 0.015 m first, and the
+    /// bidirectional fitting cost as the cost.
     ///
-    /// Clouds are voxel-downsampled at 0.015 m first (the paper's code used 0.025 m).
+    /// λ ends at 1 because at λ ≤ 0.003 the splines fit the 2 mm sensor noise, and the cost
+    /// then ranks noise rather than shape (`docs/results.md`, registration ranking).
     ///
-    /// Why: at λ ≤ 0.003 the splines fit the 2 mm sensor noise and the cost ranks noise, not
-    /// shape (measured: on near-duplicate libraries the true demo ranked 8th–20th of 20 at
-    /// λ_final = 0.001, and first in all 6 at 10 → 1; on the 148-demo bench library the margin
-    /// of the true demo over the runner-up grew from 8 % to 47 %). See `README.md`.
+    /// The paper's code ranked differently: do_task's `registration_cost` registers with
+    /// unit-box scaling, 30 iterations, λ 0.1 → 0.001, rot_reg 1e-3, the exp(−d/2r) kernel,
+    /// no downsampling, and takes the bending energy alone as the cost.
     pub fn cost() -> Self {
         Self {
             reg_init: 10.0,

@@ -32,7 +32,7 @@ pub fn common_specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "log_level",
             ParamValue::String("info".into()),
-            "log level of this node",
+            "log level of this node: error, warn, info, debug or trace",
         )
         .one_of(&["error", "warn", "info", "debug", "trace"]),
     ]

@@ -106,7 +106,7 @@ impl Surface {
 
 /// One organized frame, row-major, in the camera's optical frame (z forward, x right, y down).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Frame {
+pub struct CameraFrame {
     /// Width (px).
     pub width: usize,
     /// Height (px).
@@ -234,7 +234,7 @@ impl Camera {
     ///
     /// # Returns
     /// The organized frame in the optical frame.
-    pub fn render(&mut self, world: &World, camera_pose: &Isometry3<f64>) -> Frame {
+    pub fn render(&mut self, world: &World, camera_pose: &Isometry3<f64>) -> CameraFrame {
         let (w, h) = (self.params.width, self.params.height);
         let to_cam = camera_pose.inverse();
         let o_w = camera_pose.translation.vector;
@@ -379,7 +379,7 @@ impl Camera {
             points.push([p.x as f32, p.y as f32, p.z as f32]);
             rgb.push(self.hit[k].colour());
         }
-        Frame {
+        CameraFrame {
             width: w,
             height: h,
             points,

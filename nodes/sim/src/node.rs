@@ -19,7 +19,7 @@ use lfd_robot::pr2::Arm;
 use lfd_ros::{ParamSpec, ParamValue, Params, RuntimeError};
 use nalgebra::Isometry3;
 
-use crate::camera::Frame;
+use crate::camera::CameraFrame;
 use crate::robot::{error_code, JointTrajectory, TrajectoryError, TrajectoryPoint};
 use crate::scenario::{read_polyline, seeded_shape, Perturbation, Workspace};
 use crate::sim::{Sim, SimParams};
@@ -206,7 +206,7 @@ pub fn tf_messages(sim: &Sim) -> (TFMessage, TFMessage) {
 /// The camera frame as an organized `sensor_msgs/PointCloud2` (PCL PointXYZRGB layout: x, y, z
 /// float32 at 0, 4, 8; rgb packed 0x00RRGGBB as float32 at 16; point_step 32), NaN points
 /// where nothing is seen, `is_dense` false, in `frame_id`.
-pub fn cloud_message(frame: &Frame, frame_id: &str, stamp: Time) -> PointCloud2 {
+pub fn cloud_message(frame: &CameraFrame, frame_id: &str, stamp: Time) -> PointCloud2 {
     let n = frame.width * frame.height;
     let mut data = vec![0u8; n * 32];
     for k in 0..n {

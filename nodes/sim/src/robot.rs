@@ -11,7 +11,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::error::SimError;
 use crate::geometry::Capsule;
-use crate::world::Obstacle;
+use crate::world::MovingCapsule;
 
 pub use lfd_robot::pr2::ARM_JOINTS;
 use lfd_robot::pr2::{Arm, CAMERA_FRAME};
@@ -608,7 +608,7 @@ impl RobotSim {
 
     /// The arm links as obstacles for the rope (now and at the previous call, for friction
     /// against a moving link).
-    pub fn obstacles(&mut self) -> Vec<Obstacle> {
+    pub fn obstacles(&mut self) -> Vec<MovingCapsule> {
         let now = self.obstacle_capsules();
         let before = if self.prev_obstacles.len() == now.len() {
             &self.prev_obstacles
@@ -618,7 +618,7 @@ impl RobotSim {
         let out = now
             .iter()
             .zip(before)
-            .map(|(n, b)| Obstacle {
+            .map(|(n, b)| MovingCapsule {
                 now: *n,
                 before: *b,
             })

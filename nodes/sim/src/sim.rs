@@ -7,7 +7,7 @@ use lfd_robot::RobotModel;
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 
-use crate::camera::{Camera, CameraParams, Frame};
+use crate::camera::{Camera, CameraFrame, CameraParams};
 use crate::error::SimError;
 use crate::gripper::{GraspOutcome, GripperParams};
 use crate::judge::{judge_knot, KnotReport};
@@ -185,7 +185,7 @@ impl Sim {
     }
 
     /// Renders the head camera now.
-    pub fn render(&mut self) -> Frame {
+    pub fn render(&mut self) -> CameraFrame {
         self.frames += 1;
         let pose = self.camera_pose();
         self.camera.render(&self.world, &pose)

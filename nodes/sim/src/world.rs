@@ -82,7 +82,7 @@ impl TableParams {
 /// A rigid obstacle capsule with its pose at the start of the step (for friction against a
 /// moving link).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Obstacle {
+pub struct MovingCapsule {
     /// Where the capsule is at the end of the step.
     pub now: Capsule,
     /// Where it was at the start of the step.
@@ -115,7 +115,7 @@ pub struct World {
     /// The grippers, `[l, r]`.
     pub grippers: [Gripper; 2],
     /// Robot links as obstacles (the arms, set from the robot's link poses each step).
-    pub obstacles: Vec<Obstacle>,
+    pub obstacles: Vec<MovingCapsule>,
     /// Simulated time (s).
     pub time: f64,
     /// Statistics of the last substep.
@@ -134,7 +134,7 @@ struct Scratch {
     grasp_lambda: Vec<Vec<Vector3<f64>>>,
     pairs: Vec<(usize, usize)>,
     obstacle_pairs: Vec<(usize, usize)>,
-    gripper_caps: Vec<(Obstacle, usize)>,
+    gripper_caps: Vec<(MovingCapsule, usize)>,
     held_mask: Vec<u8>,
     diag: Vec<f64>,
     off: Vec<f64>,
@@ -391,7 +391,8 @@ impl World {
             let now = gr.colliders(&gr.pose, gr.opening);
             let before = gr.colliders(&grip_before[gi], open_before[gi]);
             for (a, b) in now.into_iter().zip(before) {
-                s.gripper_caps.push((Obstacle { now: a, before: b }, gi));
+                s.gripper_caps
+                    .push((MovingCapsule { now: a, before: b }, gi));
             }
         }
         // Broad phase (once per substep, with a margin for the motion within it).

@@ -157,7 +157,7 @@ fn noise_is_drawn_from_the_seed_and_the_simulated_time() {
     let mut w = scene();
     let pose = pose();
     let mut cam = Camera::new(CameraParams::default(), 7).unwrap();
-    let depths = |f: &lfd_sim::camera::Frame| -> Vec<f32> {
+    let depths = |f: &lfd_sim::camera::CameraFrame| -> Vec<f32> {
         f.points
             .iter()
             .zip(&f.surface)

@@ -71,7 +71,7 @@ fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "self_collision",
             ParamValue::Bool(d.self_collision),
-            "also keep d_safe between one arm and the other arm or the head",
+            "also keep d_safe between one arm and the other arm or the head (the simulated launches turn it off: the simulator does not collide the arms, and the simulated knot brings a hand within a few mm of the other arm)",
         ),
         ParamSpec::new(
             "collision_check_distance",
@@ -88,7 +88,7 @@ fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "resample_max_step",
             ParamValue::Double(0.03),
-            "longest joint-space step of the initial trajectory (rad; every given point is kept, longer steps are cut; 0 = keep its steps)",
+            "longest joint-space step of the initial trajectory (rad; every given point is kept, longer steps are cut; 0 = keep its steps); 0.03, finer than rapprentice's 0.1, keeps the plan close to the demonstrated path between waypoints",
         )
         .range(0.0, 10.0),
         ParamSpec::new(
@@ -110,12 +110,12 @@ fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "obstacle_centers",
             ParamValue::DoubleArray(vec![]),
-            "centres of further boxes, flat [x, y, z, x, y, z, ...], base frame",
+            "centres of further boxes, flat [x, y, z, x, y, z, ...], robot base frame, metres",
         ),
         ParamSpec::new(
             "obstacle_sizes",
             ParamValue::DoubleArray(vec![]),
-            "sizes of those boxes, flat [sx, sy, sz, ...]",
+            "sizes of those boxes, flat [sx, sy, sz, ...], metres",
         ),
         ParamSpec::new(
             "print_parameters",

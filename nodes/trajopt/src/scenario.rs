@@ -17,24 +17,10 @@ use crate::TrajoptError;
 /// # Errors
 /// [`TrajoptError::UnknownArm`] for any other name.
 pub fn pr2_arm(arm: &str) -> Result<(Vec<String>, String), TrajoptError> {
-    let p = match arm {
-        "left" => "l",
-        "right" => "r",
-        other => return Err(TrajoptError::UnknownArm(other.to_string())),
-    };
-    let joints = [
-        "shoulder_pan_joint",
-        "shoulder_lift_joint",
-        "upper_arm_roll_joint",
-        "elbow_flex_joint",
-        "forearm_roll_joint",
-        "wrist_flex_joint",
-        "wrist_roll_joint",
-    ]
-    .iter()
-    .map(|j| format!("{p}_{j}"))
-    .collect();
-    Ok((joints, format!("{p}_gripper_tool_frame")))
+    let arm = arm
+        .parse::<lfd_robot::pr2::Arm>()
+        .map_err(|e| TrajoptError::UnknownArm(e.0))?;
+    Ok((arm.joints().to_vec(), arm.tool_frame().to_string()))
 }
 
 /// The working posture of a PR2 arm: gripper in front of the robot, pointing down at

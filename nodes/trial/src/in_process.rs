@@ -1,7 +1,7 @@
 //! The policy's robot in one process, without DDS: the simulator, perception, registration,
 //! the nearest-segment ranking and trajopt called as libraries, each through the same request
 //! handling as its node. `offline_replay` and in-process trials run the executor's
-//! [`Policy`](lfd_executor::Policy) on it, so the step logic is the node's.
+//! [`lfd_executor::Policy`] on it, so the step logic is the node's.
 //!
 //! ```no_run
 //! use lfd_executor::{Policy, PolicyConfig};

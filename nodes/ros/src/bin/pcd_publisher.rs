@@ -21,11 +21,11 @@ fn specs() -> Vec<ParamSpec> {
             ParamValue::String(String::new()),
             "PCD file to publish (required)",
         ),
-        ParamSpec::new("topic", ParamValue::String("cloud".into()), "topic name"),
+        ParamSpec::new("topic", ParamValue::String("cloud".into()), "output topic"),
         ParamSpec::new(
             "frame_id",
             ParamValue::String("base_footprint".into()),
-            "frame of the points",
+            "frame of the points (the cloud's header.frame_id)",
         ),
         ParamSpec::new(
             "rate",

@@ -26,10 +26,10 @@
 //! and every constraint row touches one step or two consecutive ones, so the KKT system
 //! Clarabel factorizes is banded up to its ordering.
 //!
-//! The module's files: [`context`] checks the problem and options and sets up the
-//! optimization's state; [`evaluate`] evaluates a trajectory (pose errors, signed distances,
-//! merit); [`contacts`] finds and linearizes the link–obstacle and self-collision contacts;
-//! [`subproblem`] builds and solves the convex subproblem (QP) of one iteration; this file
+//! The module's files: `context` checks the problem and options and sets up the
+//! optimization's state; `evaluate` evaluates a trajectory (pose errors, signed distances,
+//! merit); `contacts` finds and linearizes the link–obstacle and self-collision contacts;
+//! `subproblem` builds and solves the convex subproblem (QP) of one iteration; this file
 //! holds the SQP loop itself.
 
 mod contacts;
