@@ -32,6 +32,6 @@ in_private_netns() {
             echo "unshare (util-linux) not found; install it or run with LFD_NETNS=host" >&2
             exit 2
         fi
-        exec unshare -rn env LFD_IN_NETNS=1 bash -c 'ip link set lo up && exec bash "$0" "$@"' "$0" "$@"
+        exec unshare -rn env LFD_IN_NETNS=1 bash -c 'bash "$(dirname "$0")/../scripts/lo-up" && exec bash "$0" "$@"' "$0" "$@"
     fi
 }

@@ -4,13 +4,13 @@
 #   bash scripts/main.sh [--seed N] [--d-pert METRES] [--demos K] [--library FILE]
 #                        [--out DIR] [--rtf FACTOR] [--no-build]
 #
-# Checks for cargo, unshare and ip (saying what to install when one is missing), downloads the
+# Checks for cargo and unshare (saying what to install when one is missing), downloads the
 # crates the build needs while the network is there (`cargo fetch`; nothing is downloaded when
 # they are already present), then runs launch_scripts/sim_knot.sh with the same arguments.
 # sim_knot.sh builds the nodes inside a private network namespace, where crates.io cannot be
 # reached, so on a fresh machine it needs the crates fetched first. With --no-build nothing is
 # fetched or built (LFD_BIN_DIR names the binaries, default target/release).
-# LFD_NETNS=host runs everything in the host's network (then unshare and ip are not needed).
+# LFD_NETNS=host runs everything in the host's network (then unshare is not needed).
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -31,7 +31,6 @@ done
 
 if [[ ${LFD_NETNS:-private} == private ]]; then
     need unshare "install util-linux (Debian/Ubuntu: apt-get install util-linux)"
-    need ip "install iproute2 (Debian/Ubuntu: apt-get install iproute2)"
     unshare -rn true 2>/dev/null ||
         fail "unshare -rn failed: this user may not create user and network namespaces (run as root, or enable unprivileged user namespaces; in a container, allow unshare; or run with LFD_NETNS=host)"
 fi

@@ -3,15 +3,16 @@
 #
 #   bash scripts/test.sh [ARGS...]
 #
-# 1. Checks for cargo, python3 (3.10 or newer, with venv), unshare and ip, and that this user
-#    may create a network namespace; says what to install when one is missing.
+# 1. Checks for cargo, python3 (3.10 or newer, with venv) and unshare, and that this user may
+#    create a network namespace; says what to install when one is missing. (Loopback is
+#    brought up by scripts/lo-up: with `ip` when iproute2 is installed, else with python3.)
 # 2. Makes target/pyenv, a Python virtual environment with the pinned packages of
 #    scripts/test-requirements.txt (rosbags, cyclonedds and their dependencies; wheels only).
 #    Skipped when target/pyenv already has exactly those pins.
 # 3. Puts target/pyenv/bin first on PATH: the tests run `python3` (or $LFD_PYTHON if set).
 # 4. Builds every test with network access, then runs them in a private network namespace
 #    with only loopback up, so DDS discovery never leaves the machine:
-#      cargo test --workspace --no-run && unshare -rn bash -c 'ip link set lo up && cargo test --workspace --offline'
+#      cargo test --workspace --no-run && unshare -rn bash -c 'scripts/lo-up && cargo test --workspace --offline'
 #    ARGS are appended to the second `cargo test` (for example a test-name filter, or
 #    `-- --nocapture`).
 #
@@ -43,7 +44,6 @@ fi
 need cargo "install a Rust toolchain (stable, 1.85 or newer) with rustup: https://rustup.rs"
 need python3 "install Python 3.10 or newer (Debian/Ubuntu: apt-get install python3 python3-venv)"
 need unshare "install util-linux (Debian/Ubuntu: apt-get install util-linux)"
-need ip "install iproute2 (Debian/Ubuntu: apt-get install iproute2)"
 python3 -c 'import sys; sys.exit(sys.version_info < (3, 10))' ||
     fail "python3 is $(python3 -c 'import platform; print(platform.python_version())'); the test packages need 3.10 or newer"
 unshare -rn true 2>/dev/null ||
@@ -71,12 +71,12 @@ fi
 export PATH="$venv/bin:$PATH"
 
 if [[ $setup_only == 1 ]]; then
-    echo "==> ready: cargo, python3 ($(command -v python3)), unshare, ip"
+    echo "==> ready: cargo, python3 ($(command -v python3)), unshare"
     exit 0
 fi
 
 # 4. Build with network, run without.
 echo "==> cargo test --workspace --no-run"
 cargo test --workspace --no-run
-echo "==> unshare -rn bash -c 'ip link set lo up && cargo test --workspace --offline${*:+ $*}'"
-unshare -rn bash -c 'ip link set lo up && cargo test --workspace --offline "$@"' bash "$@"
+echo "==> unshare -rn bash -c 'scripts/lo-up && cargo test --workspace --offline${*:+ $*}'"
+unshare -rn bash -c 'bash scripts/lo-up && cargo test --workspace --offline "$@"' bash "$@"

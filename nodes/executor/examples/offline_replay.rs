@@ -41,7 +41,7 @@ use lfd_demonstrator::traced::tie_traced;
 use lfd_demonstrator::{
     Demonstrator, KnotParams, MotionParams, MotionPlanner, OverhandScript, RobotBackend, SimBackend,
 };
-use lfd_executor::{ArmConfig, PolicyConfig};
+use lfd_executor::PolicyConfig;
 use lfd_perception::PerceptionParams;
 use lfd_robot::RobotModel;
 use lfd_sim::script::ScriptStep;
@@ -292,7 +292,6 @@ fn main() {
     )
     .unwrap();
     let robot = InProcessRobot {
-        arms: ArmConfig::pr2(),
         backend: RefCell::new(replay),
         library,
         planner,

@@ -271,9 +271,10 @@ impl Robot for DdsRobot {
     async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<()> {
         let c = &self.config;
         let futs = commands.iter().map(|g| {
-            let client = &self.gripper_clients[g.arm];
-            let action = &c.policy.arms[g.arm].gripper_action;
+            let i = c.policy.arms.iter().position(|a| a.arm == g.arm);
             async move {
+                let i = i.ok_or_else(|| format!("no {} arm is configured", g.arm))?;
+                let (client, action) = (&self.gripper_clients[i], &c.policy.arms[i].gripper_action);
                 lfd_ros::action::wait_for_server(client, &self.rt.node, c.server_timeout)
                     .await
                     .map_err(|_| {

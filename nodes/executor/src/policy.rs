@@ -19,6 +19,7 @@ use lfd_msgs::lfd::{
 };
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::trajectory_msgs::JointTrajectory;
+use lfd_robot::pr2::Arm;
 use lfd_ros::goals::canceled;
 use tokio::sync::{mpsc, watch};
 
@@ -59,12 +60,12 @@ pub struct Segment {
     pub look: PointCloud2,
 }
 
-/// One gripper command of a mini-segment: the arm (an index into [`PolicyConfig::arms`]),
-/// the position (m) and the effort (N, 0 when opening).
+/// One gripper command of a mini-segment: the arm, the position (m) and the effort (N, 0
+/// when opening).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GripperGoal {
-    /// Index of the arm in [`PolicyConfig::arms`].
-    pub arm: usize,
+    /// The arm whose gripper moves.
+    pub arm: Arm,
     /// Target opening (m).
     pub position: f64,
     /// Maximum effort (N).
@@ -476,7 +477,9 @@ impl<'a, R: Robot> Policy<'a, R> {
             if !commands.is_empty() {
                 self.command(robot.grippers(&commands), cancel).await?;
                 for g in &commands {
-                    grippers[g.arm] = Some(g.position);
+                    if let Some(i) = c.arms.iter().position(|a| a.arm == g.arm) {
+                        grippers[i] = Some(g.position);
+                    }
                 }
             }
             times.execution += secs_since(t);
@@ -556,7 +559,7 @@ impl<'a, R: Robot> Policy<'a, R> {
                     return None;
                 }
                 Some(GripperGoal {
-                    arm: i,
+                    arm: c.arms[i].arm,
                     position,
                     max_effort: if closed { c.gripper_max_effort } else { 0.0 },
                 })

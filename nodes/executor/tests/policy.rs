@@ -15,6 +15,7 @@ use lfd_msgs::lfd::{
 };
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
+use lfd_robot::pr2::Arm;
 use tokio::sync::{mpsc, watch};
 
 /// A phase of a step, as the fake robot sees its calls.
@@ -243,15 +244,22 @@ fn a_done_state_nearest_ends_the_goal_with_success() {
         ]
     );
     // Both grippers are opened as demonstrated first (nothing was commanded before), then the
-    // right one (arm 0) closes with the closing effort; the left one, unchanged, is not sent
+    // right one closes with the closing effort; the left one, unchanged, is not sent
     // again.
-    let goals: Vec<(usize, f64, f64)> = fake
+    let goals: Vec<(Arm, f64, f64)> = fake
         .gripper_goals
         .borrow()
         .iter()
         .map(|g| (g.arm, g.position, g.max_effort))
         .collect();
-    assert_eq!(goals, vec![(0, 0.08, 0.0), (1, 0.08, 0.0), (0, 0.0, 50.0)]);
+    assert_eq!(
+        goals,
+        vec![
+            (Arm::Right, 0.08, 0.0),
+            (Arm::Left, 0.08, 0.0),
+            (Arm::Right, 0.0, 50.0)
+        ]
+    );
     let last = feedback.last().unwrap();
     assert_eq!(
         (last.step, last.phase.as_str(), last.segment_index),

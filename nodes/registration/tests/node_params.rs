@@ -9,7 +9,8 @@ use std::process::{Command, Stdio};
 fn node_in_netns(args: &str) -> Command {
     let mut c = Command::new("unshare");
     c.arg("-n").arg("bash").arg("-c").arg(format!(
-        "ip link set lo up && exec {} {args}",
+        "{} && exec {} {args}",
+        lfd_ros::netns::LO_UP,
         env!("CARGO_BIN_EXE_registration_node")
     ));
     c

@@ -85,8 +85,6 @@ pub struct LibrarySegment {
 
 /// The policy's robot over an in-process simulator (see the module doc).
 pub struct InProcessRobot {
-    /// The arms, as the policy's [`PolicyConfig::arms`].
-    pub arms: Vec<ArmConfig>,
     /// The simulated robot and rope.
     pub backend: RefCell<SimBackend>,
     /// The stored segments, ranked by [`RpmParams::cost`] against each look.
@@ -372,11 +370,7 @@ impl Robot for InProcessRobot {
     async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<()> {
         let mut backend = self.backend.borrow_mut();
         for g in commands {
-            let arm = self
-                .arms
-                .get(g.arm)
-                .ok_or_else(|| CallError::Refused(format!("no arm {}", g.arm)))?;
-            backend.gripper(arm.arm, g.position).map_err(refused)?;
+            backend.gripper(g.arm, g.position).map_err(refused)?;
         }
         Ok(())
     }
