@@ -22,17 +22,14 @@ use std::process::Command;
 use lfd_ros::process::sibling_binary;
 use lfd_ros::{ParamSpec, ParamValue, Params, RosArgs};
 
-/// Every node with a parameter file: `config/<file>.yaml`, binary, package.
-const NODES: [(&str, &str, &str); 8] = [
-    ("sim", "sim_node", "lfd_sim"),
-    ("perception", "perception_node", "lfd_perception"),
-    ("registration", "registration_node", "lfd_registration"),
-    ("demo_library", "demo_library_node", "lfd_demo_library"),
-    ("trajopt", "trajopt_node", "lfd_trajopt"),
-    ("executor", "executor_node", "lfd_executor"),
-    ("demonstrator", "demonstrator", "lfd_demonstrator"),
-    ("pcd_publisher", "pcd_publisher", "lfd_ros"),
-];
+/// Every node with a parameter file: `config/<file>.yaml`, binary, package (the loop's
+/// nodes, then the demonstrator and `pcd_publisher`).
+fn nodes() -> Vec<(&'static str, &'static str, &'static str)> {
+    let mut all = lfd_e2e::NODES.to_vec();
+    all.push(("demonstrator", "demonstrator", "lfd_demonstrator"));
+    all.push(("pcd_publisher", "pcd_publisher", "lfd_ros"));
+    all
+}
 
 /// The comment line that starts the reason a file sets a value other than the default.
 const HERE: &str = "Here:";
@@ -334,12 +331,13 @@ fn every_parameter_file_lists_each_parameter_with_its_description() {
             (p.extension()? == "yaml").then(|| p.file_stem()?.to_str().map(String::from))?
         })
         .collect();
-    let known: BTreeSet<String> = NODES.iter().map(|(f, _, _)| f.to_string()).collect();
+    let nodes = nodes();
+    let known: BTreeSet<String> = nodes.iter().map(|(f, _, _)| f.to_string()).collect();
     assert_eq!(
         files, known,
-        "config/*.yaml and the nodes this test checks differ: add the node to NODES"
+        "config/*.yaml and the nodes this test checks differ: add the node to nodes()"
     );
-    let bad: Vec<String> = NODES
+    let bad: Vec<String> = nodes
         .iter()
         .flat_map(|(file, binary, package)| check(file, binary, package))
         .collect();
