@@ -23,7 +23,7 @@ use lfd_executor::policy::{
 use lfd_executor::segment::{arm_trajectory, transfer_request};
 use lfd_executor::select::Candidate;
 use lfd_executor::{ArmConfig, DemoMotion, Policy, PolicyConfig};
-use lfd_msgs::geometry_msgs::{Pose, Quaternion};
+use lfd_msgs::geometry_msgs::Pose;
 use lfd_msgs::lfd::{ExecuteTaskFeedback, ExecuteTaskGoal, PlanFollowTrajectoryRequest};
 use lfd_msgs::point_cloud2::{self, EncodeOptions};
 use lfd_msgs::sensor_msgs::PointCloud2;
@@ -36,7 +36,6 @@ use lfd_sim::robot::{JointTrajectory as SimTrajectory, TrajectoryPoint};
 use lfd_sim::sim::Sim;
 use lfd_sim::world::World;
 use lfd_trajopt::node::Planner;
-use nalgebra::Isometry3;
 
 /// The frame of clouds and tool poses (the robot's base).
 pub const BASE_FRAME: &str = "base_footprint";
@@ -104,25 +103,6 @@ pub struct InProcessRobot {
     pub plan_mode: PlanMode,
     /// When `Some`, the world after every executed mini-segment.
     pub frames: RefCell<Option<Vec<World>>>,
-}
-
-/// Isometry → `geometry_msgs/Pose`.
-pub fn to_pose(p: &Isometry3<f64>) -> Pose {
-    let t = p.translation.vector;
-    let q = p.rotation.quaternion();
-    Pose {
-        position: lfd_msgs::geometry_msgs::Point {
-            x: t.x,
-            y: t.y,
-            z: t.z,
-        },
-        orientation: Quaternion {
-            x: q.i,
-            y: q.j,
-            z: q.k,
-            w: q.w,
-        },
-    }
 }
 
 /// The rope cloud of `sim` as `look_mode` sees it, in [`BASE_FRAME`], with perception's reply
@@ -213,7 +193,7 @@ pub fn traced_motion(
             let p = model
                 .link_pose(&demo.trace[k].q, &a.tool_frame)
                 .map_err(|e| format!("{}: {e}", a.tool_frame))?;
-            poses.push(to_pose(&p));
+            poses.push(lfd_ros::convert::iso_to_pose(&p));
         }
         tool_poses_ft.push(poses);
     }
