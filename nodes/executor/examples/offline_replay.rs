@@ -46,9 +46,7 @@ use lfd_perception::PerceptionParams;
 use lfd_robot::RobotModel;
 use lfd_sim::script::ScriptStep;
 use lfd_sim::sim::SimParams;
-use lfd_trajopt::node::{obstacles_from_params, Planner as TrajoptPlanner};
-use lfd_trajopt::ScoOptions;
-use lfd_trial::in_process::{InProcessRobot, LookMode, PlanMode, TransferMode};
+use lfd_trial::in_process::{sim_planner, InProcessRobot, LookMode, PlanMode, TransferMode};
 use std::cell::RefCell;
 
 fn model() -> RobotModel {
@@ -241,25 +239,7 @@ fn main() {
     println!("demonstration: {:?}", demo.verdict);
 
     // trajopt as the simulated launches run it (config/trajopt.yaml, self_collision off).
-    let obstacles =
-        obstacles_from_params(&[0.775, 0.0, 0.675], &[0.65, 1.2, 0.05], &[], &[]).unwrap();
-    let options = ScoOptions {
-        pose_weight: parsed("--pose-weight", 20.0),
-        collision_margin: 0.01,
-        collision_check_distance: 0.04,
-        self_collision: false,
-        max_qp_solves: 100,
-        ..ScoOptions::default()
-    };
-    let mut planner = TrajoptPlanner::new(
-        model.clone(),
-        "torso_lift_link",
-        "r_gripper_tool_frame",
-        "l_gripper_tool_frame",
-        obstacles,
-        options,
-    )
-    .unwrap();
+    let mut planner = sim_planner(&model, parsed("--pose-weight", 20.0)).unwrap();
     planner.resample_max_step = parsed("--resample", 0.03);
     let config = PolicyConfig {
         max_waypoints: parsed("--max-waypoints", 40),

@@ -31,6 +31,7 @@ use lfd_msgs::std_msgs::Header;
 use lfd_msgs::trajectory_msgs::JointTrajectory;
 use lfd_perception::PerceptionParams;
 use lfd_registration::{registration_cost, RpmParams};
+use lfd_robot::pr2::Arm;
 use lfd_robot::RobotModel;
 use lfd_sim::robot::{JointTrajectory as SimTrajectory, TrajectoryPoint};
 use lfd_sim::sim::Sim;
@@ -103,6 +104,40 @@ pub struct InProcessRobot {
     pub plan_mode: PlanMode,
     /// When `Some`, the world after every executed mini-segment.
     pub frames: RefCell<Option<Vec<World>>>,
+}
+
+/// trajopt as the simulated launches run it (`config/trajopt.yaml` with `self_collision`
+/// off, the table of the simulator), with μ `pose_weight`.
+///
+/// # Errors
+/// The model lacks the PR2's arm links.
+pub fn sim_planner(model: &RobotModel, pose_weight: f64) -> Result<Planner, String> {
+    let obstacles = lfd_trajopt::node::obstacles_from_params(
+        &[0.775, 0.0, 0.675],
+        &[0.65, 1.2, 0.05],
+        &[],
+        &[],
+    )
+    .map_err(|e| e.to_string())?;
+    let options = lfd_trajopt::ScoOptions {
+        pose_weight,
+        collision_margin: 0.01,
+        collision_check_distance: 0.04,
+        self_collision: false,
+        max_qp_solves: 100,
+        ..lfd_trajopt::ScoOptions::default()
+    };
+    let mut planner = Planner::new(
+        model.clone(),
+        lfd_robot::pr2::ARM_BASE_LINK,
+        Arm::Right.tool_frame(),
+        Arm::Left.tool_frame(),
+        obstacles,
+        options,
+    )
+    .map_err(|e| e.to_string())?;
+    planner.resample_max_step = 0.03;
+    Ok(planner)
 }
 
 /// The rope cloud of `sim` as `look_mode` sees it, in [`BASE_FRAME`], with perception's reply
@@ -214,9 +249,10 @@ pub fn traced_motion(
 }
 
 impl InProcessRobot {
-    /// The library of a traced demonstration: every segment, then the "done" state (the
-    /// rope where the demonstration ended), each with its look taken in a copy of `scene`
-    /// (the replay's simulator, arms parked) holding the demonstrated rope.
+    /// The library of a traced demonstration: every segment, the last one (where both arms
+    /// rest after the knot) marked "done" as the demo library marks a recording's last
+    /// segment, each with its look taken in a copy of `scene` (the replay's simulator, arms
+    /// parked) holding the demonstrated rope.
     ///
     /// # Errors
     /// A look found no rope, or a tool frame the model lacks.
@@ -230,7 +266,7 @@ impl InProcessRobot {
         perception: &PerceptionParams,
     ) -> Result<Vec<LibrarySegment>, String> {
         let segments = demo.segments();
-        (0..=segments)
+        (0..segments)
             .map(|s| {
                 let mut sim = scene.clone();
                 sim.world.rope.x = demo.ropes[s].clone();
@@ -239,7 +275,7 @@ impl InProcessRobot {
                 let mut motion = traced_motion(demo, model, s, rate, arms)?;
                 motion.segment_index = s as u32;
                 Ok(LibrarySegment {
-                    is_done: s == segments,
+                    is_done: s + 1 == segments,
                     look_points: points_of(&look.cloud)?,
                     segment: Segment {
                         motion,
