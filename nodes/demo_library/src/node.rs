@@ -9,6 +9,7 @@ use lfd_msgs::lfd::{
 };
 use lfd_msgs::std_msgs::Header;
 use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
+use lfd_robot::pr2::{names, Arm, RIGHT_LEFT};
 use lfd_ros::cloud2::{decode, encode, EncodeOptions};
 use lfd_ros::{ParamSpec, ParamValue};
 
@@ -18,7 +19,6 @@ use crate::store::Library;
 
 /// The node's parameters (besides the common ones of every lfd node).
 pub fn specs() -> Vec<ParamSpec> {
-    let strs = |v: &[&str]| ParamValue::StringArray(v.iter().map(|s| s.to_string()).collect());
     vec![
         ParamSpec::new(
             "library",
@@ -42,18 +42,22 @@ pub fn specs() -> Vec<ParamSpec> {
         ),
         ParamSpec::new(
             "tool_frames",
-            strs(&["r_gripper_tool_frame", "l_gripper_tool_frame"]),
+            ParamValue::StringArray(names(&RIGHT_LEFT, Arm::tool_frame)),
             "tool frames recorded, one per arm",
         ),
         ParamSpec::new(
             "gripper_joints",
-            strs(&["r_gripper_joint", "l_gripper_joint"]),
+            ParamValue::StringArray(names(&RIGHT_LEFT, Arm::gripper_joint)),
             "gripper joints, one per arm (same order)",
         ),
-        ParamSpec::new("arms", strs(&["right", "left"]), "arm names (same order)"),
+        ParamSpec::new(
+            "arms",
+            ParamValue::StringArray(names(&RIGHT_LEFT, Arm::name)),
+            "arm names (same order)",
+        ),
         ParamSpec::new(
             "arm_prefixes",
-            strs(&["r_", "l_"]),
+            ParamValue::StringArray(names(&RIGHT_LEFT, Arm::prefix)),
             "prefix of each arm's joint names (same order)",
         ),
         ParamSpec::new(

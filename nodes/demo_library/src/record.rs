@@ -13,6 +13,7 @@ use crate::bag::BagMessage;
 use crate::error::{DemoError, Result};
 use crate::segment::{PoseXyzQuat, Segment, SegmentData, SegmentInfo, SegmentKey};
 use crate::store::Recording;
+use lfd_robot::pr2::{names, Arm, RIGHT_LEFT};
 
 /// What the recorder records and how it segments.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,10 +37,10 @@ pub struct RecorderConfig {
 impl Default for RecorderConfig {
     fn default() -> Self {
         Self {
-            gripper_joints: vec!["r_gripper_joint".into(), "l_gripper_joint".into()],
-            tool_frames: vec!["r_gripper_tool_frame".into(), "l_gripper_tool_frame".into()],
-            arms: vec!["right".into(), "left".into()],
-            arm_prefixes: vec!["r_".into(), "l_".into()],
+            gripper_joints: names(&RIGHT_LEFT, Arm::gripper_joint),
+            tool_frames: names(&RIGHT_LEFT, Arm::tool_frame),
+            arms: names(&RIGHT_LEFT, Arm::name),
+            arm_prefixes: names(&RIGHT_LEFT, Arm::prefix),
             closed_below: 0.04,
             min_interval_ns: 20_000_000,
             moved_threshold: 0.02,

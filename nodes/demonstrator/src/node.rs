@@ -63,9 +63,9 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new("record_service", s("/demo_library/record"), "the demo library's lfd_msgs/srv/RecordDemo service"),
         ParamSpec::new("list_service", s("/demo_library/list"), "the demo library's lfd_msgs/srv/ListDemos service (the first contact with the library)"),
         ParamSpec::new("joint_states_topic", s("/joint_states"), "robot joint states (sensor_msgs/JointState)"),
-        ParamSpec::new("arm_actions", ParamValue::StringArray(vec!["/l_arm_controller/follow_joint_trajectory".into(), "/r_arm_controller/follow_joint_trajectory".into()]), "FollowJointTrajectory servers of the left and right arm, in that order")
+        ParamSpec::new("arm_actions", ParamValue::StringArray(lfd_robot::pr2::names(&Arm::BOTH, Arm::arm_controller)), "FollowJointTrajectory servers of the left and right arm, in that order")
             .length(2),
-        ParamSpec::new("gripper_actions", ParamValue::StringArray(vec!["/l_gripper_controller/gripper_cmd".into(), "/r_gripper_controller/gripper_cmd".into()]), "GripperCommand servers of the left and right gripper, in that order")
+        ParamSpec::new("gripper_actions", ParamValue::StringArray(lfd_robot::pr2::names(&Arm::BOTH, Arm::gripper_controller)), "GripperCommand servers of the left and right gripper, in that order")
             .length(2),
         ParamSpec::new("discovery_timeout", ParamValue::Double(30.0), "seconds to wait for each service and action server at start")
             .range(0.1, 3600.0),

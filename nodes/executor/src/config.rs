@@ -4,7 +4,7 @@ use std::time::Duration;
 
 use lfd_ros::{ParamSpec, ParamValue, Params, RuntimeError};
 
-use lfd_robot::pr2::Arm;
+use lfd_robot::pr2::{names, Arm, RIGHT_LEFT};
 
 use crate::policy::PolicyConfig;
 use crate::segment::ArmConfig;
@@ -40,36 +40,27 @@ pub fn specs() -> Vec<ParamSpec> {
         ),
         ParamSpec::new(
             "arms",
-            ParamValue::StringArray(vec!["right".into(), "left".into()]),
+            ParamValue::StringArray(names(&RIGHT_LEFT, Arm::name)),
             "arm names (as trajopt and the demonstrations name them)",
         ),
         ParamSpec::new(
             "tool_frames",
-            ParamValue::StringArray(vec![
-                "r_gripper_tool_frame".into(),
-                "l_gripper_tool_frame".into(),
-            ]),
+            ParamValue::StringArray(names(&RIGHT_LEFT, Arm::tool_frame)),
             "tool frame of each arm, as recorded with the demonstrations",
         ),
         ParamSpec::new(
             "joint_prefixes",
-            ParamValue::StringArray(vec!["r_".into(), "l_".into()]),
+            ParamValue::StringArray(names(&RIGHT_LEFT, Arm::prefix)),
             "prefix of each arm's joint names (names containing \"gripper\" excluded)",
         ),
         ParamSpec::new(
             "arm_actions",
-            ParamValue::StringArray(vec![
-                "/r_arm_controller/follow_joint_trajectory".into(),
-                "/l_arm_controller/follow_joint_trajectory".into(),
-            ]),
+            ParamValue::StringArray(names(&RIGHT_LEFT, Arm::arm_controller)),
             "control_msgs/action/FollowJointTrajectory server of each arm",
         ),
         ParamSpec::new(
             "gripper_actions",
-            ParamValue::StringArray(vec![
-                "/r_gripper_controller/gripper_cmd".into(),
-                "/l_gripper_controller/gripper_cmd".into(),
-            ]),
+            ParamValue::StringArray(names(&RIGHT_LEFT, Arm::gripper_controller)),
             "control_msgs/action/GripperCommand server of each arm",
         ),
         ParamSpec::new(

@@ -130,6 +130,21 @@ impl<T> std::ops::IndexMut<Arm> for [T; 2] {
     }
 }
 
+/// One name per arm of `order`, from `name` (e.g. [`Arm::tool_frame`]): the per-arm lists of
+/// the nodes' parameters.
+///
+/// # Example
+/// ```
+/// use lfd_robot::pr2::{names, Arm};
+/// assert_eq!(names(&[Arm::Right, Arm::Left], Arm::prefix), ["r_", "l_"]);
+/// ```
+pub fn names(order: &[Arm], name: fn(Arm) -> &'static str) -> Vec<String> {
+    order.iter().map(|&a| name(a).to_string()).collect()
+}
+
+/// Right, then left: the order in which the demonstrations record the arms.
+pub const RIGHT_LEFT: [Arm; 2] = [Arm::Right, Arm::Left];
+
 impl std::fmt::Display for Arm {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())

@@ -9,6 +9,7 @@
 //! trajopt_node [--help-params] [--ros-args --params-file config/trajopt.yaml -p name:=value]
 //! ```
 
+use lfd_robot::pr2::Arm;
 use std::process::ExitCode;
 
 use futures::StreamExt;
@@ -43,12 +44,12 @@ fn specs() -> Vec<ParamSpec> {
         ),
         ParamSpec::new(
             "right_tool_link",
-            ParamValue::String("r_gripper_tool_frame".into()),
+            ParamValue::String(Arm::Right.tool_frame().into()),
             "tool link of the arm named \"right\"",
         ),
         ParamSpec::new(
             "left_tool_link",
-            ParamValue::String("l_gripper_tool_frame".into()),
+            ParamValue::String(Arm::Left.tool_frame().into()),
             "tool link of the arm named \"left\"",
         ),
         ParamSpec::new(
