@@ -15,14 +15,9 @@ set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-fail() {
-    echo "scripts/main.sh: $*" >&2
-    exit 1
-}
-
-need() {
-    command -v "$1" >/dev/null || fail "$1 not found: $2"
-}
+me=scripts/main.sh
+# shellcheck source=scripts/checks.sh
+source scripts/checks.sh
 
 build=1
 for a in "$@"; do
@@ -30,13 +25,11 @@ for a in "$@"; do
 done
 
 if [[ ${LFD_NETNS:-private} == private ]]; then
-    need unshare "install util-linux (Debian/Ubuntu: apt-get install util-linux)"
-    unshare -rn true 2>/dev/null ||
-        fail "unshare -rn failed: this user may not create user and network namespaces (run as root, or enable unprivileged user namespaces; in a container, allow unshare; or run with LFD_NETNS=host)"
+    need_netns "; or run with LFD_NETNS=host"
 fi
 
 if [[ $build == 1 ]]; then
-    need cargo "install a Rust toolchain (stable, 1.85 or newer) with rustup: https://rustup.rs"
+    need_cargo
     if ! cargo fetch --offline >/dev/null 2>&1; then
         echo "==> cargo fetch (the crates the build needs)"
         cargo fetch || fail "cargo fetch failed: the first build needs crates.io"

@@ -25,14 +25,9 @@ venv=$root/target/pyenv
 requirements=$root/scripts/test-requirements.txt
 stamp=$venv/lfd-requirements.txt
 
-fail() {
-    echo "scripts/test.sh: $*" >&2
-    exit 1
-}
-
-need() {
-    command -v "$1" >/dev/null || fail "$1 not found: $2"
-}
+me=scripts/test.sh
+# shellcheck source=scripts/checks.sh
+source "$root/scripts/checks.sh"
 
 setup_only=0
 if [[ ${1:-} == --setup-only ]]; then
@@ -41,13 +36,11 @@ if [[ ${1:-} == --setup-only ]]; then
 fi
 
 # 1. What the tests need and this script cannot install.
-need cargo "install a Rust toolchain (stable, 1.85 or newer) with rustup: https://rustup.rs"
+need_cargo
 need python3 "install Python 3.10 or newer (Debian/Ubuntu: apt-get install python3 python3-venv)"
-need unshare "install util-linux (Debian/Ubuntu: apt-get install util-linux)"
 python3 -c 'import sys; sys.exit(sys.version_info < (3, 10))' ||
     fail "python3 is $(python3 -c 'import platform; print(platform.python_version())'); the test packages need 3.10 or newer"
-unshare -rn true 2>/dev/null ||
-    fail "unshare -rn failed: this user may not create user and network namespaces (run as root, or enable unprivileged user namespaces; in a container, allow unshare)"
+need_netns
 
 # 2. The Python packages, pinned, in target/pyenv.
 if [[ -x $venv/bin/python3 ]] && cmp -s "$requirements" "$stamp" &&

@@ -1,10 +1,11 @@
 //! End-to-end tests of the `lfd` binary: each runs the real executable in a scratch directory.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
+use common::Scratch;
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::path::Path;
 
 use lfd_cli::plot::{GRID_COLOR, SOURCE_COLOR, TARGET_COLOR, WARPED_COLOR};
 use lfd_registration::Tps;
@@ -14,36 +15,7 @@ use serde_json::Value;
 const SEED: &str = "1";
 const N: &str = "200";
 
-static COUNTER: AtomicUsize = AtomicUsize::new(0);
-
-/// A scratch directory under the system temp dir, unique per test, removed when dropped.
-struct Scratch(PathBuf);
-
 impl Scratch {
-    fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!(
-            "lfd_cli_test_{name}_{}_{}",
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        Self(dir)
-    }
-
-    fn path(&self, rel: &str) -> PathBuf {
-        self.0.join(rel)
-    }
-
-    /// Runs `lfd ARGS` in this directory.
-    fn lfd(&self, args: &[&str]) -> Output {
-        Command::new(env!("CARGO_BIN_EXE_lfd"))
-            .args(args)
-            .current_dir(&self.0)
-            .output()
-            .unwrap()
-    }
-
     /// Runs `lfd ARGS`, asserts success and parses stdout as one JSON object.
     fn json(&self, args: &[&str]) -> Value {
         let out = self.lfd(args);
@@ -85,14 +57,6 @@ impl Scratch {
 
     fn write(&self, rel: &str, text: &str) {
         fs::write(self.path(rel), text).unwrap();
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = fs::remove_dir_all(&self.0);
-        }
     }
 }
 

@@ -3,40 +3,18 @@
 //! synthetic recordings.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
+use common::Scratch;
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
 use lfd_cloud::rng::Rng;
 use lfd_demo_library::synth::{multi_segment_recording, recording, scripted_samples, JOINTS};
 use lfd_demo_library::Library;
 use serde_json::{json, Value};
 
-/// A scratch directory under the system temp dir, unique per test, removed when dropped
-/// unless the test failed.
-struct Scratch(PathBuf);
-
 impl Scratch {
-    fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("lfd_cli_demos_{name}_{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        Self(dir)
-    }
-
-    fn path(&self, rel: &str) -> PathBuf {
-        self.0.join(rel)
-    }
-
-    /// Runs `lfd ARGS` in this directory.
-    fn lfd(&self, args: &[&str]) -> Output {
-        Command::new(env!("CARGO_BIN_EXE_lfd"))
-            .args(args)
-            .current_dir(&self.0)
-            .output()
-            .unwrap()
-    }
-
     /// Runs `lfd ARGS`, asserts success and nothing on stderr, returns stdout.
     fn text(&self, args: &[&str]) -> String {
         let out = self.lfd(args);
@@ -76,14 +54,6 @@ impl Scratch {
             String::from_utf8_lossy(&out.stderr),
             format!("error: {message}\n")
         );
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            let _ = fs::remove_dir_all(&self.0);
-        }
     }
 }
 

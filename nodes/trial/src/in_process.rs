@@ -201,7 +201,7 @@ fn points_of(cloud: &PointCloud2) -> Result<Vec<[f64; 3]>, String> {
 /// `rate` Hz, with the tool poses of `arms` computed from the recorded joints.
 ///
 /// # Errors
-/// A tool frame the model lacks.
+/// A segment with no samples, or a tool frame the model lacks.
 pub fn traced_motion(
     demo: &TracedDemo,
     model: &RobotModel,
@@ -209,17 +209,10 @@ pub fn traced_motion(
     rate: f64,
     arms: &[ArmConfig],
 ) -> Result<DemoMotion, String> {
-    // Past the last segment: the "done" state, the last sample alone.
-    let ks = if s < demo.segments() {
-        demo.sampled(s, rate)
-    } else {
-        Vec::new()
-    };
-    let ks = if ks.is_empty() {
-        vec![demo.trace.len().saturating_sub(1)]
-    } else {
-        ks
-    };
+    let ks = demo.sampled(s, rate);
+    if ks.is_empty() {
+        return Err(format!("segment {s} has no samples"));
+    }
     let t0 = demo.trace[ks[0]].time;
     let mut tool_poses_ft = Vec::new();
     for a in arms {
