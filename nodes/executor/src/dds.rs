@@ -117,7 +117,7 @@ impl DdsRobot {
             })
     }
 
-    /// Cancels driver goals (best effort, each waiting at most `server_timeout`).
+    /// Cancels driver goals, all at once (best effort, each waiting at most `server_timeout`).
     async fn cancel_goals(&self, sent: &[(usize, GoalId)]) {
         let futs = sent.iter().map(|&(i, id)| {
             let client = &self.arm_clients[i];
@@ -132,7 +132,7 @@ impl DdsRobot {
                 .await;
                 if !matches!(r, Ok(Ok(_))) {
                     log::warn!(
-                        "cannot cancel the goal on {}",
+                        "cannot cancel the goal(s) on {}",
                         self.config.policy.arms[i].arm_action
                     );
                 }
@@ -141,25 +141,14 @@ impl DdsRobot {
         join_all(futs).await;
     }
 
-    /// Cancels every goal this executor may have running on the arm drivers (cancel-all on
-    /// each arm's action server), so the robot stops. Used on cancel and at shutdown.
+    /// Cancels every goal this executor may have running on the arm drivers (cancel-all, the
+    /// zero goal id, on each arm's action server), so the robot stops. Used on cancel and at
+    /// shutdown.
     pub async fn stop_arms(&self) {
-        for (i, client) in self.arm_clients.iter().enumerate() {
-            let r = tokio::time::timeout(
-                self.config.server_timeout,
-                client.async_cancel_goal(
-                    GoalId::ZERO,
-                    lfd_ros::ros2_client::builtin_interfaces::Time::ZERO,
-                ),
-            )
-            .await;
-            if !matches!(r, Ok(Ok(_))) {
-                log::warn!(
-                    "cannot cancel the goals on {}",
-                    self.config.policy.arms[i].arm_action
-                );
-            }
-        }
+        let all: Vec<(usize, GoalId)> = (0..self.arm_clients.len())
+            .map(|i| (i, GoalId::ZERO))
+            .collect();
+        self.cancel_goals(&all).await;
     }
 }
 
