@@ -150,39 +150,34 @@ impl<M: serde::Serialize + std::fmt::Debug> AckedPublisher<M> {
 /// this process has not handed out before, so that test binaries run side by side (a parallel
 /// runner, two checkouts) never hear each other's nodes.
 ///
-/// Each id is leased by a file in `$TMPDIR/lfd-test-domains/` holding the leasing process's
-/// id; a lease whose process is gone is taken over. Ids are 100 to 232.
+/// Each id is leased by an exclusive lock (`flock`) on a file in `$TMPDIR/lfd-test-domains/`,
+/// held open until this process exits; the kernel lets the lock go with the process, so a lease
+/// never outlives its holder and two tests can never take the same id, not even two threads of
+/// one process racing for the same free id. Ids are 100 to 232.
 ///
 /// # Errors
 /// The lease folder cannot be written, or every id is leased.
 pub fn domain_id() -> std::io::Result<u32> {
-    use std::io::Write;
+    use std::sync::Mutex;
+    /// The lease files this process holds: their locks last as long as they stay open.
+    static HELD: Mutex<Vec<std::fs::File>> = Mutex::new(Vec::new());
     let dir = std::env::temp_dir().join("lfd-test-domains");
     std::fs::create_dir_all(&dir)?;
-    let me = std::process::id();
     for id in 100..=232u32 {
-        let path = dir.join(id.to_string());
-        let taken = std::fs::read_to_string(&path)
-            .ok()
-            .and_then(|s| s.trim().parse::<u32>().ok());
-        if let Some(pid) = taken {
-            if pid == me || Path::new(&format!("/proc/{pid}")).exists() {
-                continue;
-            }
-            // The process that leased it is gone.
-            let _ = std::fs::remove_file(&path);
-        }
-        match std::fs::OpenOptions::new()
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
             .write(true)
-            .create_new(true)
-            .open(&path)
-        {
-            Ok(mut f) => {
-                f.write_all(format!("{me}\n").as_bytes())?;
+            .open(dir.join(id.to_string()))?;
+        match file.try_lock() {
+            Ok(()) => {
+                HELD.lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner)
+                    .push(file);
                 return Ok(id);
             }
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
-            Err(e) => return Err(e),
+            Err(std::fs::TryLockError::WouldBlock) => continue,
+            Err(std::fs::TryLockError::Error(e)) => return Err(e),
         }
     }
     Err(std::io::Error::other(
