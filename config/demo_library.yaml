@@ -32,12 +32,8 @@ demo_library:
     arm_prefixes: [r_, l_]
     # a gripper is closed below this opening, metres (rapprentice: 0.04)
     gripper_closed_below: 0.04
-    # most joint-state samples per second kept in a segment (Hz)
-    # Here: 5 Hz keeps the GetDemo reply of a segment up to about 25 s long in one unfragmented
-    # RustDDS datagram (about 64 kB on loopback): RustDDS 0.15 does not deliver reliable samples
-    # that need DATA_FRAG (the reader logs "RTPS deserialize error ... failed to fill whole
-    # buffer").
-    max_record_rate: 5.0
+    # most joint-state samples per second kept in a segment, Hz (0 = every joint state, at the robot's rate)
+    max_record_rate: 0.0
     # how long LOOK (and a look after a release) waits for the rope cloud, seconds
     look_timeout: 5.0
     # at START and STOP, how long to wait for a /joint_states message published after the request

@@ -15,6 +15,10 @@
 #      cargo test --workspace --no-run && unshare -rn bash -c 'scripts/lo-up && cargo test --workspace --offline'
 #    ARGS are appended to the second `cargo test` (for example a test-name filter, or
 #    `-- --nocapture`).
+# 5. Without ARGS: the unit tests of the patched transport (third_party/rustdds, its own
+#    Cargo.lock, built into target/), in a namespace of their own. Two of them need a multicast
+#    route, which is added on loopback when `ip` is installed; without it they are skipped,
+#    by name, and the script says so.
 #
 #   bash scripts/test.sh --setup-only     steps 1-3 only (CI runs this first)
 set -euo pipefail
@@ -73,3 +77,21 @@ echo "==> cargo test --workspace --no-run"
 cargo test --workspace --no-run
 echo "==> unshare -rn bash -c 'scripts/lo-up && cargo test --workspace --offline${*:+ $*}'"
 unshare -rn bash -c 'bash scripts/lo-up && cargo test --workspace --offline "$@"' bash "$@"
+
+# 5. The patched transport's own unit tests (third_party/rustdds/PATCHES.md).
+if [[ $# -eq 0 ]]; then
+    rustdds=(cargo test --manifest-path third_party/rustdds/Cargo.toml --lib)
+    echo "==> CARGO_TARGET_DIR=target ${rustdds[*]}"
+    CARGO_TARGET_DIR=$root/target "${rustdds[@]}" --no-run
+    CARGO_TARGET_DIR=$root/target unshare -rn bash -c '
+        bash scripts/lo-up
+        if command -v ip >/dev/null; then
+            ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo
+            exec "$@" --offline
+        fi
+        echo "==> no ip (iproute2): no multicast route on loopback, so the two rustdds tests that need one are skipped" >&2
+        exec "$@" --offline -- \
+            --skip network::udp_listener::tests::udpl_multicast_address \
+            --skip discovery::discovery::tests::rediscovery_keeps_pending_sedp_samples_of_other_participants
+    ' bash "${rustdds[@]}"
+fi

@@ -139,7 +139,10 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         arms: p.str_array("arms")?,
         arm_prefixes: p.str_array("arm_prefixes")?,
         closed_below: p.f64("gripper_closed_below")?,
-        min_interval_ns: (1e9 / p.f64("max_record_rate")?) as i64,
+        min_interval_ns: match p.f64("max_record_rate")? {
+            hz if hz > 0.0 => (1e9 / hz) as i64,
+            _ => 0,
+        },
         ..RecorderConfig::default()
     };
     let mut recorder = Recorder::new(config).map_err(|e| RuntimeError::Parameter {
@@ -259,7 +262,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 let resp = handle_record(&mut recorder, &mut library, &mut index, &req, &rope_client, &tf, &base_frame, look_timeout, latest_raw.clone(), &mut look_rx).await;
                 if req.command == RecordDemoRequest::START && resp.success {
                     // The recording's first sample is the robot as it stands at START, so
-                    // that the samples (one per `max_record_rate` period from the first) fall
+                    // that the samples (every joint state, or one per `max_record_rate` period from
+                    // the first) fall
                     // on the same simulated instants whether or not a joint state happened to
                     // arrive between START and the first motion.
                     if let Some(js) = latest_js.clone() {

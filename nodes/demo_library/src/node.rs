@@ -68,10 +68,10 @@ pub fn specs() -> Vec<ParamSpec> {
         .range(0.0, 1.0),
         ParamSpec::new(
             "max_record_rate",
-            ParamValue::Double(50.0),
-            "most joint-state samples per second kept in a segment (Hz)",
+            ParamValue::Double(0.0),
+            "most joint-state samples per second kept in a segment, Hz (0 = every joint state, at the robot's rate)",
         )
-        .range(0.1, 10000.0),
+        .range(0.0, 10000.0),
         ParamSpec::new(
             "look_timeout",
             ParamValue::Double(5.0),

@@ -42,7 +42,7 @@ impl Default for RecorderConfig {
             arms: names(&RIGHT_LEFT, Arm::name),
             arm_prefixes: names(&RIGHT_LEFT, Arm::prefix),
             closed_below: 0.04,
-            min_interval_ns: 20_000_000,
+            min_interval_ns: 0,
             moved_threshold: 0.02,
         }
     }

@@ -189,9 +189,9 @@ impl Robot for DdsRobot {
                 &c.find_nearest_service,
                 FindNearestDemoRequest {
                     scene: scene.clone(),
-                    // Room to pass over the "done" states of up to 15 demonstrations (see
-                    // `done_max_cost`), and small enough for one reply without DATA_FRAG.
-                    top_k: 16,
+                    // The whole ranking (0 = all): the choice passes over every "done"
+                    // state ranked before the nearest segment to run (`done_max_cost`).
+                    top_k: 0,
                     task: task.to_string(),
                 },
                 c.lookup_timeout,

@@ -19,8 +19,7 @@ use lfd_msgs::sim::StringMsg;
 use lfd_robot::RobotModel;
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 use lfd_trajopt::node::{
-    configuration_from_joint_state, fit_reply, handle_plan, obstacles_from_params, Planner,
-    MAX_REPLY_BYTES,
+    configuration_from_joint_state, handle_plan, obstacles_from_params, Planner,
 };
 use lfd_trajopt::ScoOptions;
 
@@ -243,11 +242,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             },
             req = requests.next() => match req {
                 Some(Ok((id, req))) => {
-                    let mut resp = tokio::task::block_in_place(|| handle_plan(&planner, current.as_deref(), &req));
-                    if let Some((before, after)) = fit_reply(&mut resp, MAX_REPLY_BYTES) {
-                        log::warn!("plan_follow_trajectory: {before} points do not fit one reply ({MAX_REPLY_BYTES} bytes); sending every other one, {after} points");
-                        resp.message.push_str(&format!("; thinned from {before} to {after} points to fit one reply"));
-                    }
+                    let resp = tokio::task::block_in_place(|| handle_plan(&planner, current.as_deref(), &req));
                     if resp.success {
                         let bytes = lfd_msgs::cdr::try_to_cdr(&resp).map_or(0, |b| b.len());
                         log::info!("plan_follow_trajectory: {} ({bytes} bytes)", resp.message);

@@ -279,57 +279,6 @@ pub fn request_to_input(
     })
 }
 
-/// The largest serialized reply sent (bytes). Over RustDDS 0.15 on loopback a large reliable
-/// reply can fail to arrive however often it is sent: in a `sim_knot.sh` run replies of up to
-/// 39,045 bytes arrived and one of 54,925 bytes (212 points of both arms) did not, in 14
-/// tries, so the executor timed out after 60 s. Beyond this size the trajectory is thinned.
-pub const MAX_REPLY_BYTES: usize = 32_000;
-
-/// Thins `resp`'s trajectory until its CDR encoding is at most `max_bytes`: every other
-/// interior point is dropped (the first and last are kept, and each kept point keeps its own
-/// velocities), as often as needed.
-///
-/// # Arguments
-/// * `resp` - the reply to send.
-/// * `max_bytes` - the size limit.
-///
-/// # Returns
-/// `Some((points before, points after))` if points were dropped, `None` if it already fit.
-///
-/// # Example
-/// ```
-/// use lfd_msgs::lfd::PlanFollowTrajectoryResponse;
-/// use lfd_msgs::trajectory_msgs::JointTrajectoryPoint;
-/// use lfd_trajopt::node::fit_reply;
-/// let mut resp = PlanFollowTrajectoryResponse::default();
-/// resp.trajectory.points = (0..401)
-///     .map(|k| JointTrajectoryPoint { positions: vec![k as f64; 14], ..Default::default() })
-///     .collect();
-/// assert_eq!(fit_reply(&mut resp, 30_000), Some((401, 201)));
-/// assert_eq!(resp.trajectory.points.last().unwrap().positions[0], 400.0);
-/// assert_eq!(fit_reply(&mut resp, 30_000), None);
-/// ```
-pub fn fit_reply(
-    resp: &mut PlanFollowTrajectoryResponse,
-    max_bytes: usize,
-) -> Option<(usize, usize)> {
-    let before = resp.trajectory.points.len();
-    let size =
-        |r: &PlanFollowTrajectoryResponse| lfd_msgs::cdr::try_to_cdr(r).map_or(0, |b| b.len());
-    while size(resp) > max_bytes && resp.trajectory.points.len() > 2 {
-        let n = resp.trajectory.points.len();
-        let points = std::mem::take(&mut resp.trajectory.points);
-        resp.trajectory.points = points
-            .into_iter()
-            .enumerate()
-            .filter(|(k, _)| k % 2 == 0 || *k == n - 1)
-            .map(|(_, p)| p)
-            .collect();
-    }
-    let after = resp.trajectory.points.len();
-    (after < before).then_some((before, after))
-}
-
 fn failure(message: String) -> PlanFollowTrajectoryResponse {
     PlanFollowTrajectoryResponse {
         success: false,
