@@ -17,7 +17,7 @@ pub(crate) fn points_to_blob(points: &[[f64; 3]]) -> Vec<u8> {
 
 /// The inverse of [`points_to_blob`].
 pub(crate) fn blob_to_points(what: &str, blob: &[u8]) -> Result<Vec<[f64; 3]>> {
-    if blob.len() % 24 != 0 {
+    if !blob.len().is_multiple_of(24) {
         return Err(DemoError::Corrupt {
             what: what.to_string(),
             reason: format!("{} bytes is not a whole number of points", blob.len()),

@@ -635,3 +635,98 @@ async fn find_nearest_over_dds_and_bad_scenes() {
     .unwrap();
     assert!(!r.success, "still serving");
 }
+
+/// Replies a robot's library makes large, under the Enhanced and the Cyclone mappings:
+/// `ListDemos` of 10,001 segments, and `GetDemo` of a 60 s segment recorded at 100 Hz (6,000
+/// joint states).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn large_replies_over_dds() {
+    const SEGMENTS: usize = 10_000;
+    const STATES: usize = 6_000;
+    let dir = temp_dir("dds_large");
+    let lib_path = dir.join("demos.db");
+    let (many, long) = {
+        let mut lib = Library::open(&lib_path).unwrap();
+        let many = lib.next_demo_id().unwrap();
+        let clouds: Vec<Vec<[f64; 3]>> = (0..SEGMENTS)
+            .map(|i| vec![[i as f64 * 1e-3, 0.0, 0.0]; 3])
+            .collect();
+        lib.commit(&lfd_demo_library::synth::multi_segment_recording(
+            &many,
+            "many_segments",
+            &clouds,
+            2,
+        ))
+        .unwrap();
+        let long = lib.next_demo_id().unwrap();
+        let mut rec = recording(&long, "long_segment", 0, vec![[0.0; 3]; 50], STATES, true);
+        // The robot's rate: a joint state every 10 ms.
+        let seg = &mut rec.segments[0];
+        for (k, t) in seg.data.stamps_ns.iter_mut().enumerate() {
+            *t = 1_000_000_000 + k as i64 * 10_000_000;
+        }
+        seg.info.duration = seg.data.duration();
+        lib.commit(&rec).unwrap();
+        (many, long)
+    };
+    for mapping in ["enhanced", "cyclone"] {
+        let domain = lfd_ros::testing::domain_id().unwrap();
+        let _library = spawn(
+            env!("CARGO_BIN_EXE_demo_library_node"),
+            domain,
+            &[
+                "-p".into(),
+                format!("library:={}", lib_path.display()),
+                "-p".into(),
+                format!("service_mapping:={mapping}"),
+            ],
+        );
+        let m = format!("service_mapping:={mapping}");
+        let mut rt = testing::test_node_with("demo_large_client", domain, &["-p", &m]).unwrap();
+        let list = rt.client::<ListDemos>("/demo_library/list").unwrap();
+        let get = rt.client::<GetDemo>("/demo_library/get").unwrap();
+        let l = call_resending(
+            &list,
+            ListDemosRequest {
+                task: String::new(),
+            },
+            Duration::from_secs(120),
+            Duration::from_secs(10),
+        )
+        .await
+        .unwrap();
+        assert!(l.success, "{mapping}: {}", l.message);
+        assert_eq!(l.segments.len(), SEGMENTS + 1, "{mapping}");
+        assert_eq!(
+            l.segments.iter().filter(|s| s.id == many).count(),
+            SEGMENTS,
+            "{mapping}"
+        );
+        assert_eq!(l.segments[SEGMENTS - 1].segment_index, SEGMENTS as u32 - 1);
+        let g = call_resending(
+            &get,
+            GetDemoRequest {
+                demo_id: long.clone(),
+                segment_index: 0,
+            },
+            Duration::from_secs(120),
+            Duration::from_secs(10),
+        )
+        .await
+        .unwrap();
+        assert!(g.success, "{mapping}: {}", g.message);
+        assert_eq!(g.joint_trajectory.points.len(), STATES, "{mapping}");
+        assert_eq!(g.stamps.len(), STATES, "{mapping}");
+        assert_eq!(
+            g.stamps[STATES - 1],
+            time(1_000_000_000 + (STATES as i64 - 1) * 10_000_000),
+            "{mapping}"
+        );
+        let bytes = lfd_msgs::cdr::try_to_cdr(&g).unwrap().len();
+        assert!(bytes > 1_000_000, "{mapping}: the reply is {bytes} bytes");
+        println!(
+            "{mapping}: ListDemos of {} segments; GetDemo of {STATES} states, {bytes} bytes",
+            l.segments.len()
+        );
+    }
+}

@@ -170,7 +170,11 @@ fn a_reliable_topic_carries_10_mb_clouds_at_10_hz() {
         .block_on(async { tokio::time::timeout(Duration::from_secs(60), received).await })
         .expect("every cloud received within 60 s")
         .unwrap();
-    assert_eq!(got, (0..N).collect::<Vec<u32>>(), "clouds lost or out of order");
+    assert_eq!(
+        got,
+        (0..N).collect::<Vec<u32>>(),
+        "clouds lost or out of order"
+    );
     println!(
         "{N} clouds of {BYTES} bytes at 10 Hz, all delivered, in {:.1} s",
         start.elapsed().as_secs_f64()

@@ -99,7 +99,7 @@ pub fn obstacles_from_params(
             [table_size[0], table_size[1], table_size[2]],
         )?);
     }
-    if box_centers.len() != box_sizes.len() || box_centers.len() % 3 != 0 {
+    if box_centers.len() != box_sizes.len() || !box_centers.len().is_multiple_of(3) {
         return Err(bad(
             "obstacle_centers / obstacle_sizes",
             format!(
