@@ -60,12 +60,37 @@ fn check(mapping: &str, domain: u32) {
     let bad =
         serde_json::json!({"source": [[0.0, 0.0, 0.0]], "target": tgt, "setting": "transfer"});
     let unknown = serde_json::json!({"source": src, "target": tgt, "setting": "fast"});
+    // Five copies of each rope, 4 mm apart in z: 1,000 points a side, a reply of more than one
+    // datagram (it was never delivered before the transport's patch 1).
+    let five = |c: &[[f64; 3]]| -> Vec<[f64; 3]> {
+        (0..5)
+            .flat_map(|k| c.iter().map(move |p| [p[0], p[1], p[2] + 0.004 * k as f64]))
+            .collect()
+    };
+    let large = serde_json::json!({"source": five(&src), "target": five(&tgt), "setting": "transfer", "frame_id": "base_footprint"});
     let r = call(
         mapping,
         domain,
-        &[("good", good), ("bad", bad), ("unknown", unknown)],
+        &[
+            ("good", good),
+            ("bad", bad),
+            ("unknown", unknown),
+            ("large", large),
+        ],
     );
-    assert_eq!(r.len(), 3, "{r:?}");
+    assert_eq!(r.len(), 4, "{r:?}");
+    assert_eq!(r[3]["success"], true, "{mapping}: {}", r[3]["message"]);
+    let large_forward: TpsTransform = serde_json::from_value(r[3]["forward"].clone()).unwrap();
+    let reply_bytes = r[3].to_string().len();
+    println!(
+        "{mapping}: RegisterClouds of 1,000 points a side: {} centres, {reply_bytes} bytes of JSON",
+        large_forward.centres.len()
+    );
+    assert!(
+        large_forward.centres.len() >= 1000,
+        "{mapping}: {} centres",
+        large_forward.centres.len()
+    );
     // A real answer: the returned map moves the source onto the ground truth.
     assert_eq!(r[0]["success"], true, "{}", r[0]);
     let f: TpsTransform = serde_json::from_value(r[0]["forward"].clone()).unwrap();
