@@ -3,8 +3,9 @@
 #
 #   bash scripts/test.sh [ARGS...]
 #
-# 1. Checks for cargo, python3 (3.10 or newer, with venv) and unshare, and that this user may
-#    create a network namespace; says what to install when one is missing. (Loopback is
+# 1. Checks for cargo, python3 (3.10 or newer, with venv), unshare, and Fast DDS with
+#    fastddsgen and g++ (the interop peer), and that this user may create a network namespace;
+#    says what to install when one is missing. (Loopback is
 #    brought up by scripts/lo-up: with `ip` when iproute2 is installed, else with python3.)
 # 2. Makes target/pyenv, a Python virtual environment with the pinned packages of
 #    scripts/test-requirements.txt (rosbags, cyclonedds and their dependencies; wheels only).
@@ -45,6 +46,10 @@ need python3 "install Python 3.10 or newer (Debian/Ubuntu: apt-get install pytho
 python3 -c 'import sys; sys.exit(sys.version_info < (3, 10))' ||
     fail "python3 is $(python3 -c 'import platform; print(platform.python_version())'); the test packages need 3.10 or newer"
 need_netns
+need fastddsgen "install Fast DDS's code generator for the interop peer (Debian: apt-get install fastddsgen; .ci/run does)"
+need g++ "install a C++ compiler for the interop peer (Debian: apt-get install g++)"
+[[ -e /usr/include/fastdds/dds/domain/DomainParticipant.hpp ]] ||
+    fail "Fast DDS headers not found (Debian: apt-get install libfastrtps-dev; .ci/run does)"
 
 # 2. The Python packages, pinned, in target/pyenv.
 if [[ -x $venv/bin/python3 ]] && cmp -s "$requirements" "$stamp" &&
@@ -68,7 +73,7 @@ fi
 export PATH="$venv/bin:$PATH"
 
 if [[ $setup_only == 1 ]]; then
-    echo "==> ready: cargo, python3 ($(command -v python3)), unshare"
+    echo "==> ready: cargo, python3 ($(command -v python3)), unshare, fastddsgen, g++, Fast DDS headers"
     exit 0
 fi
 
