@@ -219,7 +219,7 @@ fn a_fast_dds_peer_exchanges_clouds_and_calls_services() {
 
     // 3. RegisterClouds of two 1,000-point ropes.
     let pairs = root().join("nodes/registration/tests/data/pairs");
-    let read = |f: &str| lfd_cloud::read_pcd(&pairs.join(f)).unwrap().points;
+    let read = |f: &str| lfd_cloud::read_pcd(pairs.join(f)).unwrap().points;
     let req = RegisterCloudsRequest {
         source: cloud(&five_copies(&read("h200000_N200_src.pcd"))),
         target: cloud(&five_copies(&read("h200000_N200_tgt.pcd"))),
