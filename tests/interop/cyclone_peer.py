@@ -6,7 +6,9 @@ pkg::msg::dds_::Name_, CDR) to check that lfd's Rust nodes interoperate with a d
 implementation.
 
   cyclone_peer.py cloud TOPIC COUNT_EXPECTED            receive one PointCloud2, print JSON
+  cyclone_peer.py cloud-out TOPIC IN.cdr SECONDS        publish a PointCloud2 (CDR file) at 10 Hz
   cyclone_peer.py register SERVICE MAPPING REQ.json     call RegisterClouds, print the response JSON
+  cyclone_peer.py get-demo SERVICE MAPPING DEMO SEGMENT call GetDemo, print a JSON summary
 
 MAPPING is "enhanced" (rmw_fastrtps style: plain request/response payloads) or "cyclone"
 (rmw_cyclonedds style: a 16-byte request header before the payload). REQ.json holds
@@ -216,6 +218,123 @@ def transform_json(t):
     }
 
 
+@dataclass
+class Duration(IdlStruct, typename="builtin_interfaces::msg::dds_::Duration_"):
+    sec: int32 = 0
+    nanosec: uint32 = 0
+
+
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+    w: float64 = 1.0
+
+
+@dataclass
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point = field(default_factory=Point)
+    orientation: Quaternion = field(default_factory=Quaternion)
+
+
+@dataclass
+class PoseArray(IdlStruct, typename="geometry_msgs::msg::dds_::PoseArray_"):
+    header: Header = field(default_factory=Header)
+    poses: sequence[Pose] = field(default_factory=list)
+
+
+@dataclass
+class JointTrajectoryPoint(IdlStruct, typename="trajectory_msgs::msg::dds_::JointTrajectoryPoint_"):
+    positions: sequence[float64] = field(default_factory=list)
+    velocities: sequence[float64] = field(default_factory=list)
+    accelerations: sequence[float64] = field(default_factory=list)
+    effort: sequence[float64] = field(default_factory=list)
+    time_from_start: Duration = field(default_factory=Duration)
+
+
+@dataclass
+class JointTrajectory(IdlStruct, typename="trajectory_msgs::msg::dds_::JointTrajectory_"):
+    header: Header = field(default_factory=Header)
+    joint_names: sequence[str] = field(default_factory=list)
+    points: sequence[JointTrajectoryPoint] = field(default_factory=list)
+
+
+@dataclass
+class DemoSegment(IdlStruct, typename="lfd_msgs::msg::dds_::DemoSegment_"):
+    id: str = ""
+    task: str = ""
+    segment_index: uint32 = 0
+    arms_used: sequence[str] = field(default_factory=list)
+    is_done: bool = False
+    is_recovery: bool = False
+    created: Time = field(default_factory=Time)
+    num_points: uint32 = 0
+    duration: float64 = 0.0
+
+
+GET_REQ = "lfd_msgs::srv::dds_::GetDemo_Request_"
+GET_RESP = "lfd_msgs::srv::dds_::GetDemo_Response_"
+
+
+@dataclass
+class GetDemoRequest(IdlStruct, typename=GET_REQ):
+    demo_id: str = ""
+    segment_index: uint32 = 0
+
+
+@dataclass
+class GetDemoResponse(IdlStruct, typename=GET_RESP):
+    success: bool = False
+    message: str = ""
+    segment: DemoSegment = field(default_factory=DemoSegment)
+    look_cloud: PointCloud2 = field(default_factory=PointCloud2)
+    joint_trajectory: JointTrajectory = field(default_factory=JointTrajectory)
+    tool_poses: sequence[PoseArray] = field(default_factory=list)
+    tool_frames: sequence[str] = field(default_factory=list)
+    gripper_values: sequence[float64] = field(default_factory=list)
+    stamps: sequence[Time] = field(default_factory=list)
+
+
+@dataclass
+class CycloneGetDemoRequest(IdlStruct, typename=GET_REQ):
+    guid: array[uint8, 8] = field(default_factory=lambda: [0] * 8)
+    seq_high: int32 = 0
+    seq_low: uint32 = 0
+    demo_id: str = ""
+    segment_index: uint32 = 0
+
+
+@dataclass
+class CycloneGetDemoResponse(IdlStruct, typename=GET_RESP):
+    guid: array[uint8, 8] = field(default_factory=lambda: [0] * 8)
+    seq_high: int32 = 0
+    seq_low: uint32 = 0
+    success: bool = False
+    message: str = ""
+    segment: DemoSegment = field(default_factory=DemoSegment)
+    look_cloud: PointCloud2 = field(default_factory=PointCloud2)
+    joint_trajectory: JointTrajectory = field(default_factory=JointTrajectory)
+    tool_poses: sequence[PoseArray] = field(default_factory=list)
+    tool_frames: sequence[str] = field(default_factory=list)
+    gripper_values: sequence[float64] = field(default_factory=list)
+    stamps: sequence[Time] = field(default_factory=list)
+
+
+def call_resending(writer, reader, req, attempts=12, every=5.0):
+    """Sends `req` until a reply comes (see the note in "register"); returns the reply."""
+    got = []
+    for _ in range(attempts):
+        writer.write(req)
+        end = time.monotonic() + every
+        while time.monotonic() < end and not got:
+            got.extend(reader.take(1))
+            time.sleep(0.02)
+        if got:
+            return got[0]
+    raise SystemExit(f"no response after {attempts} attempts")
+
+
 def wait(cond, timeout, what):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -298,6 +417,42 @@ def main():
         if cyclone:
             out["header"] = {"guid": list(r.guid), "seq_high": r.seq_high, "seq_low": r.seq_low}
         print(json.dumps(out))
+        return
+    if mode == "cloud-out":
+        topic_name, in_path, seconds = sys.argv[2], sys.argv[3], float(sys.argv[4])
+        with open(in_path, "rb") as fh:
+            m = PointCloud2.deserialize(fh.read())
+        writer = DataWriter(dp, Topic(dp, "rt" + topic_name, PointCloud2), qos=reliable())
+        wait(lambda: writer.get_matched_subscriptions(), 30, "a subscriber on " + topic_name)
+        end = time.monotonic() + seconds
+        sent = 0
+        while time.monotonic() < end:
+            writer.write(m)
+            sent += 1
+            time.sleep(0.1)
+        print(json.dumps({"sent": sent, "bytes": len(m.data)}))
+        return
+    if mode == "get-demo":
+        service, mapping, demo_id, index = sys.argv[2], sys.argv[3], sys.argv[4], int(sys.argv[5])
+        cyclone = mapping == "cyclone"
+        req_t = CycloneGetDemoRequest if cyclone else GetDemoRequest
+        resp_t = CycloneGetDemoResponse if cyclone else GetDemoResponse
+        writer = DataWriter(dp, Topic(dp, "rq" + service + "Request", req_t), qos=reliable())
+        reader = DataReader(dp, Topic(dp, "rr" + service + "Reply", resp_t), qos=reliable())
+        wait(lambda: writer.get_matched_subscriptions() and reader.get_matched_publications(), 30,
+             "the service " + service)
+        if cyclone:
+            req = req_t(guid=list(range(1, 9)), seq_high=0, seq_low=9, demo_id=demo_id,
+                        segment_index=index)
+        else:
+            req = req_t(demo_id=demo_id, segment_index=index)
+        r = call_resending(writer, reader, req)
+        print(json.dumps({
+            "success": r.success, "message": r.message, "bytes": len(r.serialize()),
+            "points": len(r.joint_trajectory.points), "stamps": len(r.stamps),
+            "last_stamp": [r.stamps[-1].sec, r.stamps[-1].nanosec] if r.stamps else None,
+            "first_positions": list(r.joint_trajectory.points[0].positions) if r.joint_trajectory.points else None,
+        }))
         return
     raise SystemExit("unknown mode " + mode)
 

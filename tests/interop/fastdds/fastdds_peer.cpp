@@ -27,6 +27,7 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastrtps/rtps/common/WriteParams.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -194,16 +195,25 @@ struct ServiceClient {
     r = n.reader(n.topic("rr" + service + "Reply", rs), true);
   }
 
-  // Sends `req` once and waits for its reply.
-  Resp call(Req& req, Clock::time_point deadline, const std::string& what) {
+  // Sends `req` and waits for its reply. With `resend`, an idempotent request is sent again
+  // every 5 s until one copy is answered: discovery is asymmetric, and a reply the server sends
+  // before it has matched our reply reader is lost (rclcpp and rclpy clients retry the same way).
+  Resp call(Req& req, Clock::time_point deadline, const std::string& what, bool resend) {
     wait_matched(w, r, deadline, what);
-    WriteParams wp;
-    if (!w->write(&req, wp)) fail("cannot send the request to " + what);
-    const auto id = wp.sample_identity();
+    std::vector<eprosima::fastrtps::rtps::SampleIdentity> sent;
     Resp resp;
     SampleInfo info;
-    while (take(r, resp, info, deadline)) {
-      if (info.related_sample_identity == id) return resp;
+    while (before(deadline)) {
+      WriteParams wp;
+      if (!w->write(&req, wp)) fail("cannot send the request to " + what);
+      sent.push_back(wp.sample_identity());
+      const auto next = resend ? std::min(deadline, Clock::now() + std::chrono::seconds(5)) : deadline;
+      while (take(r, resp, info, next)) {
+        for (const auto& id : sent) {
+          if (info.related_sample_identity == id) return resp;
+        }
+      }
+      if (!resend) break;
     }
     fail("no reply from " + what + " in time");
   }
@@ -248,7 +258,7 @@ int call(const std::string& service, const std::string& in, const std::string& o
   Req req;
   from_cdr(*rq, read_file(in), req);
   ServiceClient<Req, Resp> c(n, service, rq, rs);
-  Resp resp = c.call(req, Clock::now() + std::chrono::seconds(120), service);
+  Resp resp = c.call(req, Clock::now() + std::chrono::seconds(120), service, true);
   write_cdr(*rs, resp, out);
   std::cout << "a reply from " << service << std::endl;
   return 0;
@@ -273,7 +283,8 @@ int execute(const std::string& action, const std::string& in, const std::string&
       new ExecuteTask_GetResult_ResponsePubSubType());
   const auto deadline = Clock::now() + std::chrono::seconds(400);
   wait_matched(nullptr, feedback, deadline, "the action's feedback");
-  auto accepted = send_goal.call(send, deadline, action + " send_goal");
+  // A goal is sent once (sending it again would be a second goal); rclcpp does the same.
+  auto accepted = send_goal.call(send, deadline, action + " send_goal", false);
   if (!accepted.accepted()) fail("the goal was not accepted");
   std::cout << "goal accepted" << std::endl;
 
