@@ -7,17 +7,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
-use std::time::Duration;
+use std::process::Command;
 
-use lfd_e2e::{root, runtime, scratch, serial};
+use lfd_e2e::interop::{camera_frame, check, long_segment_library, spawn};
+use lfd_e2e::{root, rope_cloud_from_peer, runtime, scratch, serial};
 use lfd_msgs::cdr::to_cdr;
-use lfd_msgs::lfd::{GetRopeCloud, GetRopeCloudRequest};
-use lfd_msgs::std_msgs::Header;
-use lfd_msgs::tf2_msgs::TFMessage;
-use lfd_ros::call::call_resending;
-use lfd_ros::process::{sibling_binary, NodeProcess};
-use lfd_ros::{qos, testing};
+use lfd_msgs::lfd::GetRopeCloud;
+use lfd_ros::testing;
 
 fn peer() -> PathBuf {
     root().join("tests/interop/cyclone_peer.py")
@@ -27,41 +23,14 @@ fn python() -> String {
     std::env::var("LFD_PYTHON").unwrap_or_else(|_| "python3".into())
 }
 
-fn check(o: Output, what: &str) -> String {
-    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
-    assert!(
-        o.status.success(),
-        "{what}: {:?}\nstdout: {stdout}\nstderr: {}",
-        o.status,
-        String::from_utf8_lossy(&o.stderr)
-    );
-    stdout
-}
-
-fn spawn(bin: &str, package: &str, domain: u32, extra: &[String]) -> NodeProcess {
-    testing::spawn_node(&sibling_binary(bin, package).unwrap(), domain, extra).unwrap()
-}
-
 #[test]
 fn a_cyclone_peer_sends_a_camera_frame_and_takes_a_large_reply() {
     let _g = serial();
     let dir = scratch("cyclone_interop");
     let domain = testing::domain_id().unwrap();
 
-    // A library with one 60 s segment recorded at 100 Hz.
     let lib_path = dir.join("demos.db");
-    let long = {
-        let mut lib = lfd_demo_library::Library::open(&lib_path).unwrap();
-        let id = lib.next_demo_id().unwrap();
-        let mut rec =
-            lfd_demo_library::synth::recording(&id, "long", 0, vec![[0.0; 3]; 50], 6000, true);
-        for (k, t) in rec.segments[0].data.stamps_ns.iter_mut().enumerate() {
-            *t = 1_000_000_000 + k as i64 * 10_000_000;
-        }
-        rec.segments[0].info.duration = rec.segments[0].data.duration();
-        lib.commit(&rec).unwrap();
-        id
-    };
+    let long = long_segment_library(&lib_path);
     let _perception = spawn(
         "perception_node",
         "lfd_perception",
@@ -91,24 +60,9 @@ fn a_cyclone_peer_sends_a_camera_frame_and_takes_a_large_reply() {
     let rt = runtime();
 
     // 1. A frame from Cyclone, turned into a rope cloud by perception.
-    let frame = lfd_perception::synth::render_frame(&Default::default());
-    assert_eq!((frame.cloud.width, frame.cloud.height), (640, 480));
-    let tf = rt_node
-        .publisher::<TFMessage>("/tf_static", &qos::tf_static())
-        .unwrap();
-    rt.block_on(tf.async_publish(TFMessage {
-        transforms: vec![lfd_msgs::geometry_msgs::TransformStamped {
-            header: Header {
-                stamp: lfd_msgs::builtin_interfaces::Time { sec: 1, nanosec: 0 },
-                frame_id: "base_footprint".into(),
-            },
-            child_frame_id: "head_mount_kinect_rgb_optical_frame".into(),
-            transform: lfd_ros::convert::iso_to_transform(&frame.base_from_camera),
-        }],
-    }))
-    .unwrap();
+    let (frame, _camera_pose) = camera_frame(&mut rt_node, &rt);
     let frame_path = dir.join("camera_out.cdr");
-    std::fs::write(&frame_path, to_cdr(&frame.cloud)).unwrap();
+    std::fs::write(&frame_path, to_cdr(&frame)).unwrap();
     let mut publisher = Command::new(python())
         .arg(peer())
         .args(["cloud-out", "/cyclone/points"])
@@ -120,19 +74,13 @@ fn a_cyclone_peer_sends_a_camera_frame_and_takes_a_large_reply() {
     let rope_client = rt_node
         .client::<GetRopeCloud>("/perception/get_rope_cloud")
         .unwrap();
-    let rope = rt.block_on(call_resending(
-        &rope_client,
-        GetRopeCloudRequest { timeout: 5.0 },
-        Duration::from_secs(120),
-        Duration::from_secs(10),
-    ));
+    let (rope, asked) = rope_cloud_from_peer(&rt, &rope_client);
     let _ = publisher.kill();
     let _ = publisher.wait();
-    let rope = rope.unwrap();
-    assert!(rope.success, "{}", rope.message);
+    assert!(rope.success, "after {asked} requests: {}", rope.message);
     assert!(rope.num_points > 80, "{} points", rope.num_points);
     println!(
-        "perception: {} rope points from Cyclone's frame",
+        "perception: {} rope points from Cyclone's frame (request {asked})",
         rope.num_points
     );
 

@@ -14,17 +14,17 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output};
+use std::process::{Child, Command};
 use std::time::Duration;
 
-use lfd_e2e::{record, root, runtime, scratch, serial, trial, Pipeline, WAIT};
+use lfd_e2e::interop::{camera_frame, check, long_segment_library, spawn};
+use lfd_e2e::{
+    record, root, rope_cloud_from_peer, runtime, scratch, serial, trial, Pipeline, WAIT,
+};
 use lfd_msgs::cdr::{from_cdr, to_cdr};
 use lfd_msgs::lfd::*;
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::std_msgs::Header;
-use lfd_msgs::tf2_msgs::TFMessage;
-use lfd_ros::call::call_resending;
-use lfd_ros::process::{sibling_binary, NodeProcess};
 use lfd_ros::{qos, testing};
 
 /// Builds the peer (fastddsgen and g++, about 12 s) once per test process.
@@ -53,21 +53,6 @@ fn peer_cmd(domain: u32, args: &[&str]) -> Command {
     let mut c = Command::new(peer());
     c.env("ROS_DOMAIN_ID", domain.to_string()).args(args);
     c
-}
-
-fn check(o: Output, what: &str) -> String {
-    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
-    assert!(
-        o.status.success(),
-        "{what}: {:?}\nstdout: {stdout}\nstderr: {}",
-        o.status,
-        String::from_utf8_lossy(&o.stderr)
-    );
-    stdout
-}
-
-fn spawn(bin: &str, package: &str, domain: u32, extra: &[String]) -> NodeProcess {
-    testing::spawn_node(&sibling_binary(bin, package).unwrap(), domain, extra).unwrap()
 }
 
 /// Kills the peer when the test is over, however it ends.
@@ -107,20 +92,8 @@ fn a_fast_dds_peer_exchanges_clouds_and_calls_services() {
     assert!(peer_bin.exists());
     let domain = testing::domain_id().unwrap();
 
-    // A library with one 60 s segment recorded at 100 Hz.
     let lib_path = dir.join("demos.db");
-    let long = {
-        let mut lib = lfd_demo_library::Library::open(&lib_path).unwrap();
-        let id = lib.next_demo_id().unwrap();
-        let mut rec =
-            lfd_demo_library::synth::recording(&id, "long", 0, vec![[0.0; 3]; 50], 6000, true);
-        for (k, t) in rec.segments[0].data.stamps_ns.iter_mut().enumerate() {
-            *t = 1_000_000_000 + k as i64 * 10_000_000;
-        }
-        rec.segments[0].info.duration = rec.segments[0].data.duration();
-        lib.commit(&rec).unwrap();
-        id
-    };
+    let long = long_segment_library(&lib_path);
     let _perception = spawn(
         "perception_node",
         "lfd_perception",
@@ -136,14 +109,13 @@ fn a_fast_dds_peer_exchanges_clouds_and_calls_services() {
     );
     let mut rt_node = testing::test_node("fastdds_test", domain).unwrap();
     let rt = runtime();
-    let frame = lfd_perception::synth::render_frame(&Default::default());
-    assert_eq!((frame.cloud.width, frame.cloud.height), (640, 480));
+    let (frame, _camera_pose) = camera_frame(&mut rt_node, &rt);
 
     // 1. Our camera frame, 10 Hz, taken by the peer.
     let cam = rt_node
         .publisher::<PointCloud2>("/lfd_test/camera", &qos::sensor_data())
         .unwrap();
-    let sent = frame.cloud.clone();
+    let sent = frame.clone();
     let camera = rt.spawn(async move {
         loop {
             let _ = cam.async_publish(sent.clone()).await;
@@ -163,29 +135,12 @@ fn a_fast_dds_peer_exchanges_clouds_and_calls_services() {
     camera.abort();
     println!("{out}");
     let got: PointCloud2 = from_cdr(&std::fs::read(&got_path).unwrap()).unwrap();
-    assert!(
-        got == frame.cloud,
-        "the frame the peer took differs from ours"
-    );
+    assert!(got == frame, "the frame the peer took differs from ours");
     assert_eq!(got.data.len(), 640 * 480 * 32);
 
     // 2. A frame from the peer, turned into a rope cloud by perception.
-    let tf = rt_node
-        .publisher::<TFMessage>("/tf_static", &qos::tf_static())
-        .unwrap();
-    rt.block_on(tf.async_publish(TFMessage {
-        transforms: vec![lfd_msgs::geometry_msgs::TransformStamped {
-            header: Header {
-                stamp: lfd_msgs::builtin_interfaces::Time { sec: 1, nanosec: 0 },
-                frame_id: "base_footprint".into(),
-            },
-            child_frame_id: "head_mount_kinect_rgb_optical_frame".into(),
-            transform: lfd_ros::convert::iso_to_transform(&frame.base_from_camera),
-        }],
-    }))
-    .unwrap();
     let frame_path = dir.join("camera_out.cdr");
-    std::fs::write(&frame_path, to_cdr(&frame.cloud)).unwrap();
+    std::fs::write(&frame_path, to_cdr(&frame)).unwrap();
     let _publisher = Reap(
         peer_cmd(
             domain,
@@ -202,18 +157,11 @@ fn a_fast_dds_peer_exchanges_clouds_and_calls_services() {
     let rope_client = rt_node
         .client::<GetRopeCloud>("/perception/get_rope_cloud")
         .unwrap();
-    let rope = rt
-        .block_on(call_resending(
-            &rope_client,
-            GetRopeCloudRequest { timeout: 5.0 },
-            Duration::from_secs(120),
-            Duration::from_secs(10),
-        ))
-        .unwrap();
-    assert!(rope.success, "{}", rope.message);
+    let (rope, asked) = rope_cloud_from_peer(&rt, &rope_client);
+    assert!(rope.success, "after {asked} requests: {}", rope.message);
     assert!(rope.num_points > 80, "{} points", rope.num_points);
     println!(
-        "perception: {} rope points from the peer's frame",
+        "perception: {} rope points from the peer's frame (request {asked})",
         rope.num_points
     );
 

@@ -254,3 +254,97 @@ pub fn demonstrated_rope(segment: usize) -> Vec<[f64; 3]> {
         .map(|p| [p.x, p.y, p.z])
         .collect()
 }
+
+/// Interop tests with other DDS implementations' peers (`tests/fastdds.rs`, `tests/cyclone.rs`).
+pub mod interop {
+    use std::path::Path;
+    use std::process::Output;
+
+    use lfd_msgs::sensor_msgs::PointCloud2;
+    use lfd_msgs::std_msgs::Header;
+    use lfd_msgs::tf2_msgs::TFMessage;
+    use lfd_ros::process::{sibling_binary, NodeProcess};
+    use lfd_ros::{qos, testing, NodeRuntime};
+
+    /// A peer's standard output, after asserting that it exited 0 (else its output is shown).
+    pub fn check(o: Output, what: &str) -> String {
+        let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(
+            o.status.success(),
+            "{what}: {:?}\nstdout: {stdout}\nstderr: {}",
+            o.status,
+            String::from_utf8_lossy(&o.stderr)
+        );
+        stdout
+    }
+
+    /// Starts the node binary `bin` of `package` on `domain`.
+    pub fn spawn(bin: &str, package: &str, domain: u32, extra: &[String]) -> NodeProcess {
+        testing::spawn_node(&sibling_binary(bin, package).unwrap(), domain, extra).unwrap()
+    }
+
+    /// A library at `path` with one 60 s segment recorded at 100 Hz (6,000 joint states, the
+    /// last at 60.99 s); returns its demonstration id.
+    pub fn long_segment_library(path: &Path) -> String {
+        let mut lib = lfd_demo_library::Library::open(path).unwrap();
+        let id = lib.next_demo_id().unwrap();
+        let mut rec =
+            lfd_demo_library::synth::recording(&id, "long", 0, vec![[0.0; 3]; 50], 6000, true);
+        for (k, t) in rec.segments[0].data.stamps_ns.iter_mut().enumerate() {
+            *t = 1_000_000_000 + k as i64 * 10_000_000;
+        }
+        rec.segments[0].info.duration = rec.segments[0].data.duration();
+        lib.commit(&rec).unwrap();
+        id
+    }
+
+    /// Perception's camera frame of the default synthetic scene (640 × 480), with the camera's
+    /// pose latched on `/tf_static` by `node`: keep the returned publisher while perception
+    /// needs the pose (a latched message goes with its writer).
+    pub fn camera_frame(
+        node: &mut NodeRuntime,
+        rt: &tokio::runtime::Runtime,
+    ) -> (PointCloud2, lfd_ros::ros2_client::Publisher<TFMessage>) {
+        let frame = lfd_perception::synth::render_frame(&Default::default());
+        assert_eq!((frame.cloud.width, frame.cloud.height), (640, 480));
+        let tf = node
+            .publisher::<TFMessage>("/tf_static", &qos::tf_static())
+            .unwrap();
+        rt.block_on(tf.async_publish(TFMessage {
+            transforms: vec![lfd_msgs::geometry_msgs::TransformStamped {
+                header: Header {
+                    stamp: lfd_msgs::builtin_interfaces::Time { sec: 1, nanosec: 0 },
+                    frame_id: "base_footprint".into(),
+                },
+                child_frame_id: "head_mount_kinect_rgb_optical_frame".into(),
+                transform: lfd_ros::convert::iso_to_transform(&frame.base_from_camera),
+            }],
+        }))
+        .unwrap();
+        (frame.cloud, tf)
+    }
+}
+
+/// Asks perception for the rope cloud until it has seen a frame: each `GetRopeCloud` waits up
+/// to 5 s for one, and a peer just started may take several seconds to discover perception and
+/// send its first (best-effort) frame. Returns perception's last answer, and how many it took.
+pub fn rope_cloud_from_peer(
+    rt: &tokio::runtime::Runtime,
+    client: &lfd_ros::ClientOf<lfd_msgs::lfd::GetRopeCloud>,
+) -> (lfd_msgs::lfd::GetRopeCloudResponse, usize) {
+    let mut asked = 0;
+    loop {
+        asked += 1;
+        let r = rt
+            .block_on(lfd_ros::call::call_resending(
+                client,
+                lfd_msgs::lfd::GetRopeCloudRequest { timeout: 5.0 },
+                Duration::from_secs(120),
+                Duration::from_secs(10),
+            ))
+            .unwrap();
+        if r.success || asked >= 12 {
+            return (r, asked);
+        }
+    }
+}
