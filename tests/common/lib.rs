@@ -288,13 +288,10 @@ pub mod interop {
     pub fn long_segment_library(path: &Path) -> String {
         let mut lib = lfd_demo_library::Library::open(path).unwrap();
         let id = lib.next_demo_id().unwrap();
-        let mut rec =
-            lfd_demo_library::synth::recording(&id, "long", 0, vec![[0.0; 3]; 50], 6000, true);
-        for (k, t) in rec.segments[0].data.stamps_ns.iter_mut().enumerate() {
-            *t = 1_000_000_000 + k as i64 * 10_000_000;
-        }
-        rec.segments[0].info.duration = rec.segments[0].data.duration();
-        lib.commit(&rec).unwrap();
+        lib.commit(&lfd_demo_library::synth::recording_at_rate(
+            &id, "long", 6000, 10_000_000,
+        ))
+        .unwrap();
         id
     }
 

@@ -132,6 +132,28 @@ pub fn recording(
     }
 }
 
+/// As [`recording`] (a "done" segment of `states` scripted samples, a look cloud of 50
+/// points at the origin), restamped one sample every `period_ns` from 1 s: a robot's
+/// recording at its own rate.
+///
+/// # Example
+/// ```
+/// let rec = lfd_demo_library::synth::recording_at_rate("demo-000001", "long", 6000, 10_000_000);
+/// let d = &rec.segments[0].data;
+/// assert_eq!(d.stamps_ns.len(), 6000);
+/// assert_eq!(d.stamps_ns[5999], 1_000_000_000 + 5999 * 10_000_000);
+/// assert!((rec.segments[0].info.duration - 59.99).abs() < 1e-9);
+/// ```
+pub fn recording_at_rate(demo_id: &str, task: &str, states: usize, period_ns: i64) -> Recording {
+    let mut rec = recording(demo_id, task, 0, vec![[0.0; 3]; 50], states, true);
+    let seg = &mut rec.segments[0];
+    for (k, t) in seg.data.stamps_ns.iter_mut().enumerate() {
+        *t = 1_000_000_000 + k as i64 * period_ns;
+    }
+    seg.info.duration = seg.data.duration();
+    rec
+}
+
 /// One demonstration whose segment `i` has look cloud `clouds[i]` (each with `samples`
 /// scripted samples; the last segment is the done state) and no bag messages: a synthetic
 /// library in one commit.

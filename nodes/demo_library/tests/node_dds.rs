@@ -659,14 +659,14 @@ async fn large_replies_over_dds() {
         ))
         .unwrap();
         let long = lib.next_demo_id().unwrap();
-        let mut rec = recording(&long, "long_segment", 0, vec![[0.0; 3]; 50], STATES, true);
         // The robot's rate: a joint state every 10 ms.
-        let seg = &mut rec.segments[0];
-        for (k, t) in seg.data.stamps_ns.iter_mut().enumerate() {
-            *t = 1_000_000_000 + k as i64 * 10_000_000;
-        }
-        seg.info.duration = seg.data.duration();
-        lib.commit(&rec).unwrap();
+        lib.commit(&lfd_demo_library::synth::recording_at_rate(
+            &long,
+            "long_segment",
+            STATES,
+            10_000_000,
+        ))
+        .unwrap();
         (many, long)
     };
     for mapping in ["enhanced", "cyclone"] {
