@@ -45,7 +45,7 @@ fn run_trial(
             m[0], m[1], m[2], m[3], m[4]
         );
         println!("result {:?} {:?}; verdict {} ({} crossings)", exec.status, exec.result, verdict.kind, verdict.crossings);
-        (s, exec.status, exec.result, verdict.kind)
+        (s, exec.status, exec.result, format!("{}/{}", verdict.kind, verdict.tightened_kind))
     })
 }
 
@@ -77,5 +77,5 @@ fn one_demonstration_ties_an_overhand_knot_on_a_perturbed_rope() {
         assert!(r.times.iter().all(|t| *t > 0.0), "{r}");
     }
     assert!(done.times[0] > 0.0 && done.times[1] > 0.0, "{done}");
-    assert_eq!(verdict, "trefoil");
+    assert_eq!(verdict, "trefoil/trefoil", "as left / after tightening");
 }

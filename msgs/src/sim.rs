@@ -177,6 +177,13 @@ pub struct SimJudgeKnotResponse {
     pub crossings: u32,
     /// The knot determinant.
     pub determinant: u64,
+    /// The knot type after the tightening test (both ends pulled apart in a copy of the
+    /// world): the verdict that counts.
+    pub tightened_kind: String,
+    /// Crossings after the tightening test.
+    pub tightened_crossings: u32,
+    /// The knot determinant after the tightening test.
+    pub tightened_determinant: u64,
 }
 
 ros_service!(

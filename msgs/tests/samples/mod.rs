@@ -914,6 +914,9 @@ pub fn all() -> Vec<Sample> {
             kind: s("trefoil"),
             crossings: 7,
             determinant: u64::MAX,
+            tightened_kind: s("unknot"),
+            tightened_crossings: 2,
+            tightened_determinant: 1,
         }],
     );
     add(o, vec![Clock { clock: time(9) }]);

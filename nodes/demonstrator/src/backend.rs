@@ -31,12 +31,15 @@ pub struct Verdict {
     pub crossings: usize,
     /// Knot determinant.
     pub determinant: u64,
+    /// The kind after the tightening test (both ends pulled apart in a copy of the world).
+    pub tightened_kind: String,
 }
 
 impl Verdict {
-    /// Whether the judge called it a trefoil (an overhand knot).
+    /// Whether the judge called it a trefoil (an overhand knot) as it lies and again after the
+    /// tightening test.
     pub fn is_trefoil(&self) -> bool {
-        self.kind == KnotKind::Trefoil.name()
+        self.kind == KnotKind::Trefoil.name() && self.tightened_kind == KnotKind::Trefoil.name()
     }
 }
 
@@ -263,14 +266,17 @@ impl RobotBackend for SimBackend {
     }
 
     fn judge(&mut self) -> Result<Verdict, DemonstratorError> {
-        let r = self
+        let err = |e: lfd_sim::SimError| DemonstratorError::Backend(e.to_string());
+        let r = self.sim.judge().map_err(err)?;
+        let t = self
             .sim
-            .judge()
-            .map_err(|e| DemonstratorError::Backend(e.to_string()))?;
+            .judge_tightened(&lfd_sim::tighten::TightenParams::default())
+            .map_err(err)?;
         Ok(Verdict {
             kind: r.kind.name().to_string(),
             crossings: r.crossings,
             determinant: r.determinant,
+            tightened_kind: t.kind.name().to_string(),
         })
     }
 }

@@ -532,6 +532,7 @@ impl RobotBackend for DdsBackend {
             kind: r.kind,
             crossings: r.crossings as usize,
             determinant: r.determinant,
+            tightened_kind: r.tightened_kind,
         })
     }
 }

@@ -46,6 +46,7 @@ pub mod rope;
 pub mod scenario;
 pub mod script;
 pub mod sim;
+pub mod tighten;
 pub mod world;
 
 pub use error::SimError;

@@ -422,13 +422,20 @@ pub fn handle_get_rope(sim: &Sim) -> SimGetRopeResponse {
 
 /// Handles `~/judge_knot`.
 pub fn handle_judge(sim: &Sim) -> SimJudgeKnotResponse {
-    match sim.judge() {
-        Ok(r) => SimJudgeKnotResponse {
+    let both = sim.judge().and_then(|r| {
+        sim.judge_tightened(&crate::tighten::TightenParams::default())
+            .map(|t| (r, t))
+    });
+    match both {
+        Ok((r, t)) => SimJudgeKnotResponse {
             success: true,
             message: String::new(),
             kind: r.kind.name().to_string(),
             crossings: r.crossings as u32,
             determinant: r.determinant,
+            tightened_kind: t.kind.name().to_string(),
+            tightened_crossings: t.crossings as u32,
+            tightened_determinant: t.determinant,
         },
         Err(e) => SimJudgeKnotResponse {
             success: false,

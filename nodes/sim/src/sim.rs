@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::camera::{Camera, CameraFrame, CameraParams};
 use crate::error::SimError;
 use crate::gripper::{GraspOutcome, GripperParams};
+use crate::tighten::{tightened_verdict, TightenParams};
 use crate::judge::{judge_knot, KnotReport};
 use crate::robot::{ControllerParams, RobotSim};
 use crate::rope::{Rope, RopeParams};
@@ -202,6 +203,15 @@ impl Sim {
     /// Not for a valid rope; see [`judge_knot`].
     pub fn judge(&self) -> Result<KnotReport, SimError> {
         judge_knot(&self.world.rope.centerline(), [0.0, 0.0, 1.0])
+    }
+
+    /// Judges the rope's knot after the tightening test ([`crate::tighten`]: both ends pulled
+    /// apart in a copy of the world; this simulation is not changed).
+    ///
+    /// # Errors
+    /// Invalid `params`; see [`crate::tighten::tighten`].
+    pub fn judge_tightened(&self, params: &TightenParams) -> Result<KnotReport, SimError> {
+        tightened_verdict(&self.world, params).map(|(r, _)| r)
     }
 
     /// Puts a new rope down along `shape` (at rest), releasing both grippers.

@@ -172,12 +172,17 @@ async fn run(args: Args, ros: RosArgs) -> Result<(), lfd_trial::TrialError> {
         );
     }
     let j = trial.judge(wait).await?;
-    if j.kind == "trefoil" {
+    println!(
+        "as left: {} ({} crossings, determinant {})",
+        j.kind, j.crossings, j.determinant
+    );
+    // The verdict that counts: after the tightening test (both ends pulled apart).
+    if j.tightened_kind == "trefoil" {
         println!("verdict: trefoil");
     } else {
         println!(
-            "verdict: {} ({} crossings, determinant {})",
-            j.kind, j.crossings, j.determinant
+            "verdict: {} after pulling the ends apart ({} crossings, determinant {})",
+            j.tightened_kind, j.tightened_crossings, j.tightened_determinant
         );
     }
     // The verdict is the last word.
