@@ -24,7 +24,10 @@ use lfd_executor::segment::{arm_trajectory, transfer_request};
 use lfd_executor::select::Candidate;
 use lfd_executor::{ArmConfig, DemoMotion, Policy, PolicyConfig};
 use lfd_msgs::geometry_msgs::Pose;
-use lfd_msgs::lfd::{ExecuteTaskFeedback, ExecuteTaskGoal, PlanFollowTrajectoryRequest};
+use lfd_msgs::lfd::{
+    ExecuteTaskFeedback, ExecuteTaskGoal, FindNearestDemoRequest, GetDemoRequest,
+    PlanFollowTrajectoryRequest,
+};
 use lfd_msgs::point_cloud2::{self, EncodeOptions};
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::std_msgs::Header;
@@ -83,12 +86,59 @@ pub struct LibrarySegment {
     pub look_points: Vec<[f64; 3]>,
 }
 
+/// Where an in-process robot's segments come from.
+pub enum InProcessLibrary {
+    /// Segments held in memory (a traced demonstration), ranked by [`RpmParams::cost`]
+    /// against each look.
+    Traced(Vec<LibrarySegment>),
+    /// A demo library file, ranked and read through the demo library node's own request
+    /// handling (`FindNearestDemo`, `GetDemo`), as the executor gets them over DDS.
+    Store(StoreLibrary),
+}
+
+/// A demo library file opened for an in-process robot.
+pub struct StoreLibrary {
+    library: lfd_demo_library::node::MaybeLibrary,
+    index: RefCell<lfd_demo_library::nearest::NearestIndex>,
+    /// The node's `prefilter` (`config/demo_library.yaml`: 200).
+    pub prefilter: usize,
+}
+
+impl StoreLibrary {
+    /// Opens the library file `path` (it must exist).
+    ///
+    /// # Errors
+    /// The file is missing or not a demo library.
+    pub fn open(path: &std::path::Path) -> Result<Self, String> {
+        let library = lfd_demo_library::Library::open_existing(path)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(Self {
+            library: Ok(library),
+            index: RefCell::new(lfd_demo_library::nearest::NearestIndex::new(
+                RpmParams::cost(),
+            )),
+            prefilter: 200,
+        })
+    }
+
+    /// Segments in the library.
+    ///
+    /// # Errors
+    /// The library cannot be read.
+    pub fn segments(&self) -> Result<usize, String> {
+        match &self.library {
+            Ok(l) => l.list(None).map(|v| v.len()).map_err(|e| e.to_string()),
+            Err(e) => Err(e.clone()),
+        }
+    }
+}
+
 /// The policy's robot over an in-process simulator (see the module doc).
 pub struct InProcessRobot {
     /// The simulated robot and rope.
     pub backend: RefCell<SimBackend>,
-    /// The stored segments, ranked by [`RpmParams::cost`] against each look.
-    pub library: Vec<LibrarySegment>,
+    /// The stored segments.
+    pub library: InProcessLibrary,
     /// trajopt, as the simulated launches configure it.
     pub planner: Planner,
     /// Perception's filters.
@@ -321,10 +371,35 @@ impl Robot for InProcessRobot {
             .map_err(CallError::Refused)
     }
 
-    async fn nearest(&self, scene: &PointCloud2, _task: &str) -> CallResult<Vec<Candidate>> {
+    async fn nearest(&self, scene: &PointCloud2, task: &str) -> CallResult<Vec<Candidate>> {
+        let library = match &self.library {
+            InProcessLibrary::Traced(l) => l,
+            InProcessLibrary::Store(s) => {
+                let req = FindNearestDemoRequest {
+                    scene: scene.clone(),
+                    top_k: 0,
+                    task: task.to_string(),
+                };
+                let r = lfd_demo_library::node::handle_find(
+                    &s.library,
+                    &mut s.index.borrow_mut(),
+                    &req,
+                    s.prefilter,
+                );
+                if !r.success {
+                    return Err(CallError::Refused(r.message));
+                }
+                return Ok(Candidate::from_lists(
+                    &r.demo_ids,
+                    &r.segment_indices,
+                    &r.costs,
+                    &r.is_done,
+                ));
+            }
+        };
         let scene = points_of(scene).map_err(CallError::Refused)?;
         let mut ranked = Vec::new();
-        for (k, s) in self.library.iter().enumerate() {
+        for (k, s) in library.iter().enumerate() {
             let c =
                 registration_cost(&s.look_points, &scene, &RpmParams::cost()).map_err(refused)?;
             ranked.push((
@@ -344,11 +419,28 @@ impl Robot for InProcessRobot {
         Ok(ranked.into_iter().map(|(_, c)| c).collect())
     }
 
-    async fn segment(&self, _demo_id: &str, segment_index: u32) -> CallResult<Segment> {
-        self.library
-            .get(segment_index as usize)
-            .map(|s| s.segment.clone())
-            .ok_or_else(|| CallError::Refused("no such segment".into()))
+    async fn segment(&self, demo_id: &str, segment_index: u32) -> CallResult<Segment> {
+        match &self.library {
+            InProcessLibrary::Traced(l) => l
+                .get(segment_index as usize)
+                .map(|s| s.segment.clone())
+                .ok_or_else(|| CallError::Refused("no such segment".into())),
+            InProcessLibrary::Store(s) => {
+                let req = GetDemoRequest {
+                    demo_id: demo_id.to_string(),
+                    segment_index,
+                };
+                let r = lfd_demo_library::node::handle_get(&s.library, &req, BASE_FRAME);
+                if !r.success {
+                    return Err(CallError::Refused(r.message));
+                }
+                let motion = DemoMotion::from_response(&r).map_err(CallError::Error)?;
+                Ok(Segment {
+                    motion,
+                    look: r.look_cloud,
+                })
+            }
+        }
     }
 
     async fn transfer(&self, segment: &Segment, scene: &PointCloud2) -> CallResult<Vec<Vec<Pose>>> {

@@ -7,6 +7,7 @@
 //! Used by `knot_trial` (and so `launch_scripts/sim_knot.sh`) and by the end-to-end tests.
 #![warn(missing_docs)]
 
+pub mod eval;
 pub mod in_process;
 
 use std::path::Path;

@@ -18,7 +18,7 @@ use lfd_perception::PerceptionParams;
 use lfd_robot::RobotModel;
 use lfd_sim::scenario::Perturbation;
 use lfd_sim::sim::SimParams;
-use lfd_trial::in_process::{sim_planner, InProcessRobot, LookMode, PlanMode, TransferMode};
+use lfd_trial::in_process::{sim_planner, InProcessLibrary, InProcessRobot, LookMode, PlanMode, TransferMode};
 
 fn model() -> RobotModel {
     RobotModel::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/pr2.urdf")).unwrap()
@@ -68,7 +68,7 @@ fn the_policy_ties_the_knot_in_process_from_a_perturbed_rope() {
     );
     let robot = InProcessRobot {
         backend: RefCell::new(replay),
-        library,
+        library: InProcessLibrary::Traced(library),
         planner: sim_planner(&model, 20.0).unwrap(),
         perception,
         transfer_setting: ("transfer".into(), [0.1; 3]),

@@ -1,0 +1,278 @@
+//! `knot_eval`: the Table 1 harness (see `lfd_trial::eval`). Runs `--trials` trials of the
+//! knot at each `--d-pert`, over DDS against running nodes (`--mode dds`, as
+//! `launch_scripts/eval.sh` starts them) or in this process (`--mode in-process`), shows a
+//! progress bar with an ETA, and writes `trials.csv`, `table.md` and `success.png` into
+//! `--out` (rewritten after every trial, so an interrupted run keeps what it measured).
+//!
+//! ```text
+//! knot_eval --knot overhand --d-pert 0.03,0.10 --trials 50 --first-seed 1001 \
+//!           [--seeds FILE] [--mode dds|in-process] [--library FILE] --out DIR [--ros-args ...]
+//! ```
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::mpsc;
+use std::time::Duration;
+
+use clap::{Parser, ValueEnum};
+use lfd_ros::{NodeRuntime, RosArgs};
+use lfd_trial::eval::{
+    in_process_library, knot_verdict, read_seeds, seed_range, write_outputs, DdsRunner,
+    InProcessRunner, InProcessSetup, LibrarySource, Progress, TrialRecord, TrialRunner, TrialSpec,
+};
+use lfd_trial::{Trial, TrialNames};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Mode {
+    /// Against running nodes over DDS (start them with launch_scripts/eval.sh).
+    Dds,
+    /// The policy, simulator, perception, ranking, registration and trajopt in this process.
+    InProcess,
+}
+
+/// The Table 1 harness (see the crate's README).
+#[derive(Debug, Parser)]
+#[command(name = "knot_eval")]
+struct Args {
+    /// The knot: overhand.
+    #[arg(long, default_value = "overhand")]
+    knot: String,
+    /// d_pert values, metres, comma-separated.
+    #[arg(long = "d-pert", value_delimiter = ',', default_value = "0.03,0.10")]
+    d_pert: Vec<f64>,
+    /// Trials per d_pert (seeds first-seed, first-seed + 1, ...).
+    #[arg(long, default_value_t = 50)]
+    trials: usize,
+    /// The first seed (the README names the tuning and the reported seed sets).
+    #[arg(long, default_value_t = 1001)]
+    first_seed: u64,
+    /// A seed file (one per line, `#` comments) instead of --trials/--first-seed.
+    #[arg(long)]
+    seeds: Option<PathBuf>,
+    /// Where the trials run.
+    #[arg(long, value_enum, default_value = "dds")]
+    mode: Mode,
+    /// In-process: the demo library file to use (as recorded over DDS); without it one
+    /// demonstration is tied in-process first.
+    #[arg(long)]
+    library: Option<PathBuf>,
+    /// In-process: the demonstrator's seed when it ties the demonstration.
+    #[arg(long, default_value_t = 1)]
+    demo_seed: u64,
+    /// In-process: trials run at once (0 = one per core).
+    #[arg(long, default_value_t = 0)]
+    jobs: usize,
+    /// Step limit of each goal (0 = the executor's, 8).
+    #[arg(long, default_value_t = 0)]
+    step_limit: u32,
+    /// The output directory.
+    #[arg(long, default_value = "out/eval")]
+    out: PathBuf,
+    /// The URDF (in-process).
+    #[arg(long, default_value = "urdf/pr2.urdf")]
+    urdf: PathBuf,
+    /// DDS: seconds to wait for the simulator and the executor.
+    #[arg(long, default_value_t = 60.0)]
+    wait: f64,
+    /// DDS: the simulator node's name.
+    #[arg(long, default_value = "/sim")]
+    sim: String,
+    /// DDS: the ExecuteTask action.
+    #[arg(long, default_value = "/executor/execute_task")]
+    action: String,
+}
+
+fn main() -> ExitCode {
+    let ros = match RosArgs::parse(std::env::args().skip(1)) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("knot_eval: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let args = match Args::try_parse_from(
+        std::iter::once("knot_eval".to_string()).chain(ros.other.clone()),
+    ) {
+        Ok(a) => a,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    match run(&args, &ros) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("knot_eval: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn specs(args: &Args) -> Result<Vec<TrialSpec>, String> {
+    if knot_verdict(&args.knot).is_none() {
+        return Err(format!("unknown knot {:?} (known: overhand)", args.knot));
+    }
+    if let Some(d) = args.d_pert.iter().find(|d| !(d.is_finite() && **d >= 0.0 && **d <= 0.5)) {
+        return Err(format!("--d-pert {d}: must be in 0..=0.5 m"));
+    }
+    let seeds = match &args.seeds {
+        Some(f) => read_seeds(f)?,
+        None => seed_range(args.first_seed, args.trials),
+    };
+    if seeds.is_empty() {
+        return Err("no trials (--trials 0)".into());
+    }
+    Ok(args
+        .d_pert
+        .iter()
+        .flat_map(|&d| {
+            seeds.iter().map(move |&seed| TrialSpec {
+                knot: args.knot.clone(),
+                d_pert: d,
+                seed,
+            })
+        })
+        .collect())
+}
+
+fn describe(r: &TrialRecord) -> String {
+    let segs: Vec<String> = r.steps.iter().map(|s| s.segment_index.to_string()).collect();
+    format!(
+        "d_pert {:.2} seed {}: segments [{}], {}{}, as left {}, tightened {}{}",
+        r.spec.d_pert,
+        r.spec.seed,
+        segs.join(" "),
+        r.status,
+        if r.claimed_success { " (claimed success)" } else { "" },
+        r.as_left,
+        r.tightened,
+        if r.false_success() { " FALSE SUCCESS" } else { "" }
+    )
+}
+
+fn command_line() -> String {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    format!("knot_eval {}", args.join(" "))
+}
+
+fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
+    let specs = specs(args)?;
+    let title = format!(
+        "{} knot, {} trials per d_pert ({} mode)",
+        args.knot,
+        specs.len() / args.d_pert.len().max(1),
+        match args.mode {
+            Mode::Dds => "DDS",
+            Mode::InProcess => "in-process",
+        }
+    );
+    let command = command_line();
+    let mut progress = Progress::new(specs.len());
+    let mut records: Vec<TrialRecord> = Vec::new();
+    let finish = |r: TrialRecord, progress: &mut Progress, records: &mut Vec<TrialRecord>| {
+        eprintln!("{}", progress.tick(r.tied(), &describe(&r)));
+        records.push(r);
+        records.sort_by(|a, b| {
+            a.spec
+                .d_pert
+                .total_cmp(&b.spec.d_pert)
+                .then(a.spec.seed.cmp(&b.spec.seed))
+        });
+        write_outputs(&args.out, records, &title, &command)
+    };
+    match args.mode {
+        Mode::Dds => {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()
+                .map_err(|e| format!("cannot start the async runtime: {e}"))?;
+            let node = NodeRuntime::start("knot_eval", &[], ros).map_err(|e| e.to_string())?;
+            let trial = Trial::new(
+                node,
+                TrialNames {
+                    sim: args.sim.clone(),
+                    execute_task: args.action.clone(),
+                },
+            )
+            .map_err(|e| e.to_string())?;
+            let mut runner = DdsRunner::new(rt, trial);
+            runner.wait = Duration::from_secs_f64(args.wait);
+            runner.step_limit = args.step_limit;
+            eprintln!("knot_eval: {} trials over DDS", specs.len());
+            for s in &specs {
+                let r = runner.run(s).map_err(|e| format!("{}: {e}", describe_spec(s)))?;
+                finish(r, &mut progress, &mut records)?;
+            }
+        }
+        Mode::InProcess => {
+            let setup = InProcessSetup::new(&args.urdf)?;
+            let source = match &args.library {
+                Some(p) => LibrarySource::File(p.clone()),
+                None => LibrarySource::Traced {
+                    seed: args.demo_seed,
+                },
+            };
+            eprintln!("knot_eval: preparing the library ({source:?})");
+            let library = in_process_library(&setup, &source)?;
+            let jobs = if args.jobs == 0 {
+                std::thread::available_parallelism().map_or(1, |n| n.get())
+            } else {
+                args.jobs
+            }
+            .min(specs.len())
+            .max(1);
+            eprintln!("knot_eval: {} trials in-process, {jobs} at once", specs.len());
+            let (tx, rx) = mpsc::channel::<Result<TrialRecord, String>>();
+            std::thread::scope(|scope| -> Result<(), String> {
+                for j in 0..jobs {
+                    let mine: Vec<TrialSpec> =
+                        specs.iter().skip(j).step_by(jobs).cloned().collect();
+                    let tx = tx.clone();
+                    let setup = setup.clone();
+                    let library = library.clone();
+                    let limit = args.step_limit;
+                    scope.spawn(move || {
+                        let mut runner = match InProcessRunner::new(setup, &library) {
+                            Ok(r) => r,
+                            Err(e) => {
+                                let _ = tx.send(Err(e));
+                                return;
+                            }
+                        };
+                        runner.step_limit = limit;
+                        for s in &mine {
+                            let r = runner
+                                .run(s)
+                                .map_err(|e| format!("{}: {e}", describe_spec(s)));
+                            let stop = r.is_err();
+                            if tx.send(r).is_err() || stop {
+                                return;
+                            }
+                        }
+                    });
+                }
+                drop(tx);
+                for r in rx {
+                    finish(r?, &mut progress, &mut records)?;
+                }
+                Ok(())
+            })?;
+        }
+    }
+    let md = std::fs::read_to_string(args.out.join("table.md")).unwrap_or_default();
+    println!("{md}");
+    println!(
+        "wrote {}/trials.csv, table.md, success.png",
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn describe_spec(s: &TrialSpec) -> String {
+    format!("trial d_pert {} seed {}", s.d_pert, s.seed)
+}
