@@ -25,7 +25,7 @@ use tokio::sync::{mpsc, watch};
 
 use crate::error::{ExecutorError, Result};
 use crate::segment::{plan_request, split_mini_segments, waypoints, ArmConfig, DemoMotion};
-use crate::select::{choose, Candidate};
+use crate::select::{choose, done_in_sequence, Candidate, Executed};
 
 /// How a robot call failed.
 #[derive(Debug, Clone, PartialEq)]
@@ -267,8 +267,9 @@ impl<'a, R: Robot> Policy<'a, R> {
         };
         let mut steps = 0u32;
         let mut grippers: Vec<Option<f64>> = vec![None; self.config.arms.len()];
+        let mut last: Option<Executed> = None;
         for step in 0..limit {
-            let fut = self.step(goal, step, &mut grippers, &mut cancel, &feedback);
+            let fut = self.step(goal, step, &mut grippers, &mut last, &mut cancel, &feedback);
             match fut.await {
                 Ok(StepEnd::Done(message)) => return Ok(Outcome { steps, message }),
                 Ok(StepEnd::ExecutedDone(message)) => {
@@ -324,6 +325,7 @@ impl<'a, R: Robot> Policy<'a, R> {
         goal: &ExecuteTaskGoal,
         step: u32,
         grippers: &mut [Option<f64>],
+        last: &mut Option<Executed>,
         cancel: &mut watch::Receiver<bool>,
         feedback: &mpsc::UnboundedSender<ExecuteTaskFeedback>,
     ) -> Result<StepEnd> {
@@ -370,14 +372,24 @@ impl<'a, R: Robot> Policy<'a, R> {
                 message(ExecutorError::NoDemo),
             )
             .await?;
-        let choice = choose(&ranking, c.done_max_cost, &goal.task)?;
+        let choice = choose(&ranking, c.done_max_cost, last.as_ref(), &goal.task)?;
         for d in &choice.passed_over {
+            let why = if done_in_sequence(d, last.as_ref()) {
+                format!("above done_max_cost {:.3e}", c.done_max_cost)
+            } else {
+                match last.as_ref() {
+                    Some(e) => format!(
+                        "out of sequence: the last step executed {} segment {}",
+                        e.demo_id, e.segment_index
+                    ),
+                    None => "out of sequence".into(),
+                }
+            };
             log::warn!(
-                "step {step}: passing over {} segment {}, a \"done\" state at cost {:.3e} (above done_max_cost {:.3e}): the rope does not match it",
+                "step {step}: passing over {} segment {}, a \"done\" state at cost {:.3e} ({why}): the rope does not match it",
                 d.demo_id,
                 d.segment_index,
                 d.cost,
-                c.done_max_cost
             );
         }
         let Candidate {
@@ -519,6 +531,10 @@ impl<'a, R: Robot> Policy<'a, R> {
             times.execution += secs_since(t);
             r?;
         }
+        *last = Some(Executed {
+            demo_id: demo_id.clone(),
+            segment_index,
+        });
         fb.phase = if is_done { "done" } else { "execute" }.into();
         send(&fb, &times);
         log::info!(

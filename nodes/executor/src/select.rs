@@ -67,12 +67,49 @@ pub struct Choice {
     pub passed_over: Vec<Candidate>,
 }
 
+/// The segment a goal executed last (its own history: what the robot did, not what the rope
+/// is).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Executed {
+    /// Demonstration id.
+    pub demo_id: String,
+    /// Segment index within the demonstration.
+    pub segment_index: u32,
+}
+
+/// Whether "done" segment `c` may end a goal whose last executed segment was `last`: nothing
+/// executed yet (the rope may lie in a finished state already), or the last executed segment
+/// is the one its demonstration did just before reaching it.
+///
+/// Why: a rope whose last move failed (a grasp that closed on nothing, a tail that slid out)
+/// can look like the finished knot to the registration cost. Measured with `knot_eval
+/// --mode in-process` (tuning seeds 1–10, d_pert 3 cm): 2 of 10 goals chose the knot's "done"
+/// state right after the loop's segment, under `done_max_cost`, on an untied rope.
+///
+/// # Example
+/// ```
+/// use lfd_executor::select::{done_in_sequence, Candidate, Executed};
+/// let done = Candidate { demo_id: "d".into(), segment_index: 3, cost: 1e-4, is_done: true };
+/// let after = |s| Executed { demo_id: "d".into(), segment_index: s };
+/// assert!(done_in_sequence(&done, None));
+/// assert!(done_in_sequence(&done, Some(&after(2))));
+/// assert!(!done_in_sequence(&done, Some(&after(1))));
+/// ```
+pub fn done_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
+    match last {
+        None => true,
+        Some(e) => e.demo_id == c.demo_id && e.segment_index + 1 == c.segment_index,
+    }
+}
+
 /// Chooses from `ranked` (best first): the first candidate that is not a "done" segment
-/// costing more than `done_max_cost` (0 = no limit).
+/// costing more than `done_max_cost` (0 = no limit) or out of sequence
+/// ([`done_in_sequence`]).
 ///
 /// # Arguments
 /// * `ranked` — the ranking, best first.
 /// * `done_max_cost` — the highest cost at which a "done" segment counts (≥ 0; 0 = any).
+/// * `last` — the segment the goal executed last (`None`: none yet).
 /// * `task` — the goal's task, for the error message.
 ///
 /// # Returns
@@ -88,16 +125,17 @@ pub struct Choice {
 /// let c = |s, cost, is_done| Candidate { demo_id: "d".into(), segment_index: s, cost, is_done };
 /// // The nearest is the "done" state, but at 2e-4 it is no match for it.
 /// let ranked = [c(3, 2.0e-4, true), c(1, 2.1e-4, false)];
-/// let choice = choose(&ranked, 1.5e-4, "overhand_knot").unwrap();
+/// let choice = choose(&ranked, 1.5e-4, None, "overhand_knot").unwrap();
 /// assert_eq!(choice.chosen.segment_index, 1);
 /// assert_eq!(choice.passed_over.len(), 1);
 /// // Close enough, it ends the task.
 /// let ranked = [c(3, 0.8e-4, true), c(1, 2.1e-4, false)];
-/// assert!(choose(&ranked, 1.5e-4, "overhand_knot").unwrap().chosen.is_done);
+/// assert!(choose(&ranked, 1.5e-4, None, "overhand_knot").unwrap().chosen.is_done);
 /// ```
 pub fn choose(
     ranked: &[Candidate],
     done_max_cost: f64,
+    last: Option<&Executed>,
     task: &str,
 ) -> Result<Choice, ExecutorError> {
     if ranked.is_empty() {
@@ -107,7 +145,10 @@ pub fn choose(
             format!("the library has no segment of task {task:?}")
         }));
     }
-    let too_far = |c: &Candidate| c.is_done && done_max_cost > 0.0 && c.cost > done_max_cost;
+    let too_far = |c: &Candidate| {
+        c.is_done
+            && ((done_max_cost > 0.0 && c.cost > done_max_cost) || !done_in_sequence(c, last))
+    };
     let passed_over: Vec<Candidate> = ranked.iter().take_while(|c| too_far(c)).cloned().collect();
     match ranked.get(passed_over.len()) {
         Some(chosen) => Ok(Choice {
@@ -116,7 +157,8 @@ pub fn choose(
         }),
         None => Err(ExecutorError::NoDemo(format!(
             "the {} nearest segments are \"done\" states, the nearest at cost {:.3e}, above \
-             done_max_cost {done_max_cost:.3e}: the scene matches no demonstrated state",
+             done_max_cost {done_max_cost:.3e} or out of sequence: the scene matches no \
+             demonstrated state",
             ranked.len(),
             ranked[0].cost
         ))),
@@ -139,33 +181,57 @@ mod tests {
     #[test]
     fn the_nearest_is_taken_when_it_is_not_a_distant_done_state() {
         let ranked = [c(0, 3e-4, false), c(3, 1e-5, true)];
-        let got = choose(&ranked, 1.5e-4, "").unwrap();
+        let got = choose(&ranked, 1.5e-4, None, "").unwrap();
         assert_eq!(got.chosen, ranked[0]);
         assert!(got.passed_over.is_empty());
         let ranked = [c(3, 1.5e-4, true), c(0, 3e-4, false)];
-        assert_eq!(choose(&ranked, 1.5e-4, "").unwrap().chosen, ranked[0]);
+        assert_eq!(choose(&ranked, 1.5e-4, None, "").unwrap().chosen, ranked[0]);
     }
 
     #[test]
     fn distant_done_states_are_passed_over_in_order() {
         let ranked = [c(3, 1.6e-4, true), c(7, 1.7e-4, true), c(2, 1.8e-4, false)];
-        let got = choose(&ranked, 1.5e-4, "").unwrap();
+        let got = choose(&ranked, 1.5e-4, None, "").unwrap();
         assert_eq!(got.chosen, ranked[2]);
         assert_eq!(got.passed_over, ranked[..2].to_vec());
         // No limit: the nearest, done or not.
-        assert_eq!(choose(&ranked, 0.0, "").unwrap().chosen, ranked[0]);
+        assert_eq!(choose(&ranked, 0.0, None, "").unwrap().chosen, ranked[0]);
+    }
+
+    #[test]
+    fn a_done_state_after_a_step_counts_only_after_its_predecessor() {
+        let after = |demo: &str, s| Executed {
+            demo_id: demo.into(),
+            segment_index: s,
+        };
+        // demo-3 segment 3 is "done"; its predecessor is demo-3 segment 2.
+        let done = Candidate {
+            demo_id: "demo-3".into(),
+            ..c(3, 1e-4, true)
+        };
+        let next = c(2, 2e-4, false);
+        let ranked = [done.clone(), next.clone()];
+        let got = choose(&ranked, 1.5e-4, Some(&after("demo-3", 1)), "").unwrap();
+        assert_eq!(got.chosen, next);
+        assert_eq!(got.passed_over, vec![done.clone()]);
+        // Another demonstration's segment 2 is not its predecessor.
+        let got = choose(&ranked, 1.5e-4, Some(&after("demo-9", 2)), "").unwrap();
+        assert_eq!(got.chosen, next);
+        let got = choose(&ranked, 1.5e-4, Some(&after("demo-3", 2)), "").unwrap();
+        assert_eq!(got.chosen, done);
+        assert!(got.passed_over.is_empty());
     }
 
     #[test]
     fn only_distant_done_states_or_nothing_is_an_error_naming_why() {
-        let e = choose(&[c(3, 2e-4, true)], 1.5e-4, "knot").unwrap_err();
+        let e = choose(&[c(3, 2e-4, true)], 1.5e-4, None, "knot").unwrap_err();
         assert_eq!(e.code(), ExecutorError::NoDemo(String::new()).code());
         let msg = e.to_string();
         assert!(
             msg.contains("2.000e-4") && msg.contains("done_max_cost"),
             "{msg}"
         );
-        let e = choose(&[], 1.5e-4, "knot").unwrap_err().to_string();
+        let e = choose(&[], 1.5e-4, None, "knot").unwrap_err().to_string();
         assert!(e.contains("no segment of task \"knot\""), "{e}");
     }
 }

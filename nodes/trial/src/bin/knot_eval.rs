@@ -270,6 +270,8 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
         "wrote {}/trials.csv, table.md, success.png",
         args.out.display()
     );
+    // The table is the last word.
+    lfd_ros::mute_teardown_logs();
     Ok(())
 }
 
