@@ -38,8 +38,9 @@ executor:
     gripper_actions: [/r_gripper_controller/gripper_cmd, /l_gripper_controller/gripper_cmd]
     # most segments per goal when the goal gives 0
     step_limit: 8
-    # registration preset of the transfer (see msg/RegistrationParams.msg)
-    transfer_setting: transfer
+    # registration preset of the transfer (see msg/RegistrationParams.msg): rope_transfer fits the
+    # map along the rope when scene and demonstration each lie as one open curve
+    transfer_setting: rope_transfer
     # penalty on the transfer map's linear part deviating from the identity, per axis (x, y, z),
     # overriding the preset's (rapprentice: 1e-4, 1e-4, 0.1): with those, a straight rope's cloud,
     # which has no extent across the rope, lets the map shear across it; [0, 0, 0] = the preset's

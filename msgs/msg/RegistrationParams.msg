@@ -4,6 +4,9 @@
 # The last field, `setting`, selects a preset:
 #   "transfer" - the setting for trajectory transfer (unit-box scaling, 50 iterations,
 #                lambda 10 -> 0.1, rot_reg (1e-4, 1e-4, 0.1), Gaussian kernel);
+#   "rope_transfer" - "transfer", but when both clouds lie as one open curve (no crossing)
+#                the forward map is fit to correspondences equally spaced in arc length along
+#                the two ropes (a rope is inextensible); the inverse and the cost stay TPS-RPM's;
 #   "cost"     - the setting used to rank demonstrations (20 iterations, lambda 10 -> 1,
 #                Gaussian kernel, voxel 0.015 m);
 #   ""         - no preset: every field is used exactly as given (so all of them must be

@@ -9,6 +9,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use lfd_registration::rope::is_open_curve;
 use lfd_registration::{register_prepared, PreparedCloud, RegistrationCost, RpmParams};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
@@ -150,6 +151,10 @@ pub struct NearestIndex {
     rows: Vec<IndexRow>,
     prepared: HashMap<SegmentKey, Arc<PreparedCloud>>,
     loaded_version: Option<i64>,
+    /// Whether each segment's look lies as one open curve (no crossing).
+    open_curve: HashMap<SegmentKey, bool>,
+    /// Rank segments whose look agrees with the scene on being one open curve first.
+    pub shape_gate: bool,
 }
 
 impl std::fmt::Debug for NearestIndex {
@@ -169,6 +174,8 @@ impl NearestIndex {
             rows: Vec::new(),
             prepared: HashMap::new(),
             loaded_version: None,
+            open_curve: HashMap::new(),
+            shape_gate: true,
         }
     }
 
@@ -192,11 +199,14 @@ impl NearestIndex {
         let keys: std::collections::HashSet<&SegmentKey> =
             self.rows.iter().map(|r| &r.key).collect();
         self.prepared.retain(|k, _| keys.contains(k));
+        self.open_curve.retain(|k, _| keys.contains(k));
         self.loaded_version = Some(v);
         Ok(())
     }
 
-    /// The `top_k` segments nearest to `scene` (0 = all), cheapest first (ties by key).
+    /// The `top_k` segments nearest to `scene` (0 = all), cheapest first (ties by key); with
+    /// [`NearestIndex::shape_gate`] (the default) the segments whose look agrees with the scene
+    /// on lying as one open curve (no crossing) come before the others.
     ///
     /// # Arguments
     /// * `lib` — the library (the index reloads itself when it changed).
@@ -298,10 +308,32 @@ impl NearestIndex {
                 self.prepared.remove(&k);
             }
         }
+        // The shape gate: a rope with a crossing is not a smooth warp of one without, however
+        // near the costs. Measured with `knot_eval --mode in-process` (tuning seeds 1–20,
+        // d_pert 10 cm): without it the first step chose the loop's or the drape's segment
+        // on the perturbed straight rope in 9 of 20 trials.
+        let gate: HashMap<SegmentKey, bool> = if self.shape_gate {
+            let scene_open = is_open_curve(&scene);
+            for n in &out {
+                if !self.open_curve.contains_key(&n.key) {
+                    let open = is_open_curve(&lib.look_cloud(&n.key)?);
+                    self.open_curve.insert(n.key.clone(), open);
+                }
+            }
+            out.iter()
+                .map(|n| {
+                    let same = self.open_curve.get(&n.key).copied() == Some(scene_open);
+                    (n.key.clone(), !same)
+                })
+                .collect()
+        } else {
+            HashMap::new()
+        };
+        let off = |n: &Nearest| gate.get(&n.key).copied().unwrap_or(false);
         out.sort_by(|a, b| {
-            a.cost
-                .total
-                .total_cmp(&b.cost.total)
+            off(a)
+                .cmp(&off(b))
+                .then(a.cost.total.total_cmp(&b.cost.total))
                 .then(a.key.cmp(&b.key))
         });
         if top_k > 0 {

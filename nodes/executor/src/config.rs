@@ -71,10 +71,10 @@ pub fn specs() -> Vec<ParamSpec> {
         .range(1.0, 1000.0),
         ParamSpec::new(
             "transfer_setting",
-            s("transfer"),
-            "registration preset of the transfer (see msg/RegistrationParams.msg)",
+            s("rope_transfer"),
+            "registration preset of the transfer (see msg/RegistrationParams.msg): rope_transfer fits the map along the rope when scene and demonstration each lie as one open curve",
         )
-        .one_of(&["transfer", "cost"]),
+        .one_of(&["rope_transfer", "transfer", "cost"]),
         ParamSpec::new(
             "transfer_rot_reg",
             ParamValue::DoubleArray(vec![0.1, 0.1, 0.1]),

@@ -58,6 +58,7 @@ pub mod fit;
 #[cfg(feature = "node")]
 pub mod node;
 pub mod rank;
+pub mod rope;
 pub mod rpm;
 pub mod scaling;
 mod simd;

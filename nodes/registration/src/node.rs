@@ -22,6 +22,10 @@ use crate::scaling::{Scaling, ScalingMode};
 use crate::tps::Tps;
 use crate::transfer::transfer_poses;
 
+/// The setting "rope_transfer": "transfer", with the forward map fit along the rope when both
+/// clouds lie as one open curve ([`crate::rope::register_rope_aware`]).
+pub const ROPE_TRANSFER: &str = "rope_transfer";
+
 /// Turns the message's parameters into [`RpmParams`], validated.
 ///
 /// With `setting` "transfer" or "cost", fields left at 0 / "" / all-zero take the preset's
@@ -32,12 +36,12 @@ use crate::transfer::transfer_poses;
 /// An unknown setting, scaling or kernel name, or a value [`RpmParams::validate`] rejects.
 pub fn params_from_msg(m: &RegistrationParams) -> Result<RpmParams, String> {
     let preset = match m.setting.as_str() {
-        "transfer" => Some(RpmParams::transfer()),
+        "transfer" | ROPE_TRANSFER => Some(RpmParams::transfer()),
         "cost" => Some(RpmParams::cost()),
         "" => None,
         other => {
             return Err(format!(
-                "params.setting {other:?} is not one of \"transfer\", \"cost\", \"\""
+                "params.setting {other:?} is not one of \"transfer\", \"rope_transfer\", \"cost\", \"\""
             ))
         }
     };
@@ -215,7 +219,13 @@ fn run_registration(
     let src = points_of("source", source)?;
     let tgt = points_of("target", target)?;
     let t = Instant::now();
-    let registration = register(&src, &tgt, &p).map_err(|e| e.to_string())?;
+    let registration = if params.setting == ROPE_TRANSFER {
+        crate::rope::register_rope_aware(&src, &tgt, &p, &crate::rope::RopeTraceParams::default())
+            .map(|(r, _)| r)
+    } else {
+        register(&src, &tgt, &p)
+    }
+    .map_err(|e| e.to_string())?;
     let ms = t.elapsed().as_secs_f64() * 1e3;
     Ok((
         RegistrationRecord {

@@ -398,12 +398,15 @@ impl Robot for InProcessRobot {
             }
         };
         let scene = points_of(scene).map_err(CallError::Refused)?;
+        let scene_open = lfd_registration::rope::is_open_curve(&scene);
         let mut ranked = Vec::new();
         for (k, s) in library.iter().enumerate() {
             let c =
                 registration_cost(&s.look_points, &scene, &RpmParams::cost()).map_err(refused)?;
+            // The demo library's shape gate (`NearestIndex::shape_gate`).
+            let off = lfd_registration::rope::is_open_curve(&s.look_points) != scene_open;
             ranked.push((
-                c.total,
+                (off, c.total),
                 Candidate {
                     demo_id: s.segment.motion.demo_id.clone(),
                     segment_index: k as u32,
@@ -413,7 +416,9 @@ impl Robot for InProcessRobot {
             ));
         }
         ranked.sort_by(|a, b| {
-            a.0.total_cmp(&b.0)
+            a.0 .0
+                .cmp(&b.0 .0)
+                .then(a.0 .1.total_cmp(&b.0 .1))
                 .then(a.1.segment_index.cmp(&b.1.segment_index))
         });
         Ok(ranked.into_iter().map(|(_, c)| c).collect())

@@ -266,7 +266,7 @@ impl InProcessRunner {
             library: library.open()?,
             planner: sim_planner(&setup.model, setup.pose_weight)?,
             perception: setup.perception.clone(),
-            transfer_setting: ("transfer".into(), [0.1; 3]),
+            transfer_setting: ("rope_transfer".into(), [0.1; 3]),
             look_mode: LookMode::Camera,
             transfer_mode: TransferMode::Registration,
             plan_mode: PlanMode::Trajopt,
