@@ -62,6 +62,9 @@ executor:
     collision_margin: 0.0
     # GripperCommand position for a closed gripper (m)
     gripper_closed_position: 0.0
+    # a gripper that closed to below this opening (m) holds nothing: the grasp missed, the step
+    # lets go and ends, and the segment does not count towards a "done" state (0 = never)
+    grasp_min_opening: 0.003
     # GripperCommand max_effort when closing (N)
     gripper_max_effort: 50.0
     # seconds to wait for a rope cloud

@@ -124,6 +124,12 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 1.0),
         ParamSpec::new(
+            "grasp_min_opening",
+            ParamValue::Double(0.003),
+            "a gripper that closed to below this opening (m) holds nothing: the grasp missed, the step lets go and ends, and the segment does not count towards a \"done\" state (0 = never)",
+        )
+        .range(0.0, 1.0),
+        ParamSpec::new(
             "gripper_max_effort",
             ParamValue::Double(50.0),
             "GripperCommand max_effort when closing (N)",
@@ -292,6 +298,7 @@ impl ExecutorConfig {
                 collision_margin: p.f64("collision_margin")?,
                 gripper_closed_position: p.f64("gripper_closed_position")?,
                 gripper_max_effort: p.f64("gripper_max_effort")?,
+                grasp_min_opening: p.f64("grasp_min_opening")?,
             },
             perception_service: p.str("perception_service")?,
             find_nearest_service: p.str("find_nearest_service")?,

@@ -257,7 +257,7 @@ impl Robot for DdsRobot {
         Ok(plan.trajectory)
     }
 
-    async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<()> {
+    async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<Vec<f64>> {
         let c = &self.config;
         let futs = commands.iter().map(|g| {
             let i = c.policy.arms.iter().position(|a| a.arm == g.arm);
@@ -287,8 +287,8 @@ impl Robot for DdsRobot {
                 .await
                 .map_err(|e| format!("{action}: {e}"))?;
                 match status {
-                    GoalStatusEnum::Succeeded => Ok(()),
-                    GoalStatusEnum::Aborted if result.stalled => Ok(()),
+                    GoalStatusEnum::Succeeded => Ok(result.position),
+                    GoalStatusEnum::Aborted if result.stalled => Ok(result.position),
                     other => Err(format!(
                         "{action} ended {other:?} at position {:.4} m",
                         result.position
@@ -296,10 +296,11 @@ impl Robot for DdsRobot {
                 }
             }
         });
-        for r in join_all(futs).await {
-            r.map_err(CallError::Refused)?;
-        }
-        Ok(())
+        join_all(futs)
+            .await
+            .into_iter()
+            .map(|r| r.map_err(CallError::Refused))
+            .collect()
     }
 
     /// Sends each moving arm its part of `plan` at once and waits for all; on a timeout or

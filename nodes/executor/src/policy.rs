@@ -89,7 +89,12 @@ pub trait Robot {
     /// A joint trajectory for the moving arms.
     async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<JointTrajectory>;
     /// Sends every command at once and waits for all.
-    async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<()>;
+    ///
+    /// # Returns
+    /// Each command's gripper opening at its end (m), in order: what the gripper's joint
+    /// reads. A gripper closed on the rope stops at its diameter; one that closed on nothing
+    /// closes fully.
+    async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<Vec<f64>>;
     /// Executes `plan` on the moving `arms` at once and waits for all.
     async fn execute(&self, arms: &[&ArmConfig], plan: &JointTrajectory) -> CallResult<()>;
     /// Stops every arm (after a cancel while grippers or arms were commanded).
@@ -121,6 +126,9 @@ pub struct PolicyConfig {
     pub gripper_closed_position: f64,
     /// Closing effort (N).
     pub gripper_max_effort: f64,
+    /// A gripper that closed to below this opening (m) holds nothing: the grasp missed, and
+    /// the step ends there (0 = never).
+    pub grasp_min_opening: f64,
 }
 
 impl Default for PolicyConfig {
@@ -137,6 +145,7 @@ impl Default for PolicyConfig {
             collision_margin: 0.0,
             gripper_closed_position: 0.0,
             gripper_max_effort: 50.0,
+            grasp_min_opening: 0.003,
         }
     }
 }
@@ -306,15 +315,15 @@ impl<'a, R: Robot> Policy<'a, R> {
     }
 
     /// A call that commands the robot: on cancel the robot is stopped.
-    async fn command(
+    async fn command<T>(
         &self,
-        call: impl std::future::Future<Output = CallResult<()>>,
+        call: impl std::future::Future<Output = CallResult<T>>,
         cancel: &mut watch::Receiver<bool>,
-    ) -> Result<()> {
+    ) -> Result<T> {
         let r = self
             .call(call, cancel, message(ExecutorError::Execution))
             .await;
-        if r == Err(ExecutorError::Canceled) {
+        if matches!(r, Err(ExecutorError::Canceled)) {
             self.robot.stop().await;
         }
         r
@@ -487,11 +496,56 @@ impl<'a, R: Robot> Policy<'a, R> {
             let t = Instant::now();
             let commands = self.gripper_goals(m, grippers);
             if !commands.is_empty() {
-                self.command(robot.grippers(&commands), cancel).await?;
+                let openings = self.command(robot.grippers(&commands), cancel).await?;
                 for g in &commands {
                     if let Some(i) = c.arms.iter().position(|a| a.arm == g.arm) {
                         grippers[i] = Some(g.position);
                     }
+                }
+                let missed: Vec<Arm> = commands
+                    .iter()
+                    .zip(openings.iter().chain(std::iter::repeat(&f64::INFINITY)))
+                    .filter(|(g, &o)| {
+                        g.position < c.closed_below && c.grasp_min_opening > 0.0 && o < c.grasp_min_opening
+                    })
+                    .map(|(g, _)| g.arm)
+                    .collect();
+                if !missed.is_empty() {
+                    // Carrying nothing round would only drag the rope about: let go, and
+                    // look again at the next step.
+                    times.execution += secs_since(t);
+                    log::warn!(
+                        "step {step}: mini-segment {k} of {demo_id} segment {segment_index}: the {} gripper closed on nothing (below {:.3} m); releasing and looking again",
+                        missed.iter().map(|a| a.to_string()).collect::<Vec<_>>().join(" and "),
+                        c.grasp_min_opening
+                    );
+                    let release: Vec<GripperGoal> = c
+                        .arms
+                        .iter()
+                        .zip(grippers.iter())
+                        .filter(|(_, p)| p.is_some_and(|p| p < c.closed_below))
+                        .map(|(a, _)| GripperGoal {
+                            arm: a.arm,
+                            position: RELEASE_OPENING,
+                            max_effort: 0.0,
+                        })
+                        .collect();
+                    if !release.is_empty() {
+                        self.command(robot.grippers(&release), cancel).await?;
+                        for g in &release {
+                            if let Some(i) = c.arms.iter().position(|a| a.arm == g.arm) {
+                                grippers[i] = Some(g.position);
+                            }
+                        }
+                    }
+                    *last = Some(Executed {
+                        demo_id: demo_id.clone(),
+                        segment_index,
+                        complete: false,
+                    });
+                    fb.phase = "missed".into();
+                    send(&fb, &times);
+                    return Ok(StepEnd::Continue);
                 }
             }
             times.execution += secs_since(t);
@@ -534,6 +588,7 @@ impl<'a, R: Robot> Policy<'a, R> {
         *last = Some(Executed {
             demo_id: demo_id.clone(),
             segment_index,
+            complete: true,
         });
         fb.phase = if is_done { "done" } else { "execute" }.into();
         send(&fb, &times);
@@ -583,6 +638,9 @@ impl<'a, R: Robot> Policy<'a, R> {
             .collect()
     }
 }
+
+/// The opening a gripper is released to after a missed grasp (m).
+pub const RELEASE_OPENING: f64 = 0.08;
 
 /// The phase error of a [`CallError`] that carries only a message.
 fn message(phase: fn(String) -> ExecutorError) -> impl FnOnce(CallError) -> ExecutorError {

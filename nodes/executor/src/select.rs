@@ -75,11 +75,13 @@ pub struct Executed {
     pub demo_id: String,
     /// Segment index within the demonstration.
     pub segment_index: u32,
+    /// Whether it ran to its end (not: a grasp missed and the step stopped).
+    pub complete: bool,
 }
 
 /// Whether "done" segment `c` may end a goal whose last executed segment was `last`: nothing
 /// executed yet (the rope may lie in a finished state already), or the last executed segment
-/// is the one its demonstration did just before reaching it.
+/// is the one its demonstration did just before reaching it, and it ran to its end.
 ///
 /// Why: a rope whose last move failed (a grasp that closed on nothing, a tail that slid out)
 /// can look like the finished knot to the registration cost. Measured with `knot_eval
@@ -90,15 +92,18 @@ pub struct Executed {
 /// ```
 /// use lfd_executor::select::{done_in_sequence, Candidate, Executed};
 /// let done = Candidate { demo_id: "d".into(), segment_index: 3, cost: 1e-4, is_done: true };
-/// let after = |s| Executed { demo_id: "d".into(), segment_index: s };
+/// let after = |s| Executed { demo_id: "d".into(), segment_index: s, complete: true };
 /// assert!(done_in_sequence(&done, None));
 /// assert!(done_in_sequence(&done, Some(&after(2))));
 /// assert!(!done_in_sequence(&done, Some(&after(1))));
+/// // The segment before it stopped at a missed grasp.
+/// let missed = Executed { complete: false, ..after(2) };
+/// assert!(!done_in_sequence(&done, Some(&missed)));
 /// ```
 pub fn done_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
     match last {
         None => true,
-        Some(e) => e.demo_id == c.demo_id && e.segment_index + 1 == c.segment_index,
+        Some(e) => e.complete && e.demo_id == c.demo_id && e.segment_index + 1 == c.segment_index,
     }
 }
 
@@ -203,6 +208,7 @@ mod tests {
         let after = |demo: &str, s| Executed {
             demo_id: demo.into(),
             segment_index: s,
+            complete: true,
         };
         // demo-3 segment 3 is "done"; its predecessor is demo-3 segment 2.
         let done = Candidate {

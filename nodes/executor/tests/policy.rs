@@ -170,10 +170,11 @@ impl Robot for Fake {
         })
     }
 
-    async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<()> {
+    async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<Vec<f64>> {
         self.enter(Call::Grippers).await?;
         self.gripper_goals.borrow_mut().extend_from_slice(commands);
-        Ok(())
+        // Closed on the rope (1 cm), or open as commanded.
+        Ok(commands.iter().map(|g| g.position.max(0.01)).collect())
     }
 
     async fn execute(&self, arms: &[&ArmConfig], _plan: &JointTrajectory) -> CallResult<()> {

@@ -473,12 +473,14 @@ impl Robot for InProcessRobot {
         })
     }
 
-    async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<()> {
+    async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<Vec<f64>> {
         let mut backend = self.backend.borrow_mut();
+        let mut openings = Vec::with_capacity(commands.len());
         for g in commands {
             backend.gripper(g.arm, g.position).map_err(refused)?;
+            openings.push(backend.sim.world.grippers[g.arm].opening);
         }
-        Ok(())
+        Ok(openings)
     }
 
     async fn execute(&self, arms: &[&ArmConfig], plan: &JointTrajectory) -> CallResult<()> {

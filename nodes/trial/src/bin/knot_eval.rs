@@ -68,6 +68,9 @@ struct Args {
     /// The output directory.
     #[arg(long, default_value = "out/eval")]
     out: PathBuf,
+    /// Also draw each trial's final rope into DIR/ropes/ (top view beside front view).
+    #[arg(long)]
+    pictures: bool,
     /// The URDF (in-process).
     #[arg(long, default_value = "urdf/pr2.urdf")]
     urdf: PathBuf,
@@ -171,6 +174,13 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
         }
     );
     let command = command_line();
+    let pictures = if args.pictures {
+        let dir = args.out.join("ropes");
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        Some(dir)
+    } else {
+        None
+    };
     let mut progress = Progress::new(specs.len());
     let mut records: Vec<TrialRecord> = Vec::new();
     let finish = |r: TrialRecord, progress: &mut Progress, records: &mut Vec<TrialRecord>| {
@@ -203,6 +213,7 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
             let mut runner = DdsRunner::new(rt, trial);
             runner.wait = Duration::from_secs_f64(args.wait);
             runner.step_limit = args.step_limit;
+            runner.pictures = pictures.clone();
             eprintln!("knot_eval: {} trials over DDS", specs.len());
             for s in &specs {
                 let r = runner.run(s).map_err(|e| format!("{}: {e}", describe_spec(s)))?;
@@ -236,6 +247,7 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
                     let setup = setup.clone();
                     let library = library.clone();
                     let limit = args.step_limit;
+                    let pictures = pictures.clone();
                     scope.spawn(move || {
                         let mut runner = match InProcessRunner::new(setup, &library) {
                             Ok(r) => r,
@@ -245,6 +257,7 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
                             }
                         };
                         runner.step_limit = limit;
+                        runner.pictures = pictures;
                         for s in &mine {
                             let r = runner
                                 .run(s)

@@ -81,6 +81,18 @@ pub struct DdsRunner {
     pub goal_timeout: Duration,
     /// Step limit of each goal (0 = the executor's).
     pub step_limit: u32,
+    /// Where to draw each trial's final rope (`<d_pert cm>cm_seed<seed>.png`), if anywhere.
+    pub pictures: Option<PathBuf>,
+}
+
+/// The picture file of trial `spec` in `dir`.
+pub fn picture_path(dir: &Path, spec: &TrialSpec) -> PathBuf {
+    dir.join(format!(
+        "{}_{:.0}cm_seed{}.png",
+        spec.knot,
+        spec.d_pert * 100.0,
+        spec.seed
+    ))
 }
 
 impl DdsRunner {
@@ -92,6 +104,7 @@ impl DdsRunner {
             wait: Duration::from_secs(30),
             goal_timeout: Duration::from_secs(900),
             step_limit: 0,
+            pictures: None,
         }
     }
 }
@@ -113,6 +126,10 @@ impl TrialRunner for DdsRunner {
             let id = trial.send_goal(goal, wait).await?;
             let exec = trial.wait(id, timeout, |_| {}).await?;
             let j = trial.judge(wait).await?;
+            if let Some(dir) = &self.pictures {
+                let rope = trial.rope(wait).await?;
+                crate::write_rope_png(&rope, &picture_path(dir, spec), 400)?;
+            }
             let s = steps(&exec.feedback);
             Ok(TrialRecord {
                 spec: spec.clone(),
@@ -252,6 +269,8 @@ pub struct InProcessRunner {
     robot: InProcessRobot,
     /// Step limit of each goal (0 = the policy's).
     pub step_limit: u32,
+    /// Where to draw each trial's final rope, if anywhere.
+    pub pictures: Option<PathBuf>,
 }
 
 impl InProcessRunner {
@@ -276,6 +295,7 @@ impl InProcessRunner {
             setup,
             robot,
             step_limit: 0,
+            pictures: None,
         })
     }
 
@@ -333,6 +353,15 @@ impl TrialRunner for InProcessRunner {
                     message: e.to_string(),
                 })
         };
+        if let Some(dir) = &self.pictures {
+            let path = picture_path(dir, spec);
+            lfd_sim::render::snapshot(&sim.world, 400)
+                .write_png(&path)
+                .map_err(|e| TrialError::Picture {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })?;
+        }
         let as_left = judge(sim.judge())?;
         let tightened = judge(sim.judge_tightened(&TightenParams::default()))?;
         let s = steps(&feedback);

@@ -80,8 +80,14 @@ impl TrialRecord {
             .count()
     }
 
+    /// Steps that stopped at a missed grasp (a gripper that closed on nothing, as its joint
+    /// reads).
+    pub fn misses(&self) -> usize {
+        self.steps.iter().filter(|s| s.phase == "missed").count()
+    }
+
     /// The CSV header of [`TrialRecord::csv_row`].
-    pub const CSV_HEADER: &'static str = "knot,d_pert,seed,steps,segments,costs,repeats,status,error_code,claimed_success,as_left,tightened,tied,false_success,wall_s,perception_s,lookup_s,transfer_s,planning_s,execution_s,message";
+    pub const CSV_HEADER: &'static str = "knot,d_pert,seed,steps,segments,costs,repeats,misses,status,error_code,claimed_success,as_left,tightened,tied,false_success,wall_s,perception_s,lookup_s,transfer_s,planning_s,execution_s,message";
 
     /// One CSV row (segments and costs `;`-separated, the message quoted).
     pub fn csv_row(&self) -> String {
@@ -93,7 +99,7 @@ impl TrialRecord {
         let costs: Vec<String> = self.steps.iter().map(|s| format!("{:.3e}", s.cost)).collect();
         let t = &self.phase_times;
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.2},{:.3},{:.3},{:.3},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.2},{:.3},{:.3},{:.3},{:.3},{:.3},{}",
             self.spec.knot,
             self.spec.d_pert,
             self.spec.seed,
@@ -101,6 +107,7 @@ impl TrialRecord {
             segments.join(";"),
             costs.join(";"),
             self.repeats(),
+            self.misses(),
             self.status,
             self.error_code,
             self.claimed_success,
