@@ -42,6 +42,10 @@ trajopt:
     # steps are cut; 0 = keep its steps); 0.03, finer than rapprentice's 0.1, keeps the plan close
     # to the demonstrated path between waypoints
     resample_max_step: 0.03
+    # a plan that cannot keep the collision margin is still executed when no link comes nearer an
+    # obstacle than this (m): a grasp of a rope lying on the table brings the fingertips within a
+    # centimetre of it; its reply says collision_margin_reached false (negative: never)
+    min_clearance: 0.005
     # fraction of the URDF velocity limits the retimed trajectory may use
     velocity_scale: 1.0
     # centre of the table box (x, y, z), robot base frame, metres

@@ -92,6 +92,12 @@ fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 10.0),
         ParamSpec::new(
+            "min_clearance",
+            ParamValue::Double(0.005),
+            "a plan that cannot keep the collision margin is still executed when no link comes nearer an obstacle than this (m): a grasp of a rope lying on the table brings the fingertips within a centimetre of it; its reply says collision_margin_reached false (negative: never)",
+        )
+        .range(-1.0, 1.0),
+        ParamSpec::new(
             "velocity_scale",
             ParamValue::Double(1.0),
             "fraction of the URDF velocity limits the retimed trajectory may use",
@@ -168,6 +174,7 @@ fn planner_from(rt: &NodeRuntime, model: RobotModel) -> Result<Planner, RuntimeE
     .map_err(param_err)?;
     planner.resample_max_step = p.f64("resample_max_step")?;
     planner.velocity_scale = p.f64("velocity_scale")?;
+    planner.min_clearance = p.f64("min_clearance")?;
     Ok(planner)
 }
 

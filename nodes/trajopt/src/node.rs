@@ -28,6 +28,10 @@ pub struct Planner {
     pub resample_max_step: f64,
     /// Fraction of the URDF velocity limits to use when retiming.
     pub velocity_scale: f64,
+    /// A plan that cannot keep the collision margin is still returned as a success when no
+    /// link comes nearer an obstacle than this (m; `collision_margin_reached` stays false);
+    /// negative: never.
+    pub min_clearance: f64,
 }
 
 impl Planner {
@@ -55,6 +59,7 @@ impl Planner {
             options,
             resample_max_step: 0.1,
             velocity_scale: 1.0,
+            min_clearance: -1.0,
         })
     }
 }
@@ -403,8 +408,17 @@ pub fn plan_to_response(
         },
         errors.join("; "),
     );
+    let clear = planner.min_clearance >= 0.0 && r.min_distance >= planner.min_clearance;
     let (success, message) = if r.margin_met {
         (true, summary)
+    } else if clear {
+        (
+            true,
+            format!(
+                "inside the collision margin {d_safe} m but clear of every obstacle by at least {} m ({summary})",
+                planner.min_clearance
+            ),
+        )
     } else {
         let what = r.closest_contact.as_ref().map_or_else(
             || format!("a link comes within {:.4} m of an obstacle", r.min_distance),

@@ -4,7 +4,15 @@
 use lfd_trial::eval::*;
 use lfd_trial::in_process::{look_at, LookMode};
 
+struct L;
+impl log::Log for L {
+    fn enabled(&self, m: &log::Metadata) -> bool { m.level() <= log::Level::Info && m.target().starts_with("lfd") }
+    fn log(&self, r: &log::Record) { if self.enabled(r.metadata()) { eprintln!("{} {}", r.level(), r.args()); } }
+    fn flush(&self) {}
+}
 fn main() {
+    log::set_logger(&L).unwrap();
+    log::set_max_level(log::LevelFilter::Info);
     let seed: u64 = std::env::args().nth(1).map(|s| s.parse().unwrap()).unwrap_or(3);
     let setup = InProcessSetup::new(std::path::Path::new("urdf/pr2.urdf")).unwrap();
     let lib = in_process_library(&setup, &LibrarySource::Traced { seed: 1 }).unwrap();

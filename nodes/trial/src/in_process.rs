@@ -187,6 +187,7 @@ pub fn sim_planner(model: &RobotModel, pose_weight: f64) -> Result<Planner, Stri
     )
     .map_err(|e| e.to_string())?;
     planner.resample_max_step = 0.03;
+    planner.min_clearance = 0.005;
     Ok(planner)
 }
 
