@@ -42,7 +42,11 @@ fn the_executor_chooses_among_demonstrations_by_cost_and_stops_at_done() {
     rt.block_on(async {
         // 1. The knot as the last demonstration left it, perturbed a little.
         let verdict = t.judge(WAIT).await.unwrap();
-        assert_eq!((verdict.kind.as_str(), verdict.tightened_kind.as_str()), ("trefoil", "trefoil"), "{verdict:?}");
+        assert_eq!(
+            (verdict.kind.as_str(), verdict.tightened_kind.as_str()),
+            ("trefoil", "trefoil"),
+            "{verdict:?}"
+        );
         t.perturb(0.01, 5, 3, WAIT).await.unwrap();
         let (exec, s) = run_knot_goal(&t, 4, Duration::from_secs(600), "knot scene: ").await;
         assert_eq!(exec.status, GoalStatusEnum::Succeeded, "{:?}", exec.result);
@@ -92,6 +96,10 @@ fn the_executor_chooses_among_demonstrations_by_cost_and_stops_at_done() {
         assert_eq!((last.step, last.phase.as_str()), (1, "done"), "{last}");
         assert_eq!(last.segment_index, 3, "{last}");
         let verdict = t.judge(WAIT).await.unwrap();
-        assert_eq!((verdict.kind.as_str(), verdict.tightened_kind.as_str()), ("trefoil", "trefoil"), "after the thread: {verdict:?}");
+        assert_eq!(
+            (verdict.kind.as_str(), verdict.tightened_kind.as_str()),
+            ("trefoil", "trefoil"),
+            "after the thread: {verdict:?}"
+        );
     });
 }

@@ -296,7 +296,11 @@ fn a_fast_dds_peer_follows_an_execute_task_goal_to_its_result() {
     assert_eq!(phases.last(), Some(&"done"), "{phases:?}");
     assert!(phases.contains(&"execute"), "{phases:?}");
     let verdict = rt.block_on(t.judge(WAIT)).unwrap();
-    assert_eq!((verdict.kind.as_str(), verdict.tightened_kind.as_str()), ("trefoil", "trefoil"), "a success must be a tied knot");
+    assert_eq!(
+        (verdict.kind.as_str(), verdict.tightened_kind.as_str()),
+        ("trefoil", "trefoil"),
+        "a success must be a tied knot"
+    );
     println!(
         "{} feedback messages, {} steps, verdict {}",
         fb.len(),

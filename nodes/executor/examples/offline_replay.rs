@@ -46,7 +46,9 @@ use lfd_perception::PerceptionParams;
 use lfd_robot::RobotModel;
 use lfd_sim::script::ScriptStep;
 use lfd_sim::sim::SimParams;
-use lfd_trial::in_process::{sim_planner, InProcessRobot, LookMode, PlanMode, TransferMode};
+use lfd_trial::in_process::{
+    sim_planner, InProcessLibrary, InProcessRobot, LookMode, PlanMode, TransferMode,
+};
 use std::cell::RefCell;
 
 fn model() -> RobotModel {
@@ -273,7 +275,7 @@ fn main() {
     .unwrap();
     let robot = InProcessRobot {
         backend: RefCell::new(replay),
-        library,
+        library: InProcessLibrary::Traced(library),
         planner,
         perception,
         transfer_setting: ("transfer".into(), [rot_reg; 3]),

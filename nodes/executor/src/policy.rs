@@ -506,7 +506,9 @@ impl<'a, R: Robot> Policy<'a, R> {
                     .iter()
                     .zip(openings.iter().chain(std::iter::repeat(&f64::INFINITY)))
                     .filter(|(g, &o)| {
-                        g.position < c.closed_below && c.grasp_min_opening > 0.0 && o < c.grasp_min_opening
+                        g.position < c.closed_below
+                            && c.grasp_min_opening > 0.0
+                            && o < c.grasp_min_opening
                     })
                     .map(|(g, _)| g.arm)
                     .collect();

@@ -151,8 +151,7 @@ pub fn choose(
         }));
     }
     let too_far = |c: &Candidate| {
-        c.is_done
-            && ((done_max_cost > 0.0 && c.cost > done_max_cost) || !done_in_sequence(c, last))
+        c.is_done && ((done_max_cost > 0.0 && c.cost > done_max_cost) || !done_in_sequence(c, last))
     };
     let passed_over: Vec<Candidate> = ranked.iter().take_while(|c| too_far(c)).cloned().collect();
     match ranked.get(passed_over.len()) {

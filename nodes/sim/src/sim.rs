@@ -10,11 +10,11 @@ use serde::{Deserialize, Serialize};
 use crate::camera::{Camera, CameraFrame, CameraParams};
 use crate::error::SimError;
 use crate::gripper::{GraspOutcome, GripperParams};
-use crate::tighten::{tightened_verdict, TightenParams};
 use crate::judge::{judge_knot, KnotReport};
 use crate::robot::{ControllerParams, RobotSim};
 use crate::rope::{Rope, RopeParams};
 use crate::scenario::{perturb, seeded_shape, Drag, Perturbation, Workspace};
+use crate::tighten::{tightened_verdict, TightenParams};
 use crate::world::{PhysicsParams, TableParams, World};
 
 /// Everything configurable (`config/sim.yaml`).

@@ -76,7 +76,9 @@ fn loose(drape: bool) -> World {
 }
 
 fn as_left(w: &World) -> KnotKind {
-    judge_knot(&w.rope.centerline(), [0.0, 0.0, 1.0]).unwrap().kind
+    judge_knot(&w.rope.centerline(), [0.0, 0.0, 1.0])
+        .unwrap()
+        .kind
 }
 
 #[test]
@@ -96,7 +98,12 @@ fn a_loosely_tied_overhand_knot_survives_the_pull() {
         span(&w),
         span(&pulled)
     );
-    assert!(span(&pulled) > span(&w) + 0.05, "{} {}", span(&w), span(&pulled));
+    assert!(
+        span(&pulled) > span(&w) + 0.05,
+        "{} {}",
+        span(&w),
+        span(&pulled)
+    );
     // The world judged by the trial is untouched.
     assert_eq!(as_left(&w), KnotKind::Trefoil);
 }

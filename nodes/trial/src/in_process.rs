@@ -93,7 +93,7 @@ pub enum InProcessLibrary {
     Traced(Vec<LibrarySegment>),
     /// A demo library file, ranked and read through the demo library node's own request
     /// handling (`FindNearestDemo`, `GetDemo`), as the executor gets them over DDS.
-    Store(StoreLibrary),
+    Store(Box<StoreLibrary>),
 }
 
 /// A demo library file opened for an in-process robot.

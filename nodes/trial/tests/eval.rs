@@ -22,7 +22,10 @@ fn knot_eval_in_process_writes_the_table_the_trials_measured() {
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "{stderr}\n{stdout}");
     // Progress, one line per trial, the last one full.
-    assert!(stderr.contains("[####################] 2/2 tied 2"), "{stderr}");
+    assert!(
+        stderr.contains("[####################] 2/2 tied 2"),
+        "{stderr}"
+    );
 
     let csv = std::fs::read_to_string(out.join("trials.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
@@ -50,7 +53,10 @@ fn knot_eval_in_process_writes_the_table_the_trials_measured() {
         table.contains("| overhand | 3 cm | 2/2 | 100 % (34 %–100 %) | 0 | 2 | 0 | 5/5 |"),
         "{table}"
     );
-    assert!(stdout.contains(&table), "the table is printed too: {stdout}");
+    assert!(
+        stdout.contains(&table),
+        "the table is printed too: {stdout}"
+    );
 
     let png = std::fs::File::open(out.join("success.png")).unwrap();
     let reader = png::Decoder::new(std::io::BufReader::new(png))
@@ -59,7 +65,11 @@ fn knot_eval_in_process_writes_the_table_the_trials_measured() {
     assert_eq!((reader.info().width, reader.info().height), (900, 600));
     for seed in [1, 2] {
         let p = out.join(format!("ropes/overhand_3cm_seed{seed}.png"));
-        assert!(std::fs::metadata(&p).unwrap().len() > 1000, "{}", p.display());
+        assert!(
+            std::fs::metadata(&p).unwrap().len() > 1000,
+            "{}",
+            p.display()
+        );
     }
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -68,8 +78,14 @@ fn knot_eval_in_process_writes_the_table_the_trials_measured() {
 fn knot_eval_names_bad_arguments() {
     for (args, want) in [
         (vec!["--knot", "bowline"], "unknown knot \"bowline\""),
-        (vec!["--d-pert", "0.9"], "--d-pert 0.9: must be in 0..=0.5 m"),
-        (vec!["--seeds", "/nonexistent/seeds.txt"], "/nonexistent/seeds.txt"),
+        (
+            vec!["--d-pert", "0.9"],
+            "--d-pert 0.9: must be in 0..=0.5 m",
+        ),
+        (
+            vec!["--seeds", "/nonexistent/seeds.txt"],
+            "/nonexistent/seeds.txt",
+        ),
     ] {
         let run = Command::new(env!("CARGO_BIN_EXE_knot_eval"))
             .args(["--mode", "in-process"])

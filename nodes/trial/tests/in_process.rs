@@ -18,7 +18,9 @@ use lfd_perception::PerceptionParams;
 use lfd_robot::RobotModel;
 use lfd_sim::scenario::Perturbation;
 use lfd_sim::sim::SimParams;
-use lfd_trial::in_process::{sim_planner, InProcessLibrary, InProcessRobot, LookMode, PlanMode, TransferMode};
+use lfd_trial::in_process::{
+    sim_planner, InProcessLibrary, InProcessRobot, LookMode, PlanMode, TransferMode,
+};
 
 fn model() -> RobotModel {
     RobotModel::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/pr2.urdf")).unwrap()

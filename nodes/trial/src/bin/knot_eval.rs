@@ -119,7 +119,11 @@ fn specs(args: &Args) -> Result<Vec<TrialSpec>, String> {
     if knot_verdict(&args.knot).is_none() {
         return Err(format!("unknown knot {:?} (known: overhand)", args.knot));
     }
-    if let Some(d) = args.d_pert.iter().find(|d| !(d.is_finite() && **d >= 0.0 && **d <= 0.5)) {
+    if let Some(d) = args
+        .d_pert
+        .iter()
+        .find(|d| !(d.is_finite() && **d >= 0.0 && **d <= 0.5))
+    {
         return Err(format!("--d-pert {d}: must be in 0..=0.5 m"));
     }
     let seeds = match &args.seeds {
@@ -143,17 +147,29 @@ fn specs(args: &Args) -> Result<Vec<TrialSpec>, String> {
 }
 
 fn describe(r: &TrialRecord) -> String {
-    let segs: Vec<String> = r.steps.iter().map(|s| s.segment_index.to_string()).collect();
+    let segs: Vec<String> = r
+        .steps
+        .iter()
+        .map(|s| s.segment_index.to_string())
+        .collect();
     format!(
         "d_pert {:.2} seed {}: segments [{}], {}{}, as left {}, tightened {}{}",
         r.spec.d_pert,
         r.spec.seed,
         segs.join(" "),
         r.status,
-        if r.claimed_success { " (claimed success)" } else { "" },
+        if r.claimed_success {
+            " (claimed success)"
+        } else {
+            ""
+        },
         r.as_left,
         r.tightened,
-        if r.false_success() { " FALSE SUCCESS" } else { "" }
+        if r.false_success() {
+            " FALSE SUCCESS"
+        } else {
+            ""
+        }
     )
 }
 
@@ -216,7 +232,9 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
             runner.pictures = pictures.clone();
             eprintln!("knot_eval: {} trials over DDS", specs.len());
             for s in &specs {
-                let r = runner.run(s).map_err(|e| format!("{}: {e}", describe_spec(s)))?;
+                let r = runner
+                    .run(s)
+                    .map_err(|e| format!("{}: {e}", describe_spec(s)))?;
                 finish(r, &mut progress, &mut records)?;
             }
         }
@@ -237,7 +255,10 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
             }
             .min(specs.len())
             .max(1);
-            eprintln!("knot_eval: {} trials in-process, {jobs} at once", specs.len());
+            eprintln!(
+                "knot_eval: {} trials in-process, {jobs} at once",
+                specs.len()
+            );
             let (tx, rx) = mpsc::channel::<Result<TrialRecord, String>>();
             std::thread::scope(|scope| -> Result<(), String> {
                 for j in 0..jobs {

@@ -27,8 +27,8 @@ use std::time::{Duration, Instant};
 
 use lfd_demonstrator::scenes::StartState;
 use lfd_demonstrator::traced::tie_traced;
-use lfd_demonstrator::{Demonstrator, KnotParams, MotionParams, MotionPlanner, OverhandScript};
 use lfd_demonstrator::SimBackend;
+use lfd_demonstrator::{Demonstrator, KnotParams, MotionParams, MotionPlanner, OverhandScript};
 use lfd_executor::PolicyConfig;
 use lfd_msgs::lfd::{ExecuteTaskGoal, ExecuteTaskResult};
 use lfd_msgs::sim::{SimPerturbRequest, SimResetRequest};
@@ -43,8 +43,7 @@ pub use record::{knot_task, knot_verdict, write_csv, TrialRecord, TrialSpec};
 pub use table::{cells, table_markdown, wilson, Cell};
 
 use crate::in_process::{
-    sim_planner, InProcessLibrary, InProcessRobot, LookMode, PlanMode, StoreLibrary,
-    TransferMode,
+    sim_planner, InProcessLibrary, InProcessRobot, LookMode, PlanMode, StoreLibrary, TransferMode,
 };
 use crate::{steps, straight_start, Trial, TrialError};
 
@@ -117,7 +116,9 @@ impl TrialRunner for DdsRunner {
         self.rt.block_on(async {
             trial.reset_straight(spec.seed as i64, wait).await?;
             if spec.d_pert > 0.0 {
-                trial.perturb(spec.d_pert, 5, spec.seed as i64, wait).await?;
+                trial
+                    .perturb(spec.d_pert, 5, spec.seed as i64, wait)
+                    .await?;
             }
             let goal = ExecuteTaskGoal {
                 task: knot_task(&spec.knot),
@@ -181,7 +182,8 @@ impl InProcessSetup {
     /// # Errors
     /// The URDF cannot be read.
     pub fn new(urdf: &Path) -> Result<Self, String> {
-        let model = RobotModel::from_urdf_file(urdf).map_err(|e| format!("{}: {e}", urdf.display()))?;
+        let model =
+            RobotModel::from_urdf_file(urdf).map_err(|e| format!("{}: {e}", urdf.display()))?;
         Ok(Self {
             model,
             policy: PolicyConfig::default(),
@@ -249,7 +251,7 @@ pub enum SharedLibrary {
 impl SharedLibrary {
     fn open(&self) -> Result<InProcessLibrary, String> {
         Ok(match self {
-            SharedLibrary::File(p) => InProcessLibrary::Store(StoreLibrary::open(p)?),
+            SharedLibrary::File(p) => InProcessLibrary::Store(Box::new(StoreLibrary::open(p)?)),
             SharedLibrary::Traced(s) => InProcessLibrary::Traced(s.clone()),
         })
     }
@@ -319,15 +321,17 @@ fn refused(call: &str, success: bool, message: &str) -> Result<(), TrialError> {
 impl TrialRunner for InProcessRunner {
     fn run(&mut self, spec: &TrialSpec) -> Result<TrialRecord, TrialError> {
         let t0 = Instant::now();
-        let mut backend = fresh_backend(&self.setup, spec.seed).map_err(|m| TrialError::Refused {
-            call: "reset".into(),
-            message: m,
-        })?;
+        let mut backend =
+            fresh_backend(&self.setup, spec.seed).map_err(|m| TrialError::Refused {
+                call: "reset".into(),
+                message: m,
+            })?;
         {
             let sim = &mut backend.sim;
             let p = sim.params.rope;
             let shape = straight_start(p.length, p.radius);
-            let r = lfd_sim::node::handle_reset(sim, &SimResetRequest::along(&shape, spec.seed as i64));
+            let r =
+                lfd_sim::node::handle_reset(sim, &SimResetRequest::along(&shape, spec.seed as i64));
             refused("reset", r.success, &r.message)?;
             if spec.d_pert > 0.0 {
                 let req = SimPerturbRequest {
@@ -369,7 +373,12 @@ impl TrialRunner for InProcessRunner {
             spec: spec.clone(),
             phase_times: phase_times(&s),
             steps: s,
-            status: if result.success { "Succeeded" } else { "Aborted" }.into(),
+            status: if result.success {
+                "Succeeded"
+            } else {
+                "Aborted"
+            }
+            .into(),
             error_code: result.error_code,
             message: result.error_string,
             claimed_success: result.success,
@@ -398,7 +407,11 @@ pub fn read_seeds(path: &Path) -> Result<Vec<u64>, String> {
             continue;
         }
         out.push(l.parse::<u64>().map_err(|e| {
-            format!("{} line {}: {l:?} is not a seed: {e}", path.display(), k + 1)
+            format!(
+                "{} line {}: {l:?} is not a seed: {e}",
+                path.display(),
+                k + 1
+            )
         })?);
     }
     if out.is_empty() {

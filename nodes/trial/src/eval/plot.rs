@@ -47,7 +47,13 @@ pub fn success_png(records: &[TrialRecord], max_cm: f64) -> Result<Vec<u8>, png:
         c.segment([LEFT, y], [LEFT + pw, y], 0.5, GRID);
         if k % 2 == 0 {
             let label = format!("{}", k * 10);
-            c.text(LEFT - 12.0 - 12.0 * label.len() as f64, y - 7.0, &label, 2.0, INK);
+            c.text(
+                LEFT - 12.0 - 12.0 * label.len() as f64,
+                y - 7.0,
+                &label,
+                2.0,
+                INK,
+            );
         }
     }
     let step = if max_cm > 10.0 { 5.0 } else { 1.0 };
@@ -56,7 +62,13 @@ pub fn success_png(records: &[TrialRecord], max_cm: f64) -> Result<Vec<u8>, png:
         let x = x_of(cm);
         c.segment([x, TOP], [x, TOP + ph], 0.5, GRID);
         let label = format!("{cm:.0}");
-        c.text(x - 6.0 * label.len() as f64, TOP + ph + 10.0, &label, 2.0, INK);
+        c.text(
+            x - 6.0 * label.len() as f64,
+            TOP + ph + 10.0,
+            &label,
+            2.0,
+            INK,
+        );
         cm += step;
     }
     c.segment([LEFT, TOP], [LEFT, TOP + ph], 1.0, INK);
@@ -128,12 +140,7 @@ pub fn success_png(records: &[TrialRecord], max_cm: f64) -> Result<Vec<u8>, png:
         ([6.0, 6.0], [-6.0, 6.0]),
         ([-6.0, 6.0], [-6.0, -6.0]),
     ] {
-        c.segment(
-            [lx + a[0], ly + a[1]],
-            [lx + b[0], ly + b[1]],
-            1.0,
-            PAPER,
-        );
+        c.segment([lx + a[0], ly + a[1]], [lx + b[0], ly + b[1]], 1.0, PAPER);
     }
     c.text(lx + 14.0, ly - 7.0, "paper", 2.0, INK);
     c.encode_png()

@@ -96,7 +96,11 @@ impl TrialRecord {
             .iter()
             .map(|s| format!("{}/{}", s.demo_id, s.segment_index))
             .collect();
-        let costs: Vec<String> = self.steps.iter().map(|s| format!("{:.3e}", s.cost)).collect();
+        let costs: Vec<String> = self
+            .steps
+            .iter()
+            .map(|s| format!("{:.3e}", s.cost))
+            .collect();
         let t = &self.phase_times;
         format!(
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.2},{:.3},{:.3},{:.3},{:.3},{:.3},{}",
