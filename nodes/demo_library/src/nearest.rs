@@ -9,7 +9,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use lfd_registration::rope::is_open_curve;
+use lfd_registration::rope::{rope_shape, shapes_disagree, RopeShape};
 use lfd_registration::{register_prepared, PreparedCloud, RegistrationCost, RpmParams};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
@@ -151,9 +151,9 @@ pub struct NearestIndex {
     rows: Vec<IndexRow>,
     prepared: HashMap<SegmentKey, Arc<PreparedCloud>>,
     loaded_version: Option<i64>,
-    /// Whether each segment's look lies as one open curve (no crossing).
-    open_curve: HashMap<SegmentKey, bool>,
-    /// Rank segments whose look agrees with the scene on being one open curve first.
+    /// Each segment's look's shape (one open curve, branched, or too sparse to tell).
+    open_curve: HashMap<SegmentKey, RopeShape>,
+    /// Rank segments whose look disagrees with the scene on being one open curve last.
     pub shape_gate: bool,
 }
 
@@ -205,8 +205,9 @@ impl NearestIndex {
     }
 
     /// The `top_k` segments nearest to `scene` (0 = all), cheapest first (ties by key); with
-    /// [`NearestIndex::shape_gate`] (the default) the segments whose look agrees with the scene
-    /// on lying as one open curve (no crossing) come before the others.
+    /// [`NearestIndex::shape_gate`] (the default) the segments whose look disagrees with the
+    /// scene for sure on lying as one open curve (no crossing) come after the others
+    /// ([`lfd_registration::rope::shapes_disagree`]).
     ///
     /// # Arguments
     /// * `lib` — the library (the index reloads itself when it changed).
@@ -313,17 +314,18 @@ impl NearestIndex {
         // d_pert 10 cm): without it the first step chose the loop's or the drape's segment
         // on the perturbed straight rope in 9 of 20 trials.
         let gate: HashMap<SegmentKey, bool> = if self.shape_gate {
-            let scene_open = is_open_curve(&scene);
+            let scene_shape = rope_shape(&scene);
             for n in &out {
                 if !self.open_curve.contains_key(&n.key) {
-                    let open = is_open_curve(&lib.look_cloud(&n.key)?);
-                    self.open_curve.insert(n.key.clone(), open);
+                    let shape = rope_shape(&lib.look_cloud(&n.key)?);
+                    self.open_curve.insert(n.key.clone(), shape);
                 }
             }
             out.iter()
                 .map(|n| {
-                    let same = self.open_curve.get(&n.key).copied() == Some(scene_open);
-                    (n.key.clone(), !same)
+                    let shape = self.open_curve.get(&n.key).copied();
+                    let off = shape.is_some_and(|s| shapes_disagree(s, scene_shape));
+                    (n.key.clone(), off)
                 })
                 .collect()
         } else {

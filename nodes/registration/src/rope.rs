@@ -102,10 +102,36 @@ impl RopeCurve {
 /// than 3 % of them, or fewer than [`RopeTraceParams::min_on_path`] on the longest path (a
 /// crossing branches the tree).
 pub fn trace_rope(cloud: &[[f64; 3]], params: &RopeTraceParams) -> Option<RopeCurve> {
+    trace(cloud, params).ok()
+}
+
+/// What [`rope_shape`] can tell of a cloud.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RopeShape {
+    /// One open curve: a rope without a crossing.
+    OpenCurve,
+    /// One piece whose tree branches: a rope with a crossing (or a blob beside it).
+    Branched,
+    /// Too few voxels, or in pieces (too sparse to tell).
+    Unknown,
+}
+
+/// The shape of `cloud` as [`trace_rope`] sees it (default settings).
+pub fn rope_shape(cloud: &[[f64; 3]]) -> RopeShape {
+    match trace(cloud, &RopeTraceParams::default()) {
+        Ok(_) => RopeShape::OpenCurve,
+        Err(s) => s,
+    }
+}
+
+fn trace(
+    cloud: &[[f64; 3]],
+    params: &RopeTraceParams,
+) -> std::result::Result<RopeCurve, RopeShape> {
     let nodes = voxel_centroids(cloud, params.voxel);
     let n = nodes.len();
     if n < 3 {
-        return None;
+        return Err(RopeShape::Unknown);
     }
     // Prim's minimum spanning tree over links shorter than `link`.
     let mut in_tree = vec![false; n];
@@ -140,7 +166,7 @@ pub fn trace_rope(cloud: &[[f64; 3]], params: &RopeTraceParams) -> Option<RopeCu
         }
     }
     if (reached as f64) < 0.97 * n as f64 {
-        return None;
+        return Err(RopeShape::Unknown);
     }
     // The tree's longest path: farthest from any node, then farthest from that.
     let far = |from: usize| -> (usize, Vec<usize>) {
@@ -196,9 +222,9 @@ pub fn trace_rope(cloud: &[[f64; 3]], params: &RopeTraceParams) -> Option<RopeCu
         .filter(|p| distance_to_polyline(p, &curve.points) <= params.max_off_path)
         .count();
     if (on as f64) < params.min_on_path * n as f64 {
-        return None;
+        return Err(RopeShape::Branched);
     }
-    Some(curve)
+    Ok(curve)
 }
 
 /// The TPS (eq. 17) of correspondences `samples` points equally spaced in arc length along
@@ -314,9 +340,20 @@ pub fn register_rope_aware(
     }
 }
 
-/// Whether `cloud` lies as one open curve ([`trace_rope`] traces it): a rope without a
-/// crossing. The ranking orders segments whose look agrees with the scene on this before the
-/// others (`lfd_demo_library::NearestIndex`).
-pub fn is_open_curve(cloud: &[[f64; 3]]) -> bool {
-    trace_rope(cloud, &RopeTraceParams::default()).is_some()
+/// Whether two clouds' shapes disagree for sure: one is an open curve and the other branched
+/// (an [`RopeShape::Unknown`] agrees with anything). The ranking puts segments whose look
+/// disagrees with the scene after the others (`lfd_demo_library::NearestIndex`).
+///
+/// # Example
+/// ```
+/// use lfd_registration::rope::{shapes_disagree, RopeShape::*};
+/// assert!(shapes_disagree(OpenCurve, Branched));
+/// assert!(!shapes_disagree(OpenCurve, Unknown));
+/// assert!(!shapes_disagree(Branched, Branched));
+/// ```
+pub fn shapes_disagree(a: RopeShape, b: RopeShape) -> bool {
+    matches!(
+        (a, b),
+        (RopeShape::OpenCurve, RopeShape::Branched) | (RopeShape::Branched, RopeShape::OpenCurve)
+    )
 }

@@ -399,13 +399,16 @@ impl Robot for InProcessRobot {
             }
         };
         let scene = points_of(scene).map_err(CallError::Refused)?;
-        let scene_open = lfd_registration::rope::is_open_curve(&scene);
+        let scene_shape = lfd_registration::rope::rope_shape(&scene);
         let mut ranked = Vec::new();
         for (k, s) in library.iter().enumerate() {
             let c =
                 registration_cost(&s.look_points, &scene, &RpmParams::cost()).map_err(refused)?;
             // The demo library's shape gate (`NearestIndex::shape_gate`).
-            let off = lfd_registration::rope::is_open_curve(&s.look_points) != scene_open;
+            let off = lfd_registration::rope::shapes_disagree(
+                lfd_registration::rope::rope_shape(&s.look_points),
+                scene_shape,
+            );
             ranked.push((
                 (off, c.total),
                 Candidate {
