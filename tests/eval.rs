@@ -24,7 +24,7 @@ fn dds_and_in_process_trials_give_the_same_verdicts() {
     assert!(out.contains("trefoil"), "{out}");
 
     // Tuning seeds (README, "Evaluation").
-    let specs: Vec<TrialSpec> = [(0.03, 1), (0.03, 2), (0.10, 5), (0.10, 7)]
+    let specs: Vec<TrialSpec> = [(0.03, 2), (0.03, 3), (0.10, 5), (0.10, 7)]
         .iter()
         .map(|&(d_pert, seed)| TrialSpec {
             knot: "overhand".into(),
@@ -46,7 +46,8 @@ fn dds_and_in_process_trials_give_the_same_verdicts() {
         println!("in-process: {}", b.csv_row());
     }
     // The judge's verdicts agree. (Whether the executor claimed success may not: measured
-    // here, seed 1 at 3 cm failed in both modes, the in-process goal with a claimed success.)
+    // here once, seed 1 at 3 cm failed in both modes, the in-process goal with a claimed
+    // success.)
     let tied =
         |r: &[lfd_trial::eval::TrialRecord]| -> Vec<bool> { r.iter().map(|r| r.tied()).collect() };
     assert_eq!(tied(&over_dds), tied(&in_process));

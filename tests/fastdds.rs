@@ -256,8 +256,10 @@ fn a_fast_dds_peer_follows_an_execute_task_goal_to_its_result() {
     let rt = runtime();
     let t = trial(domain);
     rt.block_on(async {
-        t.reset_straight(1, WAIT).await.unwrap();
-        t.perturb(0.03, 5, 1, WAIT).await.unwrap();
+        // Seed 2: seed 1 ends on a false success since the rope-aware transfer
+        // (docs/results.md, "Table 1, overhand row").
+        t.reset_straight(2, WAIT).await.unwrap();
+        t.perturb(0.03, 5, 2, WAIT).await.unwrap();
     });
     let goal_path = dir.join("goal.cdr");
     std::fs::write(

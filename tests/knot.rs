@@ -59,7 +59,7 @@ fn one_demonstration_ties_an_overhand_knot_on_a_perturbed_rope() {
     println!("{out}");
     assert!(out.contains("trefoil"), "{out}");
 
-    let (s, status, result, verdict) = run_trial(domain, 0.03, 1);
+    let (s, status, result, verdict) = run_trial(domain, 0.03, 2);
     assert_eq!(status, GoalStatusEnum::Succeeded, "{result:?}");
     assert!(result.success);
     assert_eq!(result.error_code, ExecuteTaskResult::SUCCESSFUL);

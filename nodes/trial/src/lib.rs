@@ -64,6 +64,30 @@ pub enum TrialError {
 /// Results of this crate.
 pub type Result<T> = std::result::Result<T, TrialError>;
 
+/// The command line of binary `name`: the ROS arguments (after `--ros-args`) and the
+/// binary's own flags (`A`, parsed by clap from the rest).
+///
+/// # Errors
+/// The exit code to end with: 2 after printing what was wrong, 0 after `--help`.
+pub fn parse_command_line<A: clap::Parser>(
+    name: &str,
+) -> std::result::Result<(A, lfd_ros::RosArgs), std::process::ExitCode> {
+    let ros = lfd_ros::RosArgs::parse(std::env::args().skip(1)).map_err(|e| {
+        eprintln!("{name}: {e}");
+        std::process::ExitCode::from(2)
+    })?;
+    let args = A::try_parse_from(std::iter::once(name.to_string()).chain(ros.other.clone()))
+        .map_err(|e| {
+            let _ = e.print();
+            if e.use_stderr() {
+                std::process::ExitCode::from(2)
+            } else {
+                std::process::ExitCode::SUCCESS
+            }
+        })?;
+    Ok((args, ros))
+}
+
 /// Names the trial talks to.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct TrialNames {
@@ -276,7 +300,7 @@ fn call_err(call: &str) -> impl Fn(RuntimeError) -> TrialError + '_ {
 const RESEND: Duration = Duration::from_secs(1);
 
 /// [`TrialError::Refused`] for a reply of `call` that says it failed.
-fn refused(call: &str, success: bool, message: &str) -> Result<()> {
+pub(crate) fn refused(call: &str, success: bool, message: &str) -> Result<()> {
     if success {
         Ok(())
     } else {

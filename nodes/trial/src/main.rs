@@ -59,25 +59,9 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    let ros = match RosArgs::parse(std::env::args().skip(1)) {
+    let (args, ros) = match lfd_trial::parse_command_line::<Args>("knot_trial") {
         Ok(a) => a,
-        Err(e) => {
-            eprintln!("knot_trial: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let args = match Args::try_parse_from(
-        std::iter::once("knot_trial".to_string()).chain(ros.other.clone()),
-    ) {
-        Ok(a) => a,
-        Err(e) => {
-            let _ = e.print();
-            return if e.use_stderr() {
-                ExitCode::from(2)
-            } else {
-                ExitCode::SUCCESS
-            };
-        }
+        Err(code) => return code,
     };
     let rt = match tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

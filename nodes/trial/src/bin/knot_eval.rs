@@ -86,25 +86,9 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    let ros = match RosArgs::parse(std::env::args().skip(1)) {
+    let (args, ros) = match lfd_trial::parse_command_line::<Args>("knot_eval") {
         Ok(a) => a,
-        Err(e) => {
-            eprintln!("knot_eval: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let args = match Args::try_parse_from(
-        std::iter::once("knot_eval".to_string()).chain(ros.other.clone()),
-    ) {
-        Ok(a) => a,
-        Err(e) => {
-            let _ = e.print();
-            return if e.use_stderr() {
-                ExitCode::from(2)
-            } else {
-                ExitCode::SUCCESS
-            };
-        }
+        Err(code) => return code,
     };
     match run(&args, &ros) {
         Ok(()) => ExitCode::SUCCESS,

@@ -45,7 +45,7 @@ pub use table::{cells, table_markdown, wilson, Cell};
 use crate::in_process::{
     sim_planner, InProcessLibrary, InProcessRobot, LookMode, PlanMode, StoreLibrary, TransferMode,
 };
-use crate::{steps, straight_start, Trial, TrialError};
+use crate::{refused, steps, straight_start, Trial, TrialError};
 
 /// The seconds of the perturbation's settling, as `config/sim.yaml` (`perturb_settle_time`).
 pub const PERTURB_SETTLE: f64 = 1.0;
@@ -304,17 +304,6 @@ impl InProcessRunner {
     /// The simulator as the last trial left it.
     pub fn sim(&self) -> Sim {
         self.robot.backend.borrow().sim.clone()
-    }
-}
-
-fn refused(call: &str, success: bool, message: &str) -> Result<(), TrialError> {
-    if success {
-        Ok(())
-    } else {
-        Err(TrialError::Refused {
-            call: call.into(),
-            message: message.into(),
-        })
     }
 }
 
