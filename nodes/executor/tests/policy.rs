@@ -210,12 +210,45 @@ fn run(
     (r, feedback)
 }
 
-/// The usual library: segment 0 nearest, the "done" state (9) behind it.
+/// The usual library: segment 8 nearest, the "done" state (9) that follows it behind it.
 fn knot_then_done() -> Vec<Vec<Candidate>> {
     vec![
+        vec![candidate(8, 5e-5, false), candidate(9, 2e-4, true)],
+        vec![candidate(9, 6e-5, true), candidate(8, 1e-4, false)],
+    ]
+}
+
+#[test]
+fn a_done_state_after_a_segment_that_does_not_precede_it_is_passed_over() {
+    // Segment 0 runs; the "done" state 9 is nearest next, but its demonstration reaches it
+    // from segment 8: segment 0 runs again, to the step limit.
+    let (fake, cancel) = Fake::new(vec![
         vec![candidate(0, 5e-5, false), candidate(9, 2e-4, true)],
         vec![candidate(9, 6e-5, true), candidate(0, 1e-4, false)],
-    ]
+    ]);
+    let (r, feedback) = run(&fake, cancel, 3);
+    let result = task_result(&r);
+    assert_eq!(
+        result.error_code,
+        ExecuteTaskResult::STEP_LIMIT,
+        "{}",
+        result.error_string
+    );
+    assert!(!result.success);
+    let chosen: Vec<u32> = lfd_trial_steps(&feedback);
+    assert_eq!(chosen, vec![0, 0, 0]);
+}
+
+/// The segment chosen at each step, from the feedback.
+fn lfd_trial_steps(feedback: &[ExecuteTaskFeedback]) -> Vec<u32> {
+    let mut out: Vec<(u32, u32)> = Vec::new();
+    for f in feedback {
+        match out.last_mut() {
+            Some(last) if last.0 == f.step => last.1 = f.segment_index,
+            _ => out.push((f.step, f.segment_index)),
+        }
+    }
+    out.into_iter().map(|(_, s)| s).collect()
 }
 
 #[test]
@@ -350,7 +383,7 @@ fn every_failing_call_ends_with_the_code_of_its_phase() {
             Call::Segment,
             refused("no such segment"),
             ExecuteTaskResult::NO_DEMO,
-            "no demonstration: demo-1 segment 0: no such segment",
+            "no demonstration: demo-1 segment 8: no such segment",
         ),
         (
             Call::Segment,
@@ -378,7 +411,7 @@ fn every_failing_call_ends_with_the_code_of_its_phase() {
             Call::Plan,
             refused("collision"),
             ExecuteTaskResult::PLANNING_FAILED,
-            "planning failed: mini-segment 0 of demo-1 segment 0: collision",
+            "planning failed: mini-segment 0 of demo-1 segment 8: collision",
         ),
         (
             Call::Grippers,
