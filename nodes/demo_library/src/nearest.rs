@@ -151,8 +151,9 @@ pub struct NearestIndex {
     rows: Vec<IndexRow>,
     prepared: HashMap<SegmentKey, Arc<PreparedCloud>>,
     loaded_version: Option<i64>,
-    /// Each segment's look's shape (one open curve, branched, or too sparse to tell).
-    open_curve: HashMap<SegmentKey, RopeShape>,
+    /// Each prepared segment's look's shape (one open curve, branched, or too sparse to
+    /// tell), found from the same cloud as its preparation.
+    shapes: HashMap<SegmentKey, RopeShape>,
     /// Rank segments whose look disagrees with the scene on being one open curve last.
     pub shape_gate: bool,
 }
@@ -174,7 +175,7 @@ impl NearestIndex {
             rows: Vec::new(),
             prepared: HashMap::new(),
             loaded_version: None,
-            open_curve: HashMap::new(),
+            shapes: HashMap::new(),
             shape_gate: true,
         }
     }
@@ -199,7 +200,7 @@ impl NearestIndex {
         let keys: std::collections::HashSet<&SegmentKey> =
             self.rows.iter().map(|r| &r.key).collect();
         self.prepared.retain(|k, _| keys.contains(k));
-        self.open_curve.retain(|k, _| keys.contains(k));
+        self.shapes.retain(|k, _| keys.contains(k));
         self.loaded_version = Some(v);
         Ok(())
     }
@@ -277,6 +278,8 @@ impl NearestIndex {
                 .par_iter()
                 .map(|c| PreparedCloud::for_params("demo look cloud", c, &params).map(Arc::new))
                 .collect::<std::result::Result<Vec<_>, _>>()?;
+            let shapes: Vec<RopeShape> = clouds.par_iter().map(|c| rope_shape(c)).collect();
+            self.shapes.extend(missing.iter().cloned().zip(shapes));
             if self.prepared.len() + fresh.len() > PREPARED_CACHE {
                 let keep: std::collections::HashSet<&SegmentKey> =
                     cand.iter().map(|r| &r.key).collect();
@@ -315,15 +318,9 @@ impl NearestIndex {
         // on the perturbed straight rope in 9 of 20 trials.
         let gate: HashMap<SegmentKey, bool> = if self.shape_gate {
             let scene_shape = rope_shape(&scene);
-            for n in &out {
-                if !self.open_curve.contains_key(&n.key) {
-                    let shape = rope_shape(&lib.look_cloud(&n.key)?);
-                    self.open_curve.insert(n.key.clone(), shape);
-                }
-            }
             out.iter()
                 .map(|n| {
-                    let shape = self.open_curve.get(&n.key).copied();
+                    let shape = self.shapes.get(&n.key).copied();
                     let off = shape.is_some_and(|s| shapes_disagree(s, scene_shape));
                     (n.key.clone(), off)
                 })

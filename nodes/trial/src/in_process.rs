@@ -84,6 +84,8 @@ pub struct LibrarySegment {
     pub segment: Segment,
     /// Its look cloud's points (for the ranking).
     pub look_points: Vec<[f64; 3]>,
+    /// The look's shape, for the ranking's shape gate.
+    pub shape: lfd_registration::rope::RopeShape,
 }
 
 /// Where an in-process robot's segments come from.
@@ -318,9 +320,11 @@ impl InProcessRobot {
                     .map_err(|e| format!("the look of segment {s}: {e}"))?;
                 let mut motion = traced_motion(demo, model, s, rate, arms)?;
                 motion.segment_index = s as u32;
+                let look_points = points_of(&look.cloud)?;
                 Ok(LibrarySegment {
                     is_done: s + 1 == segments,
-                    look_points: points_of(&look.cloud)?,
+                    shape: lfd_registration::rope::rope_shape(&look_points),
+                    look_points,
                     segment: Segment {
                         motion,
                         look: look.cloud,
@@ -405,10 +409,7 @@ impl Robot for InProcessRobot {
             let c =
                 registration_cost(&s.look_points, &scene, &RpmParams::cost()).map_err(refused)?;
             // The demo library's shape gate (`NearestIndex::shape_gate`).
-            let off = lfd_registration::rope::shapes_disagree(
-                lfd_registration::rope::rope_shape(&s.look_points),
-                scene_shape,
-            );
+            let off = lfd_registration::rope::shapes_disagree(s.shape, scene_shape);
             ranked.push((
                 (off, c.total),
                 Candidate {

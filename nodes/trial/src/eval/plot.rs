@@ -126,7 +126,7 @@ pub fn success_png(records: &[TrialRecord], max_cm: f64) -> Result<Vec<u8>, png:
             }
         }
         // Legend.
-        let ly = 40.0 + 0.0 * ki as f64;
+        let ly = 40.0;
         let lx = LEFT + pw - 330.0 + 170.0 * ki as f64;
         c.segment([lx, ly], [lx + 30.0, ly], 2.0, colour);
         c.disc([lx + 15.0, ly], 5.0, colour);
