@@ -4,14 +4,16 @@
 #
 #   launch_scripts/eval.sh [--knot overhand] [--d-pert 0.03,0.10] [--trials N] [--first-seed S]
 #                          [--seeds FILE] [--mode dds|in-process] [--library FILE] [--demos K]
-#                          [--demo-seed N] [--jobs N] [--pictures] [--out DIR] [--no-build]
+#                          [--demo-seed N] [--jobs N] [--pictures] [--step-pictures] [--out DIR]
+#                          [--no-build]
 #
 # --mode dds (the default) starts the simulated PR2 and every node once, records --demos
 # demonstrations into --library if it holds none, and runs every trial against them over DDS
 # (the simulator is reset between trials). --mode in-process runs the executor's policy with
 # the simulator, perception, ranking, registration and trajopt as libraries, --jobs trials at
 # once, on --library if given (else on one demonstration tied in-process).
-# --pictures also draws each trial's final rope into DIR/ropes/.
+# --pictures also draws each trial's final rope into DIR/ropes/; --step-pictures (in-process)
+# draws each trial's steps into DIR/steps/ (what each step saw, and where it aimed).
 # Progress (with an ETA) goes to stderr; the table is printed at the end.
 # Runs in a private network namespace (only loopback up) unless LFD_NETNS=host.
 set -euo pipefail
@@ -25,14 +27,14 @@ pass=()
 while [[ $# -gt 0 ]]; do
     case $1 in
         --knot|--d-pert|--trials|--first-seed|--seeds|--jobs|--step-limit) pass+=("$1" "$2"); shift 2 ;;
-        --pictures) pass+=("$1"); shift ;;
+        --pictures|--step-pictures) pass+=("$1"); shift ;;
         --mode) mode=$2; shift 2 ;;
         --library) library=$2; shift 2 ;;
         --demos) demos=$2; shift 2 ;;
         --demo-seed) demo_seed=$2; shift 2 ;;
         --out) out=$2; shift 2 ;;
         --no-build) build=0; shift ;;
-        -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
         *) echo "eval.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done

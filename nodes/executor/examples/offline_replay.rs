@@ -287,6 +287,8 @@ fn main() {
             PlanMode::Trajopt
         },
         frames: RefCell::new((!png.is_empty()).then(Vec::new)),
+        shown: RefCell::new(None),
+        closed_below: config.closed_below,
     };
     let (outcome, feedback) = robot.run(&config, "", parsed("--step-limit", 0));
     for s in lfd_trial::steps(&feedback) {

@@ -154,8 +154,87 @@ pub struct InProcessRobot {
     pub transfer_mode: TransferMode,
     /// How arms are planned.
     pub plan_mode: PlanMode,
+    /// The executor's `gripper_closed_below` (m), for [`ShownStep::closes_f`].
+    pub closed_below: f64,
     /// When `Some`, the world after every executed mini-segment.
     pub frames: RefCell<Option<Vec<World>>>,
+    /// When `Some`, what each step saw and aimed at (the policy's `show`), for pictures.
+    pub shown: RefCell<Option<Vec<ShownStep>>>,
+}
+
+/// What one step saw and where it aimed, as the policy hands it to [`Robot::show`]: the
+/// scene, the chosen segment's look, and each tool's demonstrated and transferred path with
+/// the points where its gripper closes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShownStep {
+    /// The chosen segment (`demo_id/segment_index`).
+    pub segment: String,
+    /// The scene cloud (base frame).
+    pub scene_n: Vec<[f64; 3]>,
+    /// The segment's look cloud.
+    pub look_m: Vec<[f64; 3]>,
+    /// The simulator's rope nodes when the step looked (for the picture only: the policy
+    /// never sees them).
+    pub rope_n: Vec<[f64; 3]>,
+    /// Per tool frame: the demonstrated tool positions.
+    pub demo_ft: Vec<Vec<[f64; 3]>>,
+    /// Per tool frame: the transferred tool positions.
+    pub transferred_ft: Vec<Vec<[f64; 3]>>,
+    /// Per tool frame: the sample indices where its gripper closes (goes below
+    /// `closed_below`).
+    pub closes_f: Vec<Vec<usize>>,
+}
+
+impl ShownStep {
+    /// The step of `segment`, transferred to `transferred` in `scene`; a gripper counts as
+    /// closing where its recorded value drops below `closed_below` (m).
+    ///
+    /// # Example
+    /// ```
+    /// # use lfd_trial::in_process::ShownStep;
+    /// assert_eq!(ShownStep::closing(&[0.08, 0.08, 0.01, 0.01, 0.08, 0.0], 0.04), vec![2, 5]);
+    /// ```
+    pub fn closing(openings_t: &[f64], closed_below: f64) -> Vec<usize> {
+        (0..openings_t.len())
+            .filter(|&t| {
+                openings_t[t] < closed_below && (t == 0 || openings_t[t - 1] >= closed_below)
+            })
+            .collect()
+    }
+
+    fn new(
+        scene: &PointCloud2,
+        segment: &Segment,
+        transferred: &[Vec<Pose>],
+        closed_below: f64,
+        rope_n: Vec<[f64; 3]>,
+    ) -> Self {
+        let m = &segment.motion;
+        let positions = |poses: &[Pose]| -> Vec<[f64; 3]> {
+            poses
+                .iter()
+                .map(|p| [p.position.x, p.position.y, p.position.z])
+                .collect()
+        };
+        Self {
+            segment: format!("{}/{}", m.demo_id, m.segment_index),
+            scene_n: points_of(scene).unwrap_or_default(),
+            look_m: points_of(&segment.look).unwrap_or_default(),
+            rope_n,
+            demo_ft: m.tool_poses_ft.iter().map(|p| positions(p)).collect(),
+            transferred_ft: transferred.iter().map(|p| positions(p)).collect(),
+            closes_f: (0..m.tool_frames.len())
+                .map(|f| {
+                    let o: Vec<f64> = m
+                        .grippers_tf
+                        .iter()
+                        .map(|row| row.get(f).copied().unwrap_or(f64::INFINITY))
+                        .collect();
+                    Self::closing(&o, closed_below)
+                })
+                .collect(),
+        }
+    }
 }
 
 /// trajopt as the simulated launches run it (`config/trajopt.yaml` with `self_collision`
@@ -515,5 +594,27 @@ impl Robot for InProcessRobot {
 
     async fn stop(&self) {
         // Execution is synchronous: nothing runs once a call has returned.
+    }
+
+    fn show(&self, scene: &PointCloud2, segment: &Segment, transferred: &[Vec<Pose>]) {
+        if let Some(shown) = self.shown.borrow_mut().as_mut() {
+            let rope = self
+                .backend
+                .borrow()
+                .sim
+                .world
+                .rope
+                .x
+                .iter()
+                .map(|p| [p.x, p.y, p.z])
+                .collect();
+            shown.push(ShownStep::new(
+                scene,
+                segment,
+                transferred,
+                self.closed_below,
+                rope,
+            ));
+        }
     }
 }

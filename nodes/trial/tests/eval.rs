@@ -14,7 +14,15 @@ fn knot_eval_in_process_writes_the_table_the_trials_measured() {
     let run = Command::new(env!("CARGO_BIN_EXE_knot_eval"))
         .current_dir(root)
         .args(["--mode", "in-process", "--d-pert", "0.03", "--trials", "2"])
-        .args(["--first-seed", "1", "--jobs", "2", "--pictures", "--out"])
+        .args([
+            "--first-seed",
+            "1",
+            "--jobs",
+            "2",
+            "--pictures",
+            "--step-pictures",
+        ])
+        .arg("--out")
         .arg(&out)
         .output()
         .unwrap();
@@ -71,6 +79,20 @@ fn knot_eval_in_process_writes_the_table_the_trials_measured() {
             p.display()
         );
     }
+    // Each trial's steps: the three segments and the end, three panels a row.
+    for seed in [1, 2] {
+        let p = out.join(format!("steps/overhand_3cm_seed{seed}.png"));
+        let f = std::fs::File::open(&p).unwrap();
+        let reader = png::Decoder::new(std::io::BufReader::new(f))
+            .read_info()
+            .unwrap();
+        assert_eq!(
+            (reader.info().width, reader.info().height),
+            (1200, 800),
+            "{}",
+            p.display()
+        );
+    }
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -96,4 +118,16 @@ fn knot_eval_names_bad_arguments() {
         assert_eq!(run.status.code(), Some(1), "{args:?}: {stderr}");
         assert!(stderr.contains(want), "{args:?}: {stderr}");
     }
+    // Step pictures need the in-process robot (refused before any node starts).
+    let run = Command::new(env!("CARGO_BIN_EXE_knot_eval"))
+        .args(["--mode", "dds", "--step-pictures", "--out"])
+        .arg(std::env::temp_dir().join(format!("lfd_knot_eval_dds_{}", std::process::id())))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("--step-pictures needs --mode in-process"),
+        "{stderr}"
+    );
 }

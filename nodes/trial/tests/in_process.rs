@@ -78,6 +78,8 @@ fn the_policy_ties_the_knot_in_process_from_a_perturbed_rope() {
         transfer_mode: TransferMode::Registration,
         plan_mode: PlanMode::Trajopt,
         frames: RefCell::new(None),
+        shown: RefCell::new(None),
+        closed_below: config.closed_below,
     };
     let (outcome, feedback) = robot.run(&config, "", 0);
     let steps = lfd_trial::steps(&feedback);

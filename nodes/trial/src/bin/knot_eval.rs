@@ -71,6 +71,11 @@ struct Args {
     /// Also draw each trial's final rope into DIR/ropes/ (top view beside front view).
     #[arg(long)]
     pictures: bool,
+    /// In-process: also draw each trial's steps into DIR/steps/: per step the scene, the
+    /// chosen segment's look, the demonstrated and transferred tool paths and where each
+    /// gripper closes; then the rope as left.
+    #[arg(long)]
+    step_pictures: bool,
     /// The URDF (in-process).
     #[arg(long, default_value = "urdf/pr2.urdf")]
     urdf: PathBuf,
@@ -174,13 +179,20 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
         }
     );
     let command = command_line();
-    let pictures = if args.pictures {
-        let dir = args.out.join("ropes");
+    if args.step_pictures && args.mode == Mode::Dds {
+        return Err("--step-pictures needs --mode in-process".into());
+    }
+    // OUT/<name>, made, when `wanted`.
+    let picture_dir = |wanted: bool, name: &str| -> Result<Option<PathBuf>, String> {
+        if !wanted {
+            return Ok(None);
+        }
+        let dir = args.out.join(name);
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        Some(dir)
-    } else {
-        None
+        Ok(Some(dir))
     };
+    let pictures = picture_dir(args.pictures, "ropes")?;
+    let step_pictures = picture_dir(args.step_pictures, "steps")?;
     let mut progress = Progress::new(specs.len());
     let mut records: Vec<TrialRecord> = Vec::new();
     let finish = |r: TrialRecord, progress: &mut Progress, records: &mut Vec<TrialRecord>| {
@@ -253,6 +265,7 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
                     let library = library.clone();
                     let limit = args.step_limit;
                     let pictures = pictures.clone();
+                    let step_pictures = step_pictures.clone();
                     scope.spawn(move || {
                         let mut runner = match InProcessRunner::new(setup, &library) {
                             Ok(r) => r,
@@ -263,6 +276,7 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
                         };
                         runner.step_limit = limit;
                         runner.pictures = pictures;
+                        runner.step_pictures = step_pictures;
                         for s in &mine {
                             let r = runner
                                 .run(s)

@@ -19,6 +19,7 @@
 pub mod plot;
 pub mod progress;
 pub mod record;
+pub mod steps;
 pub mod table;
 
 use std::cell::RefCell;
@@ -273,6 +274,8 @@ pub struct InProcessRunner {
     pub step_limit: u32,
     /// Where to draw each trial's final rope, if anywhere.
     pub pictures: Option<PathBuf>,
+    /// Where to draw each trial's steps ([`steps::steps_png`]), if anywhere.
+    pub step_pictures: Option<PathBuf>,
 }
 
 impl InProcessRunner {
@@ -292,12 +295,15 @@ impl InProcessRunner {
             transfer_mode: TransferMode::Registration,
             plan_mode: PlanMode::Trajopt,
             frames: RefCell::new(None),
+            shown: RefCell::new(None),
+            closed_below: setup.policy.closed_below,
         };
         Ok(Self {
             setup,
             robot,
             step_limit: 0,
             pictures: None,
+            step_pictures: None,
         })
     }
 
@@ -334,6 +340,7 @@ impl TrialRunner for InProcessRunner {
             }
         }
         *self.robot.backend.borrow_mut() = backend;
+        *self.robot.shown.borrow_mut() = self.step_pictures.as_ref().map(|_| Vec::new());
         let (outcome, feedback) =
             self.robot
                 .run(&self.setup.policy, &knot_task(&spec.knot), self.step_limit);
@@ -358,6 +365,17 @@ impl TrialRunner for InProcessRunner {
         let as_left = judge(sim.judge())?;
         let tightened = judge(sim.judge_tightened(&TightenParams::default()))?;
         let s = steps(&feedback);
+        if let (Some(dir), Some(shown)) = (&self.step_pictures, self.robot.shown.take()) {
+            let path = picture_path(dir, spec);
+            let rope: Vec<[f64; 3]> = sim.world.rope.x.iter().map(|p| [p.x, p.y, p.z]).collect();
+            let picture = |e: String| TrialError::Picture {
+                path: path.display().to_string(),
+                message: e,
+            };
+            let bytes = steps::steps_png(&shown, &s, &rope, &format!("{as_left}, {tightened}"))
+                .map_err(|e| picture(e.to_string()))?;
+            std::fs::write(&path, bytes).map_err(|e| picture(e.to_string()))?;
+        }
         Ok(TrialRecord {
             spec: spec.clone(),
             phase_times: phase_times(&s),
