@@ -4,8 +4,11 @@
 # the demonstrations' initial configuration, perturb it by the paper's protocol, run
 # ExecuteTask, and print whether the knot was tied, with a PNG of the final rope.
 #
-#   launch_scripts/sim_knot.sh [--seed N] [--d-pert METRES] [--demos K] [--library FILE]
-#                              [--out DIR] [--rtf FACTOR] [--no-build]
+#   launch_scripts/sim_knot.sh [--seed N] [--d-pert METRES] [--layout SEED] [--demos K]
+#                              [--library FILE] [--out DIR] [--rtf FACTOR] [--no-build]
+#
+# --layout SEED lays the rope out along that seeded start layout (`lfd layouts` draws them)
+# instead of straight; --d-pert then perturbs it.
 #
 # Prints each step (demo chosen, cost, time per phase) and ends with `verdict: trefoil` or
 # `verdict: <what the judge saw>`, the judge's verdict after the tightening test (both rope
@@ -17,17 +20,18 @@ source "$here/common.sh"
 in_private_netns "$@"
 cd "$here/.."
 
-seed=1 d_pert=0.03 demos=1 out=out/sim_knot library="" rtf=0 build=1
+seed=1 d_pert=0.03 layout=() demos=1 out=out/sim_knot library="" rtf=0 build=1
 while [[ $# -gt 0 ]]; do
     case $1 in
         --seed) seed=$2; shift 2 ;;
         --d-pert) d_pert=$2; shift 2 ;;
+        --layout) layout=(--layout "$2"); shift 2 ;;
         --demos) demos=$2; shift 2 ;;
         --library) library=$2; shift 2 ;;
         --out) out=$2; shift 2 ;;
         --rtf) rtf=$2; shift 2 ;;
         --no-build) build=0; shift ;;
-        -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
         *) echo "sim_knot.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -43,5 +47,5 @@ trap stop_all EXIT
 start_sim_loop "$library" "$rtf"
 ensure_library "$library" "$demos" "$seed"
 
-echo "==> trial: seed $seed, d_pert $d_pert m"
-"$bin/knot_trial" --seed "$seed" --d-pert "$d_pert" --png "$out/final_rope.png" --ros-args -p loopback_only:=true -p log_level:=warn
+echo "==> trial: seed $seed, d_pert $d_pert m${layout[1]:+, layout ${layout[1]}}"
+"$bin/knot_trial" --seed "$seed" --d-pert "$d_pert" "${layout[@]}" --png "$out/final_rope.png" --ros-args -p loopback_only:=true -p log_level:=warn

@@ -41,6 +41,9 @@ pub enum Command {
     /// Run a simulated rope scenario headless (optionally tie the scripted overhand knot or
     /// perturb), write PNGs of it and print the knot judge's verdict.
     Sim(crate::sim::Args),
+    /// Draw the seeded start layouts of the rope (straight, arc, S, U, loop, random) and list
+    /// their kinds.
+    Layouts(crate::layouts::Args),
 }
 
 /// A registration parameter preset.

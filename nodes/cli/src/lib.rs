@@ -23,6 +23,7 @@ pub mod args;
 pub mod demos;
 pub mod error;
 pub mod files;
+pub mod layouts;
 pub mod nearest;
 pub mod output;
 pub mod plot;
@@ -52,6 +53,7 @@ pub fn run(cli: &Cli) -> Result<Output, CliError> {
         Command::Synth(SynthCommand::Pair(a)) => synth::pair(a).map(Output::SynthPair),
         Command::Synth(SynthCommand::Library(a)) => synth::library(a).map(Output::SynthLibrary),
         Command::Demos(c) => demos::demos(c).map(Output::Demos),
+        Command::Layouts(a) => layouts::run(a).map(Output::Layouts),
         Command::Sim(a) => crate::sim::run(a)
             .map(Output::Sim)
             .map_err(|e| CliError::Sim(e.to_string())),

@@ -32,6 +32,8 @@ pub enum Output {
     Demos(crate::demos::DemosReport),
     /// `lfd sim`.
     Sim(crate::sim::Summary),
+    /// `lfd layouts`.
+    Layouts(crate::layouts::Summary),
 }
 
 impl Output {
@@ -73,6 +75,12 @@ impl fmt::Display for Output {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Demos(d) => write!(f, "{d}"),
+            Self::Layouts(l) => {
+                for i in &l.layouts {
+                    writeln!(f, "layout {}: {} (turn {:+.2} rad)", i.seed, i.kind, i.turn)?;
+                }
+                write!(f, "wrote {}", l.picture)
+            }
             Self::Sim(r) => write!(
                 f,
                 "simulated {:.1} s; knot judge: {} ({} crossings); wrote {}",

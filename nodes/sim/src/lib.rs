@@ -37,6 +37,7 @@ pub mod error;
 pub mod geometry;
 pub mod gripper;
 pub mod judge;
+pub mod layout;
 #[cfg(feature = "node")]
 pub mod node;
 pub mod overhand;

@@ -8,7 +8,7 @@ use lfd_cloud::rng::Rng;
 use nalgebra::Vector3;
 
 use crate::error::SimError;
-use crate::geometry::segment_distance;
+use crate::layout::{integrate, place, random_heading, touches_itself};
 use crate::rope::RopeParams;
 use crate::world::{TableParams, World};
 
@@ -57,48 +57,13 @@ pub fn seeded_shape(
 ) -> Result<Vec<[f64; 3]>, SimError> {
     rope.validate()?;
     let mut rng = Rng::seed_from_u64(seed);
-    let n = rope.segments;
-    let l = rope.segment_length();
     let z = table.top + rope.radius;
     for _ in 0..200 {
         let theta0 = rng.uniform_range(0.0, 2.0 * std::f64::consts::PI);
-        let terms: Vec<(f64, f64)> = (1..=4)
-            .map(|k| {
-                (
-                    rng.normal() * 1.2 / k as f64,
-                    rng.uniform_range(0.0, 2.0 * std::f64::consts::PI),
-                )
-            })
-            .collect();
-        let mut pts = vec![Vector3::new(0.0, 0.0, z)];
-        for i in 0..n {
-            let s = (i as f64 + 0.5) / n as f64;
-            let th = theta0
-                + terms
-                    .iter()
-                    .enumerate()
-                    .map(|(k, (a, ph))| a * ((k + 1) as f64 * std::f64::consts::PI * s + ph).sin())
-                    .sum::<f64>();
-            let last = pts[pts.len() - 1];
-            pts.push(last + Vector3::new(th.cos(), th.sin(), 0.0) * l);
-        }
-        let (mut lo, mut hi) = (
-            Vector3::repeat(f64::INFINITY),
-            Vector3::repeat(f64::NEG_INFINITY),
-        );
-        for p in &pts {
-            lo = lo.inf(p);
-            hi = hi.sup(p);
-        }
-        let (w, h) = (hi.x - lo.x, hi.y - lo.y);
-        if w > ws.x[1] - ws.x[0] || h > ws.y[1] - ws.y[0] {
+        let dtheta = random_heading(&mut rng);
+        let mut pts = integrate(rope.segments, rope.segment_length(), z, theta0, &dtheta);
+        if place(&mut pts, ws.x, ws.y, &mut rng).is_none() {
             continue;
-        }
-        let ox = rng.uniform_range(ws.x[0], ws.x[1] - w) - lo.x;
-        let oy = rng.uniform_range(ws.y[0], ws.y[1] - h) - lo.y;
-        for p in &mut pts {
-            p.x += ox;
-            p.y += oy;
         }
         if touches_itself(&pts, 2.4 * rope.radius) {
             continue;
@@ -109,13 +74,6 @@ pub fn seeded_shape(
         name: "scenario.workspace".into(),
         value: ws.x[1] - ws.x[0],
         reason: "no random rope shape of this length fits the workspace".into(),
-    })
-}
-
-fn touches_itself(p: &[Vector3<f64>], min_dist: f64) -> bool {
-    let n = p.len() - 1;
-    (0..n).any(|i| {
-        ((i + 2)..n).any(|j| segment_distance(&p[i], &p[i + 1], &p[j], &p[j + 1]) < min_dist)
     })
 }
 

@@ -375,6 +375,41 @@ impl Trial {
         self.reset(&shape, seed, timeout).await
     }
 
+    /// Lays the rope out along start layout `layout` ([`lfd_sim::layout`], for a rope with the
+    /// simulator's nodes and radius on the default table), camera noise seed `seed`.
+    ///
+    /// # Returns
+    /// The layout's kind.
+    ///
+    /// # Errors
+    /// No reply, the simulator refused, or the layout does not fit.
+    pub async fn reset_layout(
+        &self,
+        layout: u64,
+        seed: i64,
+        timeout: Duration,
+    ) -> Result<lfd_sim::layout::LayoutKind> {
+        let rope = self.rope(timeout).await?;
+        let params = lfd_sim::rope::RopeParams {
+            segments: rope.nodes.len().saturating_sub(1).max(1),
+            length: rope_length(&rope.nodes),
+            radius: rope.radius,
+            ..Default::default()
+        };
+        let l = lfd_sim::layout::layout(
+            layout,
+            &params,
+            &lfd_sim::world::TableParams::default(),
+            &lfd_sim::layout::LayoutRegion::default(),
+        )
+        .map_err(|e| TrialError::Refused {
+            call: "layout".into(),
+            message: e.to_string(),
+        })?;
+        self.reset(&l.shape, seed, timeout).await?;
+        Ok(l.kind)
+    }
+
     /// The paper's perturbation: `points` points dragged by `distance` (m) in directions drawn
     /// from `seed`.
     ///

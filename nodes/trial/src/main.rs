@@ -1,13 +1,14 @@
 //! `knot_trial`: one knot-tying trial against the simulated PR2 and the running pipeline.
 //!
-//! Lays the rope out straight (the standard demonstrations' start), perturbs it by the paper's
+//! Lays the rope out straight (the standard demonstrations' start) or along a seeded start
+//! layout (`--layout`), perturbs it by the paper's
 //! protocol (`--d-pert`, `--seed`), runs `ExecuteTask`, prints one line per step (demo
 //! chosen, cost, time per phase), asks the simulator's judge, writes a PNG of the final rope
 //! and ends with `verdict: trefoil` or `verdict: <what the judge saw>`. Exits 0 when the trial
 //! ran (whatever the verdict), 1 when it could not (no simulator, no executor, ...).
 //!
 //! ```text
-//! knot_trial [--seed N] [--d-pert METRES] [--png FILE] ... [--ros-args -p loopback_only:=true]
+//! knot_trial [--seed N] [--d-pert METRES] [--layout SEED] [--png FILE] ... [--ros-args -p loopback_only:=true]
 //! ```
 
 use std::path::PathBuf;
@@ -35,6 +36,10 @@ struct Args {
     /// Keep the rope as it lies instead of laying it out straight first.
     #[arg(long)]
     no_reset: bool,
+    /// Lay the rope out along this seeded start layout (`lfd layouts` draws them) instead of
+    /// straight; `--d-pert` then perturbs it.
+    #[arg(long, conflicts_with = "no_reset")]
+    layout: Option<u64>,
     /// Task name of the goal.
     #[arg(long, default_value = "overhand_knot")]
     task: String,
@@ -93,7 +98,10 @@ async fn run(args: Args, ros: RosArgs) -> Result<(), lfd_trial::TrialError> {
         },
     )?;
     let wait = Duration::from_secs_f64(args.wait);
-    if !args.no_reset {
+    if let Some(layout) = args.layout {
+        let kind = trial.reset_layout(layout, args.seed, wait).await?;
+        println!("rope laid out along start layout {layout} ({kind})");
+    } else if !args.no_reset {
         trial.reset_straight(args.seed, wait).await?;
         println!("rope laid out straight (the demonstrations' initial configuration)");
     }

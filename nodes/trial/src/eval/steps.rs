@@ -179,6 +179,7 @@ pub fn steps_png(
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
