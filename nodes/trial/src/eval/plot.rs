@@ -10,7 +10,7 @@ use super::TrialRecord;
 const W: u32 = 900;
 const H: u32 = 600;
 const LEFT: f64 = 90.0;
-const RIGHT: f64 = 40.0;
+const RIGHT: f64 = 70.0;
 const TOP: f64 = 60.0;
 const BOTTOM: f64 = 90.0;
 const INK: [u8; 3] = [40, 40, 40];
