@@ -8,8 +8,9 @@ use std::path::PathBuf;
 use clap::Parser;
 use serde::Serialize;
 
-use lfd_sim::layout::{layout, LayoutRegion};
+use lfd_sim::layout::layout;
 use lfd_sim::rope::RopeParams;
+use lfd_sim::scenario::Workspace;
 use lfd_sim::world::TableParams;
 
 use crate::error::CliError;
@@ -77,7 +78,7 @@ pub fn run(args: &Args) -> Result<Summary, CliError> {
     let (rope, table, region) = (
         RopeParams::default(),
         TableParams::default(),
-        LayoutRegion::default(),
+        Workspace::reach(),
     );
     let columns = args.columns.min(args.count);
     let rows = args.count.div_ceil(columns);

@@ -18,7 +18,8 @@ use lfd_demonstrator::{
     Demonstrator, KnotParams, MotionParams, MotionPlanner, OverhandScript, SimBackend,
 };
 use lfd_robot::RobotModel;
-use lfd_sim::layout::{layout, LayoutRegion};
+use lfd_sim::layout::layout;
+use lfd_sim::scenario::Workspace;
 use lfd_sim::sim::SimParams;
 use lfd_sim::world::TableParams;
 
@@ -43,7 +44,7 @@ fn main() {
             seed,
             &params.rope,
             &TableParams::default(),
-            &LayoutRegion::default(),
+            &Workspace::reach(),
         )
         .unwrap();
         let sim = settled_along(params, model.clone(), &l.shape, seed).unwrap();

@@ -3,7 +3,7 @@
 //! many-demonstrations regime starts from many states, not one straight rope).
 //!
 //! Every layout is a heading function θ(s) along the rope's length, integrated into a flat curve
-//! on the table, turned and placed at random so that it lies inside [`LayoutRegion`], redrawn
+//! on the table, turned and placed at random so that it lies inside [`Workspace::reach`], redrawn
 //! while it leaves the region or comes within 2.4 rope radii of itself. Seed k draws kind
 //! [`LayoutKind::ALL`]`[k % 6]`, so seeds 0–5 give one of each and every sixth seed the same
 //! kind; everything else (the shape's parameters, turn, place) comes from the seed's stream.
@@ -22,10 +22,11 @@
 //! its ends against each other, and the region is 27 cm deep.)
 //!
 //! ```
-//! use lfd_sim::layout::{layout, LayoutKind, LayoutRegion};
+//! use lfd_sim::layout::{layout, LayoutKind};
+//! use lfd_sim::scenario::Workspace;
 //! use lfd_sim::rope::RopeParams;
 //! use lfd_sim::world::TableParams;
-//! let l = layout(3, &RopeParams::default(), &TableParams::default(), &LayoutRegion::default()).unwrap();
+//! let l = layout(3, &RopeParams::default(), &TableParams::default(), &Workspace::reach()).unwrap();
 //! assert_eq!(l.kind, LayoutKind::U);
 //! assert_eq!(l.shape.len(), 81);
 //! assert!((3.0..=3.4).contains(&l.turn().abs()));
@@ -39,6 +40,7 @@ use nalgebra::Vector3;
 use crate::error::SimError;
 use crate::geometry::segment_distance;
 use crate::rope::RopeParams;
+use crate::scenario::Workspace;
 use crate::world::TableParams;
 
 /// The kinds of layout.
@@ -90,29 +92,6 @@ impl LayoutKind {
 impl std::fmt::Display for LayoutKind {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
-    }
-}
-
-/// Where layouts are laid: the part of the table both arms reach with the gripper pointing
-/// down (base_footprint, m).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LayoutRegion {
-    /// x range (m).
-    pub x: [f64; 2],
-    /// y range (m).
-    pub y: [f64; 2],
-}
-
-impl Default for LayoutRegion {
-    /// x from 0.47 m (2 cm in from the table's near edge) to 0.74 m, y from −0.50 to 0.58 m:
-    /// the standard straight rope (x = 0.60, y from −0.45 to 0.55) lies inside, and the
-    /// simulated PR2 takes a rope end anywhere in it and lifts it 14 cm with the gripper
-    /// pointing down (at x = 0.77 m it cannot: `layout_demos`).
-    fn default() -> Self {
-        Self {
-            x: [0.47, 0.74],
-            y: [-0.50, 0.58],
-        }
     }
 }
 
@@ -256,7 +235,8 @@ pub(crate) fn touches_itself(p: &[Vector3<f64>], min_dist: f64) -> bool {
     })
 }
 
-/// The layout of seed `seed` (see the module doc) for `rope` on `table`, inside `region`.
+/// The layout of seed `seed` (see the module doc) for `rope` on `table`, inside `region`
+/// ([`Workspace::reach`] for layouts the simulated PR2 can work on).
 ///
 /// # Errors
 /// [`SimError::BadParameter`] for a bad rope, or if no draw of the seed's kind fits the region
@@ -265,7 +245,7 @@ pub fn layout(
     seed: u64,
     rope: &RopeParams,
     table: &TableParams,
-    region: &LayoutRegion,
+    region: &Workspace,
 ) -> Result<Layout, SimError> {
     rope.validate()?;
     let kind = LayoutKind::of_seed(seed);

@@ -12,13 +12,28 @@ use crate::layout::{integrate, place, random_heading, touches_itself};
 use crate::rope::RopeParams;
 use crate::world::{TableParams, World};
 
-/// The region of the table where scenario ropes are laid (reachable by both arms).
+/// A region of the table where ropes are laid (base_footprint). The default is where random
+/// scenario shapes go ([`seeded_shape`]); [`Workspace::reach`] is where both arms work.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Workspace {
     /// x range (m).
     pub x: [f64; 2],
     /// y range (m).
     pub y: [f64; 2],
+}
+
+impl Workspace {
+    /// The part of the table both arms reach with the gripper pointing down, where start
+    /// layouts are laid ([`crate::layout`]): x from 0.47 m (2 cm in from the table's near
+    /// edge) to 0.74 m, y from −0.50 to 0.58 m. The standard straight rope (x = 0.60, y from
+    /// −0.45 to 0.55) lies inside, and the simulated PR2 takes a rope end anywhere in it and
+    /// lifts it 14 cm (at x = 0.77 m it cannot: `layout_demos`).
+    pub fn reach() -> Self {
+        Self {
+            x: [0.47, 0.74],
+            y: [-0.50, 0.58],
+        }
+    }
 }
 
 impl Default for Workspace {

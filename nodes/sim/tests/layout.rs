@@ -3,8 +3,9 @@
 //! itself, and a seed always gives the same layout.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use lfd_sim::layout::{layout, Layout, LayoutKind, LayoutRegion};
+use lfd_sim::layout::{layout, Layout, LayoutKind};
 use lfd_sim::rope::RopeParams;
+use lfd_sim::scenario::Workspace;
 use lfd_sim::world::TableParams;
 
 fn draw(seed: u64) -> Layout {
@@ -12,7 +13,7 @@ fn draw(seed: u64) -> Layout {
         seed,
         &RopeParams::default(),
         &TableParams::default(),
-        &LayoutRegion::default(),
+        &Workspace::reach(),
     )
     .unwrap()
 }
@@ -47,7 +48,7 @@ fn every_layout_is_the_rope_on_the_table_inside_the_region_and_clear_of_itself()
     let (rope, table, region) = (
         RopeParams::default(),
         TableParams::default(),
-        LayoutRegion::default(),
+        Workspace::reach(),
     );
     for seed in 0..120 {
         let l = draw(seed);
@@ -130,7 +131,7 @@ fn a_seed_gives_the_same_layout_and_seeds_differ() {
 
 #[test]
 fn a_region_too_small_is_named() {
-    let tiny = LayoutRegion {
+    let tiny = Workspace {
         x: [0.5, 0.6],
         y: [0.0, 0.1],
     };

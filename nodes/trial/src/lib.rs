@@ -400,7 +400,7 @@ impl Trial {
             layout,
             &params,
             &lfd_sim::world::TableParams::default(),
-            &lfd_sim::layout::LayoutRegion::default(),
+            &lfd_sim::scenario::Workspace::reach(),
         )
         .map_err(|e| TrialError::Refused {
             call: "layout".into(),
