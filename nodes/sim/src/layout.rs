@@ -136,8 +136,11 @@ fn ramp(a: f64, b: f64, s: f64) -> f64 {
     ((s - a) / (b - a)).clamp(0.0, 1.0)
 }
 
+/// A heading function θ(s) − θ₀, s ∈ [0, 1] along the rope (rad).
+pub(crate) type Heading = Box<dyn Fn(f64) -> f64>;
+
 /// The heading function of one draw of `kind`, relative to θ₀.
-fn heading(kind: LayoutKind, rng: &mut Rng) -> Box<dyn Fn(f64) -> f64> {
+fn heading(kind: LayoutKind, rng: &mut Rng) -> Heading {
     match kind {
         LayoutKind::Straight => Box::new(|_| 0.0),
         LayoutKind::Arc => {
@@ -181,7 +184,7 @@ pub(crate) fn random_heading(rng: &mut Rng) -> impl Fn(f64) -> f64 {
 
 /// The flat curve of `segments` chords of length `l` from the origin, at height `z`, with
 /// heading `theta0 + dtheta(s)` at each chord's middle.
-pub(crate) fn integrate(
+fn integrate(
     segments: usize,
     l: f64,
     z: f64,
@@ -200,12 +203,7 @@ pub(crate) fn integrate(
 
 /// Moves `pts` to a random place with all of them inside `x` × `y`, or `None` if they do not
 /// fit.
-pub(crate) fn place(
-    pts: &mut [Vector3<f64>],
-    x: [f64; 2],
-    y: [f64; 2],
-    rng: &mut Rng,
-) -> Option<()> {
+fn place(pts: &mut [Vector3<f64>], x: [f64; 2], y: [f64; 2], rng: &mut Rng) -> Option<()> {
     let (mut lo, mut hi) = (
         Vector3::repeat(f64::INFINITY),
         Vector3::repeat(f64::NEG_INFINITY),
@@ -228,11 +226,37 @@ pub(crate) fn place(
 }
 
 /// Whether two non-adjacent segments of the polyline `p` come closer than `min_dist`.
-pub(crate) fn touches_itself(p: &[Vector3<f64>], min_dist: f64) -> bool {
+fn touches_itself(p: &[Vector3<f64>], min_dist: f64) -> bool {
     let n = p.len() - 1;
     (0..n).any(|i| {
         ((i + 2)..n).any(|j| segment_distance(&p[i], &p[i + 1], &p[j], &p[j + 1]) < min_dist)
     })
+}
+
+/// Up to `tries` draws of a flat rope, each `draw(rng)` = (θ₀, θ(s) − θ₀): integrated at the
+/// height of `rope` on `table`, placed at random inside `region`, kept if it fits and is clear
+/// of itself (2.4 radii). The rope's nodes, or `None` if no draw fitted.
+pub(crate) fn first_fitting(
+    rng: &mut Rng,
+    tries: usize,
+    rope: &RopeParams,
+    table: &TableParams,
+    region: &Workspace,
+    draw: &mut dyn FnMut(&mut Rng) -> (f64, Heading),
+) -> Option<Vec<[f64; 3]>> {
+    let z = table.top + rope.radius;
+    for _ in 0..tries {
+        let (theta0, dtheta) = draw(rng);
+        let mut pts = integrate(rope.segments, rope.segment_length(), z, theta0, &*dtheta);
+        if place(&mut pts, region.x, region.y, rng).is_none() {
+            continue;
+        }
+        if touches_itself(&pts, 2.4 * rope.radius) {
+            continue;
+        }
+        return Some(pts.iter().map(|p| [p.x, p.y, p.z]).collect());
+    }
+    None
 }
 
 /// The layout of seed `seed` (see the module doc) for `rope` on `table`, inside `region`
@@ -250,31 +274,20 @@ pub fn layout(
     rope.validate()?;
     let kind = LayoutKind::of_seed(seed);
     let mut rng = Rng::seed_from_u64(seed);
-    let z = table.top + rope.radius;
-    for _ in 0..500 {
-        let dtheta = heading(kind, &mut rng);
+    let shape = first_fitting(&mut rng, 500, rope, table, region, &mut |rng| {
+        let dtheta = heading(kind, rng);
         // Across the table (±y), turned a little for a straight rope; any way for the others.
         let theta0 = if kind == LayoutKind::Straight {
             rng.sign() * 0.5 * PI + rng.uniform_range(-0.35, 0.35)
         } else {
             rng.uniform_range(0.0, 2.0 * PI)
         };
-        let mut pts = integrate(rope.segments, rope.segment_length(), z, theta0, &*dtheta);
-        if place(&mut pts, region.x, region.y, &mut rng).is_none() {
-            continue;
-        }
-        if touches_itself(&pts, 2.4 * rope.radius) {
-            continue;
-        }
-        return Ok(Layout {
-            seed,
-            kind,
-            shape: pts.iter().map(|p| [p.x, p.y, p.z]).collect(),
-        });
-    }
-    Err(SimError::BadParameter {
+        (theta0, dtheta)
+    })
+    .ok_or_else(|| SimError::BadParameter {
         name: "layout.region".into(),
         value: region.x[1] - region.x[0],
         reason: format!("no {kind} layout of this rope fits the region in 500 draws"),
-    })
+    })?;
+    Ok(Layout { seed, kind, shape })
 }

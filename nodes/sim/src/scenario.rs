@@ -8,7 +8,7 @@ use lfd_cloud::rng::Rng;
 use nalgebra::Vector3;
 
 use crate::error::SimError;
-use crate::layout::{integrate, place, random_heading, touches_itself};
+use crate::layout::{first_fitting, random_heading};
 use crate::rope::RopeParams;
 use crate::world::{TableParams, World};
 
@@ -72,20 +72,11 @@ pub fn seeded_shape(
 ) -> Result<Vec<[f64; 3]>, SimError> {
     rope.validate()?;
     let mut rng = Rng::seed_from_u64(seed);
-    let z = table.top + rope.radius;
-    for _ in 0..200 {
+    first_fitting(&mut rng, 200, rope, table, ws, &mut |rng| {
         let theta0 = rng.uniform_range(0.0, 2.0 * std::f64::consts::PI);
-        let dtheta = random_heading(&mut rng);
-        let mut pts = integrate(rope.segments, rope.segment_length(), z, theta0, &dtheta);
-        if place(&mut pts, ws.x, ws.y, &mut rng).is_none() {
-            continue;
-        }
-        if touches_itself(&pts, 2.4 * rope.radius) {
-            continue;
-        }
-        return Ok(pts.iter().map(|p| [p.x, p.y, p.z]).collect());
-    }
-    Err(SimError::BadParameter {
+        (theta0, Box::new(random_heading(rng)))
+    })
+    .ok_or_else(|| SimError::BadParameter {
         name: "scenario.workspace".into(),
         value: ws.x[1] - ws.x[0],
         reason: "no random rope shape of this length fits the workspace".into(),

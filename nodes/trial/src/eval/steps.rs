@@ -203,17 +203,21 @@ mod tests {
             phase: "missed".into(),
             times: [0.0; 5],
         };
-        let png = steps_png(
-            &[step.clone(), step],
-            &[report.clone(), report],
-            &[[0.6, 0.0, 0.7], [0.7, 0.0, 0.7]],
-            "unknot",
-        )
-        .unwrap();
-        let decoder = png::Decoder::new(std::io::Cursor::new(png));
-        let reader = decoder.read_info().unwrap();
-        assert_eq!(reader.info().width, 3 * PANEL);
-        assert_eq!(reader.info().height, PANEL);
+        let size = |moved: usize| {
+            let png = steps_png(
+                &vec![step.clone(); moved],
+                &vec![report.clone(); moved],
+                &[[0.6, 0.0, 0.7], [0.7, 0.0, 0.7]],
+                "unknot",
+            )
+            .unwrap();
+            let reader = png::Decoder::new(std::io::Cursor::new(png))
+                .read_info()
+                .unwrap();
+            (reader.info().width, reader.info().height)
+        };
+        assert_eq!(size(2), (3 * PANEL, PANEL));
         // A fourth panel starts a second row.
+        assert_eq!(size(3), (3 * PANEL, 2 * PANEL));
     }
 }
