@@ -15,6 +15,7 @@ use lfd_msgs::lfd::{GetRopeCloud, GetRopeCloudResponse};
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_perception::node::{params_from, process_frame, specs, FrameResult};
 use lfd_ros::ros2_client::RmwRequestId;
+use lfd_ros::tf::TfError;
 use lfd_ros::tf_listener::TfListener;
 use lfd_ros::{qos, NodeRuntime, RosArgs, RuntimeError};
 
@@ -55,6 +56,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let mut requests = server.receive_request_stream();
     let mut waiters: Vec<Waiter> = Vec::new();
     let mut frames_seen = 0u64;
+    // Why the last frame could not be used, while the TF tree lacks the base frame.
+    let mut no_tf_yet: Option<String> = None;
     let mut tick = tokio::time::interval(Duration::from_millis(50));
     let shutdown = lfd_ros::shutdown::signal();
     tokio::pin!(shutdown);
@@ -69,8 +72,20 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     let t = match tf.lookup(&base_frame, &source, (at > 0).then_some(at)) {
                         Ok(t) => Ok(t),
                         // A camera frame newer than the last transform: the latest one.
-                        Err(_) => tf.lookup(&base_frame, &source, None).map_err(|e| e.to_string()),
+                        Err(_) => tf.lookup(&base_frame, &source, None),
                     };
+                    // At start-up the camera can be heard before any transform: the base frame
+                    // is not in the TF tree yet. Requests then wait for a later frame (until
+                    // their deadline) instead of failing on this one.
+                    if let Err(RuntimeError::Tf(TfError::UnknownFrame(f))) = &t {
+                        if *f == base_frame {
+                            no_tf_yet = Some(format!("no transform from '{source}' to '{base_frame}': the TF tree has no frame \"{base_frame}\" yet"));
+                            log::debug!("frame {frames_seen}: no TF yet");
+                            continue;
+                        }
+                    }
+                    no_tf_yet = None;
+                    let t = t.map_err(|e| e.to_string());
                     let result = tokio::task::block_in_place(|| process_frame(&cloud, t, &base_frame, &filters));
                     match &result {
                         FrameResult::Rope(msg, _) => {
@@ -116,10 +131,13 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 for w in late {
                     let resp = GetRopeCloudResponse {
                         success: false,
-                        message: format!(
-                            "no camera frame on {input_name} within {:.2} s ({frames_seen} frames received since start)",
-                            w.timeout
-                        ),
+                        message: match &no_tf_yet {
+                            Some(why) => format!("{why} (waited {:.2} s)", w.timeout),
+                            None => format!(
+                                "no camera frame on {input_name} within {:.2} s ({frames_seen} frames received since start)",
+                                w.timeout
+                            ),
+                        },
                         ..Default::default()
                     };
                     log::warn!("get_rope_cloud: {}", resp.message);
