@@ -21,8 +21,9 @@ demonstrator:
     # seed of the start-state variation and the camera (--seed)
     seed: 1
     # start states after the first (standard) one: none, moved (shifted up to 2 cm in x and 3 cm in
-    # y and turned up to 8°, drawn from seed), perturbed (the paper's protocol, perturb_distance)
-    # (--variation)
+    # y and turned up to 8°, drawn from seed), perturbed (the paper's protocol, perturb_distance);
+    # or layouts: every demonstration from its own start layout (lfd layouts: seed, seed + 1, ...),
+    # laid straight first and that recorded as a corrective segment (--variation)
     variation: moved
     # d_pert (m) of variation perturbed
     perturb_distance: 0.02

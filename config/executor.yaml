@@ -65,6 +65,14 @@ executor:
     # a gripper that closed to below this opening (m) holds nothing: the grasp missed, the step
     # lets go and ends, and the segment does not count towards a "done" state (0 = never)
     grasp_min_opening: 0.003
+    # corrective segments (is_recovery) lay what they carry where the demonstration laid it on
+    # the table: between a grasp and its release the transferred poses blend from the warped grasp
+    # to the demonstrated place
+    recovery_places_on_table: true
+    # with recovery_places_on_table, each grasp of a corrective segment moves onto the nearest
+    # point of the scene's rope cloud within this distance (m), at the demonstrated grasp's
+    # height; its approach moves with it (0 = never)
+    recovery_grasp_snap: 0.04
     # GripperCommand max_effort when closing (N)
     gripper_max_effort: 50.0
     # seconds to wait for a rope cloud

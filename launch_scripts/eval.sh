@@ -3,7 +3,7 @@
 # and after the tightening test, written as trials.csv, table.md and success.png.
 #
 #   launch_scripts/eval.sh [--knot overhand] [--d-pert 0.03,0.10] [--trials N] [--first-seed S]
-#                          [--seeds FILE] [--mode dds|in-process] [--library FILE] [--demos K]
+#                          [--seeds FILE] [--layouts] [--mode dds|in-process] [--library FILE] [--demos K]
 #                          [--demo-seed N] [--jobs N] [--pictures] [--step-pictures] [--out DIR]
 #                          [--no-build]
 #
@@ -12,7 +12,8 @@
 # (the simulator is reset between trials). --mode in-process runs the executor's policy with
 # the simulator, perception, ranking, registration and trajopt as libraries, --jobs trials at
 # once, on --library if given (else on one demonstration tied in-process).
-# --pictures also draws each trial's final rope into DIR/ropes/; --step-pictures (in-process)
+# --layouts starts each trial from the start layout of its seed (lfd layouts) instead of the
+# straight rope. --pictures also draws each trial's final rope into DIR/ropes/; --step-pictures (in-process)
 # draws each trial's steps into DIR/steps/ (what each step saw, and where it aimed).
 # Progress (with an ETA) goes to stderr; the table is printed at the end.
 # Runs in a private network namespace (only loopback up) unless LFD_NETNS=host.
@@ -27,14 +28,14 @@ pass=()
 while [[ $# -gt 0 ]]; do
     case $1 in
         --knot|--d-pert|--trials|--first-seed|--seeds|--jobs|--step-limit) pass+=("$1" "$2"); shift 2 ;;
-        --pictures|--step-pictures) pass+=("$1"); shift ;;
+        --pictures|--step-pictures|--layouts) pass+=("$1"); shift ;;
         --mode) mode=$2; shift 2 ;;
         --library) library=$2; shift 2 ;;
         --demos) demos=$2; shift 2 ;;
         --demo-seed) demo_seed=$2; shift 2 ;;
         --out) out=$2; shift 2 ;;
         --no-build) build=0; shift ;;
-        -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
         *) echo "eval.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -48,7 +49,7 @@ case $mode in
         trap stop_all EXIT
         start_sim_loop "$library" 0
         ensure_library "$library" "$demos" "$demo_seed"
-        "$bin/knot_eval" --mode dds --out "$out" "${pass[@]}" --ros-args -p loopback_only:=true -p log_level:=warn
+        "$bin/knot_eval" --mode dds --library "$library" --out "$out" "${pass[@]}" --ros-args -p loopback_only:=true -p log_level:=warn
         ;;
     in-process)
         if [[ $build == 1 ]]; then cargo build --release -p lfd_trial --bin knot_eval; fi

@@ -2,8 +2,12 @@
 # A recording session (paper §5): perception and the demo library, so a demonstrator can call
 # /demo_library/record with LOOK / START / STOP while guiding the arms. With --sim the
 # simulated PR2 is started too and the simulated demonstrator records --demos K overhand knots.
+# With --variation layouts each knot starts from its own start layout (lfd layouts: seeds N,
+# N + 1, ...), laid straight first and that recorded as a corrective segment (is_recovery):
+# K layouts give 4·K segments.
 #
-#   launch_scripts/record.sh [--library FILE] [--sim [--demos K] [--seed N]] [--robot-network] [--no-build]
+#   launch_scripts/record.sh [--library FILE] [--sim [--demos K] [--seed N] [--variation V]]
+#                            [--robot-network] [--no-build]
 #
 # Runs on loopback in a private network namespace unless --robot-network (a real PR2).
 set -euo pipefail
@@ -14,16 +18,17 @@ for a in "$@"; do [[ $a == --robot-network ]] && { loopback=false; export LFD_NE
 in_private_netns "$@"
 cd "$here/.."
 
-library=lfd_demos.db sim=0 demos=1 seed=1 build=1
+library=lfd_demos.db sim=0 demos=1 seed=1 build=1 variation=()
 while [[ $# -gt 0 ]]; do
     case $1 in
         --library) library=$2; shift 2 ;;
         --sim) sim=1; shift ;;
         --demos) demos=$2; shift 2 ;;
         --seed) seed=$2; shift 2 ;;
+        --variation) variation=(--variation "$2"); shift 2 ;;
         --robot-network) shift ;;
         --no-build) build=0; shift ;;
-        -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
         *) echo "record.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -39,7 +44,7 @@ fi
 start perception perception_node --ros-args --params-file config/perception.yaml -p loopback_only:=$loopback
 start demo_library demo_library_node --ros-args --params-file config/demo_library.yaml -p loopback_only:=$loopback -p library:="$library"
 if [[ $sim == 1 ]]; then
-    "$bin/demonstrator" --demos "$demos" --seed "$seed" --ros-args --params-file config/demonstrator.yaml -p loopback_only:=true
+    "$bin/demonstrator" --demos "$demos" --seed "$seed" "${variation[@]}" --ros-args --params-file config/demonstrator.yaml -p loopback_only:=true
     "$bin/lfd" demos list --library "$library"
 else
     echo "==> recording: call /demo_library/record (lfd_msgs/srv/RecordDemo). Ctrl-C stops."

@@ -22,9 +22,10 @@ pub enum DemosCommand {
     List(ListArgs),
     /// Show one segment's summary and sizes.
     Show(SegmentArgs),
-    /// Write a segment (or every segment of a demonstration) as PCD + CSV files.
+    /// Write a segment, a demonstration or the whole library as PCD + CSV files.
     Export(ExportArgs),
-    /// Store exported segment directories as one new demonstration (in the order given).
+    /// Store exported segments, demonstrations or a whole exported library as new
+    /// demonstrations.
     Import(ImportArgs),
     /// Delete a demonstration and its recordings.
     Delete(DeleteArgs),
@@ -63,11 +64,11 @@ pub struct ExportArgs {
     /// The library file.
     #[arg(long)]
     pub library: PathBuf,
-    /// Demonstration id.
+    /// Demonstration id (default: every demonstration, into `OUT/<demo id>/segment_<k>/`).
     #[arg(long)]
-    pub demo: String,
-    /// Only this segment (default: all, into `OUT/segment_<k>/`).
-    #[arg(long)]
+    pub demo: Option<String>,
+    /// Only this segment of `--demo` (default: all, into `OUT/segment_<k>/`).
+    #[arg(long, requires = "demo")]
     pub segment: Option<u32>,
     /// Output directory.
     #[arg(long)]
@@ -80,7 +81,10 @@ pub struct ImportArgs {
     /// The library file (created if missing).
     #[arg(long)]
     pub library: PathBuf,
-    /// Exported segment directories, in segment order.
+    /// What `lfd demos export` wrote: segment directories (`segment.json`; together one
+    /// demonstration, in the order given), demonstration directories (`segment_<k>/`; one
+    /// demonstration each) or whole exported libraries (demonstration directories; each one
+    /// a demonstration, in name order).
     #[arg(required = true)]
     pub dirs: Vec<PathBuf>,
 }
@@ -198,14 +202,16 @@ pub fn demos(cmd: &DemosCommand) -> Result<DemosReport, CliError> {
         }
         DemosCommand::Export(a) => {
             let lib = Library::open_existing(&a.library).map_err(lib_err)?;
+            let Some(demo) = &a.demo else {
+                return export_library(&lib, a);
+            };
             let indices: Vec<u32> = match a.segment {
                 Some(k) => vec![k],
                 None => {
-                    let n = lib.segment_count(&a.demo).map_err(lib_err)?;
+                    let n = lib.segment_count(demo).map_err(lib_err)?;
                     if n == 0 {
                         return Err(CliError::Demos(format!(
-                            "no demonstration '{}' in the library",
-                            a.demo
+                            "no demonstration '{demo}' in the library"
                         )));
                     }
                     (0..n).collect()
@@ -213,7 +219,7 @@ pub fn demos(cmd: &DemosCommand) -> Result<DemosReport, CliError> {
             };
             let mut written = Vec::new();
             for k in &indices {
-                let s = lib.get(&a.demo, *k).map_err(lib_err)?;
+                let s = lib.get(demo, *k).map_err(lib_err)?;
                 let dir = if a.segment.is_some() {
                     a.out.clone()
                 } else {
@@ -225,9 +231,8 @@ pub fn demos(cmd: &DemosCommand) -> Result<DemosReport, CliError> {
             }
             Ok(DemosReport {
                 summary: format!(
-                    "exported {} segment(s) of {} to {} ({} files)",
+                    "exported {} segment(s) of {demo} to {} ({} files)",
                     indices.len(),
-                    a.demo,
                     a.out.display(),
                     written.len()
                 ),
@@ -235,38 +240,29 @@ pub fn demos(cmd: &DemosCommand) -> Result<DemosReport, CliError> {
             })
         }
         DemosCommand::Import(a) => {
+            // Every directory is read before the library is touched.
+            let demos = demonstrations_in(&a.dirs)?
+                .iter()
+                .map(|dirs| read_demo(dirs))
+                .collect::<Result<Vec<_>, _>>()?;
             let mut lib = Library::open(&a.library).map_err(lib_err)?;
-            let id = lib.reserve_demo_id().map_err(lib_err)?;
-            let mut segments = Vec::new();
-            for (k, d) in a.dirs.iter().enumerate() {
-                segments.push(
-                    import_segment(
-                        d,
-                        SegmentKey {
-                            demo_id: id.clone(),
-                            index: k as u32,
-                        },
-                    )
-                    .map_err(lib_err)?,
-                );
+            if demos.len() == 1 && is_segment_dir(&a.dirs[0]) {
+                let one = demos.into_iter().next().unwrap_or_default();
+                return store_demo(&mut lib, one);
             }
-            let task = segments[0].info.task.clone();
-            if let Some(s) = segments.iter().find(|s| s.info.task != task) {
-                return Err(CliError::Demos(format!(
-                    "the segments are of different tasks ('{task}' and '{}')",
-                    s.info.task
-                )));
+            let n = demos.len();
+            let mut stored = Vec::new();
+            let mut segments = 0;
+            for d in demos {
+                segments += d.len();
+                stored.push(store_demo(&mut lib, d)?.details);
             }
-            let rec = Recording {
-                demo_id: id.clone(),
-                task,
-                segments,
-                bag: Vec::new(),
-            };
-            let stored = lib.commit(&rec).map_err(lib_err)?;
             Ok(DemosReport {
-                summary: format!("imported {} segment(s) as {id}", stored.len()),
-                details: json(&stored),
+                summary: format!(
+                    "imported {n} demonstration(s), {segments} segment(s), into {}",
+                    a.library.display()
+                ),
+                details: serde_json::Value::Array(stored),
             })
         }
         DemosCommand::Delete(a) => {
@@ -279,6 +275,173 @@ pub fn demos(cmd: &DemosCommand) -> Result<DemosReport, CliError> {
         }
         DemosCommand::Bench(a) => bench(a),
     }
+}
+
+/// `lfd demos export` without `--demo`: every demonstration into `OUT/<demo id>/`.
+fn export_library(lib: &Library, a: &ExportArgs) -> Result<DemosReport, CliError> {
+    let all = lib.list(None).map_err(lib_err)?;
+    if all.is_empty() {
+        return Err(CliError::Demos(format!(
+            "{}: the library holds no segment",
+            a.library.display()
+        )));
+    }
+    let mut files = 0;
+    let mut demos: Vec<String> = Vec::new();
+    for info in &all {
+        let s = lib
+            .get(&info.key.demo_id, info.key.index)
+            .map_err(lib_err)?;
+        let dir = a
+            .out
+            .join(&info.key.demo_id)
+            .join(format!("segment_{}", info.key.index));
+        files += export_segment(&s, &dir).map_err(lib_err)?.len();
+        if demos.last() != Some(&info.key.demo_id) {
+            demos.push(info.key.demo_id.clone());
+        }
+    }
+    Ok(DemosReport {
+        summary: format!(
+            "exported {} demonstration(s), {} segment(s), to {} ({files} files)",
+            demos.len(),
+            all.len(),
+            a.out.display()
+        ),
+        details: serde_json::json!({"demonstrations": demos, "segments": all.len(), "files": files}),
+    })
+}
+
+/// Whether `dir` is one exported segment.
+fn is_segment_dir(dir: &std::path::Path) -> bool {
+    dir.join("segment.json").is_file()
+}
+
+/// The `segment_<k>/` directories of a demonstration directory, in index order (none if it
+/// is not one).
+fn segment_dirs(dir: &std::path::Path) -> Result<Vec<PathBuf>, CliError> {
+    let mut found: Vec<(u32, PathBuf)> = Vec::new();
+    for e in read_dir(dir)? {
+        let k = e
+            .file_name()
+            .and_then(|n| n.to_str())
+            .and_then(|n| n.strip_prefix("segment_"))
+            .and_then(|k| k.parse::<u32>().ok());
+        if let (Some(k), true) = (k, is_segment_dir(&e)) {
+            found.push((k, e));
+        }
+    }
+    found.sort();
+    if let Some((pos, (k, _))) = found
+        .iter()
+        .enumerate()
+        .find(|(i, (k, _))| *k as usize != *i)
+    {
+        return Err(CliError::Demos(format!(
+            "{}: segment_{k} without segment_{pos}",
+            dir.display()
+        )));
+    }
+    Ok(found.into_iter().map(|(_, d)| d).collect())
+}
+
+fn read_dir(dir: &std::path::Path) -> Result<Vec<PathBuf>, CliError> {
+    let rd =
+        std::fs::read_dir(dir).map_err(|e| CliError::Demos(format!("{}: {e}", dir.display())))?;
+    let mut v = Vec::new();
+    for e in rd {
+        let e = e.map_err(|e| CliError::Demos(format!("{}: {e}", dir.display())))?;
+        v.push(e.path());
+    }
+    v.sort();
+    Ok(v)
+}
+
+/// The demonstrations that `dirs` hold, each as its segment directories in order.
+fn demonstrations_in(dirs: &[PathBuf]) -> Result<Vec<Vec<PathBuf>>, CliError> {
+    if dirs.iter().all(|d| is_segment_dir(d)) {
+        return Ok(vec![dirs.to_vec()]);
+    }
+    let mut demos = Vec::new();
+    for d in dirs {
+        if is_segment_dir(d) {
+            return Err(CliError::Demos(format!(
+                "{}: a segment directory given beside demonstration or library directories",
+                d.display()
+            )));
+        }
+        let own = segment_dirs(d)?;
+        if !own.is_empty() {
+            demos.push(own);
+            continue;
+        }
+        let mut any = false;
+        for sub in read_dir(d)? {
+            if sub.is_dir() {
+                let segs = segment_dirs(&sub)?;
+                if !segs.is_empty() {
+                    demos.push(segs);
+                    any = true;
+                }
+            }
+        }
+        if !any {
+            return Err(CliError::Demos(format!(
+                "{}: no exported segment, demonstration or library (segment.json, segment_<k>/ or <demo>/segment_<k>/)",
+                d.display()
+            )));
+        }
+    }
+    Ok(demos)
+}
+
+/// Reads the exported segment directories `dirs` of one demonstration (keyed later, when
+/// stored).
+fn read_demo(dirs: &[PathBuf]) -> Result<Vec<lfd_demo_library::Segment>, CliError> {
+    let mut segments = Vec::new();
+    for (k, d) in dirs.iter().enumerate() {
+        let key = SegmentKey {
+            demo_id: String::new(),
+            index: k as u32,
+        };
+        segments.push(import_segment(d, key).map_err(lib_err)?);
+    }
+    if let Some(first) = segments.first() {
+        let task = &first.info.task;
+        if let Some(s) = segments.iter().find(|s| &s.info.task != task) {
+            return Err(CliError::Demos(format!(
+                "the segments are of different tasks ('{task}' and '{}')",
+                s.info.task
+            )));
+        }
+    }
+    Ok(segments)
+}
+
+/// Stores `segments` (read by [`read_demo`]) as one new demonstration.
+fn store_demo(
+    lib: &mut Library,
+    mut segments: Vec<lfd_demo_library::Segment>,
+) -> Result<DemosReport, CliError> {
+    let id = lib.reserve_demo_id().map_err(lib_err)?;
+    for s in &mut segments {
+        s.info.key.demo_id = id.clone();
+    }
+    let task = segments
+        .first()
+        .map(|s| s.info.task.clone())
+        .unwrap_or_default();
+    let rec = Recording {
+        demo_id: id.clone(),
+        task,
+        segments,
+        bag: Vec::new(),
+    };
+    let stored = lib.commit(&rec).map_err(lib_err)?;
+    Ok(DemosReport {
+        summary: format!("imported {} segment(s) as {id}", stored.len()),
+        details: json(&stored),
+    })
 }
 
 fn bench(a: &BenchArgs) -> Result<DemosReport, CliError> {

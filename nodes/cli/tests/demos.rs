@@ -351,6 +351,90 @@ fn export_writes_each_segment_and_import_reads_it_back() {
 }
 
 #[test]
+fn the_whole_library_round_trips_through_export_and_import() {
+    let s = Scratch::new("export_all");
+    let mut lib = Library::open(s.path("demos.db")).unwrap();
+    // A corrective segment (is_recovery), then a two-segment knot ending "done".
+    let mut fix = recording("demo-000001", "overhand_knot", 0, cloud(7, 35), 12, false);
+    fix.segments[0].info.is_recovery = true;
+    fix.segments[0].info.note = "laid straight".into();
+    lib.commit(&fix).unwrap();
+    let looks = [cloud(8, 40), cloud(9, 30)];
+    lib.commit(&multi_segment_recording(
+        "demo-000002",
+        "overhand_knot",
+        &looks,
+        10,
+    ))
+    .unwrap();
+    drop(lib);
+
+    assert_eq!(
+        s.text(&["demos", "export", "--library", "demos.db", "--out", "all"]),
+        "exported 2 demonstration(s), 3 segment(s), to all (18 files)\n"
+    );
+    for d in [
+        "demo-000001/segment_0",
+        "demo-000002/segment_0",
+        "demo-000002/segment_1",
+    ] {
+        assert!(s.path("all").join(d).join("segment.json").is_file(), "{d}");
+    }
+    assert_eq!(
+        s.text(&["demos", "import", "--library", "copy.db", "all"]),
+        format!(
+            "imported 2 demonstration(s), 3 segment(s), into {}\n",
+            "copy.db"
+        )
+    );
+    let (a, b) = (
+        Library::open_existing(s.path("demos.db")).unwrap(),
+        Library::open_existing(s.path("copy.db")).unwrap(),
+    );
+    let (la, lb) = (a.list(None).unwrap(), b.list(None).unwrap());
+    assert_eq!(la.len(), 3);
+    assert_eq!(lb.len(), 3);
+    for (x, y) in la.iter().zip(&lb) {
+        // New ids in a new library, in the same order: here the same ones.
+        assert_eq!(x.key, y.key);
+        assert_eq!(
+            (&x.task, x.is_done, x.is_recovery, &x.note, x.num_points),
+            (&y.task, y.is_done, y.is_recovery, &y.note, y.num_points)
+        );
+        let (sx, sy) = (
+            a.get(&x.key.demo_id, x.key.index).unwrap(),
+            b.get(&y.key.demo_id, y.key.index).unwrap(),
+        );
+        assert_eq!(sy.data.look_cloud, f32_rounded(&sx.data.look_cloud));
+        assert_eq!(sy.data.positions, sx.data.positions);
+        assert_eq!(sy.data.tool_poses, sx.data.tool_poses);
+        assert_eq!(sy.data.gripper_values, sx.data.gripper_values);
+    }
+    assert!(lb[0].is_recovery && !lb[1].is_recovery && lb[2].is_done);
+    // Importing it again adds the demonstrations under new ids.
+    let again = s.details(&["demos", "import", "--library", "copy.db", "all/demo-000002"]);
+    assert_eq!(again.as_array().unwrap().len(), 2);
+    assert_eq!(
+        again[0]["key"],
+        json!({"demo_id": "demo-000003", "index": 0})
+    );
+    // A directory that holds nothing exported is named, and nothing is stored.
+    fs::create_dir_all(s.path("empty/sub")).unwrap();
+    s.fails(
+        &["demos", "import", "--library", "copy.db", "empty"],
+        "empty: no exported segment, demonstration or library (segment.json, segment_<k>/ or <demo>/segment_<k>/)",
+    );
+    assert_eq!(
+        Library::open_existing(s.path("copy.db"))
+            .unwrap()
+            .list(None)
+            .unwrap()
+            .len(),
+        5
+    );
+}
+
+#[test]
 fn delete_removes_a_demonstration_and_its_recordings() {
     let s = Scratch::new("delete");
     build_library(&s.path("demos.db"));

@@ -5,7 +5,7 @@
 //! recovery demonstration. Prints one line per demonstration and exits 0, or 1 with a message.
 //!
 //! ```text
-//! demonstrator [--demos K] [--seed N] [--variation none|moved|perturbed] [--recovery]
+//! demonstrator [--demos K] [--seed N] [--variation none|moved|perturbed|layouts] [--recovery]
 //!              [--help] [--help-params] [--ros-args --params-file config/demonstrator.yaml -p name:=value]
 //! ```
 
@@ -17,7 +17,7 @@ use lfd_demonstrator::{Demonstrator, MotionParams, MotionPlanner};
 use lfd_robot::RobotModel;
 use lfd_ros::{NodeRuntime, RosArgs, RuntimeError};
 
-const USAGE: &str = "usage: demonstrator [--demos K] [--seed N] [--variation none|moved|perturbed] [--recovery] [--help-params] [--ros-args --params-file config/demonstrator.yaml -p name:=value]";
+const USAGE: &str = "usage: demonstrator [--demos K] [--seed N] [--variation none|moved|perturbed|layouts] [--recovery] [--help-params] [--ros-args --params-file config/demonstrator.yaml -p name:=value]";
 
 /// The flags, as `-p` overrides appended after the ROS arguments (so they win).
 fn flags(other: &[String]) -> Result<Vec<String>, String> {
@@ -43,7 +43,7 @@ fn flags(other: &[String]) -> Result<Vec<String>, String> {
                 out.push(format!("seed:={v}"));
             }
             "--variation" => {
-                let v = value("none|moved|perturbed")?;
+                let v = value("none|moved|perturbed|layouts")?;
                 out.push(format!("variation:={v}"));
             }
             "--recovery" => out.push("record_recovery:=true".into()),

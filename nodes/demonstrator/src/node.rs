@@ -50,8 +50,8 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new("demos", ParamValue::Integer(1), "K, the knot demonstrations to record (--demos)")
             .range(0.0, 1000.0),
         ParamSpec::new("seed", ParamValue::Integer(1), "seed of the start-state variation and the camera (--seed)"),
-        ParamSpec::new("variation", s("moved"), "start states after the first (standard) one: none, moved (shifted up to 2 cm in x and 3 cm in y and turned up to 8°, drawn from seed), perturbed (the paper's protocol, perturb_distance) (--variation)")
-            .one_of(&["none", "moved", "perturbed"]),
+        ParamSpec::new("variation", s("moved"), "start states after the first (standard) one: none, moved (shifted up to 2 cm in x and 3 cm in y and turned up to 8°, drawn from seed), perturbed (the paper's protocol, perturb_distance); or layouts: every demonstration from its own start layout (lfd layouts: seed, seed + 1, ...), laid straight first and that recorded as a corrective segment (--variation)")
+            .one_of(&["none", "moved", "perturbed", "layouts"]),
         ParamSpec::new("perturb_distance", ParamValue::Double(0.02), "d_pert (m) of variation perturbed")
             .range(0.0, 0.2),
         ParamSpec::new("record_recovery", ParamValue::Bool(false), "also record one recovery demonstration, marked is_recovery and not is_done (--recovery)"),

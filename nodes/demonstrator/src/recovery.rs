@@ -1,9 +1,9 @@
 //! Recovery from a failure state (paper §5: the dataset had recovery segments): the rope left
 //! bunched, displaced, or in a loop without the knot's crossings is laid back into the standard
 //! start state ([`crate::scenes::StartLayout`]), where segment 0 of a knot demonstration
-//! starts. Each hand takes one end (the right hand the end lying further to the right), both
-//! lift them a little and carry them to the standard line's ends, pulling the rope straight
-//! along the table, then lay them down and let go.
+//! starts. Each hand takes one end (the right hand the end lying further to the right), then
+//! both lift them and carry them to the standard line's ends, pulling the rope straight along
+//! the table, then lay them down and let go.
 
 use lfd_robot::pr2::Arm;
 use lfd_sim::script::{PoseSpec, ScriptStep};
@@ -112,8 +112,16 @@ impl Script for RecoveryScript {
         let pose = |y: f64, z: f64| {
             PoseSpec::Fixed(Isometry3::from_parts(Translation3::new(x0, y, z), rot))
         };
-        let mut s = pick(Arm::Right, right_node, self.carry_height, self.open);
-        s.extend(pick(Arm::Left, left_node, self.carry_height, self.open));
+        // Both ends taken while the rope lies as seen, then lifted together: an end lifted
+        // first drags the other one away from where the hand goes for it (a robot repeating
+        // the move aims where the rope lay when it looked).
+        let mut s = pick(Arm::Right, right_node, 0.0, self.open);
+        s.extend(pick(Arm::Left, left_node, 0.0, self.open));
+        let lift = PoseSpec::Relative(Vector3::new(0.0, 0.0, self.carry_height));
+        s.push(ScriptStep::MoveBoth {
+            to: [lift.clone(), lift],
+            duration: 0.5,
+        });
         s.push(ScriptStep::MoveBoth {
             to: [pose(y_left, z), pose(y_right, z)],
             duration: 2.5,

@@ -298,7 +298,7 @@ pub struct SessionConfig {
     pub demos: usize,
     /// Seed of the start states.
     pub seed: u64,
-    /// "none", "moved" or "perturbed".
+    /// "none", "moved", "perturbed" or "layouts".
     pub variation: String,
     /// d_pert of "perturbed" (m).
     pub perturb_distance: f64,
@@ -343,10 +343,18 @@ pub const RECOVERY_FAILURE: (crate::scenes::StartState, f64, i64) = (
     2,
 );
 
+/// Where a demonstration starts.
+enum Start {
+    /// A start state of the standard layout.
+    State(crate::scenes::StartState),
+    /// Start layout `seed` ([`lfd_sim::layout`]).
+    Layout(u64),
+}
+
 fn set_up(
     hands: &mut crate::execute::Demonstrator<DdsBackend>,
     services: &Services,
-    start: &crate::scenes::StartState,
+    start: &Start,
     extra_perturbation: Option<(f64, i64)>,
     seed: i64,
     settle: f64,
@@ -362,10 +370,31 @@ fn set_up(
             ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt()
         })
         .sum();
-    let shape = start.shape(&crate::scenes::StartLayout::default(), length, rope.radius);
+    let shape = match start {
+        Start::State(s) => s.shape(&crate::scenes::StartLayout::default(), length, rope.radius),
+        Start::Layout(l) => {
+            let params = lfd_sim::rope::RopeParams {
+                segments: rope.nodes.len().saturating_sub(1).max(1),
+                length,
+                radius: rope.radius,
+                ..Default::default()
+            };
+            lfd_sim::layout::layout(
+                *l,
+                &params,
+                &lfd_sim::world::TableParams::default(),
+                &lfd_sim::scenario::Workspace::reach(),
+            )
+            .map_err(|e| DemonstratorError::Script(format!("start layout {l}: {e}")))?
+            .shape
+        }
+    };
     services.reset(&handle, &t, &shape, seed)?;
     hands.backend.forget();
-    if let Some((p, s)) = start.perturbation() {
+    if let Some((p, s)) = match start {
+        Start::State(s) => s.perturbation(),
+        Start::Layout(_) => None,
+    } {
         services.perturb(&handle, &t, p.distance, s as i64)?;
     }
     if let Some((d, s)) = extra_perturbation {
@@ -389,6 +418,9 @@ pub fn run_session(
 ) -> Result<Vec<DemoOutcome>, DemonstratorError> {
     use crate::execute::RunReport;
     let mut kept = Vec::new();
+    if cfg.variation == "layouts" {
+        return record_from_layouts(hands, services, cfg, report);
+    }
     for k in 0..cfg.demos {
         let mut done = false;
         for attempt in 1..=cfg.max_attempts {
@@ -406,7 +438,7 @@ pub fn run_session(
             set_up(
                 hands,
                 services,
-                &start,
+                &Start::State(start),
                 None,
                 cfg.seed as i64,
                 cfg.settle_time,
@@ -448,14 +480,43 @@ pub fn run_session(
         set_up(
             hands,
             services,
-            &start,
+            &Start::State(start),
             Some((d, s)),
             cfg.seed as i64,
             cfg.settle_time,
         )?;
-        let layout = crate::scenes::StartLayout::default();
-        let mut script = crate::recovery::RecoveryScript::new(layout);
-        let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemonstratorError>| {
+        let out = record_straightening(hands, services, &cfg.task, 1)?;
+        report(&out);
+        if !out.kept {
+            return Err(DemonstratorError::Script(format!(
+                "the recovery did not lay the rope back: {}",
+                out.note
+            )));
+        }
+        kept.push(out);
+    }
+    Ok(kept)
+}
+
+/// How far (m) every node of a rope laid straight may lie from the standard line.
+pub const STRAIGHT_WITHIN: f64 = 0.03;
+
+/// Records one corrective demonstration: the rope, as it lies, laid straight along the
+/// standard start line ([`crate::recovery::RecoveryScript`]), one segment marked
+/// `is_recovery`. Kept when every node ends within [`STRAIGHT_WITHIN`] of the line.
+///
+/// # Errors
+/// A recording call failed.
+fn record_straightening(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    task: &str,
+    attempt: usize,
+) -> Result<DemoOutcome, DemonstratorError> {
+    let layout = crate::scenes::StartLayout::default();
+    let mut script = crate::recovery::RecoveryScript::new(layout);
+    let mut decide =
+        |b: &mut DdsBackend, run: &Result<crate::execute::RunReport, DemonstratorError>| {
             if run.is_err() {
                 return Ok((false, "failed".to_string()));
             }
@@ -465,25 +526,92 @@ pub fn run_session(
                 .iter()
                 .map(|p| (p.x - layout.start[0]).abs())
                 .fold(0.0, f64::max);
-            Ok((off < 0.03, "recovery".to_string()))
+            Ok((
+                off < STRAIGHT_WITHIN,
+                if off < STRAIGHT_WITHIN {
+                    "recovery".to_string()
+                } else {
+                    format!("not straight (a node {off:.3} m off the line)")
+                },
+            ))
         };
-        let out = record_demo(
-            hands,
-            services,
-            &cfg.task,
-            &mut script,
-            true,
-            1,
-            &mut decide,
-        )?;
-        report(&out);
-        if !out.kept {
+    record_demo(
+        hands,
+        services,
+        task,
+        &mut script,
+        true,
+        attempt,
+        &mut decide,
+    )
+}
+
+/// Variation "layouts": demonstration k starts from start layout `seed + k` (attempt a from
+/// `seed + k + demos·(a − 1)`, so every attempt sees a layout of its own). As a person would,
+/// the demonstrator first lays the rope straight along the standard line, recorded as a
+/// corrective demonstration (one segment, `is_recovery`), then ties the knot from there,
+/// recorded as a standard demonstration. A straightening that leaves the rope off the line is
+/// cancelled and the attempt ends; a kept straightening stays even when the knot after it
+/// fails.
+fn record_from_layouts(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    cfg: &SessionConfig,
+    report: &mut dyn FnMut(&DemoOutcome),
+) -> Result<Vec<DemoOutcome>, DemonstratorError> {
+    use crate::execute::RunReport;
+    let mut kept = Vec::new();
+    for k in 0..cfg.demos {
+        let mut done = false;
+        for attempt in 1..=cfg.max_attempts {
+            let layout = cfg.seed + (k + cfg.demos * (attempt - 1)) as u64;
+            log::info!("demonstration {}: start layout {layout}", k + 1);
+            set_up(
+                hands,
+                services,
+                &Start::Layout(layout),
+                None,
+                cfg.seed as i64,
+                cfg.settle_time,
+            )?;
+            let mut straight = record_straightening(hands, services, &cfg.task, attempt)?;
+            straight.note = format!("start layout {layout}");
+            report(&straight);
+            if !straight.kept {
+                continue;
+            }
+            kept.push(straight);
+            let mut script = crate::overhand::OverhandScript::new(Default::default());
+            let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemonstratorError>| {
+                if run.is_err() {
+                    return Ok((false, "failed".to_string()));
+                }
+                let v = b.judge()?;
+                Ok((v.is_trefoil(), v.kind))
+            };
+            let out = record_demo(
+                hands,
+                services,
+                &cfg.task,
+                &mut script,
+                false,
+                attempt,
+                &mut decide,
+            )?;
+            report(&out);
+            if out.kept {
+                kept.push(out);
+                done = true;
+                break;
+            }
+        }
+        if !done {
             return Err(DemonstratorError::Script(format!(
-                "the recovery did not lay the rope back: {}",
-                out.note
+                "demonstration {} was not tied in {} attempt(s)",
+                k + 1,
+                cfg.max_attempts
             )));
         }
-        kept.push(out);
     }
     Ok(kept)
 }

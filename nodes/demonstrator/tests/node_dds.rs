@@ -1,8 +1,9 @@
 //! The demonstrator over real DDS, every node a separate process: `sim_node` (as fast as
 //! possible), `perception_node`, `demo_library_node` (library in a temporary directory) and
-//! the `demonstrator` binary recording a recovery demonstration (one segment, is_recovery, its
-//! look cloud non-empty), then one knot attempt from the standard start, which the judge must
-//! call a trefoil: kept with 4 segments (the last is_done). The simulator runs in lockstep
+//! the `demonstrator` binary recording from start layout 3 (a U) a corrective demonstration
+//! (the rope laid straight: one segment, is_recovery, its look cloud non-empty) and the knot
+//! tied after it, then one knot attempt from the standard start; the judge must call both
+//! knots trefoils: each kept with 4 segments (the last is_done). The simulator runs in lockstep
 //! (`freeze_when_idle`), so the recording is the same every run.
 //!
 //! The test re-runs itself inside a private network namespace (`unshare -n`, only `lo` up) so
@@ -106,12 +107,23 @@ fn inner() {
         "lfd_demo_library",
         &p(&format!("library:={}", lib_path.display())),
     );
-    // A recovery demonstration: the rope bunched and displaced, laid back on the standard line.
-    let (ok, stdout, stderr, recovery_s) = demonstrator(&["--demos", "0", "--recovery"]);
+    // From start layout 3: the rope laid straight (a corrective demonstration), then the knot.
+    let (ok, stdout, stderr, recovery_s) = demonstrator(&[
+        "--demos",
+        "1",
+        "--variation",
+        "layouts",
+        "--seed",
+        "3",
+        "--ros-args",
+        "-p",
+        "max_attempts:=1",
+    ]);
     assert!(ok, "{stdout}\n{stderr}");
     let lines: Vec<&str> = stdout.lines().filter(|l| l.starts_with("demo ")).collect();
-    assert_eq!(lines.len(), 1, "{stdout}");
+    assert_eq!(lines.len(), 2, "{stdout}");
     assert!(lines[0].contains(": 1 segments, recovery"), "{}", lines[0]);
+    assert!(lines[1].contains(": 4 segments, trefoil"), "{}", lines[1]);
     // One knot from the standard start, one attempt: the judge must say trefoil (otherwise
     // the attempt is cancelled, nothing stored, and the demonstrator exits 1 saying so).
     let (tied, stdout, stderr, knot_s) = demonstrator(&[
@@ -136,7 +148,7 @@ fn inner() {
     }
     check_library(&lib_path);
     println!(
-        "node_dds: all checks passed (recovery {recovery_s:.1} s, knot attempt {knot_s:.1} s, trefoil, 4 segments)"
+        "node_dds: all checks passed (from a layout {recovery_s:.1} s, knot attempt {knot_s:.1} s, trefoil, 4 segments)"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -146,20 +158,22 @@ fn check_library(path: &Path) {
     let segs = lib.list(Some("overhand_knot")).unwrap();
     let mut demos: Vec<String> = segs.iter().map(|s| s.key.demo_id.clone()).collect();
     demos.dedup();
-    assert_eq!(demos.len(), 2, "{segs:?}");
+    assert_eq!(demos.len(), 3, "{segs:?}");
     let rec: Vec<_> = segs.iter().filter(|s| s.key.demo_id == demos[0]).collect();
     assert_eq!(rec.len(), 1, "{rec:?}");
     assert!(rec[0].is_recovery && !rec[0].is_done && rec[0].num_points > 10);
-    let knot: Vec<_> = segs.iter().filter(|s| s.key.demo_id == demos[1]).collect();
-    assert_eq!(knot.len(), 4, "{knot:?}");
-    assert_eq!(
-        knot.iter().map(|s| s.is_done).collect::<Vec<_>>(),
-        [false, false, false, true]
-    );
-    assert!(
-        knot.iter().all(|s| !s.is_recovery && s.num_points > 0),
-        "{knot:?}"
-    );
+    for demo in &demos[1..] {
+        let knot: Vec<_> = segs.iter().filter(|s| &s.key.demo_id == demo).collect();
+        assert_eq!(knot.len(), 4, "{knot:?}");
+        assert_eq!(
+            knot.iter().map(|s| s.is_done).collect::<Vec<_>>(),
+            [false, false, false, true]
+        );
+        assert!(
+            knot.iter().all(|s| !s.is_recovery && s.num_points > 0),
+            "{knot:?}"
+        );
+    }
     for s in segs.iter() {
         let cloud = lib.look_cloud(&s.key).unwrap();
         println!(

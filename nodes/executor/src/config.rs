@@ -130,6 +130,17 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 1.0),
         ParamSpec::new(
+            "recovery_places_on_table",
+            ParamValue::Bool(true),
+            "corrective segments (is_recovery) lay what they carry where the demonstration laid it on the table: between a grasp and its release the transferred poses blend from the warped grasp to the demonstrated place",
+        ),
+        ParamSpec::new(
+            "recovery_grasp_snap",
+            ParamValue::Double(0.04),
+            "with recovery_places_on_table, each grasp of a corrective segment moves onto the nearest point of the scene's rope cloud within this distance (m), at the demonstrated grasp's height; its approach moves with it (0 = never)",
+        )
+        .range(0.0, 0.5),
+        ParamSpec::new(
             "gripper_max_effort",
             ParamValue::Double(50.0),
             "GripperCommand max_effort when closing (N)",
@@ -299,6 +310,8 @@ impl ExecutorConfig {
                 gripper_closed_position: p.f64("gripper_closed_position")?,
                 gripper_max_effort: p.f64("gripper_max_effort")?,
                 grasp_min_opening: p.f64("grasp_min_opening")?,
+                recovery_places_on_table: p.bool("recovery_places_on_table")?,
+                recovery_grasp_snap: p.f64("recovery_grasp_snap")?,
             },
             perception_service: p.str("perception_service")?,
             find_nearest_service: p.str("find_nearest_service")?,

@@ -223,6 +223,7 @@ impl Robot for DdsRobot {
         let motion = DemoMotion::from_response(&seg).map_err(CallError::Error)?;
         Ok(Segment {
             motion,
+            is_recovery: seg.segment.is_recovery,
             look: seg.look_cloud,
         })
     }

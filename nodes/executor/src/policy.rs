@@ -24,7 +24,10 @@ use lfd_ros::goals::canceled;
 use tokio::sync::{mpsc, watch};
 
 use crate::error::{ExecutorError, Result};
-use crate::segment::{plan_request, split_mini_segments, waypoints, ArmConfig, DemoMotion};
+use crate::segment::{
+    place_on_table, plan_request, snap_grasps, split_mini_segments, waypoints, ArmConfig,
+    DemoMotion,
+};
 use crate::select::{choose, done_in_sequence, Candidate, Executed};
 
 /// How a robot call failed.
@@ -58,6 +61,8 @@ pub struct Segment {
     pub motion: DemoMotion,
     /// The rope as it was seen when the segment started.
     pub look: PointCloud2,
+    /// A corrective segment (recorded from a failure state, `is_recovery`).
+    pub is_recovery: bool,
 }
 
 /// One gripper command of a mini-segment: the arm, the position (m) and the effort (N, 0
@@ -129,6 +134,12 @@ pub struct PolicyConfig {
     /// A gripper that closed to below this opening (m) holds nothing: the grasp missed, and
     /// the step ends there (0 = never).
     pub grasp_min_opening: f64,
+    /// Corrective segments lay what they carry at the demonstrated places on the table
+    /// ([`crate::segment::place_on_table`]).
+    pub recovery_places_on_table: bool,
+    /// With it, each grasp of a corrective segment moves onto the nearest scene point within
+    /// this distance (m; 0 = never) ([`crate::segment::snap_grasps`]).
+    pub recovery_grasp_snap: f64,
 }
 
 impl Default for PolicyConfig {
@@ -146,6 +157,8 @@ impl Default for PolicyConfig {
             gripper_closed_position: 0.0,
             gripper_max_effort: 50.0,
             grasp_min_opening: 0.003,
+            recovery_places_on_table: true,
+            recovery_grasp_snap: 0.04,
         }
     }
 }
@@ -453,7 +466,7 @@ impl<'a, R: Robot> Policy<'a, R> {
         fb.phase = "transfer".into();
         send(&fb, &times);
         let t = Instant::now();
-        let transferred = self
+        let mut transferred = self
             .call(
                 robot.transfer(&seg, &scene),
                 cancel,
@@ -468,6 +481,20 @@ impl<'a, R: Robot> Policy<'a, R> {
                 transferred.len(),
                 motion.len()
             )));
+        }
+        if seg.is_recovery && c.recovery_places_on_table {
+            if c.recovery_grasp_snap > 0.0 {
+                if let Ok(cloud) = lfd_msgs::point_cloud2::decode(&scene) {
+                    snap_grasps(
+                        motion,
+                        &mut transferred,
+                        &cloud.points,
+                        c.closed_below,
+                        c.recovery_grasp_snap,
+                    );
+                }
+            }
+            place_on_table(motion, &mut transferred, c.closed_below);
         }
         robot.show(&scene, &seg, &transferred);
 

@@ -507,6 +507,219 @@ pub fn transfer_request(
     }
 }
 
+/// Lays what a corrective segment carries where its demonstration laid it on the table.
+///
+/// A corrective move (laying a bunched rope out straight, pulling an end back out) puts the
+/// rope at places fixed on the table, not at places on the rope: warped by the map fitted
+/// between the two ropes, those places move with the rope's shape and may leave the table or
+/// the arms' reach. So, per tool frame, the poses from each grasp (the gripper closes) to its
+/// release blend from the transferred pose to the demonstrated one (smoothstep in time), and
+/// after a release they blend back to the transferred poses until the next grasp (staying
+/// demonstrated when none follows). Approaches to a grasp stay transferred; the gripper takes
+/// the rope where it lies now and puts it down where the demonstrator did.
+///
+/// Positions are blended linearly, orientations by normalized linear interpolation along the
+/// shorter arc.
+///
+/// # Example
+/// ```
+/// use lfd_executor::segment::place_on_table;
+/// use lfd_executor::DemoMotion;
+/// use lfd_msgs::geometry_msgs::Pose;
+/// let at = |x: f64| { let mut p = Pose::default(); p.position.x = x; p.orientation.w = 1.0; p };
+/// // Open, closed for samples 1..4, open again.
+/// let motion = DemoMotion {
+///     demo_id: "d".into(), segment_index: 0, frame_id: "base_footprint".into(),
+///     joint_names: vec![], positions_tj: vec![vec![]; 6], times_t: vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0],
+///     tool_frames: vec!["r_gripper_tool_frame".into()],
+///     tool_poses_ft: vec![vec![at(0.0); 6]],
+///     grippers_tf: [0.08, 0.0, 0.0, 0.0, 0.08, 0.08].iter().map(|g| vec![*g]).collect(),
+/// };
+/// let mut moved = vec![vec![at(1.0); 6]];
+/// place_on_table(&motion, &mut moved, 0.04);
+/// let x: Vec<f64> = moved[0].iter().map(|p| p.position.x).collect();
+/// assert_eq!(x[0], 1.0); // the approach: where the rope lies now
+/// assert_eq!(x[1], 1.0); // the grasp
+/// assert!(x[2] > 0.0 && x[2] < 1.0); // carried across
+/// assert_eq!(x[3], 0.0); // laid down where the demonstrator laid it
+/// assert_eq!(x[5], 0.0); // no grasp follows: stays there
+/// ```
+pub fn place_on_table(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed_below: f64) {
+    let n = motion.len();
+    let smooth = |u: f64| {
+        let u = u.clamp(0.0, 1.0);
+        u * u * (3.0 - 2.0 * u)
+    };
+    for (f, poses) in transferred.iter_mut().enumerate() {
+        let (Some(demo), true) = (motion.tool_poses_ft.get(f), poses.len() == n) else {
+            continue;
+        };
+        let closed: Vec<bool> = (0..n)
+            .map(|t| {
+                motion.grippers_tf[t]
+                    .get(f)
+                    .is_some_and(|g| *g < closed_below)
+            })
+            .collect();
+        // The weight of the demonstrated pose at each sample.
+        let mut w_t = vec![0.0; n];
+        let mut t = 0;
+        while t < n {
+            if !closed[t] {
+                t += 1;
+                continue;
+            }
+            let grasp = t;
+            while t < n && closed[t] {
+                t += 1;
+            }
+            let last = t - 1;
+            let span = motion.times_t[last] - motion.times_t[grasp];
+            for (k, w) in w_t.iter_mut().enumerate().take(t).skip(grasp) {
+                *w = if span > 0.0 {
+                    smooth((motion.times_t[k] - motion.times_t[grasp]) / span)
+                } else {
+                    1.0
+                };
+            }
+            // Open again: back towards the rope only if another grasp follows.
+            let next = (t..n).find(|&k| closed[k]);
+            let end = next.unwrap_or(n);
+            for (k, w) in w_t.iter_mut().enumerate().take(end).skip(t) {
+                *w = match next {
+                    Some(g) => {
+                        let span = motion.times_t[g] - motion.times_t[last];
+                        1.0 - smooth((motion.times_t[k] - motion.times_t[last]) / span.max(1e-9))
+                    }
+                    None => 1.0,
+                };
+            }
+        }
+        for (k, p) in poses.iter_mut().enumerate() {
+            *p = blend(p, &demo[k], w_t[k]);
+        }
+    }
+}
+
+/// Moves each grasp of a corrective segment onto the rope as the camera sees it.
+///
+/// A corrective move takes the rope by its ends, where the map fitted between the two ropes
+/// is least sure; a grasp a few centimetres past the end closes on nothing. So, per tool
+/// frame, each grasp (the sample where the gripper closes) is moved horizontally onto the
+/// nearest point of `scene_n` within `radius` (m), at the demonstrated grasp's height above
+/// the table; the approach to it moves with it (from nothing at the previous release or the
+/// segment's start to all of it at the grasp, smoothstep in time), and so does the carry
+/// while the gripper stays closed. A grasp with no scene point within `radius` is left as
+/// transferred. Call it before [`place_on_table`], which then carries the rope from the
+/// moved grasp to the demonstrated place.
+///
+/// # Example
+/// ```
+/// use lfd_executor::segment::snap_grasps;
+/// use lfd_executor::DemoMotion;
+/// use lfd_msgs::geometry_msgs::Pose;
+/// let at = |x: f64| { let mut p = Pose::default(); p.position.x = x; p.orientation.w = 1.0; p };
+/// let motion = DemoMotion {
+///     demo_id: "d".into(), segment_index: 0, frame_id: "base_footprint".into(),
+///     joint_names: vec![], positions_tj: vec![vec![]; 4], times_t: vec![0.0, 1.0, 2.0, 3.0],
+///     tool_frames: vec!["r_gripper_tool_frame".into()],
+///     tool_poses_ft: vec![vec![at(0.0); 4]],
+///     grippers_tf: [0.08, 0.08, 0.0, 0.0].iter().map(|g| vec![*g]).collect(),
+/// };
+/// let mut moved = vec![vec![at(1.0); 4]];
+/// // The rope is seen 2 cm beside the transferred grasp.
+/// snap_grasps(&motion, &mut moved, &[[1.02, 0.0, 0.0], [1.5, 0.0, 0.0]], 0.04, 0.03);
+/// let x: Vec<f64> = moved[0].iter().map(|p| p.position.x).collect();
+/// assert_eq!(x[0], 1.0); // the segment's start stays
+/// assert!((x[2] - 1.02).abs() < 1e-12 && (x[3] - 1.02).abs() < 1e-12); // grasp and carry
+/// ```
+pub fn snap_grasps(
+    motion: &DemoMotion,
+    transferred: &mut [Vec<Pose>],
+    scene_n: &[[f64; 3]],
+    closed_below: f64,
+    radius: f64,
+) {
+    let n = motion.len();
+    let smooth = |u: f64| {
+        let u = u.clamp(0.0, 1.0);
+        u * u * (3.0 - 2.0 * u)
+    };
+    for (f, poses) in transferred.iter_mut().enumerate() {
+        let (Some(demo), true) = (motion.tool_poses_ft.get(f), poses.len() == n) else {
+            continue;
+        };
+        let closed: Vec<bool> = (0..n)
+            .map(|t| motion.grippers_tf[t].get(f).is_some_and(|g| *g < closed_below))
+            .collect();
+        let mut from = 0; // where the approach to the next grasp starts
+        let mut t = 0;
+        while t < n {
+            if !closed[t] {
+                t += 1;
+                continue;
+            }
+            let grasp = t;
+            while t < n && closed[t] {
+                t += 1;
+            }
+            let p = poses[grasp].position;
+            let nearest = scene_n
+                .iter()
+                .map(|q| ((q[0] - p.x).hypot(q[1] - p.y), q))
+                .filter(|(d, _)| *d <= radius)
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((_, q)) = nearest {
+                let d = [q[0] - p.x, q[1] - p.y, demo[grasp].position.z - p.z];
+                let span = motion.times_t[grasp] - motion.times_t[from];
+                for k in from..t {
+                    let w = if k >= grasp || span <= 0.0 {
+                        1.0
+                    } else {
+                        smooth((motion.times_t[k] - motion.times_t[from]) / span)
+                    };
+                    poses[k].position.x += w * d[0];
+                    poses[k].position.y += w * d[1];
+                    poses[k].position.z += w * d[2];
+                }
+            }
+            from = t;
+        }
+    }
+}
+
+/// `a` moved towards `b` by the fraction `w` (positions linearly, orientations by normalized
+/// linear interpolation along the shorter arc).
+fn blend(a: &Pose, b: &Pose, w: f64) -> Pose {
+    if w <= 0.0 {
+        return *a;
+    }
+    if w >= 1.0 {
+        return *b;
+    }
+    let mut p = *a;
+    p.position.x += w * (b.position.x - a.position.x);
+    p.position.y += w * (b.position.y - a.position.y);
+    p.position.z += w * (b.position.z - a.position.z);
+    let (qa, qb) = (&a.orientation, &b.orientation);
+    let dot = qa.x * qb.x + qa.y * qb.y + qa.z * qb.z + qa.w * qb.w;
+    let sign = if dot < 0.0 { -1.0 } else { 1.0 };
+    let q = [
+        (1.0 - w) * qa.x + w * sign * qb.x,
+        (1.0 - w) * qa.y + w * sign * qb.y,
+        (1.0 - w) * qa.z + w * sign * qb.z,
+        (1.0 - w) * qa.w + w * sign * qb.w,
+    ];
+    let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if norm > 1e-12 {
+        p.orientation.x = q[0] / norm;
+        p.orientation.y = q[1] / norm;
+        p.orientation.z = q[2] / norm;
+        p.orientation.w = q[3] / norm;
+    }
+    p
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -81,7 +81,10 @@ pub struct Executed {
 
 /// Whether "done" segment `c` may end a goal whose last executed segment was `last`: nothing
 /// executed yet (the rope may lie in a finished state already), or the last executed segment
-/// is the one its demonstration did just before reaching it, and it ran to its end.
+/// ran to its end and is the step a demonstration does just before reaching such a state: a
+/// segment of the index before `c`'s. With several demonstrations of the same sequence the
+/// goal may take each step from a different one (segment 2 of one, then the "done" state 3 of
+/// another, whose rope looks most like the knot just tied).
 ///
 /// Why: a rope whose last move failed (a grasp that closed on nothing, a tail that slid out)
 /// can look like the finished knot to the registration cost. Measured with `knot_eval
@@ -96,6 +99,9 @@ pub struct Executed {
 /// assert!(done_in_sequence(&done, None));
 /// assert!(done_in_sequence(&done, Some(&after(2))));
 /// assert!(!done_in_sequence(&done, Some(&after(1))));
+/// // Another demonstration's step 2 leads there too.
+/// let other = Executed { demo_id: "e".into(), ..after(2) };
+/// assert!(done_in_sequence(&done, Some(&other)));
 /// // The segment before it stopped at a missed grasp.
 /// let missed = Executed { complete: false, ..after(2) };
 /// assert!(!done_in_sequence(&done, Some(&missed)));
@@ -103,7 +109,7 @@ pub struct Executed {
 pub fn done_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
     match last {
         None => true,
-        Some(e) => e.complete && e.demo_id == c.demo_id && e.segment_index + 1 == c.segment_index,
+        Some(e) => e.complete && e.segment_index + 1 == c.segment_index,
     }
 }
 
@@ -219,9 +225,11 @@ mod tests {
         let got = choose(&ranked, 1.5e-4, Some(&after("demo-3", 1)), "").unwrap();
         assert_eq!(got.chosen, next);
         assert_eq!(got.passed_over, vec![done.clone()]);
-        // Another demonstration's segment 2 is not its predecessor.
-        let got = choose(&ranked, 1.5e-4, Some(&after("demo-9", 2)), "").unwrap();
+        // Another demonstration's segment 1 is not its predecessor; its segment 2 is.
+        let got = choose(&ranked, 1.5e-4, Some(&after("demo-9", 1)), "").unwrap();
         assert_eq!(got.chosen, next);
+        let got = choose(&ranked, 1.5e-4, Some(&after("demo-9", 2)), "").unwrap();
+        assert_eq!(got.chosen, done);
         let got = choose(&ranked, 1.5e-4, Some(&after("demo-3", 2)), "").unwrap();
         assert_eq!(got.chosen, done);
         assert!(got.passed_over.is_empty());

@@ -76,6 +76,11 @@ struct Fake {
     step: Cell<usize>,
     stopped: Cell<bool>,
     gripper_goals: RefCell<Vec<GripperGoal>>,
+    /// Segments are corrective (is_recovery).
+    recovery: bool,
+    /// Transfer moves every pose by this much along x (m).
+    shift: f64,
+    plans: RefCell<Vec<PlanFollowTrajectoryRequest>>,
 }
 
 fn candidate(segment_index: u32, cost: f64, is_done: bool) -> Candidate {
@@ -101,6 +106,9 @@ impl Fake {
                 step: Cell::new(0),
                 stopped: Cell::new(false),
                 gripper_goals: RefCell::new(Vec::new()),
+                recovery: false,
+                shift: 0.0,
+                plans: RefCell::new(Vec::new()),
             },
             rx,
         )
@@ -141,6 +149,7 @@ impl Robot for Fake {
         Ok(Segment {
             motion: motion(segment_index, segment_index != 9),
             look: PointCloud2::default(),
+            is_recovery: self.recovery,
         })
     }
 
@@ -153,12 +162,17 @@ impl Robot for Fake {
         let n = self
             .transfer_count
             .unwrap_or(segment.motion.tool_frames.len());
-        Ok(vec![segment.motion.tool_poses_ft[0].clone(); n])
+        let mut poses = segment.motion.tool_poses_ft[0].clone();
+        for p in &mut poses {
+            p.position.x += self.shift;
+        }
+        Ok(vec![poses; n])
     }
 
     async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<JointTrajectory> {
         self.enter(Call::Plan).await?;
         assert_eq!(request.arms, vec!["right".to_string()]);
+        self.plans.borrow_mut().push(request.clone());
         Ok(JointTrajectory {
             joint_names: request.initial.joint_names.clone(),
             points: vec![JointTrajectoryPoint {
@@ -470,6 +484,33 @@ fn a_cancel_in_every_phase_ends_the_goal_canceled() {
         let commanded = matches!(call, Call::Grippers | Call::Execute);
         assert_eq!(fake.stopped.get(), commanded, "{call:?}");
         assert_eq!(fake.calls.borrow().last(), Some(&call));
+    }
+}
+
+#[test]
+fn a_corrective_segment_puts_what_it_carries_where_the_demonstration_did() {
+    // The transfer moves the whole path 0.2 m along x. The right gripper closes at sample 3
+    // and carries to sample 5: a standard segment is planned along the moved path; a
+    // corrective one grasps on the moved path and ends at the demonstrated place (x = 0).
+    for recovery in [false, true] {
+        let (mut fake, cancel) = Fake::new(knot_then_done());
+        fake.recovery = recovery;
+        fake.shift = 0.2;
+        let _ = run(&fake, cancel, 1);
+        let plans = fake.plans.borrow();
+        assert_eq!(plans.len(), 2, "two mini-segments move");
+        let x =
+            |plan: &PlanFollowTrajectoryRequest, k: usize| plan.target_poses[0].poses[k].position.x;
+        // The approach and the grasp stay on the rope as it lies now.
+        assert!((x(&plans[0], 0) - 0.2).abs() < 1e-12);
+        assert!((x(&plans[1], 0) - 0.2).abs() < 1e-12, "the grasp");
+        let last = plans[1].target_poses[0].poses.len() - 1;
+        let want = if recovery { 0.0 } else { 0.2 };
+        assert!(
+            (x(&plans[1], last) - want).abs() < 1e-12,
+            "recovery {recovery}: {}",
+            x(&plans[1], last)
+        );
     }
 }
 

@@ -407,6 +407,7 @@ impl InProcessRobot {
                     segment: Segment {
                         motion,
                         look: look.cloud,
+                        is_recovery: false,
                     },
                 })
             })
@@ -526,6 +527,7 @@ impl Robot for InProcessRobot {
                 let motion = DemoMotion::from_response(&r).map_err(CallError::Error)?;
                 Ok(Segment {
                     motion,
+                    is_recovery: r.segment.is_recovery,
                     look: r.look_cloud,
                 })
             }

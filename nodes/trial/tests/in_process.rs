@@ -102,3 +102,98 @@ fn the_policy_ties_the_knot_in_process_from_a_perturbed_rope() {
     let verdict = robot.backend.borrow_mut().judge().unwrap();
     assert!(verdict.is_trefoil(), "{verdict:?}");
 }
+
+/// The rope laid out in start layout 9 (a U). The library holds the knot from the straight
+/// rope and one corrective segment: the rope laid straight from layout 3, another U. The
+/// policy must choose the corrective segment first, by cost; it puts the rope down on the
+/// standard line (its places fixed on the table), and from there a standard segment, the
+/// knot's first, is nearest.
+#[test]
+fn a_corrective_segment_is_chosen_from_a_layout_and_leaves_a_state_where_the_knot_begins() {
+    use lfd_demonstrator::recovery::RecoveryScript;
+    use lfd_demonstrator::scenes::{settled_along, StartLayout};
+    use lfd_executor::Robot;
+    let model = model();
+    let params = SimParams::default();
+    let planner = || MotionPlanner::new(model.clone(), MotionParams::default()).unwrap();
+    let at_layout = |seed: u64| {
+        let l = lfd_trial::eval::start_layout(seed, &params.rope, &params.table).unwrap();
+        assert_eq!(l.kind.to_string(), "U");
+        SimBackend::new(settled_along(params, model.clone(), &l.shape, seed).unwrap())
+    };
+    let mut hands = Demonstrator::new(fresh(1), planner());
+    let knot = tie_traced(&mut hands, &mut OverhandScript::new(KnotParams::default())).unwrap();
+    assert!(knot.verdict.is_trefoil(), "{:?}", knot.verdict);
+    let mut hands = Demonstrator::new(at_layout(3), planner());
+    let fix = tie_traced(&mut hands, &mut RecoveryScript::new(StartLayout::default())).unwrap();
+
+    let scene = at_layout(9);
+    let config = PolicyConfig::default();
+    let perception = PerceptionParams::default();
+    let traced = |demo, id: &str| {
+        let mut l = InProcessRobot::library_from_traced(
+            demo,
+            &model,
+            &scene.sim,
+            5.0,
+            &config.arms,
+            LookMode::Camera,
+            &perception,
+        )
+        .unwrap();
+        for s in &mut l {
+            s.segment.motion.demo_id = id.into();
+        }
+        l
+    };
+    let mut library = traced(&knot, "knot");
+    let standard = library.len();
+    // The straightening (its first segment; the second is the parked arms).
+    let mut straighten = traced(&fix, "straighten").remove(0);
+    straighten.is_done = false;
+    straighten.segment.is_recovery = true;
+    library.push(straighten);
+    let robot = InProcessRobot {
+        backend: RefCell::new(scene),
+        library: InProcessLibrary::Traced(library),
+        planner: sim_planner(&model, 20.0).unwrap(),
+        perception,
+        transfer_setting: ("rope_transfer".into(), [0.1; 3]),
+        look_mode: LookMode::Camera,
+        transfer_mode: TransferMode::Registration,
+        plan_mode: PlanMode::Trajopt,
+        frames: RefCell::new(None),
+        shown: RefCell::new(None),
+        closed_below: config.closed_below,
+    };
+    let (_, feedback) = robot.run(&config, "", 1);
+    let steps = lfd_trial::steps(&feedback);
+    println!("{steps:?}");
+    assert_eq!(steps.len(), 1, "{steps:?}");
+    assert_eq!(
+        (steps[0].demo_id.as_str(), steps[0].segment_index),
+        ("straighten", standard as u32),
+        "{steps:?}"
+    );
+    assert_eq!(steps[0].phase, "execute", "{steps:?}");
+    // Laid straight near the standard line (x = 0.60 m) ...
+    let off = robot
+        .backend
+        .borrow()
+        .sim
+        .world
+        .rope
+        .x
+        .iter()
+        .map(|p| (p.x - StartLayout::default().start[0]).abs())
+        .fold(0.0, f64::max);
+    assert!(off < 0.05, "a node {off:.3} m off the line");
+    // ... where the knot's first segment is the nearest.
+    let look = futures::executor::block_on(robot.look()).unwrap();
+    let ranked = futures::executor::block_on(robot.nearest(&look.cloud, "")).unwrap();
+    assert_eq!(
+        (ranked[0].demo_id.as_str(), ranked[0].segment_index),
+        ("knot", 0),
+        "{ranked:?}"
+    );
+}

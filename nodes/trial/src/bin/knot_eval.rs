@@ -6,7 +6,8 @@
 //!
 //! ```text
 //! knot_eval --knot overhand --d-pert 0.03,0.10 --trials 50 --first-seed 1001 \
-//!           [--seeds FILE] [--mode dds|in-process] [--library FILE] --out DIR [--ros-args ...]
+//!           [--seeds FILE] [--layouts] [--mode dds|in-process] [--library FILE] --out DIR
+//!           [--ros-args ...]
 //! ```
 
 use std::path::PathBuf;
@@ -49,11 +50,16 @@ struct Args {
     /// A seed file (one per line, `#` comments) instead of --trials/--first-seed.
     #[arg(long)]
     seeds: Option<PathBuf>,
+    /// Start each trial from the start layout of its seed (`lfd layouts`; d_pert then
+    /// perturbs it) instead of the straight rope.
+    #[arg(long)]
+    layouts: bool,
     /// Where the trials run.
     #[arg(long, value_enum, default_value = "dds")]
     mode: Mode,
-    /// In-process: the demo library file to use (as recorded over DDS); without it one
-    /// demonstration is tied in-process first.
+    /// The demo library file. In-process: the library to use (as recorded over DDS); without
+    /// it one demonstration is tied in-process first. DDS: the running library's file, read
+    /// to count the steps that chose a corrective segment (is_recovery).
     #[arg(long)]
     library: Option<PathBuf>,
     /// In-process: the demonstrator's seed when it ties the demonstration.
@@ -130,6 +136,7 @@ fn specs(args: &Args) -> Result<Vec<TrialSpec>, String> {
                 knot: args.knot.clone(),
                 d_pert: d,
                 seed,
+                layout: args.layouts.then_some(seed),
             })
         })
         .collect())
@@ -142,10 +149,18 @@ fn describe(r: &TrialRecord) -> String {
         .map(|s| s.segment_index.to_string())
         .collect();
     format!(
-        "d_pert {:.2} seed {}: segments [{}], {}{}, as left {}, tightened {}{}",
+        "d_pert {:.2} seed {}{}: segments [{}]{}, {}{}, as left {}, tightened {}{}",
         r.spec.d_pert,
         r.spec.seed,
+        match r.spec.layout {
+            Some(_) => format!(" ({} layout)", r.layout_kind),
+            None => String::new(),
+        },
         segs.join(" "),
+        match r.corrective_steps {
+            0 => String::new(),
+            k => format!(" ({k} corrective)"),
+        },
         r.status,
         if r.claimed_success {
             " (claimed success)"
@@ -170,9 +185,14 @@ fn command_line() -> String {
 fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
     let specs = specs(args)?;
     let title = format!(
-        "{} knot, {} trials per d_pert ({} mode)",
+        "{} knot, {} trials per d_pert from {} ({} mode)",
         args.knot,
         specs.len() / args.d_pert.len().max(1),
+        if args.layouts {
+            "start layouts"
+        } else {
+            "the straight rope"
+        },
         match args.mode {
             Mode::Dds => "DDS",
             Mode::InProcess => "in-process",
@@ -192,6 +212,10 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
         Ok(Some(dir))
     };
     let pictures = picture_dir(args.pictures, "ropes")?;
+    let corrective = match &args.library {
+        Some(p) => lfd_trial::eval::corrective_segments(p)?,
+        None => Default::default(),
+    };
     let step_pictures = picture_dir(args.step_pictures, "steps")?;
     let mut progress = Progress::new(specs.len());
     let mut records: Vec<TrialRecord> = Vec::new();
@@ -226,6 +250,7 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
             runner.wait = Duration::from_secs_f64(args.wait);
             runner.step_limit = args.step_limit;
             runner.pictures = pictures.clone();
+            runner.corrective = corrective.clone();
             eprintln!("knot_eval: {} trials over DDS", specs.len());
             for s in &specs {
                 let r = runner
@@ -266,6 +291,7 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
                     let limit = args.step_limit;
                     let pictures = pictures.clone();
                     let step_pictures = step_pictures.clone();
+                    let corrective = corrective.clone();
                     scope.spawn(move || {
                         let mut runner = match InProcessRunner::new(setup, &library) {
                             Ok(r) => r,
@@ -277,6 +303,7 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
                         runner.step_limit = limit;
                         runner.pictures = pictures;
                         runner.step_pictures = step_pictures;
+                        runner.corrective = corrective;
                         for s in &mine {
                             let r = runner
                                 .run(s)

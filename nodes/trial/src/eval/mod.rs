@@ -23,6 +23,7 @@ pub mod steps;
 pub mod table;
 
 use std::cell::RefCell;
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -50,6 +51,51 @@ use crate::{refused, steps, straight_start, Trial, TrialError};
 
 /// The seconds of the perturbation's settling, as `config/sim.yaml` (`perturb_settle_time`).
 pub const PERTURB_SETTLE: f64 = 1.0;
+
+/// The corrective segments of a library (`is_recovery`), as (demonstration id, segment
+/// index): what the harness counts as a corrective step.
+pub type CorrectiveSegments = HashSet<(String, u32)>;
+
+/// The corrective segments of the library file `path`.
+///
+/// # Errors
+/// The file is missing or not a demo library.
+pub fn corrective_segments(path: &Path) -> Result<CorrectiveSegments, String> {
+    let lib = lfd_demo_library::Library::open_existing(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let all = lib
+        .list(None)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(all
+        .into_iter()
+        .filter(|s| s.is_recovery)
+        .map(|s| (s.key.demo_id, s.key.index))
+        .collect())
+}
+
+fn corrective_steps(steps: &[crate::StepReport], corrective: &CorrectiveSegments) -> usize {
+    steps
+        .iter()
+        .filter(|s| corrective.contains(&(s.demo_id.clone(), s.segment_index)))
+        .count()
+}
+
+/// Start layout `seed` for a rope of `rope` on `table`, within both arms' reach.
+///
+/// # Errors
+/// No layout fits.
+pub fn start_layout(
+    seed: u64,
+    rope: &lfd_sim::rope::RopeParams,
+    table: &lfd_sim::world::TableParams,
+) -> Result<lfd_sim::layout::Layout, TrialError> {
+    lfd_sim::layout::layout(seed, rope, table, &lfd_sim::scenario::Workspace::reach()).map_err(
+        |e| TrialError::Refused {
+            call: "layout".into(),
+            message: e.to_string(),
+        },
+    )
+}
 
 /// Runs trials one at a time.
 pub trait TrialRunner {
@@ -83,12 +129,18 @@ pub struct DdsRunner {
     pub step_limit: u32,
     /// Where to draw each trial's final rope (`<d_pert cm>cm_seed<seed>.png`), if anywhere.
     pub pictures: Option<PathBuf>,
+    /// The library's corrective segments (counted per trial).
+    pub corrective: CorrectiveSegments,
 }
 
 /// The picture file of trial `spec` in `dir`.
 pub fn picture_path(dir: &Path, spec: &TrialSpec) -> PathBuf {
+    let start = spec
+        .layout
+        .map(|l| format!("layout{l}_"))
+        .unwrap_or_default();
     dir.join(format!(
-        "{}_{:.0}cm_seed{}.png",
+        "{}_{start}{:.0}cm_seed{}.png",
         spec.knot,
         spec.d_pert * 100.0,
         spec.seed
@@ -105,6 +157,7 @@ impl DdsRunner {
             goal_timeout: Duration::from_secs(900),
             step_limit: 0,
             pictures: None,
+            corrective: CorrectiveSegments::new(),
         }
     }
 }
@@ -115,7 +168,16 @@ impl TrialRunner for DdsRunner {
         let (wait, timeout, limit) = (self.wait, self.goal_timeout, self.step_limit);
         let trial = &self.trial;
         self.rt.block_on(async {
-            trial.reset_straight(spec.seed as i64, wait).await?;
+            let layout_kind = match spec.layout {
+                Some(l) => trial
+                    .reset_layout(l, spec.seed as i64, wait)
+                    .await?
+                    .to_string(),
+                None => {
+                    trial.reset_straight(spec.seed as i64, wait).await?;
+                    "straight".to_string()
+                }
+            };
             if spec.d_pert > 0.0 {
                 trial
                     .perturb(spec.d_pert, 5, spec.seed as i64, wait)
@@ -135,6 +197,8 @@ impl TrialRunner for DdsRunner {
             let s = steps(&exec.feedback);
             Ok(TrialRecord {
                 spec: spec.clone(),
+                layout_kind,
+                corrective_steps: corrective_steps(&s, &self.corrective),
                 phase_times: phase_times(&s),
                 steps: s,
                 status: format!("{:?}", exec.status),
@@ -276,6 +340,8 @@ pub struct InProcessRunner {
     pub pictures: Option<PathBuf>,
     /// Where to draw each trial's steps ([`steps::steps_png`]), if anywhere.
     pub step_pictures: Option<PathBuf>,
+    /// The library's corrective segments (counted per trial).
+    pub corrective: CorrectiveSegments,
 }
 
 impl InProcessRunner {
@@ -304,6 +370,7 @@ impl InProcessRunner {
             step_limit: 0,
             pictures: None,
             step_pictures: None,
+            corrective: CorrectiveSegments::new(),
         })
     }
 
@@ -321,10 +388,21 @@ impl TrialRunner for InProcessRunner {
                 call: "reset".into(),
                 message: m,
             })?;
+        let layout_kind;
         {
             let sim = &mut backend.sim;
             let p = sim.params.rope;
-            let shape = straight_start(p.length, p.radius);
+            let shape = match spec.layout {
+                Some(l) => {
+                    let l = start_layout(l, &p, &sim.params.table)?;
+                    layout_kind = l.kind.to_string();
+                    l.shape
+                }
+                None => {
+                    layout_kind = "straight".to_string();
+                    straight_start(p.length, p.radius)
+                }
+            };
             let r =
                 lfd_sim::node::handle_reset(sim, &SimResetRequest::along(&shape, spec.seed as i64));
             refused("reset", r.success, &r.message)?;
@@ -378,6 +456,8 @@ impl TrialRunner for InProcessRunner {
         }
         Ok(TrialRecord {
             spec: spec.clone(),
+            layout_kind,
+            corrective_steps: corrective_steps(&s, &self.corrective),
             phase_times: phase_times(&s),
             steps: s,
             status: if result.success {

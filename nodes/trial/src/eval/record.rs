@@ -13,6 +13,9 @@ pub struct TrialSpec {
     pub d_pert: f64,
     /// Seed of the perturbation's directions (and of the camera noise).
     pub seed: u64,
+    /// The start: start layout `Some(seed)` ([`lfd_sim::layout`]), or the standard straight
+    /// rope (`None`); d_pert then perturbs it.
+    pub layout: Option<u64>,
 }
 
 /// How one trial ended.
@@ -39,6 +42,10 @@ pub struct TrialRecord {
     /// Seconds per phase, summed over the steps: perception, lookup, transfer, planning,
     /// execution.
     pub phase_times: [f64; 5],
+    /// The start layout's kind (`straight` for the standard rope).
+    pub layout_kind: String,
+    /// Steps that chose a corrective segment (`is_recovery`).
+    pub corrective_steps: usize,
 }
 
 /// The judge's name for the knot a task ties (`overhand` → `trefoil`).
@@ -87,7 +94,7 @@ impl TrialRecord {
     }
 
     /// The CSV header of [`TrialRecord::csv_row`].
-    pub const CSV_HEADER: &'static str = "knot,d_pert,seed,steps,segments,costs,repeats,misses,status,error_code,claimed_success,as_left,tightened,tied,false_success,wall_s,perception_s,lookup_s,transfer_s,planning_s,execution_s,message";
+    pub const CSV_HEADER: &'static str = "knot,d_pert,seed,layout,layout_kind,steps,segments,costs,repeats,misses,corrective_steps,status,error_code,claimed_success,as_left,tightened,tied,false_success,wall_s,perception_s,lookup_s,transfer_s,planning_s,execution_s,message";
 
     /// One CSV row (segments and costs `;`-separated, the message quoted).
     pub fn csv_row(&self) -> String {
@@ -103,15 +110,18 @@ impl TrialRecord {
             .collect();
         let t = &self.phase_times;
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.2},{:.3},{:.3},{:.3},{:.3},{:.3},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.2},{:.3},{:.3},{:.3},{:.3},{:.3},{}",
             self.spec.knot,
             self.spec.d_pert,
             self.spec.seed,
+            self.spec.layout.map(|l| l.to_string()).unwrap_or_default(),
+            self.layout_kind,
             self.steps.len(),
             segments.join(";"),
             costs.join(";"),
             self.repeats(),
             self.misses(),
+            self.corrective_steps,
             self.status,
             self.error_code,
             self.claimed_success,

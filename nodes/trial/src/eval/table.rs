@@ -66,6 +66,10 @@ pub struct Cell {
     pub false_successes: usize,
     /// Ended at the step limit.
     pub step_limits: usize,
+    /// Trials in which a corrective segment was chosen at least once.
+    pub corrected: usize,
+    /// ... and that ended tied.
+    pub corrected_tied: usize,
 }
 
 impl Cell {
@@ -97,12 +101,18 @@ pub fn cells(records: &[TrialRecord]) -> Vec<Cell> {
             claimed: 0,
             false_successes: 0,
             step_limits: 0,
+            corrected: 0,
+            corrected_tied: 0,
         });
         c.trials += 1;
         c.tied += usize::from(r.tied());
         c.claimed += usize::from(r.claimed_success);
         c.false_successes += usize::from(r.false_success());
         c.step_limits += usize::from(r.message.contains("step limit"));
+        if r.corrective_steps > 0 {
+            c.corrected += 1;
+            c.corrected_tied += usize::from(r.tied());
+        }
     }
     by.into_values().collect()
 }
@@ -125,9 +135,9 @@ pub fn table_markdown(records: &[TrialRecord], title: &str, command: &str) -> St
     );
     let _ = writeln!(
         s,
-        "| knot | d_pert | tied | rate (95 % interval) | false successes | claimed success | step limit | paper (PR2) |"
+        "| knot | d_pert | tied | rate (95 % interval) | false successes | claimed success | step limit | corrective chosen (then tied) | paper (PR2) |"
     );
-    let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- |");
+    let _ = writeln!(s, "| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     for c in cells(records) {
         let (lo, hi) = c.interval();
         let paper = match paper(&c.knot, c.d_pert) {
@@ -136,7 +146,7 @@ pub fn table_markdown(records: &[TrialRecord], title: &str, command: &str) -> St
         };
         let _ = writeln!(
             s,
-            "| {} | {:.0} cm | {}/{} | {} ({}–{}) | {} | {} | {} | {} |",
+            "| {} | {:.0} cm | {}/{} | {} ({}–{}) | {} | {} | {} | {} ({}) | {} |",
             c.knot,
             c.d_pert * 100.0,
             c.tied,
@@ -147,6 +157,8 @@ pub fn table_markdown(records: &[TrialRecord], title: &str, command: &str) -> St
             c.false_successes,
             c.claimed,
             c.step_limits,
+            c.corrected,
+            c.corrected_tied,
             paper
         );
     }
