@@ -43,7 +43,8 @@ build_sim_loop() {
         -p lfd_trajopt -p lfd_executor -p lfd_demonstrator -p lfd_trial -p lfd_cli
 }
 
-# start_sim_loop LIBRARY RTF : the simulated PR2 and every pipeline node, on loopback.
+# start_sim_loop LIBRARY RTF : the simulated PR2 and every pipeline node, on loopback (the
+# executor also gets the array executor_args, e.g. (-p done_max_cost:=1e-4), if set).
 start_sim_loop() {
     local library=$1 rtf=$2
     echo "==> starting the simulated PR2 and the pipeline (logs in $logs/)"
@@ -52,7 +53,7 @@ start_sim_loop() {
     start registration registration_node --ros-args --params-file config/registration.yaml -p loopback_only:=true
     start demo_library demo_library_node --ros-args --params-file config/demo_library.yaml -p loopback_only:=true -p library:="$library"
     start trajopt trajopt_node --ros-args --params-file config/trajopt.yaml -p loopback_only:=true -p self_collision:=false
-    start executor executor_node --ros-args --params-file config/executor.yaml -p loopback_only:=true
+    start executor executor_node --ros-args --params-file config/executor.yaml -p loopback_only:=true ${executor_args[@]+"${executor_args[@]}"}
 }
 
 # ensure_library LIBRARY DEMOS SEED : records DEMOS overhand-knot demonstrations in simulation

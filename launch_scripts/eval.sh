@@ -4,14 +4,15 @@
 #
 #   launch_scripts/eval.sh [--knot overhand] [--d-pert 0.03,0.10] [--trials N] [--first-seed S]
 #                          [--seeds FILE] [--layouts] [--mode dds|in-process] [--library FILE] [--demos K]
-#                          [--demo-seed N] [--jobs N] [--pictures] [--step-pictures] [--out DIR]
-#                          [--no-build]
+#                          [--demo-seed N] [--jobs N] [--done-max-cost C] [--pictures]
+#                          [--step-pictures] [--out DIR] [--no-build]
 #
 # --mode dds (the default) starts the simulated PR2 and every node once, records --demos
 # demonstrations into --library if it holds none, and runs every trial against them over DDS
 # (the simulator is reset between trials). --mode in-process runs the executor's policy with
 # the simulator, perception, ranking, registration and trajopt as libraries, --jobs trials at
 # once, on --library if given (else on one demonstration tied in-process).
+# --done-max-cost sets the executor's done_max_cost (both modes; default config/executor.yaml's).
 # --layouts starts each trial from the start layout of its seed (lfd layouts) instead of the
 # straight rope. --pictures also draws each trial's final rope into DIR/ropes/; --step-pictures (in-process)
 # draws each trial's steps into DIR/steps/ (what each step saw, and where it aimed).
@@ -24,18 +25,19 @@ in_private_netns "$@"
 cd "$here/.."
 
 mode=dds out=out/eval library="" demos=1 demo_seed=1 build=1
-pass=()
+pass=() executor_args=() done_max=()
 while [[ $# -gt 0 ]]; do
     case $1 in
         --knot|--d-pert|--trials|--first-seed|--seeds|--jobs|--step-limit) pass+=("$1" "$2"); shift 2 ;;
         --pictures|--step-pictures|--layouts) pass+=("$1"); shift ;;
         --mode) mode=$2; shift 2 ;;
+        --done-max-cost) executor_args=(-p "done_max_cost:=$2"); done_max=(--done-max-cost "$2"); shift 2 ;;
         --library) library=$2; shift 2 ;;
         --demos) demos=$2; shift 2 ;;
         --demo-seed) demo_seed=$2; shift 2 ;;
         --out) out=$2; shift 2 ;;
         --no-build) build=0; shift ;;
-        -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
         *) echo "eval.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -55,7 +57,7 @@ case $mode in
         if [[ $build == 1 ]]; then cargo build --release -p lfd_trial --bin knot_eval; fi
         lib=()
         [[ -n $library ]] && lib=(--library "$library")
-        "$bin/knot_eval" --mode in-process --demo-seed "$demo_seed" --out "$out" "${lib[@]}" "${pass[@]}"
+        "$bin/knot_eval" --mode in-process --demo-seed "$demo_seed" --out "$out" "${lib[@]}" ${done_max[@]+"${done_max[@]}"} "${pass[@]}"
         ;;
     *) echo "eval.sh: --mode must be dds or in-process, not $mode" >&2; exit 2 ;;
 esac

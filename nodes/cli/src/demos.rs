@@ -246,7 +246,7 @@ pub fn demos(cmd: &DemosCommand) -> Result<DemosReport, CliError> {
                 .map(|dirs| read_demo(dirs))
                 .collect::<Result<Vec<_>, _>>()?;
             let mut lib = Library::open(&a.library).map_err(lib_err)?;
-            if demos.len() == 1 && is_segment_dir(&a.dirs[0]) {
+            if demos.len() == 1 {
                 let one = demos.into_iter().next().unwrap_or_default();
                 return store_demo(&mut lib, one);
             }

@@ -513,10 +513,12 @@ pub fn transfer_request(
 /// rope at places fixed on the table, not at places on the rope: warped by the map fitted
 /// between the two ropes, those places move with the rope's shape and may leave the table or
 /// the arms' reach. So, per tool frame, the poses from each grasp (the gripper closes) to its
-/// release blend from the transferred pose to the demonstrated one (smoothstep in time), and
-/// after a release they blend back to the transferred poses until the next grasp (staying
-/// demonstrated when none follows). Approaches to a grasp stay transferred; the gripper takes
-/// the rope where it lies now and puts it down where the demonstrator did.
+/// release blend from the transferred pose to the demonstrated one, by the fraction of the
+/// carry done (the distance the demonstrated tool has travelled since the grasp, smoothstep;
+/// a hand that holds still while the other takes its end holds still here too), and after a
+/// release they blend back to the transferred poses until the next grasp (staying where they
+/// are when none follows). Approaches to a grasp stay transferred; the gripper takes the rope
+/// where it lies now and puts it down where the demonstrator did.
 ///
 /// Positions are blended linearly, orientations by normalized linear interpolation along the
 /// shorter arc.
@@ -527,22 +529,24 @@ pub fn transfer_request(
 /// use lfd_executor::DemoMotion;
 /// use lfd_msgs::geometry_msgs::Pose;
 /// let at = |x: f64| { let mut p = Pose::default(); p.position.x = x; p.orientation.w = 1.0; p };
-/// // Open, closed for samples 1..4, open again.
+/// // The demonstrator closed at sample 1, carried 1 m along x and let go after sample 3.
+/// let demo_x = [0.0, 0.0, 0.5, 1.0, 1.0, 1.0];
 /// let motion = DemoMotion {
 ///     demo_id: "d".into(), segment_index: 0, frame_id: "base_footprint".into(),
 ///     joint_names: vec![], positions_tj: vec![vec![]; 6], times_t: vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0],
 ///     tool_frames: vec!["r_gripper_tool_frame".into()],
-///     tool_poses_ft: vec![vec![at(0.0); 6]],
+///     tool_poses_ft: vec![demo_x.iter().map(|x| at(*x)).collect()],
 ///     grippers_tf: [0.08, 0.0, 0.0, 0.0, 0.08, 0.08].iter().map(|g| vec![*g]).collect(),
 /// };
-/// let mut moved = vec![vec![at(1.0); 6]];
+/// // The rope lies 0.2 m further along x: the transfer moved everything.
+/// let mut moved = vec![demo_x.iter().map(|x| at(x + 0.2)).collect::<Vec<_>>()];
 /// place_on_table(&motion, &mut moved, 0.04);
 /// let x: Vec<f64> = moved[0].iter().map(|p| p.position.x).collect();
-/// assert_eq!(x[0], 1.0); // the approach: where the rope lies now
-/// assert_eq!(x[1], 1.0); // the grasp
-/// assert!(x[2] > 0.0 && x[2] < 1.0); // carried across
-/// assert_eq!(x[3], 0.0); // laid down where the demonstrator laid it
-/// assert_eq!(x[5], 0.0); // no grasp follows: stays there
+/// assert_eq!(x[0], 0.2); // the approach: where the rope lies now
+/// assert_eq!(x[1], 0.2); // the grasp
+/// assert!((x[2] - 0.6).abs() < 1e-12); // half the carry done: half way to the demonstration
+/// assert_eq!(x[3], 1.0); // laid down where the demonstrator laid it
+/// assert_eq!(x[5], 1.0); // no grasp follows: stays there
 /// ```
 pub fn place_on_table(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed_below: f64) {
     let n = motion.len();
@@ -561,6 +565,21 @@ pub fn place_on_table(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed
                     .is_some_and(|g| *g < closed_below)
             })
             .collect();
+        // How far the demonstrated tool has travelled along samples a..=k, as a fraction of
+        // a..=b: the blend follows the carry, not the clock (a hand that holds still while
+        // the other one takes its end holds still here too).
+        let travelled = |a: usize, b: usize| -> Vec<f64> {
+            let mut d = vec![0.0];
+            for k in a + 1..=b {
+                let (p, q) = (&demo[k - 1].position, &demo[k].position);
+                let step = ((q.x - p.x).powi(2) + (q.y - p.y).powi(2) + (q.z - p.z).powi(2)).sqrt();
+                d.push(d[d.len() - 1] + step);
+            }
+            let total = d[d.len() - 1];
+            d.iter()
+                .map(|x| if total > 1e-9 { x / total } else { 0.0 })
+                .collect()
+        };
         // The weight of the demonstrated pose at each sample.
         let mut w_t = vec![0.0; n];
         let mut t = 0;
@@ -574,25 +593,22 @@ pub fn place_on_table(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed
                 t += 1;
             }
             let last = t - 1;
-            let span = motion.times_t[last] - motion.times_t[grasp];
-            for (k, w) in w_t.iter_mut().enumerate().take(t).skip(grasp) {
-                *w = if span > 0.0 {
-                    smooth((motion.times_t[k] - motion.times_t[grasp]) / span)
-                } else {
-                    1.0
-                };
+            for (k, u) in (grasp..=last).zip(travelled(grasp, last)) {
+                w_t[k] = smooth(u);
             }
             // Open again: back towards the rope only if another grasp follows.
-            let next = (t..n).find(|&k| closed[k]);
-            let end = next.unwrap_or(n);
-            for (k, w) in w_t.iter_mut().enumerate().take(end).skip(t) {
-                *w = match next {
-                    Some(g) => {
-                        let span = motion.times_t[g] - motion.times_t[last];
-                        1.0 - smooth((motion.times_t[k] - motion.times_t[last]) / span.max(1e-9))
+            let reached = w_t[last];
+            match (t..n).find(|&k| closed[k]) {
+                Some(g) => {
+                    for (k, u) in (last..=g).zip(travelled(last, g)).skip(1) {
+                        w_t[k] = reached * (1.0 - smooth(u));
                     }
-                    None => 1.0,
-                };
+                }
+                None => {
+                    for w in w_t.iter_mut().skip(t) {
+                        *w = reached;
+                    }
+                }
             }
         }
         for (k, p) in poses.iter_mut().enumerate() {

@@ -103,7 +103,7 @@ fn the_policy_ties_the_knot_in_process_from_a_perturbed_rope() {
     assert!(verdict.is_trefoil(), "{verdict:?}");
 }
 
-/// The rope laid out in start layout 9 (a U). The library holds the knot from the straight
+/// The rope laid out in start layout 9 (a U, `u`). The library holds the knot from the straight
 /// rope and one corrective segment: the rope laid straight from layout 3, another U. The
 /// policy must choose the corrective segment first, by cost; it puts the rope down on the
 /// standard line (its places fixed on the table), and from there a standard segment, the
@@ -118,7 +118,7 @@ fn a_corrective_segment_is_chosen_from_a_layout_and_leaves_a_state_where_the_kno
     let planner = || MotionPlanner::new(model.clone(), MotionParams::default()).unwrap();
     let at_layout = |seed: u64| {
         let l = lfd_trial::eval::start_layout(seed, &params.rope, &params.table).unwrap();
-        assert_eq!(l.kind.to_string(), "U");
+        assert_eq!(l.kind.to_string(), "u");
         SimBackend::new(settled_along(params, model.clone(), &l.shape, seed).unwrap())
     };
     let mut hands = Demonstrator::new(fresh(1), planner());

@@ -68,6 +68,10 @@ struct Args {
     /// In-process: trials run at once (0 = one per core).
     #[arg(long, default_value_t = 0)]
     jobs: usize,
+    /// In-process: the policy's done_max_cost (default: the executor's, 1.5e-4); over DDS it
+    /// is the executor node's parameter (`eval.sh --done-max-cost` sets both).
+    #[arg(long)]
+    done_max_cost: Option<f64>,
     /// Step limit of each goal (0 = the executor's, 8).
     #[arg(long, default_value_t = 0)]
     step_limit: u32,
@@ -101,6 +105,15 @@ fn main() -> ExitCode {
         Ok(a) => a,
         Err(code) => return code,
     };
+    if args.mode == Mode::InProcess {
+        // The policy's log (every step's choice, grasp and miss) at RUST_LOG's level; off by
+        // default, under the progress bar.
+        let _ = env_logger::Builder::new()
+            .filter_level(log::LevelFilter::Off)
+            .parse_env("RUST_LOG")
+            .format_timestamp_millis()
+            .try_init();
+    }
     match run(&args, &ros) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -202,6 +215,9 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
     if args.step_pictures && args.mode == Mode::Dds {
         return Err("--step-pictures needs --mode in-process".into());
     }
+    if args.done_max_cost.is_some() && args.mode == Mode::Dds {
+        return Err("--done-max-cost is for --mode in-process; over DDS set the executor's done_max_cost parameter (eval.sh --done-max-cost sets it)".into());
+    }
     // OUT/<name>, made, when `wanted`.
     let picture_dir = |wanted: bool, name: &str| -> Result<Option<PathBuf>, String> {
         if !wanted {
@@ -260,7 +276,13 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
             }
         }
         Mode::InProcess => {
-            let setup = InProcessSetup::new(&args.urdf)?;
+            let mut setup = InProcessSetup::new(&args.urdf)?;
+            if let Some(c) = args.done_max_cost {
+                if !(c.is_finite() && c >= 0.0) {
+                    return Err(format!("--done-max-cost {c}: must be a cost ≥ 0"));
+                }
+                setup.policy.done_max_cost = c;
+            }
             let source = match &args.library {
                 Some(p) => LibrarySource::File(p.clone()),
                 None => LibrarySource::Traced {
