@@ -119,7 +119,7 @@ impl Script for RecoveryScript {
         s.extend(pick(Arm::Left, left_node, 0.0, self.open));
         let lift = PoseSpec::Relative(Vector3::new(0.0, 0.0, self.carry_height));
         s.push(ScriptStep::MoveBoth {
-            to: [lift.clone(), lift],
+            to: [lift, lift],
             duration: 0.5,
         });
         s.push(ScriptStep::MoveBoth {

@@ -416,7 +416,6 @@ pub fn run_session(
     cfg: &SessionConfig,
     report: &mut dyn FnMut(&DemoOutcome),
 ) -> Result<Vec<DemoOutcome>, DemonstratorError> {
-    use crate::execute::RunReport;
     let mut kept = Vec::new();
     if cfg.variation == "layouts" {
         return record_from_layouts(hands, services, cfg, report);
@@ -443,23 +442,7 @@ pub fn run_session(
                 cfg.seed as i64,
                 cfg.settle_time,
             )?;
-            let mut script = crate::overhand::OverhandScript::new(Default::default());
-            let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemonstratorError>| {
-                if run.is_err() {
-                    return Ok((false, "failed".to_string()));
-                }
-                let v = b.judge()?;
-                Ok((v.is_trefoil(), v.kind))
-            };
-            let out = record_demo(
-                hands,
-                services,
-                &cfg.task,
-                &mut script,
-                false,
-                attempt,
-                &mut decide,
-            )?;
+            let out = record_knot(hands, services, &cfg.task, attempt)?;
             report(&out);
             if out.kept {
                 kept.push(out);
@@ -468,11 +451,7 @@ pub fn run_session(
             }
         }
         if !done {
-            return Err(DemonstratorError::Script(format!(
-                "demonstration {} was not tied in {} attempt(s)",
-                k + 1,
-                cfg.max_attempts
-            )));
+            return Err(not_tied(k, cfg.max_attempts));
         }
     }
     if cfg.record_recovery {
@@ -559,7 +538,6 @@ fn record_from_layouts(
     cfg: &SessionConfig,
     report: &mut dyn FnMut(&DemoOutcome),
 ) -> Result<Vec<DemoOutcome>, DemonstratorError> {
-    use crate::execute::RunReport;
     let mut kept = Vec::new();
     for k in 0..cfg.demos {
         let mut done = false;
@@ -575,29 +553,17 @@ fn record_from_layouts(
                 cfg.settle_time,
             )?;
             let mut straight = record_straightening(hands, services, &cfg.task, attempt)?;
-            straight.note = format!("start layout {layout}");
+            straight.note = if straight.note.is_empty() {
+                format!("start layout {layout}")
+            } else {
+                format!("start layout {layout}: {}", straight.note)
+            };
             report(&straight);
             if !straight.kept {
                 continue;
             }
             kept.push(straight);
-            let mut script = crate::overhand::OverhandScript::new(Default::default());
-            let mut decide = |b: &mut DdsBackend, run: &Result<RunReport, DemonstratorError>| {
-                if run.is_err() {
-                    return Ok((false, "failed".to_string()));
-                }
-                let v = b.judge()?;
-                Ok((v.is_trefoil(), v.kind))
-            };
-            let out = record_demo(
-                hands,
-                services,
-                &cfg.task,
-                &mut script,
-                false,
-                attempt,
-                &mut decide,
-            )?;
+            let out = record_knot(hands, services, &cfg.task, attempt)?;
             report(&out);
             if out.kept {
                 kept.push(out);
@@ -606,12 +572,47 @@ fn record_from_layouts(
             }
         }
         if !done {
-            return Err(DemonstratorError::Script(format!(
-                "demonstration {} was not tied in {} attempt(s)",
-                k + 1,
-                cfg.max_attempts
-            )));
+            return Err(not_tied(k, cfg.max_attempts));
         }
     }
     Ok(kept)
+}
+
+/// Records one knot demonstration from the rope as it lies: the overhand script, kept when the
+/// judge calls it a trefoil as left and after the tightening test.
+///
+/// # Errors
+/// A recording call failed.
+fn record_knot(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    task: &str,
+    attempt: usize,
+) -> Result<DemoOutcome, DemonstratorError> {
+    let mut script = crate::overhand::OverhandScript::new(Default::default());
+    let mut decide =
+        |b: &mut DdsBackend, run: &Result<crate::execute::RunReport, DemonstratorError>| {
+            if run.is_err() {
+                return Ok((false, "failed".to_string()));
+            }
+            let v = b.judge()?;
+            Ok((v.is_trefoil(), v.kind))
+        };
+    record_demo(
+        hands,
+        services,
+        task,
+        &mut script,
+        false,
+        attempt,
+        &mut decide,
+    )
+}
+
+/// Demonstration `k` (0-based) was not tied in `attempts` attempts.
+fn not_tied(k: usize, attempts: usize) -> DemonstratorError {
+    DemonstratorError::Script(format!(
+        "demonstration {} was not tied in {attempts} attempt(s)",
+        k + 1
+    ))
 }

@@ -550,21 +550,11 @@ pub fn transfer_request(
 /// ```
 pub fn place_on_table(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed_below: f64) {
     let n = motion.len();
-    let smooth = |u: f64| {
-        let u = u.clamp(0.0, 1.0);
-        u * u * (3.0 - 2.0 * u)
-    };
     for (f, poses) in transferred.iter_mut().enumerate() {
         let (Some(demo), true) = (motion.tool_poses_ft.get(f), poses.len() == n) else {
             continue;
         };
-        let closed: Vec<bool> = (0..n)
-            .map(|t| {
-                motion.grippers_tf[t]
-                    .get(f)
-                    .is_some_and(|g| *g < closed_below)
-            })
-            .collect();
+        let closed = closed_t(motion, f, closed_below);
         // How far the demonstrated tool has travelled along samples a..=k, as a fraction of
         // a..=b: the blend follows the carry, not the clock (a hand that holds still while
         // the other one takes its end holds still here too).
@@ -594,14 +584,14 @@ pub fn place_on_table(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed
             }
             let last = t - 1;
             for (k, u) in (grasp..=last).zip(travelled(grasp, last)) {
-                w_t[k] = smooth(u);
+                w_t[k] = smoothstep(u);
             }
             // Open again: back towards the rope only if another grasp follows.
             let reached = w_t[last];
             match (t..n).find(|&k| closed[k]) {
                 Some(g) => {
                     for (k, u) in (last..=g).zip(travelled(last, g)).skip(1) {
-                        w_t[k] = reached * (1.0 - smooth(u));
+                        w_t[k] = reached * (1.0 - smoothstep(u));
                     }
                 }
                 None => {
@@ -657,17 +647,11 @@ pub fn snap_grasps(
     radius: f64,
 ) {
     let n = motion.len();
-    let smooth = |u: f64| {
-        let u = u.clamp(0.0, 1.0);
-        u * u * (3.0 - 2.0 * u)
-    };
     for (f, poses) in transferred.iter_mut().enumerate() {
         let (Some(demo), true) = (motion.tool_poses_ft.get(f), poses.len() == n) else {
             continue;
         };
-        let closed: Vec<bool> = (0..n)
-            .map(|t| motion.grippers_tf[t].get(f).is_some_and(|g| *g < closed_below))
-            .collect();
+        let closed = closed_t(motion, f, closed_below);
         let mut from = 0; // where the approach to the next grasp starts
         let mut t = 0;
         while t < n {
@@ -688,20 +672,35 @@ pub fn snap_grasps(
             if let Some((_, q)) = nearest {
                 let d = [q[0] - p.x, q[1] - p.y, demo[grasp].position.z - p.z];
                 let span = motion.times_t[grasp] - motion.times_t[from];
-                for k in from..t {
+                for (k, pose) in poses.iter_mut().enumerate().take(t).skip(from) {
                     let w = if k >= grasp || span <= 0.0 {
                         1.0
                     } else {
-                        smooth((motion.times_t[k] - motion.times_t[from]) / span)
+                        smoothstep((motion.times_t[k] - motion.times_t[from]) / span)
                     };
-                    poses[k].position.x += w * d[0];
-                    poses[k].position.y += w * d[1];
-                    poses[k].position.z += w * d[2];
+                    pose.position.x += w * d[0];
+                    pose.position.y += w * d[1];
+                    pose.position.z += w * d[2];
                 }
             }
             from = t;
         }
     }
+}
+
+/// 3u² − 2u³ of `u` clamped to 0..=1: 0 and 1 at the ends, flat at both.
+fn smoothstep(u: f64) -> f64 {
+    let u = u.clamp(0.0, 1.0);
+    u * u * (3.0 - 2.0 * u)
+}
+
+/// Whether tool frame `f`'s gripper is closed (below `closed_below`) at each sample.
+fn closed_t(motion: &DemoMotion, f: usize, closed_below: f64) -> Vec<bool> {
+    motion
+        .grippers_tf
+        .iter()
+        .map(|row| row.get(f).is_some_and(|g| *g < closed_below))
+        .collect()
 }
 
 /// `a` moved towards `b` by the fraction `w` (positions linearly, orientations by normalized

@@ -54,7 +54,17 @@ fn motion(segment_index: u32, moving: bool) -> DemoMotion {
             .collect(),
         times_t: (0..t_len).map(|t| 0.5 * t as f64).collect(),
         tool_frames: vec!["r_gripper_tool_frame".into(), "l_gripper_tool_frame".into()],
-        tool_poses_ft: vec![vec![Pose::default(); t_len]; 2],
+        // The right tool travels 0.1 m along x per sample (the left one stays).
+        tool_poses_ft: vec![
+            (0..t_len)
+                .map(|t| {
+                    let mut p = Pose::default();
+                    p.position.x = 0.1 * t as f64;
+                    p
+                })
+                .collect(),
+            vec![Pose::default(); t_len],
+        ],
         grippers_tf: (0..t_len)
             .map(|t| vec![if t < 3 { 0.08 } else { 0.0 }, 0.08])
             .collect(),
@@ -490,8 +500,9 @@ fn a_cancel_in_every_phase_ends_the_goal_canceled() {
 #[test]
 fn a_corrective_segment_puts_what_it_carries_where_the_demonstration_did() {
     // The transfer moves the whole path 0.2 m along x. The right gripper closes at sample 3
-    // and carries to sample 5: a standard segment is planned along the moved path; a
-    // corrective one grasps on the moved path and ends at the demonstrated place (x = 0).
+    // (x 0.3 as demonstrated) and carries to sample 5 (x 0.5): a standard segment is planned
+    // along the moved path; a corrective one grasps on the moved path and ends at the
+    // demonstrated place.
     for recovery in [false, true] {
         let (mut fake, cancel) = Fake::new(knot_then_done());
         fake.recovery = recovery;
@@ -503,9 +514,9 @@ fn a_corrective_segment_puts_what_it_carries_where_the_demonstration_did() {
             |plan: &PlanFollowTrajectoryRequest, k: usize| plan.target_poses[0].poses[k].position.x;
         // The approach and the grasp stay on the rope as it lies now.
         assert!((x(&plans[0], 0) - 0.2).abs() < 1e-12);
-        assert!((x(&plans[1], 0) - 0.2).abs() < 1e-12, "the grasp");
+        assert!((x(&plans[1], 0) - 0.5).abs() < 1e-12, "the grasp");
         let last = plans[1].target_poses[0].poses.len() - 1;
-        let want = if recovery { 0.0 } else { 0.2 };
+        let want = if recovery { 0.5 } else { 0.7 };
         assert!(
             (x(&plans[1], last) - want).abs() < 1e-12,
             "recovery {recovery}: {}",

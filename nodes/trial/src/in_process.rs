@@ -217,7 +217,16 @@ impl ShownStep {
                 .collect()
         };
         Self {
-            segment: format!("{}/{}", m.demo_id, m.segment_index),
+            segment: format!(
+                "{}/{}{}",
+                m.demo_id,
+                m.segment_index,
+                if segment.is_recovery {
+                    " corrective"
+                } else {
+                    ""
+                }
+            ),
             scene_n: points_of(scene).unwrap_or_default(),
             look_m: points_of(&segment.look).unwrap_or_default(),
             rope_n,

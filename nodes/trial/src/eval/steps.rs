@@ -7,7 +7,8 @@
 //! - the chosen segment's look (light blue), with its demonstrated tool paths (blue lines);
 //! - the transferred tool paths (green for the first tool frame, orange for the second);
 //! - crosses where each gripper closes: light blue as demonstrated, green/orange as transferred;
-//! - a caption: step, segment, and the phase it ended in (`missed` in red).
+//! - a caption: step, segment (`corrective` for one recorded as `is_recovery`), and the phase
+//!   it ended in (`missed` in red).
 //!
 //! A grasp whose transferred cross lies off the grey rope is a registration miss; one on the
 //! rope that still missed is the gripper's or the planner's.
