@@ -32,6 +32,7 @@ fn dds_and_in_process_trials_give_the_same_verdicts() {
             knot: "overhand".into(),
             d_pert,
             seed,
+            layout: None,
         })
         .collect();
     let mut dds = DdsRunner::new(runtime(), trial(domain));
