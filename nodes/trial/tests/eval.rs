@@ -58,7 +58,7 @@ fn knot_eval_in_process_writes_the_table_the_trials_measured() {
 
     let table = std::fs::read_to_string(out.join("table.md")).unwrap();
     assert!(
-        table.contains("| overhand | 3 cm | 2/2 | 100 % (34 %–100 %) | 0 | 2 | 0 | 5/5 |"),
+        table.contains("| overhand | 3 cm | 2/2 | 100 % (34 %–100 %) | 0 | 2 | 0 | 0 (0) | 5/5 |"),
         "{table}"
     );
     assert!(
