@@ -572,30 +572,22 @@ pub fn place_on_table(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed
         };
         // The weight of the demonstrated pose at each sample.
         let mut w_t = vec![0.0; n];
-        let mut t = 0;
-        while t < n {
-            if !closed[t] {
-                t += 1;
-                continue;
-            }
-            let grasp = t;
-            while t < n && closed[t] {
-                t += 1;
-            }
-            let last = t - 1;
+        let runs = closed_runs(&closed);
+        for (r, &(grasp, end)) in runs.iter().enumerate() {
+            let last = end - 1;
             for (k, u) in (grasp..=last).zip(travelled(grasp, last)) {
                 w_t[k] = smoothstep(u);
             }
             // Open again: back towards the rope only if another grasp follows.
             let reached = w_t[last];
-            match (t..n).find(|&k| closed[k]) {
+            match runs.get(r + 1).map(|next| next.0) {
                 Some(g) => {
                     for (k, u) in (last..=g).zip(travelled(last, g)).skip(1) {
                         w_t[k] = reached * (1.0 - smoothstep(u));
                     }
                 }
                 None => {
-                    for w in w_t.iter_mut().skip(t) {
+                    for w in w_t.iter_mut().skip(end) {
                         *w = reached;
                     }
                 }
@@ -653,16 +645,7 @@ pub fn snap_grasps(
         };
         let closed = closed_t(motion, f, closed_below);
         let mut from = 0; // where the approach to the next grasp starts
-        let mut t = 0;
-        while t < n {
-            if !closed[t] {
-                t += 1;
-                continue;
-            }
-            let grasp = t;
-            while t < n && closed[t] {
-                t += 1;
-            }
+        for (grasp, t) in closed_runs(&closed) {
             let p = poses[grasp].position;
             let nearest = scene_n
                 .iter()
@@ -692,6 +675,24 @@ pub fn snap_grasps(
 fn smoothstep(u: f64) -> f64 {
     let u = u.clamp(0.0, 1.0);
     u * u * (3.0 - 2.0 * u)
+}
+
+/// The runs of closed samples in `closed`: (first, one past the last), in order.
+fn closed_runs(closed: &[bool]) -> Vec<(usize, usize)> {
+    let mut runs = Vec::new();
+    let mut t = 0;
+    while t < closed.len() {
+        if closed[t] {
+            let first = t;
+            while t < closed.len() && closed[t] {
+                t += 1;
+            }
+            runs.push((first, t));
+        } else {
+            t += 1;
+        }
+    }
+    runs
 }
 
 /// Whether tool frame `f`'s gripper is closed (below `closed_below`) at each sample.
