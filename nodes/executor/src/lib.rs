@@ -18,6 +18,7 @@
 
 #[cfg(feature = "node")]
 pub mod config;
+pub mod corrective;
 #[cfg(feature = "node")]
 pub mod dds;
 pub mod error;

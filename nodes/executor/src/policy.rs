@@ -23,11 +23,9 @@ use lfd_robot::pr2::Arm;
 use lfd_ros::goals::canceled;
 use tokio::sync::{mpsc, watch};
 
+use crate::corrective::{place_on_table, snap_grasps};
 use crate::error::{ExecutorError, Result};
-use crate::segment::{
-    place_on_table, plan_request, snap_grasps, split_mini_segments, waypoints, ArmConfig,
-    DemoMotion,
-};
+use crate::segment::{plan_request, split_mini_segments, waypoints, ArmConfig, DemoMotion};
 use crate::select::{choose, done_in_sequence, Candidate, Executed};
 
 /// How a robot call failed.
@@ -135,10 +133,10 @@ pub struct PolicyConfig {
     /// the step ends there (0 = never).
     pub grasp_min_opening: f64,
     /// Corrective segments lay what they carry at the demonstrated places on the table
-    /// ([`crate::segment::place_on_table`]).
+    /// ([`crate::corrective::place_on_table`]).
     pub recovery_places_on_table: bool,
     /// With it, each grasp of a corrective segment moves onto the nearest scene point within
-    /// this distance (m; 0 = never) ([`crate::segment::snap_grasps`]).
+    /// this distance (m; 0 = never) ([`crate::corrective::snap_grasps`]).
     pub recovery_grasp_snap: f64,
 }
 

@@ -1,0 +1,238 @@
+//! Corrective segments (recorded as `is_recovery`): they take the rope where the camera sees
+//! it now and put it down where the demonstrator did. [`snap_grasps`] moves each grasp onto
+//! the scene's rope cloud, [`place_on_table`] blends each carry from the transferred poses into
+//! the demonstrated ones (the policy calls both, in that order, when `recovery_places_on_table`
+//! is set).
+
+use lfd_msgs::geometry_msgs::Pose;
+
+use crate::segment::DemoMotion;
+
+/// Lays what a corrective segment carries where its demonstration laid it on the table.
+///
+/// A corrective move (laying a bunched rope out straight, pulling an end back out) puts the
+/// rope at places fixed on the table, not at places on the rope: warped by the map fitted
+/// between the two ropes, those places move with the rope's shape and may leave the table or
+/// the arms' reach. So, per tool frame, the poses from each grasp (the gripper closes) to its
+/// release blend from the transferred pose to the demonstrated one, by the fraction of the
+/// carry done (the distance the demonstrated tool has travelled since the grasp, smoothstep;
+/// a hand that holds still while the other takes its end holds still here too), and after a
+/// release they blend back to the transferred poses until the next grasp (staying where they
+/// are when none follows). Approaches to a grasp stay transferred; the gripper takes the rope
+/// where it lies now and puts it down where the demonstrator did.
+///
+/// Positions are blended linearly, orientations by normalized linear interpolation along the
+/// shorter arc.
+///
+/// # Example
+/// ```
+/// use lfd_executor::corrective::place_on_table;
+/// use lfd_executor::DemoMotion;
+/// use lfd_msgs::geometry_msgs::Pose;
+/// let at = |x: f64| { let mut p = Pose::default(); p.position.x = x; p.orientation.w = 1.0; p };
+/// // The demonstrator closed at sample 1, carried 1 m along x and let go after sample 3.
+/// let demo_x = [0.0, 0.0, 0.5, 1.0, 1.0, 1.0];
+/// let motion = DemoMotion {
+///     demo_id: "d".into(), segment_index: 0, frame_id: "base_footprint".into(),
+///     joint_names: vec![], positions_tj: vec![vec![]; 6], times_t: vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0],
+///     tool_frames: vec!["r_gripper_tool_frame".into()],
+///     tool_poses_ft: vec![demo_x.iter().map(|x| at(*x)).collect()],
+///     grippers_tf: [0.08, 0.0, 0.0, 0.0, 0.08, 0.08].iter().map(|g| vec![*g]).collect(),
+/// };
+/// // The rope lies 0.2 m further along x: the transfer moved everything.
+/// let mut moved = vec![demo_x.iter().map(|x| at(x + 0.2)).collect::<Vec<_>>()];
+/// place_on_table(&motion, &mut moved, 0.04);
+/// let x: Vec<f64> = moved[0].iter().map(|p| p.position.x).collect();
+/// assert_eq!(x[0], 0.2); // the approach: where the rope lies now
+/// assert_eq!(x[1], 0.2); // the grasp
+/// assert!((x[2] - 0.6).abs() < 1e-12); // half the carry done: half way to the demonstration
+/// assert_eq!(x[3], 1.0); // laid down where the demonstrator laid it
+/// assert_eq!(x[5], 1.0); // no grasp follows: stays there
+/// ```
+pub fn place_on_table(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed_below: f64) {
+    let n = motion.len();
+    for (f, poses) in transferred.iter_mut().enumerate() {
+        let (Some(demo), true) = (motion.tool_poses_ft.get(f), poses.len() == n) else {
+            continue;
+        };
+        let closed = closed_t(motion, f, closed_below);
+        // How far the demonstrated tool has travelled along samples a..=k, as a fraction of
+        // a..=b: the blend follows the carry, not the clock (a hand that holds still while
+        // the other one takes its end holds still here too).
+        let travelled = |a: usize, b: usize| -> Vec<f64> {
+            let mut d = vec![0.0];
+            for k in a + 1..=b {
+                let (p, q) = (&demo[k - 1].position, &demo[k].position);
+                let step = ((q.x - p.x).powi(2) + (q.y - p.y).powi(2) + (q.z - p.z).powi(2)).sqrt();
+                d.push(d[d.len() - 1] + step);
+            }
+            let total = d[d.len() - 1];
+            d.iter()
+                .map(|x| if total > 1e-9 { x / total } else { 0.0 })
+                .collect()
+        };
+        // The weight of the demonstrated pose at each sample.
+        let mut w_t = vec![0.0; n];
+        let runs = closed_runs(&closed);
+        for (r, &(grasp, end)) in runs.iter().enumerate() {
+            let last = end - 1;
+            for (k, u) in (grasp..=last).zip(travelled(grasp, last)) {
+                w_t[k] = smoothstep(u);
+            }
+            // Open again: back towards the rope only if another grasp follows.
+            let reached = w_t[last];
+            match runs.get(r + 1).map(|next| next.0) {
+                Some(g) => {
+                    for (k, u) in (last..=g).zip(travelled(last, g)).skip(1) {
+                        w_t[k] = reached * (1.0 - smoothstep(u));
+                    }
+                }
+                None => {
+                    for w in w_t.iter_mut().skip(end) {
+                        *w = reached;
+                    }
+                }
+            }
+        }
+        for (k, p) in poses.iter_mut().enumerate() {
+            *p = blend(p, &demo[k], w_t[k]);
+        }
+    }
+}
+
+/// Moves each grasp of a corrective segment onto the rope as the camera sees it.
+///
+/// A corrective move takes the rope by its ends, where the map fitted between the two ropes
+/// is least sure; a grasp a few centimetres past the end closes on nothing. So, per tool
+/// frame, each grasp (the sample where the gripper closes) is moved horizontally onto the
+/// nearest point of `scene_n` within `radius` (m), at the demonstrated grasp's height above
+/// the table; the approach to it moves with it (from nothing at the previous release or the
+/// segment's start to all of it at the grasp, smoothstep in time), and so does the carry
+/// while the gripper stays closed. A grasp with no scene point within `radius` is left as
+/// transferred. Call it before [`place_on_table`], which then carries the rope from the
+/// moved grasp to the demonstrated place.
+///
+/// # Example
+/// ```
+/// use lfd_executor::corrective::snap_grasps;
+/// use lfd_executor::DemoMotion;
+/// use lfd_msgs::geometry_msgs::Pose;
+/// let at = |x: f64| { let mut p = Pose::default(); p.position.x = x; p.orientation.w = 1.0; p };
+/// let motion = DemoMotion {
+///     demo_id: "d".into(), segment_index: 0, frame_id: "base_footprint".into(),
+///     joint_names: vec![], positions_tj: vec![vec![]; 4], times_t: vec![0.0, 1.0, 2.0, 3.0],
+///     tool_frames: vec!["r_gripper_tool_frame".into()],
+///     tool_poses_ft: vec![vec![at(0.0); 4]],
+///     grippers_tf: [0.08, 0.08, 0.0, 0.0].iter().map(|g| vec![*g]).collect(),
+/// };
+/// let mut moved = vec![vec![at(1.0); 4]];
+/// // The rope is seen 2 cm beside the transferred grasp.
+/// snap_grasps(&motion, &mut moved, &[[1.02, 0.0, 0.0], [1.5, 0.0, 0.0]], 0.04, 0.03);
+/// let x: Vec<f64> = moved[0].iter().map(|p| p.position.x).collect();
+/// assert_eq!(x[0], 1.0); // the segment's start stays
+/// assert!((x[2] - 1.02).abs() < 1e-12 && (x[3] - 1.02).abs() < 1e-12); // grasp and carry
+/// ```
+pub fn snap_grasps(
+    motion: &DemoMotion,
+    transferred: &mut [Vec<Pose>],
+    scene_n: &[[f64; 3]],
+    closed_below: f64,
+    radius: f64,
+) {
+    let n = motion.len();
+    for (f, poses) in transferred.iter_mut().enumerate() {
+        let (Some(demo), true) = (motion.tool_poses_ft.get(f), poses.len() == n) else {
+            continue;
+        };
+        let closed = closed_t(motion, f, closed_below);
+        let mut from = 0; // where the approach to the next grasp starts
+        for (grasp, t) in closed_runs(&closed) {
+            let p = poses[grasp].position;
+            let nearest = scene_n
+                .iter()
+                .map(|q| ((q[0] - p.x).hypot(q[1] - p.y), q))
+                .filter(|(d, _)| *d <= radius)
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((_, q)) = nearest {
+                let d = [q[0] - p.x, q[1] - p.y, demo[grasp].position.z - p.z];
+                let span = motion.times_t[grasp] - motion.times_t[from];
+                for (k, pose) in poses.iter_mut().enumerate().take(t).skip(from) {
+                    let w = if k >= grasp || span <= 0.0 {
+                        1.0
+                    } else {
+                        smoothstep((motion.times_t[k] - motion.times_t[from]) / span)
+                    };
+                    pose.position.x += w * d[0];
+                    pose.position.y += w * d[1];
+                    pose.position.z += w * d[2];
+                }
+            }
+            from = t;
+        }
+    }
+}
+
+/// 3u² − 2u³ of `u` clamped to 0..=1: 0 and 1 at the ends, flat at both.
+fn smoothstep(u: f64) -> f64 {
+    let u = u.clamp(0.0, 1.0);
+    u * u * (3.0 - 2.0 * u)
+}
+
+/// The runs of closed samples in `closed`: (first, one past the last), in order.
+fn closed_runs(closed: &[bool]) -> Vec<(usize, usize)> {
+    let mut runs = Vec::new();
+    let mut t = 0;
+    while t < closed.len() {
+        if closed[t] {
+            let first = t;
+            while t < closed.len() && closed[t] {
+                t += 1;
+            }
+            runs.push((first, t));
+        } else {
+            t += 1;
+        }
+    }
+    runs
+}
+
+/// Whether tool frame `f`'s gripper is closed (below `closed_below`) at each sample.
+fn closed_t(motion: &DemoMotion, f: usize, closed_below: f64) -> Vec<bool> {
+    motion
+        .grippers_tf
+        .iter()
+        .map(|row| row.get(f).is_some_and(|g| *g < closed_below))
+        .collect()
+}
+
+/// `a` moved towards `b` by the fraction `w` (positions linearly, orientations by normalized
+/// linear interpolation along the shorter arc).
+fn blend(a: &Pose, b: &Pose, w: f64) -> Pose {
+    if w <= 0.0 {
+        return *a;
+    }
+    if w >= 1.0 {
+        return *b;
+    }
+    let mut p = *a;
+    p.position.x += w * (b.position.x - a.position.x);
+    p.position.y += w * (b.position.y - a.position.y);
+    p.position.z += w * (b.position.z - a.position.z);
+    let (qa, qb) = (&a.orientation, &b.orientation);
+    let dot = qa.x * qb.x + qa.y * qb.y + qa.z * qb.z + qa.w * qb.w;
+    let sign = if dot < 0.0 { -1.0 } else { 1.0 };
+    let q = [
+        (1.0 - w) * qa.x + w * sign * qb.x,
+        (1.0 - w) * qa.y + w * sign * qb.y,
+        (1.0 - w) * qa.z + w * sign * qb.z,
+        (1.0 - w) * qa.w + w * sign * qb.w,
+    ];
+    let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if norm > 1e-12 {
+        p.orientation.x = q[0] / norm;
+        p.orientation.y = q[1] / norm;
+        p.orientation.z = q[2] / norm;
+        p.orientation.w = q[3] / norm;
+    }
+    p
+}
