@@ -50,6 +50,10 @@ executor:
     # segment (0 = no limit); 1.5e-4 lies above a tied knot's cost against the done state and below
     # an untied rope's
     done_max_cost: 1.5e-4
+    # when the nearest standard segment (neither done nor corrective) costs more than this
+    # (unitless), the nearest corrective segment (is_recovery) is chosen instead, if the library
+    # holds one: a rope far from every demonstrated state is laid back into one first (0 = never)
+    recovery_above_cost: 1.2e-4
     # a recorded gripper value below this (m) is a closed gripper (rapprentice: 0.04)
     gripper_closed_below: 0.04
     # an arm moves in a mini-segment if one of its joints travels more (rad)

@@ -12,7 +12,8 @@
 # (the simulator is reset between trials). --mode in-process runs the executor's policy with
 # the simulator, perception, ranking, registration and trajopt as libraries, --jobs trials at
 # once, on --library if given (else on one demonstration tied in-process).
-# --done-max-cost sets the executor's done_max_cost (both modes; default config/executor.yaml's).
+# --done-max-cost and --recovery-above-cost set the executor's parameters of those names (both
+# modes; default config/executor.yaml's).
 # --layouts starts each trial from the start layout of its seed (lfd layouts) instead of the
 # straight rope. --pictures also draws each trial's final rope into DIR/ropes/; --step-pictures (in-process)
 # draws each trial's steps into DIR/steps/ (what each step saw, and where it aimed).
@@ -25,13 +26,14 @@ in_private_netns "$@"
 cd "$here/.."
 
 mode=dds out=out/eval library="" demos=1 demo_seed=1 build=1
-pass=() executor_args=() done_max=()
+pass=() executor_args=() policy_args=()
 while [[ $# -gt 0 ]]; do
     case $1 in
         --knot|--d-pert|--trials|--first-seed|--seeds|--jobs|--step-limit) pass+=("$1" "$2"); shift 2 ;;
         --pictures|--step-pictures|--layouts) pass+=("$1"); shift ;;
         --mode) mode=$2; shift 2 ;;
-        --done-max-cost) executor_args=(-p "done_max_cost:=$2"); done_max=(--done-max-cost "$2"); shift 2 ;;
+        --done-max-cost) executor_args+=(-p "done_max_cost:=$2"); policy_args+=(--done-max-cost "$2"); shift 2 ;;
+        --recovery-above-cost) executor_args+=(-p "recovery_above_cost:=$2"); policy_args+=(--recovery-above-cost "$2"); shift 2 ;;
         --library) library=$2; shift 2 ;;
         --demos) demos=$2; shift 2 ;;
         --demo-seed) demo_seed=$2; shift 2 ;;
@@ -57,7 +59,7 @@ case $mode in
         if [[ $build == 1 ]]; then cargo build --release -p lfd_trial --bin knot_eval; fi
         lib=()
         [[ -n $library ]] && lib=(--library "$library")
-        "$bin/knot_eval" --mode in-process --demo-seed "$demo_seed" --out "$out" "${lib[@]}" ${done_max[@]+"${done_max[@]}"} "${pass[@]}"
+        "$bin/knot_eval" --mode in-process --demo-seed "$demo_seed" --out "$out" "${lib[@]}" ${policy_args[@]+"${policy_args[@]}"} "${pass[@]}"
         ;;
     *) echo "eval.sh: --mode must be dds or in-process, not $mode" >&2; exit 2 ;;
 esac

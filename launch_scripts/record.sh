@@ -4,10 +4,11 @@
 # simulated PR2 is started too and the simulated demonstrator records --demos K overhand knots.
 # With --variation layouts each knot starts from its own start layout (lfd layouts: seeds N,
 # N + 1, ...), laid straight first and that recorded as a corrective segment (is_recovery):
-# K layouts give 4·K segments.
+# K layouts give 4·K segments. With --recovery one corrective demonstration follows the knots:
+# the rope moved, turned and perturbed by 8 cm, laid straight (is_recovery).
 #
-#   launch_scripts/record.sh [--library FILE] [--sim [--demos K] [--seed N] [--variation V]]
-#                            [--robot-network] [--no-build]
+#   launch_scripts/record.sh [--library FILE] [--sim [--demos K] [--seed N] [--variation V]
+#                            [--recovery]] [--robot-network] [--no-build]
 #
 # Runs on loopback in a private network namespace unless --robot-network (a real PR2).
 set -euo pipefail
@@ -18,7 +19,7 @@ for a in "$@"; do [[ $a == --robot-network ]] && { loopback=false; export LFD_NE
 in_private_netns "$@"
 cd "$here/.."
 
-library=lfd_demos.db sim=0 demos=1 seed=1 build=1 variation=()
+library=lfd_demos.db sim=0 demos=1 seed=1 build=1 variation=() recovery=()
 while [[ $# -gt 0 ]]; do
     case $1 in
         --library) library=$2; shift 2 ;;
@@ -26,9 +27,10 @@ while [[ $# -gt 0 ]]; do
         --demos) demos=$2; shift 2 ;;
         --seed) seed=$2; shift 2 ;;
         --variation) variation=(--variation "$2"); shift 2 ;;
+        --recovery) recovery=(--recovery); shift ;;
         --robot-network) shift ;;
         --no-build) build=0; shift ;;
-        -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
         *) echo "record.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -44,7 +46,7 @@ fi
 start perception perception_node --ros-args --params-file config/perception.yaml -p loopback_only:=$loopback
 start demo_library demo_library_node --ros-args --params-file config/demo_library.yaml -p loopback_only:=$loopback -p library:="$library"
 if [[ $sim == 1 ]]; then
-    "$bin/demonstrator" --demos "$demos" --seed "$seed" "${variation[@]}" --ros-args --params-file config/demonstrator.yaml -p loopback_only:=true
+    "$bin/demonstrator" --demos "$demos" --seed "$seed" "${variation[@]}" "${recovery[@]}" --ros-args --params-file config/demonstrator.yaml -p loopback_only:=true
     "$bin/lfd" demos list --library "$library"
 else
     echo "==> recording: call /demo_library/record (lfd_msgs/srv/RecordDemo). Ctrl-C stops."

@@ -352,6 +352,8 @@ pub struct FindNearestDemoResponse {
     pub costs: Vec<f64>,
     /// Whether the task is complete after each segment.
     pub is_done: Vec<bool>,
+    /// Whether each segment is a corrective one (`is_recovery`).
+    pub is_recovery: Vec<bool>,
 }
 
 ros_service!(

@@ -778,6 +778,7 @@ pub fn all() -> Vec<Sample> {
             segment_indices: vec![0, 4_000_000_000, 2],
             costs: vec![0.5, 1.25, -0.0],
             is_done: vec![false, true, true],
+            is_recovery: vec![true, false, false],
         }],
     );
     add(

@@ -132,6 +132,8 @@ pub struct Nearest {
     pub cost: RegistrationCost,
     /// Whether it is a done state.
     pub is_done: bool,
+    /// Whether it is a corrective segment (`is_recovery`).
+    pub is_recovery: bool,
 }
 
 /// How a lookup went.
@@ -300,6 +302,7 @@ impl NearestIndex {
                     key: r.key.clone(),
                     cost: reg.cost,
                     is_done: r.is_done,
+                    is_recovery: r.is_recovery,
                 })
             })
             .collect::<std::result::Result<Vec<_>, _>>()?;

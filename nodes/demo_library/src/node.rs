@@ -312,6 +312,7 @@ pub fn handle_find(
             segment_indices: found.iter().map(|n| n.key.index).collect(),
             costs: found.iter().map(|n| n.cost.total).collect(),
             is_done: found.iter().map(|n| n.is_done).collect(),
+            is_recovery: found.iter().map(|n| n.is_recovery).collect(),
         },
         Err(e) => fail(e.to_string()),
     }

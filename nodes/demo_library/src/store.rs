@@ -43,6 +43,8 @@ pub struct IndexRow {
     pub task: String,
     /// Whether it is a done state.
     pub is_done: bool,
+    /// Whether it is a corrective segment (recorded from a failure state).
+    pub is_recovery: bool,
     /// Its shape descriptor ([`crate::nearest::descriptor`]).
     pub descriptor: Vec<[f64; 3]>,
 }
@@ -609,7 +611,7 @@ impl Library {
     /// A database error or a corrupt row.
     pub fn index_rows(&self) -> Result<Vec<IndexRow>> {
         let mut stmt = self.conn.prepare(
-            "SELECT demo_id, idx, task, is_done, descriptor FROM segments ORDER BY demo_id, idx",
+            "SELECT demo_id, idx, task, is_done, is_recovery, descriptor FROM segments ORDER BY demo_id, idx",
         )?;
         let rows = stmt
             .query_map([], |r| {
@@ -620,18 +622,20 @@ impl Library {
                     },
                     r.get::<_, String>(2)?,
                     r.get::<_, bool>(3)?,
-                    r.get::<_, Vec<u8>>(4)?,
+                    r.get::<_, bool>(4)?,
+                    r.get::<_, Vec<u8>>(5)?,
                 ))
             })?
             .collect::<rusqlite::Result<Vec<_>>>()?;
         rows.into_iter()
-            .map(|(key, task, is_done, d)| {
+            .map(|(key, task, is_done, is_recovery, d)| {
                 let descriptor =
                     blob_to_points(&format!("descriptor of {}/{}", key.demo_id, key.index), &d)?;
                 Ok(IndexRow {
                     key,
                     task,
                     is_done,
+                    is_recovery,
                     descriptor,
                 })
             })

@@ -88,6 +88,12 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 1e9),
         ParamSpec::new(
+            "recovery_above_cost",
+            ParamValue::Double(1.2e-4),
+            "when the nearest standard segment (neither done nor corrective) costs more than this (unitless), the nearest corrective segment (is_recovery) is chosen instead, if the library holds one: a rope far from every demonstrated state is laid back into one first (0 = never)",
+        )
+        .range(0.0, 1e9),
+        ParamSpec::new(
             "gripper_closed_below",
             ParamValue::Double(0.04),
             "a recorded gripper value below this (m) is a closed gripper (rapprentice: 0.04)",
@@ -302,6 +308,7 @@ impl ExecutorConfig {
                 arms,
                 step_limit: p.int("step_limit")? as u32,
                 done_max_cost: p.f64("done_max_cost")?,
+                recovery_above_cost: p.f64("recovery_above_cost")?,
                 closed_below: p.f64("gripper_closed_below")?,
                 moved_threshold: p.f64("moved_threshold")?,
                 max_waypoints: p.int("max_waypoints")? as usize,

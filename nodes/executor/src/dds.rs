@@ -197,13 +197,8 @@ impl Robot for DdsRobot {
                 c.lookup_timeout,
             )
             .await?;
-        refused(ranked.success, ranked.message)?;
-        Ok(Candidate::from_lists(
-            &ranked.demo_ids,
-            &ranked.segment_indices,
-            &ranked.costs,
-            &ranked.is_done,
-        ))
+        refused(ranked.success, ranked.message.clone())?;
+        Ok(Candidate::from_response(&ranked))
     }
 
     async fn segment(&self, demo_id: &str, segment_index: u32) -> CallResult<Segment> {

@@ -26,7 +26,7 @@ use tokio::sync::{mpsc, watch};
 use crate::corrective::{place_on_table, snap_grasps};
 use crate::error::{ExecutorError, Result};
 use crate::segment::{plan_request, split_mini_segments, waypoints, ArmConfig, DemoMotion};
-use crate::select::{choose, done_in_sequence, Candidate, Executed};
+use crate::select::{choose, done_in_sequence, Candidate, Executed, Limits};
 
 /// How a robot call failed.
 #[derive(Debug, Clone, PartialEq)]
@@ -115,6 +115,9 @@ pub struct PolicyConfig {
     pub step_limit: u32,
     /// Highest cost at which a "done" segment counts (0 = any).
     pub done_max_cost: f64,
+    /// Above this cost the nearest standard segment that begins a demonstration gives way to
+    /// the nearest corrective one (0 = never; [`crate::select::choose`]).
+    pub recovery_above_cost: f64,
     /// Closed-gripper threshold (m).
     pub closed_below: f64,
     /// Moving-arm threshold (rad).
@@ -147,6 +150,7 @@ impl Default for PolicyConfig {
             arms: ArmConfig::pr2(),
             step_limit: 8,
             done_max_cost: 1.5e-4,
+            recovery_above_cost: 1.2e-4,
             closed_below: 0.04,
             moved_threshold: 0.02,
             max_waypoints: 40,
@@ -392,7 +396,20 @@ impl<'a, R: Robot> Policy<'a, R> {
                 message(ExecutorError::NoDemo),
             )
             .await?;
-        let choice = choose(&ranking, c.done_max_cost, last.as_ref(), &goal.task)?;
+        let limits = Limits {
+            done_max_cost: c.done_max_cost,
+            recovery_above_cost: c.recovery_above_cost,
+        };
+        let choice = choose(&ranking, &limits, last.as_ref(), &goal.task)?;
+        if let Some(far) = &choice.too_far {
+            log::info!(
+                "step {step}: the nearest standard segment, {} segment {}, costs {:.3e}, above recovery_above_cost {:.3e}: a corrective segment first",
+                far.demo_id,
+                far.segment_index,
+                far.cost,
+                c.recovery_above_cost
+            );
+        }
         for d in &choice.passed_over {
             let why = if done_in_sequence(d, last.as_ref()) {
                 format!("above done_max_cost {:.3e}", c.done_max_cost)
@@ -417,6 +434,7 @@ impl<'a, R: Robot> Policy<'a, R> {
             segment_index,
             cost,
             is_done,
+            ..
         } = choice.chosen;
         fb.demo_id = demo_id.clone();
         fb.segment_index = segment_index;

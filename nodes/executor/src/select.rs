@@ -1,6 +1,8 @@
 //! Choosing the segment to execute from the ranking `FindNearestDemo` returns (paper §4: the
-//! nearest segment by registration cost, eq. 12), with one guard: a segment marked "done" is
-//! only taken while its cost is at most `done_max_cost`.
+//! nearest segment by registration cost, eq. 12), with two guards: a segment marked "done" is
+//! only taken while its cost is at most `done_max_cost` (and in sequence), and a standard
+//! segment costing more than `recovery_above_cost` gives way to the nearest corrective one
+//! ([`choose`]).
 //!
 //! Why the guard: when the rope lies in a state that resembles no demonstrated one (an
 //! execution that went wrong), every segment's cost is high and nearly the same, and the
@@ -9,6 +11,8 @@
 //! setting): the knot's "done" state costs 6.1e-5 to 7.4e-5 against the tied knot perturbed by
 //! 1 cm, 7.4e-5 to 1.01e-4 at 2 cm and 9.0e-5 to 1.21e-4 at 3 cm (3 seeds each), and 1.64e-4
 //! to 2.45e-4 against the untied ropes of failed executions.
+
+use lfd_msgs::lfd::FindNearestDemoResponse;
 
 use crate::error::ExecutorError;
 
@@ -23,48 +27,70 @@ pub struct Candidate {
     pub cost: f64,
     /// Whether the task is complete after the segment.
     pub is_done: bool,
+    /// Whether it is a corrective segment (recorded from a failure state, `is_recovery`).
+    pub is_recovery: bool,
 }
 
 impl Candidate {
-    /// The candidates of a ranking given as parallel lists (as in `FindNearestDemo`'s
-    /// response), best first; lists of unequal length are cut to the shortest of the first
-    /// three, and a missing `is_done` counts as false.
+    /// The candidates of a `FindNearestDemo` response (parallel lists, best first); lists of
+    /// unequal length are cut to the shortest of the first three, and a missing `is_done` or
+    /// `is_recovery` counts as false (a library that does not send them).
     ///
     /// # Example
     /// ```
     /// use lfd_executor::select::Candidate;
-    /// let c = Candidate::from_lists(&["a".into(), "b".into()], &[3, 0], &[1e-5, 2e-5], &[true]);
+    /// use lfd_msgs::lfd::FindNearestDemoResponse;
+    /// let r = FindNearestDemoResponse {
+    ///     success: true,
+    ///     demo_ids: vec!["a".into(), "b".into()],
+    ///     segment_indices: vec![3, 0],
+    ///     costs: vec![1e-5, 2e-5],
+    ///     is_done: vec![true],
+    ///     ..Default::default()
+    /// };
+    /// let c = Candidate::from_response(&r);
     /// assert_eq!(c.len(), 2);
-    /// assert!(c[0].is_done && !c[1].is_done);
+    /// assert!(c[0].is_done && !c[1].is_done && !c[1].is_recovery);
     /// ```
-    pub fn from_lists(
-        demo_ids: &[String],
-        segment_indices: &[u32],
-        costs: &[f64],
-        is_done: &[bool],
-    ) -> Vec<Self> {
-        demo_ids
+    pub fn from_response(r: &FindNearestDemoResponse) -> Vec<Self> {
+        let flag = |v: &[bool], k: usize| v.get(k).copied().unwrap_or(false);
+        r.demo_ids
             .iter()
-            .zip(segment_indices)
-            .zip(costs)
+            .zip(&r.segment_indices)
+            .zip(&r.costs)
             .enumerate()
             .map(|(k, ((d, &s), &c))| Self {
                 demo_id: d.clone(),
                 segment_index: s,
                 cost: c,
-                is_done: is_done.get(k).copied().unwrap_or(false),
+                is_done: flag(&r.is_done, k),
+                is_recovery: flag(&r.is_recovery, k),
             })
             .collect()
     }
 }
 
-/// The segment chosen, and the "done" segments passed over on the way to it.
+/// The segment chosen, and what was passed over on the way to it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Choice {
     /// The segment to execute (or, if it is a "done" state, to stop at).
     pub chosen: Candidate,
     /// Nearer "done" segments whose cost was above the limit.
     pub passed_over: Vec<Candidate>,
+    /// The nearest standard segment, when it cost more than `recovery_above_cost` and a
+    /// corrective segment was chosen instead.
+    pub too_far: Option<Candidate>,
+}
+
+/// The limits [`choose`] applies to the nearest-segment rule (the executor's parameters of the
+/// same names).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Limits {
+    /// The highest cost at which a "done" segment counts (≥ 0; 0 = any).
+    pub done_max_cost: f64,
+    /// Above this cost the nearest standard segment gives way to the nearest corrective one,
+    /// if the ranking holds one (≥ 0; 0 = never).
+    pub recovery_above_cost: f64,
 }
 
 /// The segment a goal executed last (its own history: what the robot did, not what the rope
@@ -94,7 +120,9 @@ pub struct Executed {
 /// # Example
 /// ```
 /// use lfd_executor::select::{done_in_sequence, Candidate, Executed};
-/// let done = Candidate { demo_id: "d".into(), segment_index: 3, cost: 1e-4, is_done: true };
+/// let done = Candidate {
+///     demo_id: "d".into(), segment_index: 3, cost: 1e-4, is_done: true, is_recovery: false,
+/// };
 /// let after = |s| Executed { demo_id: "d".into(), segment_index: s, complete: true };
 /// assert!(done_in_sequence(&done, None));
 /// assert!(done_in_sequence(&done, Some(&after(2))));
@@ -114,12 +142,24 @@ pub fn done_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
 }
 
 /// Chooses from `ranked` (best first): the first candidate that is not a "done" segment
-/// costing more than `done_max_cost` (0 = no limit) or out of sequence
-/// ([`done_in_sequence`]).
+/// costing more than `limits.done_max_cost` (0 = no limit) or out of sequence
+/// ([`done_in_sequence`]). When that is a standard segment (neither "done" nor corrective)
+/// costing more than `limits.recovery_above_cost`, the nearest corrective segment is chosen
+/// instead, if there is one.
+///
+/// Why the corrective rule: a rope far from every demonstrated state is best laid back into
+/// one before the knot goes on (paper §5: failure states need corrective moves). Transferred
+/// onto such a rope, the knot's own segments miss their grasps and lay the loop askew, while
+/// a corrective segment takes the rope by its ends and lays it where the demonstrations begin.
+/// The ranking alone seldom says so: a rope perturbed by 10 cm is nearer, by registration
+/// cost, to the straight rope the knot starts from than to another perturbed rope a
+/// correction was recorded from. Measured with `knot_eval --mode in-process` on a library of
+/// one knot and one straightening (tuning seeds 1–40, d_pert 10 cm): the 10 trials whose
+/// nearest segment was the straightening tied 9 knots, the 30 others 10.
 ///
 /// # Arguments
 /// * `ranked` — the ranking, best first.
-/// * `done_max_cost` — the highest cost at which a "done" segment counts (≥ 0; 0 = any).
+/// * `limits` — the cost limits.
 /// * `last` — the segment the goal executed last (`None`: none yet).
 /// * `task` — the goal's task, for the error message.
 ///
@@ -132,23 +172,34 @@ pub fn done_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
 ///
 /// # Example
 /// ```
-/// use lfd_executor::select::{choose, Candidate};
-/// let c = |s, cost, is_done| Candidate { demo_id: "d".into(), segment_index: s, cost, is_done };
+/// use lfd_executor::select::{choose, Candidate, Limits};
+/// let c = |s, cost, is_done| Candidate {
+///     demo_id: "d".into(), segment_index: s, cost, is_done, is_recovery: false,
+/// };
+/// let limits = Limits { done_max_cost: 1.5e-4, recovery_above_cost: 0.0 };
 /// // The nearest is the "done" state, but at 2e-4 it is no match for it.
 /// let ranked = [c(3, 2.0e-4, true), c(1, 2.1e-4, false)];
-/// let choice = choose(&ranked, 1.5e-4, None, "overhand_knot").unwrap();
+/// let choice = choose(&ranked, &limits, None, "overhand_knot").unwrap();
 /// assert_eq!(choice.chosen.segment_index, 1);
 /// assert_eq!(choice.passed_over.len(), 1);
 /// // Close enough, it ends the task.
 /// let ranked = [c(3, 0.8e-4, true), c(1, 2.1e-4, false)];
-/// assert!(choose(&ranked, 1.5e-4, None, "overhand_knot").unwrap().chosen.is_done);
+/// assert!(choose(&ranked, &limits, None, "overhand_knot").unwrap().chosen.is_done);
+/// // Too far from segment 1: the corrective segment lays the rope out first.
+/// let fix = Candidate { demo_id: "r".into(), is_recovery: true, ..c(0, 3.0e-4, false) };
+/// let ranked = [c(1, 2.1e-4, false), fix.clone()];
+/// let limits = Limits { recovery_above_cost: 1.2e-4, ..limits };
+/// let choice = choose(&ranked, &limits, None, "overhand_knot").unwrap();
+/// assert_eq!(choice.chosen, fix);
+/// assert_eq!(choice.too_far.map(|s| s.segment_index), Some(1));
 /// ```
 pub fn choose(
     ranked: &[Candidate],
-    done_max_cost: f64,
+    limits: &Limits,
     last: Option<&Executed>,
     task: &str,
 ) -> Result<Choice, ExecutorError> {
+    let done_max_cost = limits.done_max_cost;
     if ranked.is_empty() {
         return Err(ExecutorError::NoDemo(if task.is_empty() {
             "the demonstration library is empty".into()
@@ -161,10 +212,28 @@ pub fn choose(
     };
     let passed_over: Vec<Candidate> = ranked.iter().take_while(|c| too_far(c)).cloned().collect();
     match ranked.get(passed_over.len()) {
-        Some(chosen) => Ok(Choice {
-            chosen: chosen.clone(),
-            passed_over,
-        }),
+        Some(nearest) => {
+            let far = limits.recovery_above_cost > 0.0
+                && nearest.segment_index == 0
+                && !nearest.is_done
+                && !nearest.is_recovery
+                && nearest.cost > limits.recovery_above_cost;
+            let corrective = far
+                .then(|| ranked.iter().find(|c| c.is_recovery))
+                .flatten();
+            Ok(match corrective {
+                Some(fix) => Choice {
+                    chosen: fix.clone(),
+                    passed_over,
+                    too_far: Some(nearest.clone()),
+                },
+                None => Choice {
+                    chosen: nearest.clone(),
+                    passed_over,
+                    too_far: None,
+                },
+            })
+        }
         None => Err(ExecutorError::NoDemo(format!(
             "the {} nearest segments are \"done\" states, the nearest at cost {:.3e}, above \
              done_max_cost {done_max_cost:.3e} or out of sequence: the scene matches no \
@@ -179,33 +248,41 @@ pub fn choose(
 mod tests {
     use super::*;
 
+    fn done(done_max_cost: f64) -> Limits {
+        Limits {
+            done_max_cost,
+            recovery_above_cost: 0.0,
+        }
+    }
+
     fn c(s: u32, cost: f64, is_done: bool) -> Candidate {
         Candidate {
             demo_id: format!("demo-{s}"),
             segment_index: s,
             cost,
             is_done,
+            is_recovery: false,
         }
     }
 
     #[test]
     fn the_nearest_is_taken_when_it_is_not_a_distant_done_state() {
         let ranked = [c(0, 3e-4, false), c(3, 1e-5, true)];
-        let got = choose(&ranked, 1.5e-4, None, "").unwrap();
+        let got = choose(&ranked, &done(1.5e-4), None, "").unwrap();
         assert_eq!(got.chosen, ranked[0]);
         assert!(got.passed_over.is_empty());
         let ranked = [c(3, 1.5e-4, true), c(0, 3e-4, false)];
-        assert_eq!(choose(&ranked, 1.5e-4, None, "").unwrap().chosen, ranked[0]);
+        assert_eq!(choose(&ranked, &done(1.5e-4), None, "").unwrap().chosen, ranked[0]);
     }
 
     #[test]
     fn distant_done_states_are_passed_over_in_order() {
         let ranked = [c(3, 1.6e-4, true), c(7, 1.7e-4, true), c(2, 1.8e-4, false)];
-        let got = choose(&ranked, 1.5e-4, None, "").unwrap();
+        let got = choose(&ranked, &done(1.5e-4), None, "").unwrap();
         assert_eq!(got.chosen, ranked[2]);
         assert_eq!(got.passed_over, ranked[..2].to_vec());
         // No limit: the nearest, done or not.
-        assert_eq!(choose(&ranked, 0.0, None, "").unwrap().chosen, ranked[0]);
+        assert_eq!(choose(&ranked, &done(0.0), None, "").unwrap().chosen, ranked[0]);
     }
 
     #[test]
@@ -222,15 +299,15 @@ mod tests {
         };
         let next = c(2, 2e-4, false);
         let ranked = [done.clone(), next.clone()];
-        let got = choose(&ranked, 1.5e-4, Some(&after("demo-3", 1)), "").unwrap();
+        let got = choose(&ranked, &done(1.5e-4), Some(&after("demo-3", 1)), "").unwrap();
         assert_eq!(got.chosen, next);
         assert_eq!(got.passed_over, vec![done.clone()]);
         // Another demonstration's segment 1 is not its predecessor; its segment 2 is.
-        let got = choose(&ranked, 1.5e-4, Some(&after("demo-9", 1)), "").unwrap();
+        let got = choose(&ranked, &done(1.5e-4), Some(&after("demo-9", 1)), "").unwrap();
         assert_eq!(got.chosen, next);
-        let got = choose(&ranked, 1.5e-4, Some(&after("demo-9", 2)), "").unwrap();
+        let got = choose(&ranked, &done(1.5e-4), Some(&after("demo-9", 2)), "").unwrap();
         assert_eq!(got.chosen, done);
-        let got = choose(&ranked, 1.5e-4, Some(&after("demo-3", 2)), "").unwrap();
+        let got = choose(&ranked, &done(1.5e-4), Some(&after("demo-3", 2)), "").unwrap();
         assert_eq!(got.chosen, done);
         assert!(got.passed_over.is_empty());
     }
@@ -244,7 +321,44 @@ mod tests {
             msg.contains("2.000e-4") && msg.contains("done_max_cost"),
             "{msg}"
         );
-        let e = choose(&[], 1.5e-4, None, "knot").unwrap_err().to_string();
+        let e = choose(&[], &done(1.5e-4), None, "knot").unwrap_err().to_string();
         assert!(e.contains("no segment of task \"knot\""), "{e}");
+    }
+
+    #[test]
+    fn a_distant_standard_segment_gives_way_to_the_nearest_corrective_one() {
+        let fix = |cost| Candidate {
+            demo_id: "fix".into(),
+            is_recovery: true,
+            ..c(0, cost, false)
+        };
+        let limits = Limits {
+            done_max_cost: 1.5e-4,
+            recovery_above_cost: 1.2e-4,
+        };
+        // Above the limit: the corrective segment, however far down the ranking.
+        let ranked = [c(1, 1.3e-4, false), c(2, 1.4e-4, false), fix(5e-4)];
+        let got = choose(&ranked, &limits, None, "").unwrap();
+        assert_eq!(got.chosen, ranked[2]);
+        assert_eq!(got.too_far, Some(ranked[0].clone()));
+        // At or below it, the nearest.
+        let ranked = [c(1, 1.2e-4, false), fix(5e-4)];
+        let got = choose(&ranked, &limits, None, "").unwrap();
+        assert_eq!((got.chosen, got.too_far), (ranked[0].clone(), None));
+        // No corrective segment in the library, or the rule off: the nearest.
+        let ranked = [c(1, 3e-4, false), c(2, 4e-4, false)];
+        assert_eq!(choose(&ranked, &limits, None, "").unwrap().chosen, ranked[0]);
+        let ranked = [c(1, 3e-4, false), fix(5e-4)];
+        let off = done(1.5e-4);
+        assert_eq!(choose(&ranked, &off, None, "").unwrap().chosen, ranked[0]);
+        // A "done" state that counts still ends the task.
+        let after2 = Executed {
+            demo_id: "demo-3".into(),
+            segment_index: 2,
+            complete: true,
+        };
+        let ranked = [c(3, 1.4e-4, true), fix(5e-4)];
+        let got = choose(&ranked, &limits, Some(&after2), "").unwrap();
+        assert!(got.chosen.is_done && got.too_far.is_none());
     }
 }

@@ -99,6 +99,7 @@ fn candidate(segment_index: u32, cost: f64, is_done: bool) -> Candidate {
         segment_index,
         cost,
         is_done,
+        is_recovery: false,
     }
 }
 

@@ -221,7 +221,17 @@ fn run_registration(
     let t = Instant::now();
     let registration = if params.setting == ROPE_TRANSFER {
         crate::rope::register_rope_aware(&src, &tgt, &p, &crate::rope::RopeTraceParams::default())
-            .map(|(r, _)| r)
+            .map(|(r, along)| {
+                log::debug!(
+                    "{ROPE_TRANSFER}: {}",
+                    if along {
+                        "both clouds one open curve, the map fitted along the rope"
+                    } else {
+                        "a cloud is not one open curve, TPS-RPM's map"
+                    }
+                );
+                r
+            })
     } else {
         register(&src, &tgt, &p)
     }

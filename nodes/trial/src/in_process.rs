@@ -483,12 +483,7 @@ impl Robot for InProcessRobot {
                 if !r.success {
                     return Err(CallError::Refused(r.message));
                 }
-                return Ok(Candidate::from_lists(
-                    &r.demo_ids,
-                    &r.segment_indices,
-                    &r.costs,
-                    &r.is_done,
-                ));
+                return Ok(Candidate::from_response(&r));
             }
         };
         let scene = points_of(scene).map_err(CallError::Refused)?;
@@ -506,6 +501,7 @@ impl Robot for InProcessRobot {
                     segment_index: k as u32,
                     cost: c.total,
                     is_done: s.is_done,
+                    is_recovery: s.segment.is_recovery,
                 },
             ));
         }

@@ -72,6 +72,10 @@ struct Args {
     /// is the executor node's parameter (`eval.sh --done-max-cost` sets both).
     #[arg(long)]
     done_max_cost: Option<f64>,
+    /// In-process: the policy's recovery_above_cost (default: the executor's, 1.2e-4); over
+    /// DDS it is the executor node's parameter (`eval.sh --recovery-above-cost` sets both).
+    #[arg(long)]
+    recovery_above_cost: Option<f64>,
     /// Step limit of each goal (0 = the executor's, 8).
     #[arg(long, default_value_t = 0)]
     step_limit: u32,
@@ -218,6 +222,9 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
     if args.done_max_cost.is_some() && args.mode == Mode::Dds {
         return Err("--done-max-cost is for --mode in-process; over DDS set the executor's done_max_cost parameter (eval.sh --done-max-cost sets it)".into());
     }
+    if args.recovery_above_cost.is_some() && args.mode == Mode::Dds {
+        return Err("--recovery-above-cost is for --mode in-process; over DDS set the executor's recovery_above_cost parameter (eval.sh --recovery-above-cost sets it)".into());
+    }
     // OUT/<name>, made, when `wanted`.
     let picture_dir = |wanted: bool, name: &str| -> Result<Option<PathBuf>, String> {
         if !wanted {
@@ -282,6 +289,12 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
                     return Err(format!("--done-max-cost {c}: must be a cost ≥ 0"));
                 }
                 setup.policy.done_max_cost = c;
+            }
+            if let Some(c) = args.recovery_above_cost {
+                if !(c.is_finite() && c >= 0.0) {
+                    return Err(format!("--recovery-above-cost {c}: must be a cost ≥ 0"));
+                }
+                setup.policy.recovery_above_cost = c;
             }
             let source = match &args.library {
                 Some(p) => LibrarySource::File(p.clone()),
