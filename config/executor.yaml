@@ -46,13 +46,14 @@ executor:
     # which has no extent across the rope, lets the map shear across it; [0, 0, 0] = the preset's
     transfer_rot_reg: [0.1, 0.1, 0.1]
     # a segment marked "done" is chosen (and ends the task) only while its registration cost
-    # (unitless) is at most this; nearer done segments above it are passed over for the next nearest
-    # segment (0 = no limit); 1.5e-4 lies above a tied knot's cost against the done state and below
-    # an untied rope's
-    done_max_cost: 1.5e-4
-    # when the nearest standard segment (neither done nor corrective) costs more than this
-    # (unitless), the nearest corrective segment (is_recovery) is chosen instead, if the library
-    # holds one: a rope far from every demonstrated state is laid back into one first (0 = never)
+    # (unitless) is at most this; nearer done segments above it are passed over for the next
+    # nearest segment (0 = no limit); 1.1e-4 lies above a tied knot's cost against the done
+    # state (up to 9.8e-5) and below the untied ropes that looked done (1.25e-4 and up)
+    done_max_cost: 1.1e-4
+    # when the nearest segment is a standard one that begins its demonstration (segment 0,
+    # neither done nor corrective) and costs more than this (unitless), the nearest corrective
+    # segment (is_recovery) is chosen instead, if the library holds one: a rope far from where
+    # every demonstration begins is laid out first (0 = never)
     recovery_above_cost: 1.2e-4
     # a recorded gripper value below this (m) is a closed gripper (rapprentice: 0.04)
     gripper_closed_below: 0.04

@@ -83,14 +83,14 @@ pub fn specs() -> Vec<ParamSpec> {
         .length(3),
         ParamSpec::new(
             "done_max_cost",
-            ParamValue::Double(1.5e-4),
-            "a segment marked \"done\" is chosen (and ends the task) only while its registration cost (unitless) is at most this; nearer done segments above it are passed over for the next nearest segment (0 = no limit); 1.5e-4 lies above a tied knot's cost against the done state and below an untied rope's",
+            ParamValue::Double(1.1e-4),
+            "a segment marked \"done\" is chosen (and ends the task) only while its registration cost (unitless) is at most this; nearer done segments above it are passed over for the next nearest segment (0 = no limit); 1.1e-4 lies above a tied knot's cost against the done state (up to 9.8e-5) and below the untied ropes that looked done (1.25e-4 and up)",
         )
         .range(0.0, 1e9),
         ParamSpec::new(
             "recovery_above_cost",
             ParamValue::Double(1.2e-4),
-            "when the nearest standard segment (neither done nor corrective) costs more than this (unitless), the nearest corrective segment (is_recovery) is chosen instead, if the library holds one: a rope far from every demonstrated state is laid back into one first (0 = never)",
+            "when the nearest segment is a standard one that begins its demonstration (segment 0, neither done nor corrective) and costs more than this (unitless), the nearest corrective segment (is_recovery) is chosen instead, if the library holds one: a rope far from where every demonstration begins is laid out first (0 = never)",
         )
         .range(0.0, 1e9),
         ParamSpec::new(

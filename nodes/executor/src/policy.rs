@@ -149,7 +149,7 @@ impl Default for PolicyConfig {
         Self {
             arms: ArmConfig::pr2(),
             step_limit: 8,
-            done_max_cost: 1.5e-4,
+            done_max_cost: 1.1e-4,
             recovery_above_cost: 1.2e-4,
             closed_below: 0.04,
             moved_threshold: 0.02,

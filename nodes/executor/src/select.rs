@@ -1,7 +1,7 @@
 //! Choosing the segment to execute from the ranking `FindNearestDemo` returns (paper §4: the
 //! nearest segment by registration cost, eq. 12), with two guards: a segment marked "done" is
 //! only taken while its cost is at most `done_max_cost` (and in sequence), and a standard
-//! segment costing more than `recovery_above_cost` gives way to the nearest corrective one
+//! segment 0 costing more than `recovery_above_cost` gives way to the nearest corrective one
 //! ([`choose`]).
 //!
 //! Why the guard: when the rope lies in a state that resembles no demonstrated one (an
@@ -88,7 +88,7 @@ pub struct Choice {
 pub struct Limits {
     /// The highest cost at which a "done" segment counts (≥ 0; 0 = any).
     pub done_max_cost: f64,
-    /// Above this cost the nearest standard segment gives way to the nearest corrective one,
+    /// Above this cost a nearest standard segment 0 gives way to the nearest corrective one,
     /// if the ranking holds one (≥ 0; 0 = never).
     pub recovery_above_cost: f64,
 }
@@ -143,19 +143,24 @@ pub fn done_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
 
 /// Chooses from `ranked` (best first): the first candidate that is not a "done" segment
 /// costing more than `limits.done_max_cost` (0 = no limit) or out of sequence
-/// ([`done_in_sequence`]). When that is a standard segment (neither "done" nor corrective)
-/// costing more than `limits.recovery_above_cost`, the nearest corrective segment is chosen
-/// instead, if there is one.
+/// ([`done_in_sequence`]). When that is a standard segment that begins its demonstration
+/// (index 0, neither "done" nor corrective) and costs more than
+/// `limits.recovery_above_cost`, the nearest corrective segment is chosen instead, if there
+/// is one.
 ///
-/// Why the corrective rule: a rope far from every demonstrated state is best laid back into
-/// one before the knot goes on (paper §5: failure states need corrective moves). Transferred
-/// onto such a rope, the knot's own segments miss their grasps and lay the loop askew, while
-/// a corrective segment takes the rope by its ends and lays it where the demonstrations begin.
-/// The ranking alone seldom says so: a rope perturbed by 10 cm is nearer, by registration
-/// cost, to the straight rope the knot starts from than to another perturbed rope a
-/// correction was recorded from. Measured with `knot_eval --mode in-process` on a library of
-/// one knot and one straightening (tuning seeds 1–40, d_pert 10 cm): the 10 trials whose
-/// nearest segment was the straightening tied 9 knots, the 30 others 10.
+/// Why the corrective rule: a rope far from where every demonstration begins is best laid
+/// out before the knot is begun (paper §5: failure states need corrective moves). Transferred
+/// onto such a rope, the knot's first segment misses its grasps and lays the loop askew,
+/// while a corrective segment takes the rope by its ends and lays it where the demonstrations
+/// begin. The ranking alone seldom says so: a rope perturbed by 10 cm is nearer, by
+/// registration cost, to the straight rope the knot starts from than to another perturbed
+/// rope a correction was recorded from. Measured with `knot_eval --mode in-process` on a
+/// library of one knot and one straightening (`record.sh --recovery`; tuning seeds 1–40,
+/// d_pert 10 cm): by plain nearest-segment choice 19/40 tied, and the 10 trials whose nearest
+/// segment was the straightening tied 9; with the rule at 1.2e-4, 32/40. Only segment 0 gives
+/// way: when later segments did too, 7 of the 8 failures at d_pert 3 cm were goals that
+/// straightened a rope with the loop begun on it (a drape or a thread nearest, at 1.3–2e-4);
+/// 6 of them then ran to the step limit.
 ///
 /// # Arguments
 /// * `ranked` — the ranking, best first.
@@ -314,7 +319,7 @@ mod tests {
 
     #[test]
     fn only_distant_done_states_or_nothing_is_an_error_naming_why() {
-        let e = choose(&[c(3, 2e-4, true)], 1.5e-4, None, "knot").unwrap_err();
+        let e = choose(&[c(3, 2e-4, true)], &done(1.5e-4), None, "knot").unwrap_err();
         assert_eq!(e.code(), ExecutorError::NoDemo(String::new()).code());
         let msg = e.to_string();
         assert!(

@@ -68,7 +68,7 @@ struct Args {
     /// In-process: trials run at once (0 = one per core).
     #[arg(long, default_value_t = 0)]
     jobs: usize,
-    /// In-process: the policy's done_max_cost (default: the executor's, 1.5e-4); over DDS it
+    /// In-process: the policy's done_max_cost (default: the executor's, 1.1e-4); over DDS it
     /// is the executor node's parameter (`eval.sh --done-max-cost` sets both).
     #[arg(long)]
     done_max_cost: Option<f64>,
