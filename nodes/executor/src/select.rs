@@ -223,9 +223,7 @@ pub fn choose(
                 && !nearest.is_done
                 && !nearest.is_recovery
                 && nearest.cost > limits.recovery_above_cost;
-            let corrective = far
-                .then(|| ranked.iter().find(|c| c.is_recovery))
-                .flatten();
+            let corrective = far.then(|| ranked.iter().find(|c| c.is_recovery)).flatten();
             Ok(match corrective {
                 Some(fix) => Choice {
                     chosen: fix.clone(),
@@ -277,7 +275,10 @@ mod tests {
         assert_eq!(got.chosen, ranked[0]);
         assert!(got.passed_over.is_empty());
         let ranked = [c(3, 1.5e-4, true), c(0, 3e-4, false)];
-        assert_eq!(choose(&ranked, &done(1.5e-4), None, "").unwrap().chosen, ranked[0]);
+        assert_eq!(
+            choose(&ranked, &done(1.5e-4), None, "").unwrap().chosen,
+            ranked[0]
+        );
     }
 
     #[test]
@@ -287,7 +288,10 @@ mod tests {
         assert_eq!(got.chosen, ranked[2]);
         assert_eq!(got.passed_over, ranked[..2].to_vec());
         // No limit: the nearest, done or not.
-        assert_eq!(choose(&ranked, &done(0.0), None, "").unwrap().chosen, ranked[0]);
+        assert_eq!(
+            choose(&ranked, &done(0.0), None, "").unwrap().chosen,
+            ranked[0]
+        );
     }
 
     #[test]
@@ -326,7 +330,9 @@ mod tests {
             msg.contains("2.000e-4") && msg.contains("done_max_cost"),
             "{msg}"
         );
-        let e = choose(&[], &done(1.5e-4), None, "knot").unwrap_err().to_string();
+        let e = choose(&[], &done(1.5e-4), None, "knot")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no segment of task \"knot\""), "{e}");
     }
 
@@ -352,7 +358,10 @@ mod tests {
         assert_eq!((got.chosen, got.too_far), (ranked[0].clone(), None));
         // No corrective segment in the library, or the rule off: the nearest.
         let ranked = [c(1, 3e-4, false), c(2, 4e-4, false)];
-        assert_eq!(choose(&ranked, &limits, None, "").unwrap().chosen, ranked[0]);
+        assert_eq!(
+            choose(&ranked, &limits, None, "").unwrap().chosen,
+            ranked[0]
+        );
         let ranked = [c(1, 3e-4, false), fix(5e-4)];
         let off = done(1.5e-4);
         assert_eq!(choose(&ranked, &off, None, "").unwrap().chosen, ranked[0]);
