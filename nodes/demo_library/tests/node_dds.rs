@@ -475,8 +475,10 @@ async fn find_nearest_over_dds_and_bad_scenes() {
         let mut lib = Library::open(&lib_path).unwrap();
         for (i, c) in clouds.into_iter().enumerate() {
             let id = lib.next_demo_id().unwrap();
-            lib.commit(&recording(&id, "overhand_knot", 0, c, 3, i == 3))
-                .unwrap();
+            let mut rec = recording(&id, "overhand_knot", 0, c, 3, i == 3);
+            // The nearest one is a corrective segment: the ranking says so.
+            rec.segments[0].info.is_recovery = i as u32 == want;
+            lib.commit(&rec).unwrap();
         }
     }
     let garbage = dir.join("garbage.db");
@@ -538,6 +540,8 @@ async fn find_nearest_over_dds_and_bad_scenes() {
         r.message
     );
     assert!(r.costs[0] < r.costs[1]);
+    assert_eq!(r.is_recovery, vec![true, false, false], "{}", r.message);
+    assert_eq!(r.is_done.len(), 3);
     println!("find_nearest over 148 segments: {}", r.message);
     // Again: prepared segments are cached.
     let req = FindNearestDemoRequest {

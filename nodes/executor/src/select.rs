@@ -190,13 +190,16 @@ pub fn done_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
 /// // Close enough, it ends the task.
 /// let ranked = [c(3, 0.8e-4, true), c(1, 2.1e-4, false)];
 /// assert!(choose(&ranked, &limits, None, "overhand_knot").unwrap().chosen.is_done);
-/// // Too far from segment 1: the corrective segment lays the rope out first.
+/// // Too far from segment 0: the corrective segment lays the rope out first.
 /// let fix = Candidate { demo_id: "r".into(), is_recovery: true, ..c(0, 3.0e-4, false) };
-/// let ranked = [c(1, 2.1e-4, false), fix.clone()];
+/// let ranked = [c(0, 2.1e-4, false), fix.clone()];
 /// let limits = Limits { recovery_above_cost: 1.2e-4, ..limits };
 /// let choice = choose(&ranked, &limits, None, "overhand_knot").unwrap();
 /// assert_eq!(choice.chosen, fix);
-/// assert_eq!(choice.too_far.map(|s| s.segment_index), Some(1));
+/// assert_eq!(choice.too_far.map(|s| s.segment_index), Some(0));
+/// // A later segment never gives way: the knot is under way.
+/// let ranked = [c(2, 2.1e-4, false), fix];
+/// assert_eq!(choose(&ranked, &limits, None, "overhand_knot").unwrap().chosen.segment_index, 2);
 /// ```
 pub fn choose(
     ranked: &[Candidate],
@@ -251,7 +254,7 @@ pub fn choose(
 mod tests {
     use super::*;
 
-    fn done(done_max_cost: f64) -> Limits {
+    fn limit(done_max_cost: f64) -> Limits {
         Limits {
             done_max_cost,
             recovery_above_cost: 0.0,
@@ -271,12 +274,12 @@ mod tests {
     #[test]
     fn the_nearest_is_taken_when_it_is_not_a_distant_done_state() {
         let ranked = [c(0, 3e-4, false), c(3, 1e-5, true)];
-        let got = choose(&ranked, &done(1.5e-4), None, "").unwrap();
+        let got = choose(&ranked, &limit(1.5e-4), None, "").unwrap();
         assert_eq!(got.chosen, ranked[0]);
         assert!(got.passed_over.is_empty());
         let ranked = [c(3, 1.5e-4, true), c(0, 3e-4, false)];
         assert_eq!(
-            choose(&ranked, &done(1.5e-4), None, "").unwrap().chosen,
+            choose(&ranked, &limit(1.5e-4), None, "").unwrap().chosen,
             ranked[0]
         );
     }
@@ -284,12 +287,12 @@ mod tests {
     #[test]
     fn distant_done_states_are_passed_over_in_order() {
         let ranked = [c(3, 1.6e-4, true), c(7, 1.7e-4, true), c(2, 1.8e-4, false)];
-        let got = choose(&ranked, &done(1.5e-4), None, "").unwrap();
+        let got = choose(&ranked, &limit(1.5e-4), None, "").unwrap();
         assert_eq!(got.chosen, ranked[2]);
         assert_eq!(got.passed_over, ranked[..2].to_vec());
         // No limit: the nearest, done or not.
         assert_eq!(
-            choose(&ranked, &done(0.0), None, "").unwrap().chosen,
+            choose(&ranked, &limit(0.0), None, "").unwrap().chosen,
             ranked[0]
         );
     }
@@ -308,29 +311,29 @@ mod tests {
         };
         let next = c(2, 2e-4, false);
         let ranked = [done.clone(), next.clone()];
-        let got = choose(&ranked, &done(1.5e-4), Some(&after("demo-3", 1)), "").unwrap();
+        let got = choose(&ranked, &limit(1.5e-4), Some(&after("demo-3", 1)), "").unwrap();
         assert_eq!(got.chosen, next);
         assert_eq!(got.passed_over, vec![done.clone()]);
         // Another demonstration's segment 1 is not its predecessor; its segment 2 is.
-        let got = choose(&ranked, &done(1.5e-4), Some(&after("demo-9", 1)), "").unwrap();
+        let got = choose(&ranked, &limit(1.5e-4), Some(&after("demo-9", 1)), "").unwrap();
         assert_eq!(got.chosen, next);
-        let got = choose(&ranked, &done(1.5e-4), Some(&after("demo-9", 2)), "").unwrap();
+        let got = choose(&ranked, &limit(1.5e-4), Some(&after("demo-9", 2)), "").unwrap();
         assert_eq!(got.chosen, done);
-        let got = choose(&ranked, &done(1.5e-4), Some(&after("demo-3", 2)), "").unwrap();
+        let got = choose(&ranked, &limit(1.5e-4), Some(&after("demo-3", 2)), "").unwrap();
         assert_eq!(got.chosen, done);
         assert!(got.passed_over.is_empty());
     }
 
     #[test]
     fn only_distant_done_states_or_nothing_is_an_error_naming_why() {
-        let e = choose(&[c(3, 2e-4, true)], &done(1.5e-4), None, "knot").unwrap_err();
+        let e = choose(&[c(3, 2e-4, true)], &limit(1.5e-4), None, "knot").unwrap_err();
         assert_eq!(e.code(), ExecutorError::NoDemo(String::new()).code());
         let msg = e.to_string();
         assert!(
             msg.contains("2.000e-4") && msg.contains("done_max_cost"),
             "{msg}"
         );
-        let e = choose(&[], &done(1.5e-4), None, "knot")
+        let e = choose(&[], &limit(1.5e-4), None, "knot")
             .unwrap_err()
             .to_string();
         assert!(e.contains("no segment of task \"knot\""), "{e}");
@@ -348,22 +351,28 @@ mod tests {
             recovery_above_cost: 1.2e-4,
         };
         // Above the limit: the corrective segment, however far down the ranking.
-        let ranked = [c(1, 1.3e-4, false), c(2, 1.4e-4, false), fix(5e-4)];
+        let ranked = [c(0, 1.3e-4, false), c(2, 1.4e-4, false), fix(5e-4)];
         let got = choose(&ranked, &limits, None, "").unwrap();
         assert_eq!(got.chosen, ranked[2]);
         assert_eq!(got.too_far, Some(ranked[0].clone()));
-        // At or below it, the nearest.
-        let ranked = [c(1, 1.2e-4, false), fix(5e-4)];
-        let got = choose(&ranked, &limits, None, "").unwrap();
-        assert_eq!((got.chosen, got.too_far), (ranked[0].clone(), None));
-        // No corrective segment in the library, or the rule off: the nearest.
-        let ranked = [c(1, 3e-4, false), c(2, 4e-4, false)];
+        // Only a segment 0 gives way.
+        let ranked = [c(1, 3e-4, false), fix(5e-4)];
         assert_eq!(
             choose(&ranked, &limits, None, "").unwrap().chosen,
             ranked[0]
         );
-        let ranked = [c(1, 3e-4, false), fix(5e-4)];
-        let off = done(1.5e-4);
+        // At or below it, the nearest.
+        let ranked = [c(0, 1.2e-4, false), fix(5e-4)];
+        let got = choose(&ranked, &limits, None, "").unwrap();
+        assert_eq!((got.chosen, got.too_far), (ranked[0].clone(), None));
+        // No corrective segment in the library, or the rule off: the nearest.
+        let ranked = [c(0, 3e-4, false), c(2, 4e-4, false)];
+        assert_eq!(
+            choose(&ranked, &limits, None, "").unwrap().chosen,
+            ranked[0]
+        );
+        let ranked = [c(0, 3e-4, false), fix(5e-4)];
+        let off = limit(1.5e-4);
         assert_eq!(choose(&ranked, &off, None, "").unwrap().chosen, ranked[0]);
         // A "done" state that counts still ends the task.
         let after2 = Executed {
