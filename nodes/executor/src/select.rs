@@ -215,10 +215,14 @@ pub fn choose(
             format!("the library has no segment of task {task:?}")
         }));
     }
-    let too_far = |c: &Candidate| {
+    let out_of_reach = |c: &Candidate| {
         c.is_done && ((done_max_cost > 0.0 && c.cost > done_max_cost) || !done_in_sequence(c, last))
     };
-    let passed_over: Vec<Candidate> = ranked.iter().take_while(|c| too_far(c)).cloned().collect();
+    let passed_over: Vec<Candidate> = ranked
+        .iter()
+        .take_while(|c| out_of_reach(c))
+        .cloned()
+        .collect();
     match ranked.get(passed_over.len()) {
         Some(nearest) => {
             let far = limits.recovery_above_cost > 0.0
@@ -227,17 +231,10 @@ pub fn choose(
                 && !nearest.is_recovery
                 && nearest.cost > limits.recovery_above_cost;
             let corrective = far.then(|| ranked.iter().find(|c| c.is_recovery)).flatten();
-            Ok(match corrective {
-                Some(fix) => Choice {
-                    chosen: fix.clone(),
-                    passed_over,
-                    too_far: Some(nearest.clone()),
-                },
-                None => Choice {
-                    chosen: nearest.clone(),
-                    passed_over,
-                    too_far: None,
-                },
+            Ok(Choice {
+                chosen: corrective.unwrap_or(nearest).clone(),
+                passed_over,
+                too_far: corrective.map(|_| nearest.clone()),
             })
         }
         None => Err(ExecutorError::NoDemo(format!(
