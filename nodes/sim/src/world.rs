@@ -12,7 +12,11 @@
 //! 4. inextensibility: all segment-length constraints solved together as one tridiagonal
 //!    linear system (J W Jᵀ) Δλ = −C, so one round makes the linearized lengths exact;
 //!
-//! then velocities from positions and damping. Everything runs in a fixed order on one thread:
+//! then velocities from positions and damping. Contacts with the table, the floor, the
+//! gripper bodies and the links are inelastic: a node they pushed in the substep leaves no
+//! faster along the contact normal than the surface moves. (Without this a deep correction,
+//! a rope end squeezed between closing jaws and the table, became 5–7 m/s, and the rope was
+//! flung off the table.) Everything runs in a fixed order on one thread:
 //! the same start state and commands give bit-identical results.
 
 use lfd_robot::pr2::Arm;
@@ -140,6 +144,59 @@ struct Scratch {
     off: Vec<f64>,
     rhs: Vec<f64>,
     dir: Vec<Vector3<f64>>,
+    /// Per node, the contacts of the substep with the table, the floor, the grippers and the
+    /// links, the last one met with each, for the velocity update.
+    contacts: Vec<NodeContacts>,
+}
+
+/// A node's contact for the velocity update: what was touched, the outward normal, and the
+/// velocity of the touched surface there.
+#[derive(Debug, Clone, Copy)]
+struct Contact {
+    surface: usize,
+    normal: Vector3<f64>,
+    surface_velocity: Vector3<f64>,
+}
+
+/// The contacts of one node in a substep, at most [`NodeContacts::MAX`] surfaces (a rope end
+/// squeezed between two jaws and the table meets three).
+#[derive(Debug, Clone, Copy, Default)]
+struct NodeContacts {
+    len: usize,
+    slots: [Option<Contact>; NodeContacts::MAX],
+}
+
+impl NodeContacts {
+    const MAX: usize = 4;
+    const TABLE: usize = 0;
+    const FLOOR: usize = 1;
+    /// Surface index of obstacle `oi` (a gripper body or a link).
+    const fn obstacle(oi: usize) -> usize {
+        oi + 2
+    }
+
+    /// Records `c`, replacing an earlier contact with the same surface (the latest
+    /// iteration's normal wins), else the last slot when all are taken.
+    fn record(&mut self, c: Contact) {
+        let k = self.slots[..self.len]
+            .iter()
+            .position(|s| s.is_some_and(|s| s.surface == c.surface))
+            .unwrap_or(self.len.min(Self::MAX - 1));
+        self.slots[k] = Some(c);
+        self.len = self.len.max(k + 1);
+    }
+
+    /// `v` with no velocity away from any surface touched in the substep faster than that
+    /// surface moves: contacts are inelastic.
+    fn inelastic(&self, mut v: Vector3<f64>) -> Vector3<f64> {
+        for c in self.slots[..self.len].iter().flatten() {
+            let separating = (v - c.surface_velocity).dot(&c.normal);
+            if separating > 0.0 {
+                v -= c.normal * separating;
+            }
+        }
+        v
+    }
 }
 
 /// Index of a gripper by name: "l" → 0, "r" → 1 (also "left"/"right").
@@ -219,14 +276,16 @@ impl World {
     /// Closes gripper `g` to `opening` (0 = fully closed) with at most `max_force` newtons of
     /// grasp force (≤ 0: the configured cap). The rope nodes between the jaws now are captured
     /// and held where they are relative to the jaws, centred between them; the jaws then stop
-    /// at the rope's diameter. With no rope between the jaws nothing is held and the outcome's
+    /// at the rope's diameter. With no rope between the jaws, or an opening wider than the
+    /// rope (jaws narrowed from 8 to 6 cm do not reach it), nothing is held and the outcome's
     /// `nodes` is empty.
     pub fn close_gripper(&mut self, g: Arm, opening: f64, max_force: f64) -> GraspOutcome {
         let r = self.rope.params.radius;
         let gr = &mut self.grippers[g];
         let opening = opening.clamp(0.0, gr.params.max_opening);
+        let reaches = opening < 2.0 * r;
         let nodes: Vec<usize> = (0..self.rope.x.len())
-            .filter(|&i| gr.between_jaws(&self.rope.x[i], r))
+            .filter(|&i| reaches && gr.between_jaws(&self.rope.x[i], r))
             .collect();
         gr.held = nodes
             .iter()
@@ -341,6 +400,9 @@ impl World {
         );
         s.x_prev.clear();
         s.x_prev.extend_from_slice(&rope.x);
+        s.contacts.clear();
+        s.contacts.resize(nn, NodeContacts::default());
+        let inv_dt = 1.0 / dt;
         // Predict.
         let g = Vector3::new(0.0, 0.0, -self.physics.gravity);
         let damp = (-p.damping * dt).exp();
@@ -568,6 +630,17 @@ impl World {
                 let corr = (nrm * depth - fric) / wsum;
                 rope.x[i] += corr * (s.w[i] * (1.0 - u));
                 rope.x[i + 1] += corr * (s.w[i + 1] * u);
+                let touched = Contact {
+                    surface: NodeContacts::obstacle(oi),
+                    normal: nrm,
+                    surface_velocity: (qq - qq0) * inv_dt,
+                };
+                if u < 1.0 {
+                    s.contacts[i].record(touched);
+                }
+                if u > 0.0 {
+                    s.contacts[i + 1].record(touched);
+                }
             }
             // 3c. The table (node spheres against the box) and the floor.
             if self.table_enabled {
@@ -598,11 +671,21 @@ impl World {
                         Vector3::zeros()
                     };
                     rope.x[i] += nrm * depth - fric;
+                    s.contacts[i].record(Contact {
+                        surface: NodeContacts::TABLE,
+                        normal: nrm,
+                        surface_velocity: Vector3::zeros(),
+                    });
                 }
             }
             for i in 0..nn {
                 if rope.x[i].z < r && s.w[i] > 0.0 {
                     rope.x[i].z = r;
+                    s.contacts[i].record(Contact {
+                        surface: NodeContacts::FLOOR,
+                        normal: Vector3::z(),
+                        surface_velocity: Vector3::zeros(),
+                    });
                 }
             }
             // 4. Inextensibility: one tridiagonal solve (J W Jᵀ + ε) Δλ = −C.
@@ -642,10 +725,12 @@ impl World {
                 rope.x[k + 1] += dx * s.w[k + 1];
             }
         }
-        // Velocities.
-        let inv_dt = 1.0 / dt;
+        // Velocities. Contacts are inelastic: a node pushed out of the table, a gripper or a
+        // link leaves no faster along the contact normal than that surface moves. Without this
+        // the position correction of a deep contact (a rope end squeezed between closing jaws
+        // and the table) becomes a velocity of metres per second, and the rope is flung.
         for i in 0..nn {
-            rope.v[i] = (rope.x[i] - s.x_prev[i]) * inv_dt;
+            rope.v[i] = s.contacts[i].inelastic((rope.x[i] - s.x_prev[i]) * inv_dt);
         }
         let inv_dt2 = inv_dt * inv_dt;
         self.stats.max_tension = s

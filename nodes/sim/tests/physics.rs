@@ -160,6 +160,46 @@ fn closing_where_there_is_no_rope_grasps_nothing() {
 }
 
 #[test]
+fn jaws_narrowed_but_wider_than_the_rope_grasp_nothing() {
+    let mut w = world_with(&[[0.75, -0.5, 0.755], [0.75, 0.5, 0.755]]);
+    w.open_gripper(Arm::Right, 0.08);
+    w.teleport_gripper(
+        Arm::Right,
+        down_pose(Vector3::new(0.75, 0.0, 0.743), Vector3::x()),
+    );
+    for _ in 0..20 {
+        w.step(0.01);
+    }
+    // From 8 cm to 6 cm the jaws do not reach a 1 cm rope.
+    let out = w.close_gripper(Arm::Right, 0.06, 0.0);
+    assert!(out.nodes.is_empty(), "{:?}", out.nodes);
+    assert_eq!(out.final_opening, 0.06);
+    // Closed, they take it.
+    let out = w.close_gripper(Arm::Right, 0.0, 0.0);
+    assert!(out.nodes.contains(&40), "{:?}", out.nodes);
+}
+
+#[test]
+fn a_node_pushed_out_of_the_table_is_not_flung() {
+    let mut w = world_with(&[[0.75, -0.5, 0.755], [0.75, 0.5, 0.755]]);
+    // 1 cm into the table: the contact puts it back on the top within one 1 ms substep. As
+    // a velocity that correction would be 10 m/s upward; contacts are inelastic.
+    w.rope.x[40].z = 0.745;
+    w.step(0.001);
+    assert!(w.rope.x[40].z >= 0.754, "node 40 at {}", w.rope.x[40].z);
+    assert!(
+        w.rope.v[40].z < 0.05,
+        "node 40 leaves at {} m/s",
+        w.rope.v[40].z
+    );
+    for _ in 0..100 {
+        w.step(0.01);
+    }
+    let top = w.rope.x.iter().map(|x| x.z).fold(0.0, f64::max);
+    assert!(top < 0.757, "the rope rose to {top} m");
+}
+
+#[test]
 fn gripper_body_pushes_the_rope_aside() {
     let mut w = world_with(&[[0.75, -0.5, 0.755], [0.75, 0.5, 0.755]]);
     // A closed gripper pointing down, fingertips on the table, sweeps across the rope.
