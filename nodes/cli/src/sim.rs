@@ -25,8 +25,8 @@ pub struct Args {
     /// Start from this polyline file (x y z per line, metres, base_footprint).
     #[arg(long)]
     pub polyline: Option<PathBuf>,
-    /// Tie an overhand knot from a straight rope with the two-gripper script (on the rope it
-    /// was tuned on: EI = 1e-4 N·m²).
+    /// Tie an overhand knot from a straight rope with the two-gripper script (on the rope and
+    /// the elastic contacts it was tuned on: EI = 1e-4 N·m²).
     #[arg(long)]
     pub knot: bool,
     /// Apply the paper's §5 perturbation with this d_pert (m) before settling.
@@ -109,9 +109,14 @@ pub fn run(args: &Args) -> Result<Summary, SimError> {
         seeded_shape(args.seed, &params, &table, &Workspace::default())?
     };
     let rope = Rope::from_polyline(params, &shape)?;
+    // The two-gripper knot script was tuned on elastic contacts.
+    let physics = PhysicsParams {
+        inelastic_contacts: !args.knot,
+        ..PhysicsParams::default()
+    };
     let mut world = World::new(
         rope,
-        PhysicsParams::default(),
+        physics,
         table,
         Default::default(),
         World::parked_poses(),

@@ -11,7 +11,8 @@
 //!    (the grasp force cap limits the tension), then both let go.
 //!
 //! Steps are computed from the rope as it lies after each phase ([`OverhandKnot::next_phase`]),
-//! so the script adapts to where the physics put the rope.
+//! so the script adapts to where the physics put the rope. It was tuned on elastic contacts
+//! ([`crate::world::PhysicsParams::inelastic_contacts`] false); its tests run on them.
 
 use lfd_robot::pr2::Arm;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};

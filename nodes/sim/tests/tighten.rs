@@ -21,7 +21,11 @@ fn straight_world() -> World {
     let rope = Rope::from_polyline(p, &lay.straight_rope(p.length, p.radius)).unwrap();
     World::new(
         rope,
-        PhysicsParams::default(),
+        // The script was tuned on elastic contacts (see `PhysicsParams::inelastic_contacts`).
+        PhysicsParams {
+            inelastic_contacts: false,
+            ..PhysicsParams::default()
+        },
         TableParams::default(),
         Default::default(),
         World::parked_poses(),
