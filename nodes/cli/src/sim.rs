@@ -109,10 +109,10 @@ pub fn run(args: &Args) -> Result<Summary, SimError> {
         seeded_shape(args.seed, &params, &table, &Workspace::default())?
     };
     let rope = Rope::from_polyline(params, &shape)?;
-    // The two-gripper knot script was tuned on elastic contacts.
-    let physics = PhysicsParams {
-        inelastic_contacts: !args.knot,
-        ..PhysicsParams::default()
+    let physics = if args.knot {
+        lfd_sim::overhand::tuned_physics()
+    } else {
+        PhysicsParams::default()
     };
     let mut world = World::new(
         rope,

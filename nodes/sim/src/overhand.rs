@@ -19,7 +19,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::rope::RopeParams;
 use crate::script::{run_script, tool_rotation, PoseSpec, ScriptStep};
-use crate::world::World;
+use crate::world::{PhysicsParams, World};
 
 /// The rope this script was tuned on: the default rope with EI = 1e-4 N·m² (its tunnel
 /// relies on the end springing into the place the next phase expects; on the default, softer
@@ -28,6 +28,16 @@ pub fn tuned_rope() -> RopeParams {
     RopeParams {
         bending_stiffness: 1e-4,
         ..RopeParams::default()
+    }
+}
+
+/// The physics this script was tuned on: the default with elastic contacts
+/// ([`PhysicsParams::inelastic_contacts`] false). With the default inelastic contacts it ties
+/// from its default layout only, and its loop and tunnel alone leave no knot.
+pub fn tuned_physics() -> PhysicsParams {
+    PhysicsParams {
+        inelastic_contacts: false,
+        ..PhysicsParams::default()
     }
 }
 

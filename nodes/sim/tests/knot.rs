@@ -12,7 +12,7 @@
 use lfd_sim::judge::{judge_knot, KnotKind, KnotReport};
 use lfd_sim::overhand::{OverhandKnot, OverhandLayout};
 use lfd_sim::rope::{Rope, RopeParams};
-use lfd_sim::world::{PhysicsParams, TableParams, World};
+use lfd_sim::world::{TableParams, World};
 
 #[test]
 fn overhand_knot_is_tied_pulled_tight_and_holds() {
@@ -30,11 +30,7 @@ fn tie(lay: OverhandLayout) {
     let rope = Rope::from_polyline(p, &lay.straight_rope(p.length, p.radius)).unwrap();
     let mut w = World::new(
         rope,
-        // The script was tuned on elastic contacts (see `PhysicsParams::inelastic_contacts`).
-        PhysicsParams {
-            inelastic_contacts: false,
-            ..PhysicsParams::default()
-        },
+        lfd_sim::overhand::tuned_physics(),
         TableParams::default(),
         Default::default(),
         World::parked_poses(),

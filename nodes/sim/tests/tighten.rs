@@ -2,7 +2,9 @@
 //! two-gripper script's loop and tunnel, not pulled) is a trefoil before and after both ends
 //! are pulled apart; a tail draped under the loop's strand but never lifted over the far arc
 //! is a trefoil to the judge as it lies (the closure far above the table does the threading),
-//! and comes apart when pulled.
+//! and comes apart when pulled. Both are tied on the script's elastic contacts
+//! (`overhand::tuned_physics`), and pulled both on them and on the default inelastic contacts
+//! the evaluation's trials use.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use lfd_robot::pr2::Arm;
@@ -21,11 +23,7 @@ fn straight_world() -> World {
     let rope = Rope::from_polyline(p, &lay.straight_rope(p.length, p.radius)).unwrap();
     World::new(
         rope,
-        // The script was tuned on elastic contacts (see `PhysicsParams::inelastic_contacts`).
-        PhysicsParams {
-            inelastic_contacts: false,
-            ..PhysicsParams::default()
-        },
+        lfd_sim::overhand::tuned_physics(),
         TableParams::default(),
         Default::default(),
         World::parked_poses(),
@@ -110,6 +108,17 @@ fn a_loosely_tied_overhand_knot_survives_the_pull() {
     );
     // The world judged by the trial is untouched.
     assert_eq!(as_left(&w), KnotKind::Trefoil);
+    // The same pull under the harness's physics (inelastic contacts).
+    let (report, _) = tightened_verdict(&harness_physics(&w), &params).unwrap();
+    assert_eq!(report.kind, KnotKind::Trefoil, "inelastic: {report:?}");
+}
+
+/// `w` stepped from now on with the default physics, as the evaluation's trials are (the
+/// knots here are tied on the script's elastic contacts).
+fn harness_physics(w: &World) -> World {
+    let mut w = w.clone();
+    w.physics = PhysicsParams::default();
+    w
 }
 
 #[test]
@@ -119,6 +128,8 @@ fn a_draped_but_unthreaded_tail_slides_out() {
     assert_eq!(as_left(&w), KnotKind::Trefoil);
     let (report, _) = tightened_verdict(&w, &TightenParams::default()).unwrap();
     assert_eq!(report.kind, KnotKind::Unknot, "{report:?}");
+    let (report, _) = tightened_verdict(&harness_physics(&w), &TightenParams::default()).unwrap();
+    assert_eq!(report.kind, KnotKind::Unknot, "inelastic: {report:?}");
 }
 
 #[test]
