@@ -50,6 +50,14 @@ executor:
     # nearest segment (0 = no limit); 1.1e-4 lies above a tied knot's cost against the done
     # state (up to 9.8e-5) and below the untied ropes that looked done (1.25e-4 and up)
     done_max_cost: 1.1e-4
+    # a segment marked "done" counts only when the scene's rope cloud shows at least as many
+    # crossings (clusters of points one strand above the rest) as the segment's look; one that
+    # shows fewer is passed over for the next nearest segment: a loop that was never threaded
+    # shows fewer crossings than a knot, at a registration cost that can be as low as a tied knot's
+    done_crossings: true
+    # height above the rope's usual top (the median height of its cloud) from which a point lies
+    # on an upper strand, for done_crossings (m): about the rope's diameter, less its sag
+    crossing_rise: 0.006
     # when the nearest segment is a standard one that begins its demonstration (segment 0,
     # neither done nor corrective) and costs more than this (unitless), the nearest corrective
     # segment (is_recovery) is chosen instead, if the library holds one: a rope far from where

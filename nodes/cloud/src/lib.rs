@@ -5,7 +5,8 @@
 //! - [`poses`]: gripper pose trajectories as `x,y,z,qx,qy,qz,qw` CSV files, and moving poses
 //!   through a warp (paper eq. 3–4);
 //! - [`synth`]: the deterministic synthetic rope benchmark (a port of `bench/gen_rope.py`);
-//! - [`rng`]: the small seeded generator `synth` draws from.
+//! - [`rng`]: the small seeded generator `synth` draws from;
+//! - [`crossings`]: the crossings of a rope seen from above (the executor's "done" test).
 //!
 //! Files are written atomically (temporary file, sync, rename), so a crash never leaves a
 //! half-written one; [`write_atomic`] does the same for any bytes. Malformed input never
@@ -29,6 +30,7 @@
 
 mod atomic;
 mod cloud;
+pub mod crossings;
 mod error;
 mod filter;
 pub mod pcd;

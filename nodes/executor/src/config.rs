@@ -88,6 +88,17 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 1e9),
         ParamSpec::new(
+            "done_crossings",
+            ParamValue::Bool(true),
+            "a segment marked \"done\" counts only when the scene's rope cloud shows at least as many crossings (clusters of points one strand above the rest) as the segment's look; one that shows fewer is passed over for the next nearest segment: a loop that was never threaded shows fewer crossings than a knot, at a registration cost that can be as low as a tied knot's",
+        ),
+        ParamSpec::new(
+            "crossing_rise",
+            ParamValue::Double(0.006),
+            "height above the rope's usual top (the median height of its cloud) from which a point lies on an upper strand, for done_crossings (m): about the rope's diameter, less its sag",
+        )
+        .range(0.0, 1.0),
+        ParamSpec::new(
             "recovery_above_cost",
             ParamValue::Double(1.2e-4),
             "when the nearest segment is a standard one that begins its demonstration (segment 0, neither done nor corrective) and costs more than this (unitless), the nearest corrective segment (is_recovery) is chosen instead, if the library holds one: a rope far from where every demonstration begins is laid out first (0 = never)",
@@ -309,6 +320,8 @@ impl ExecutorConfig {
                 step_limit: p.int("step_limit")? as u32,
                 done_max_cost: p.f64("done_max_cost")?,
                 recovery_above_cost: p.f64("recovery_above_cost")?,
+                done_crossings: p.bool("done_crossings")?,
+                crossing_rise: p.f64("crossing_rise")?,
                 closed_below: p.f64("gripper_closed_below")?,
                 moved_threshold: p.f64("moved_threshold")?,
                 max_waypoints: p.int("max_waypoints")? as usize,

@@ -13,6 +13,7 @@
 
 use std::time::Instant;
 
+use lfd_cloud::crossings::{count_crossings, CrossingParams};
 use lfd_msgs::geometry_msgs::Pose;
 use lfd_msgs::lfd::{
     ExecuteTaskFeedback, ExecuteTaskGoal, ExecuteTaskResult, PlanFollowTrajectoryRequest,
@@ -26,7 +27,7 @@ use tokio::sync::{mpsc, watch};
 use crate::corrective::{place_on_table, snap_grasps};
 use crate::error::{ExecutorError, Result};
 use crate::segment::{plan_request, split_mini_segments, waypoints, ArmConfig, DemoMotion};
-use crate::select::{choose, done_in_sequence, Candidate, Executed, Limits};
+use crate::select::{choose, done_in_sequence, Candidate, Choice, Executed, Limits};
 
 /// How a robot call failed.
 #[derive(Debug, Clone, PartialEq)]
@@ -141,6 +142,12 @@ pub struct PolicyConfig {
     /// With it, each grasp of a corrective segment moves onto the nearest scene point within
     /// this distance (m; 0 = never) ([`crate::corrective::snap_grasps`]).
     pub recovery_grasp_snap: f64,
+    /// A "done" state counts only when the scene shows at least as many crossings as its look
+    /// ([`lfd_cloud::crossings`]).
+    pub done_crossings: bool,
+    /// Height above the rope's usual top from which a cloud point lies on an upper strand (m)
+    /// ([`CrossingParams::rise`]).
+    pub crossing_rise: f64,
 }
 
 impl Default for PolicyConfig {
@@ -161,8 +168,17 @@ impl Default for PolicyConfig {
             grasp_min_opening: 0.003,
             recovery_places_on_table: true,
             recovery_grasp_snap: 0.04,
+            done_crossings: true,
+            crossing_rise: 0.006,
         }
     }
+}
+
+/// The crossings `cloud` shows ([`count_crossings`]); `None` when it does not decode.
+fn crossings_in(cloud: &PointCloud2, params: &CrossingParams) -> Option<usize> {
+    lfd_msgs::point_cloud2::decode(cloud)
+        .ok()
+        .map(|c| count_crossings(&c.points, params))
 }
 
 /// Seconds each phase of one step took (reported in the feedback and the log).
@@ -344,6 +360,39 @@ impl<'a, R: Robot> Policy<'a, R> {
         r
     }
 
+    /// Logs why `choice` is not simply the nearest segment.
+    fn log_choice(&self, step: u32, choice: &Choice, last: Option<&Executed>) {
+        let c = self.config;
+        if let Some(far) = &choice.too_far {
+            log::info!(
+                "step {step}: the nearest standard segment, {} segment {}, costs {:.3e}, above recovery_above_cost {:.3e}: a corrective segment first",
+                far.demo_id,
+                far.segment_index,
+                far.cost,
+                c.recovery_above_cost
+            );
+        }
+        for d in &choice.passed_over {
+            let why = if done_in_sequence(d, last) {
+                format!("above done_max_cost {:.3e}", c.done_max_cost)
+            } else {
+                match last {
+                    Some(e) => format!(
+                        "out of sequence: the last step executed {} segment {}",
+                        e.demo_id, e.segment_index
+                    ),
+                    None => "out of sequence".into(),
+                }
+            };
+            log::warn!(
+                "step {step}: passing over {} segment {}, a \"done\" state at cost {:.3e} ({why}): the rope does not match it",
+                d.demo_id,
+                d.segment_index,
+                d.cost,
+            );
+        }
+    }
+
     async fn step(
         &self,
         goal: &ExecuteTaskGoal,
@@ -400,53 +449,68 @@ impl<'a, R: Robot> Policy<'a, R> {
             done_max_cost: c.done_max_cost,
             recovery_above_cost: c.recovery_above_cost,
         };
-        let choice = choose(&ranking, &limits, last.as_ref(), &goal.task)?;
-        if let Some(far) = &choice.too_far {
-            log::info!(
-                "step {step}: the nearest standard segment, {} segment {}, costs {:.3e}, above recovery_above_cost {:.3e}: a corrective segment first",
-                far.demo_id,
-                far.segment_index,
-                far.cost,
-                c.recovery_above_cost
-            );
-        }
-        for d in &choice.passed_over {
-            let why = if done_in_sequence(d, last.as_ref()) {
-                format!("above done_max_cost {:.3e}", c.done_max_cost)
-            } else {
-                match last.as_ref() {
-                    Some(e) => format!(
-                        "out of sequence: the last step executed {} segment {}",
-                        e.demo_id, e.segment_index
-                    ),
-                    None => "out of sequence".into(),
+        // "Done" states the rope's crossings rule out (`done_crossings`): their places in the
+        // ranking, and the crossings the scene shows (counted once, when first needed).
+        let mut ruled_out: Vec<usize> = Vec::new();
+        let mut seen: Option<Option<usize>> = None;
+        let (choice, seg) = loop {
+            let ranked: Vec<Candidate> = ranking
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| !ruled_out.contains(k))
+                .map(|(_, r)| r.clone())
+                .collect();
+            let choice = choose(&ranked, &limits, last.as_ref(), &goal.task)?;
+            let (demo_id, segment_index) = (&choice.chosen.demo_id, choice.chosen.segment_index);
+            let seg = self
+                .call(robot.segment(demo_id, segment_index), cancel, |e| {
+                    ExecutorError::NoDemo(match e {
+                        CallError::Refused(m) => format!("{demo_id} segment {segment_index}: {m}"),
+                        CallError::NoReply(m) => m,
+                        CallError::Error(e) => e.to_string(),
+                    })
+                })
+                .await?;
+            if choice.chosen.is_done && c.done_crossings {
+                let params = CrossingParams {
+                    rise: c.crossing_rise,
+                    ..CrossingParams::default()
+                };
+                let scene_crossings = *seen.get_or_insert_with(|| crossings_in(&scene, &params));
+                if let (Some(seen), Some(shown)) =
+                    (scene_crossings, crossings_in(&seg.look, &params))
+                {
+                    if seen < shown {
+                        log::warn!(
+                            "step {step}: passing over {demo_id} segment {segment_index}, a \"done\" state at cost {:.3e}: the rope shows {seen} crossings, its look {shown}",
+                            choice.chosen.cost
+                        );
+                        if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
+                            ruled_out.push(k);
+                            continue;
+                        }
+                    }
                 }
-            };
-            log::warn!(
-                "step {step}: passing over {} segment {}, a \"done\" state at cost {:.3e} ({why}): the rope does not match it",
-                d.demo_id,
-                d.segment_index,
-                d.cost,
-            );
-        }
+            }
+            break (choice, seg);
+        };
+        self.log_choice(step, &choice, last.as_ref());
         let Candidate {
             demo_id,
             segment_index,
             cost,
             is_done,
             ..
-        } = choice.chosen;
+        } = choice.chosen.clone();
         fb.demo_id = demo_id.clone();
         fb.segment_index = segment_index;
         fb.cost = cost;
         // The runners-up, for the log (the passed-over "done" states among them).
-        let chosen_at = choice.passed_over.len();
         let alternatives: Vec<String> = ranking
             .iter()
-            .enumerate()
-            .filter(|(k, _)| *k != chosen_at)
+            .filter(|a| **a != choice.chosen && !choice.passed_over.contains(a))
             .take(3)
-            .map(|(_, a)| format!("{}/{} {:.2e}", a.demo_id, a.segment_index, a.cost))
+            .map(|a| format!("{}/{} {:.2e}", a.demo_id, a.segment_index, a.cost))
             .collect();
         log::info!(
             "step {step}: chose {demo_id} segment {segment_index} cost {cost:.2e}{}{}",
@@ -457,15 +521,6 @@ impl<'a, R: Robot> Policy<'a, R> {
                 format!("; next {}", alternatives.join(", "))
             }
         );
-        let seg = self
-            .call(robot.segment(&demo_id, segment_index), cancel, |e| {
-                ExecutorError::NoDemo(match e {
-                    CallError::Refused(m) => format!("{demo_id} segment {segment_index}: {m}"),
-                    CallError::NoReply(m) => m,
-                    CallError::Error(e) => e.to_string(),
-                })
-            })
-            .await?;
         times.lookup = secs_since(t);
         let motion = &seg.motion;
         let mini = split_mini_segments(motion, &c.arms, c.closed_below, c.moved_threshold);

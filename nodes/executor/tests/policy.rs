@@ -91,6 +91,29 @@ struct Fake {
     /// Transfer moves every pose by this much along x (m).
     shift: f64,
     plans: RefCell<Vec<PlanFollowTrajectoryRequest>>,
+    /// The rope cloud every look returns.
+    scene: PointCloud2,
+    /// The look cloud of the "done" state (segment 9).
+    done_look: PointCloud2,
+}
+
+/// A rope cloud along y on a table (top at z 0.76), with `crossings` strands laid across it
+/// 1 cm higher.
+fn rope_cloud(crossings: usize) -> PointCloud2 {
+    let mut points: Vec<[f64; 3]> = (0..100)
+        .map(|i| [0.6, -0.5 + 0.01 * i as f64, 0.76])
+        .collect();
+    for k in 0..crossings {
+        let y = -0.3 + 0.2 * k as f64;
+        points.extend((0..8).map(|i| [0.56 + 0.01 * i as f64, y, 0.77]));
+    }
+    lfd_msgs::point_cloud2::encode(
+        Default::default(),
+        &points,
+        None,
+        lfd_msgs::point_cloud2::EncodeOptions::default(),
+    )
+    .unwrap()
 }
 
 fn candidate(segment_index: u32, cost: f64, is_done: bool) -> Candidate {
@@ -120,6 +143,8 @@ impl Fake {
                 recovery: false,
                 shift: 0.0,
                 plans: RefCell::new(Vec::new()),
+                scene: PointCloud2::default(),
+                done_look: PointCloud2::default(),
             },
             rx,
         )
@@ -142,7 +167,7 @@ impl Robot for Fake {
     async fn look(&self) -> CallResult<Look> {
         self.enter(Call::Look).await?;
         Ok(Look {
-            cloud: PointCloud2::default(),
+            cloud: self.scene.clone(),
             num_points: 100,
         })
     }
@@ -159,7 +184,11 @@ impl Robot for Fake {
         // Segment 9 is a "done" state without motion; every other one moves.
         Ok(Segment {
             motion: motion(segment_index, segment_index != 9),
-            look: PointCloud2::default(),
+            look: if segment_index == 9 {
+                self.done_look.clone()
+            } else {
+                PointCloud2::default()
+            },
             is_recovery: self.recovery,
         })
     }
@@ -325,6 +354,33 @@ fn a_done_state_nearest_ends_the_goal_with_success() {
         (1, "done", 9)
     );
     assert!(!fake.stopped.get());
+}
+
+#[test]
+fn a_done_state_whose_look_shows_more_crossings_than_the_rope_is_passed_over() {
+    // The "done" state's look shows 3 crossings. A rope that shows 1 (a loop never threaded)
+    // does not end the goal at it, however near: segment 8 runs again, to the step limit.
+    let (mut fake, cancel) = Fake::new(knot_then_done());
+    fake.scene = rope_cloud(1);
+    fake.done_look = rope_cloud(3);
+    let (r, feedback) = run(&fake, cancel, 3);
+    let result = task_result(&r);
+    assert_eq!(
+        result.error_code,
+        ExecuteTaskResult::STEP_LIMIT,
+        "{}",
+        result.error_string
+    );
+    assert_eq!(lfd_trial_steps(&feedback), vec![8, 8, 8]);
+    // Showing the look's 3 crossings (or more), the rope is done after one step.
+    for shown in [3, 4] {
+        let (mut fake, cancel) = Fake::new(knot_then_done());
+        fake.scene = rope_cloud(shown);
+        fake.done_look = rope_cloud(3);
+        let result = task_result(&run(&fake, cancel, 3).0);
+        assert_eq!(result.error_code, ExecuteTaskResult::SUCCESSFUL);
+        assert_eq!(result.steps, 1, "{}", result.error_string);
+    }
 }
 
 #[test]
