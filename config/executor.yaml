@@ -86,6 +86,12 @@ executor:
     # point of the scene's rope cloud within this distance (m), at the demonstrated grasp's
     # height; its approach moves with it (0 = never)
     recovery_grasp_snap: 0.04
+    # with recovery_places_on_table, each grasp of a corrective segment approaches the rope
+    # along the demonstrated grasp's approach axis, turned by the least rotation from the
+    # transferred one (its approach and carry turn with it): the map's Jacobian tilts a
+    # transferred gripper, and a tilted gripper pressed onto the table holds its fingertips
+    # above the rope
+    recovery_level_grasps: true
     # GripperCommand max_effort when closing (N)
     gripper_max_effort: 50.0
     # seconds to wait for a rope cloud

@@ -158,6 +158,11 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 0.5),
         ParamSpec::new(
+            "recovery_level_grasps",
+            ParamValue::Bool(true),
+            "with recovery_places_on_table, each grasp of a corrective segment approaches the rope along the demonstrated grasp's approach axis, turned by the least rotation from the transferred one (its approach and carry turn with it): the map's Jacobian tilts a transferred gripper, and a tilted gripper pressed onto the table holds its fingertips above the rope",
+        ),
+        ParamSpec::new(
             "gripper_max_effort",
             ParamValue::Double(50.0),
             "GripperCommand max_effort when closing (N)",
@@ -332,6 +337,7 @@ impl ExecutorConfig {
                 grasp_min_opening: p.f64("grasp_min_opening")?,
                 recovery_places_on_table: p.bool("recovery_places_on_table")?,
                 recovery_grasp_snap: p.f64("recovery_grasp_snap")?,
+                recovery_level_grasps: p.bool("recovery_level_grasps")?,
             },
             perception_service: p.str("perception_service")?,
             find_nearest_service: p.str("find_nearest_service")?,

@@ -155,20 +155,83 @@ pub fn snap_grasps(
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             if let Some((_, q)) = nearest {
                 let d = [q[0] - p.x, q[1] - p.y, demo[grasp].position.z - p.z];
-                let span = motion.times_t[grasp] - motion.times_t[from];
-                for (k, pose) in poses.iter_mut().enumerate().take(t).skip(from) {
-                    let w = if k >= grasp || span <= 0.0 {
-                        1.0
-                    } else {
-                        smoothstep((motion.times_t[k] - motion.times_t[from]) / span)
-                    };
-                    pose.position.x += w * d[0];
-                    pose.position.y += w * d[1];
-                    pose.position.z += w * d[2];
-                }
+                shift_grasp(motion, poses, (from, grasp, t), d);
             }
+
             from = t;
         }
+    }
+}
+
+/// Levels every grasp of `transferred` to its demonstrated approach axis (see `level_grasp`).
+pub fn level_grasps(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed_below: f64) {
+    let n = motion.len();
+    for (f, poses) in transferred.iter_mut().enumerate() {
+        let (Some(demo), true) = (motion.tool_poses_ft.get(f), poses.len() == n) else {
+            continue;
+        };
+        let closed = closed_t(motion, f, closed_below);
+        let mut from = 0;
+        for (grasp, t) in closed_runs(&closed) {
+            level_grasp(motion, poses, &demo[grasp], (from, grasp, t));
+            from = t;
+        }
+    }
+}
+
+/// Turns the grasp at sample `grasp` so that its approach axis (the tool frame's x) is the
+/// demonstrated grasp's `demo`, by the least rotation: the map's Jacobian tilts a transferred
+/// gripper, and a tilted gripper pressed onto the table holds its fingertips above the rope.
+/// The approach from `from` turns with it (smoothstep in time), and the carry up to `t`.
+fn level_grasp(
+    motion: &DemoMotion,
+    poses: &mut [Pose],
+    demo: &Pose,
+    (from, grasp, t): (usize, usize, usize),
+) {
+    use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+    let q = |o: &lfd_msgs::geometry_msgs::Quaternion| {
+        UnitQuaternion::from_quaternion(Quaternion::new(o.w, o.x, o.y, o.z))
+    };
+    let a_t = q(&poses[grasp].orientation) * Vector3::x();
+    let a_d = q(&demo.orientation) * Vector3::x();
+    let Some(turn) = UnitQuaternion::rotation_between(&a_t, &a_d) else {
+        return;
+    };
+    let span = motion.times_t[grasp] - motion.times_t[from];
+    for (k, pose) in poses.iter_mut().enumerate().take(t).skip(from) {
+        let w = if k >= grasp || span <= 0.0 {
+            1.0
+        } else {
+            smoothstep((motion.times_t[k] - motion.times_t[from]) / span)
+        };
+        let r = UnitQuaternion::identity().slerp(&turn, w) * q(&pose.orientation);
+        let c = r.quaternion();
+        pose.orientation.x = c.i;
+        pose.orientation.y = c.j;
+        pose.orientation.z = c.k;
+        pose.orientation.w = c.w;
+    }
+}
+
+/// Moves the grasp at sample `grasp` by `d`, its approach from `from` blending in (smoothstep
+/// in time) and its carry up to `t` with it.
+fn shift_grasp(
+    motion: &DemoMotion,
+    poses: &mut [Pose],
+    (from, grasp, t): (usize, usize, usize),
+    d: [f64; 3],
+) {
+    let span = motion.times_t[grasp] - motion.times_t[from];
+    for (k, pose) in poses.iter_mut().enumerate().take(t).skip(from) {
+        let w = if k >= grasp || span <= 0.0 {
+            1.0
+        } else {
+            smoothstep((motion.times_t[k] - motion.times_t[from]) / span)
+        };
+        pose.position.x += w * d[0];
+        pose.position.y += w * d[1];
+        pose.position.z += w * d[2];
     }
 }
 

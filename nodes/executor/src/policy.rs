@@ -24,7 +24,7 @@ use lfd_robot::pr2::Arm;
 use lfd_ros::goals::canceled;
 use tokio::sync::{mpsc, watch};
 
-use crate::corrective::{place_on_table, snap_grasps};
+use crate::corrective::{level_grasps, place_on_table, snap_grasps};
 use crate::error::{ExecutorError, Result};
 use crate::segment::{plan_request, split_mini_segments, waypoints, ArmConfig, DemoMotion};
 use crate::select::{choose, done_in_sequence, Candidate, Choice, Executed, Limits};
@@ -142,6 +142,9 @@ pub struct PolicyConfig {
     /// With it, each grasp of a corrective segment moves onto the nearest scene point within
     /// this distance (m; 0 = never) ([`crate::corrective::snap_grasps`]).
     pub recovery_grasp_snap: f64,
+    /// With it, each grasp of a corrective segment approaches along the demonstrated axis
+    /// ([`crate::corrective::level_grasps`]).
+    pub recovery_level_grasps: bool,
     /// A "done" state counts only when the scene shows at least as many crossings as its look
     /// ([`lfd_cloud::crossings`]).
     pub done_crossings: bool,
@@ -168,6 +171,7 @@ impl Default for PolicyConfig {
             grasp_min_opening: 0.003,
             recovery_places_on_table: true,
             recovery_grasp_snap: 0.04,
+            recovery_level_grasps: true,
             done_crossings: true,
             crossing_rise: 0.006,
         }
@@ -554,6 +558,9 @@ impl<'a, R: Robot> Policy<'a, R> {
             )));
         }
         if seg.is_recovery && c.recovery_places_on_table {
+            if c.recovery_level_grasps {
+                level_grasps(motion, &mut transferred, c.closed_below);
+            }
             if c.recovery_grasp_snap > 0.0 {
                 if let Ok(cloud) = lfd_msgs::point_cloud2::decode(&scene) {
                     snap_grasps(
