@@ -163,7 +163,62 @@ pub fn snap_grasps(
     }
 }
 
-/// Levels every grasp of `transferred` to its demonstrated approach axis (see `level_grasp`).
+/// Turns each grasp of `transferred` (per tool frame, the sample where the gripper closes) so
+/// that it approaches the rope along the demonstrated grasp's approach axis (the tool frame's
+/// x), by the least rotation from the transferred orientation; the approach to it turns with
+/// it (from nothing at the previous release or the segment's start to all of it at the grasp,
+/// smoothstep in time), and so does the carry while the gripper stays closed. Positions are
+/// left as they are.
+///
+/// Why: the map's Jacobian tilts a transferred gripper (eq. 4). A tilted gripper pressed onto
+/// the table stops with its fingertips above the rope and closes on nothing. Measured with
+/// `knot_eval --mode in-process` (tuning seeds 41–100, d_pert 10 cm, one knot and one
+/// straightening): the straightening missed a grasp in 51 of 109 steps, and 9 of 68 with its
+/// grasps levelled; 45/60 tied against 53/60.
+///
+/// # Example
+/// ```
+/// use lfd_executor::corrective::level_grasps;
+/// use lfd_executor::DemoMotion;
+/// use lfd_msgs::geometry_msgs::Pose;
+/// // The demonstration approaches straight down: the tool frame's x is −z (a quarter turn
+/// // about y).
+/// let (s, c) = (std::f64::consts::FRAC_PI_4.sin(), std::f64::consts::FRAC_PI_4.cos());
+/// let down = |x: f64| {
+///     let mut p = Pose::default();
+///     p.position.x = x;
+///     (p.orientation.y, p.orientation.w) = (s, c);
+///     p
+/// };
+/// let motion = DemoMotion {
+///     demo_id: "d".into(), segment_index: 0, frame_id: "base_footprint".into(),
+///     joint_names: vec![], positions_tj: vec![vec![]; 4], times_t: vec![0.0, 1.0, 2.0, 3.0],
+///     tool_frames: vec!["r_gripper_tool_frame".into()],
+///     tool_poses_ft: vec![vec![down(0.0); 4]],
+///     grippers_tf: [0.08, 0.08, 0.0, 0.0].iter().map(|g| vec![*g]).collect(),
+/// };
+/// // Transferred: the same, tilted by 0.3 rad about x.
+/// let tilt = (0.15f64.sin(), 0.15f64.cos());
+/// let tilted = {
+///     let mut p = down(0.5);
+///     // q_tilt * q_down, with q_tilt = (sin 0.15, 0, 0, cos 0.15) as (x, y, z, w).
+///     let (tx, tw) = tilt;
+///     (p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w) =
+///         (tx * c, tw * s, tx * s, tw * c);
+///     p
+/// };
+/// let mut moved = vec![vec![tilted; 4]];
+/// level_grasps(&motion, &mut moved, 0.04);
+/// let x_axis_z = |p: &Pose| {
+///     let o = p.orientation;
+///     2.0 * (o.x * o.z - o.y * o.w) // the z component of the tool frame's x axis
+/// };
+/// assert!((x_axis_z(&tilted) + (0.3f64).cos()).abs() < 1e-9); // tilted 0.3 rad off −z
+/// assert!((x_axis_z(&moved[0][2]) + 1.0).abs() < 1e-9); // the grasp: straight down
+/// assert!((x_axis_z(&moved[0][3]) + 1.0).abs() < 1e-9); // and the carry
+/// assert_eq!(moved[0][0], tilted); // the segment's start stays
+/// assert_eq!(moved[0][2].position, tilted.position); // positions stay
+/// ```
 pub fn level_grasps(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed_below: f64) {
     let n = motion.len();
     for (f, poses) in transferred.iter_mut().enumerate() {
@@ -205,6 +260,9 @@ fn level_grasp(
         } else {
             smoothstep((motion.times_t[k] - motion.times_t[from]) / span)
         };
+        if w <= 0.0 {
+            continue;
+        }
         let r = UnitQuaternion::identity().slerp(&turn, w) * q(&pose.orientation);
         let c = r.quaternion();
         pose.orientation.x = c.i;
