@@ -139,14 +139,11 @@ pub fn snap_grasps(
     closed_below: f64,
     radius: f64,
 ) {
-    let n = motion.len();
-    for (f, poses) in transferred.iter_mut().enumerate() {
-        let (Some(demo), true) = (motion.tool_poses_ft.get(f), poses.len() == n) else {
-            continue;
-        };
-        let closed = closed_t(motion, f, closed_below);
-        let mut from = 0; // where the approach to the next grasp starts
-        for (grasp, t) in closed_runs(&closed) {
+    each_grasp(
+        motion,
+        transferred,
+        closed_below,
+        |demo, poses, (from, grasp, t)| {
             let p = poses[grasp].position;
             let nearest = scene_n
                 .iter()
@@ -157,10 +154,8 @@ pub fn snap_grasps(
                 let d = [q[0] - p.x, q[1] - p.y, demo[grasp].position.z - p.z];
                 shift_grasp(motion, poses, (from, grasp, t), d);
             }
-
-            from = t;
-        }
-    }
+        },
+    );
 }
 
 /// Turns each grasp of `transferred` (per tool frame, the sample where the gripper closes) so
@@ -220,17 +215,42 @@ pub fn snap_grasps(
 /// assert_eq!(moved[0][2].position, tilted.position); // positions stay
 /// ```
 pub fn level_grasps(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed_below: f64) {
+    each_grasp(motion, transferred, closed_below, |demo, poses, run| {
+        level_grasp(motion, poses, &demo[run.1], run);
+    });
+}
+
+/// Calls `f` with the demonstrated poses, the transferred ones and (the approach's first
+/// sample, the grasp, one past the carry) for each grasp of each tool frame of `transferred`,
+/// in order (tool frames whose trajectory does not match the motion's length are skipped).
+fn each_grasp(
+    motion: &DemoMotion,
+    transferred: &mut [Vec<Pose>],
+    closed_below: f64,
+    mut f: impl FnMut(&[Pose], &mut [Pose], (usize, usize, usize)),
+) {
     let n = motion.len();
-    for (f, poses) in transferred.iter_mut().enumerate() {
-        let (Some(demo), true) = (motion.tool_poses_ft.get(f), poses.len() == n) else {
+    for (k, poses) in transferred.iter_mut().enumerate() {
+        let (Some(demo), true) = (motion.tool_poses_ft.get(k), poses.len() == n) else {
             continue;
         };
-        let closed = closed_t(motion, f, closed_below);
-        let mut from = 0;
+        let closed = closed_t(motion, k, closed_below);
+        let mut from = 0; // where the approach to the next grasp starts
         for (grasp, t) in closed_runs(&closed) {
-            level_grasp(motion, poses, &demo[grasp], (from, grasp, t));
+            f(demo, poses, (from, grasp, t));
             from = t;
         }
+    }
+}
+
+/// How much of a change at the grasp applies at sample `k` of its approach from `from`: 0 at
+/// `from`, 1 from the grasp on (smoothstep in time).
+fn approach_weight(motion: &DemoMotion, (from, grasp): (usize, usize), k: usize) -> f64 {
+    let span = motion.times_t[grasp] - motion.times_t[from];
+    if k >= grasp || span <= 0.0 {
+        1.0
+    } else {
+        smoothstep((motion.times_t[k] - motion.times_t[from]) / span)
     }
 }
 
@@ -253,13 +273,8 @@ fn level_grasp(
     let Some(turn) = UnitQuaternion::rotation_between(&a_t, &a_d) else {
         return;
     };
-    let span = motion.times_t[grasp] - motion.times_t[from];
     for (k, pose) in poses.iter_mut().enumerate().take(t).skip(from) {
-        let w = if k >= grasp || span <= 0.0 {
-            1.0
-        } else {
-            smoothstep((motion.times_t[k] - motion.times_t[from]) / span)
-        };
+        let w = approach_weight(motion, (from, grasp), k);
         if w <= 0.0 {
             continue;
         }
@@ -280,13 +295,8 @@ fn shift_grasp(
     (from, grasp, t): (usize, usize, usize),
     d: [f64; 3],
 ) {
-    let span = motion.times_t[grasp] - motion.times_t[from];
     for (k, pose) in poses.iter_mut().enumerate().take(t).skip(from) {
-        let w = if k >= grasp || span <= 0.0 {
-            1.0
-        } else {
-            smoothstep((motion.times_t[k] - motion.times_t[from]) / span)
-        };
+        let w = approach_weight(motion, (from, grasp), k);
         pose.position.x += w * d[0];
         pose.position.y += w * d[1];
         pose.position.z += w * d[2];
