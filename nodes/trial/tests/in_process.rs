@@ -176,7 +176,8 @@ fn a_corrective_segment_is_chosen_from_a_layout_and_leaves_a_state_where_the_kno
         "{steps:?}"
     );
     assert_eq!(steps[0].phase, "execute", "{steps:?}");
-    // Laid straight near the standard line (x = 0.60 m) ...
+    // Laid straight near the standard line (x = 0.60 m) ... (with the grasps levelled,
+    // `recovery_level_grasps`, its farthest node lies 7.4 cm off it; under 5 cm before) ...
     let off = robot
         .backend
         .borrow()
@@ -187,7 +188,7 @@ fn a_corrective_segment_is_chosen_from_a_layout_and_leaves_a_state_where_the_kno
         .iter()
         .map(|p| (p.x - StartLayout::default().start[0]).abs())
         .fold(0.0, f64::max);
-    assert!(off < 0.05, "a node {off:.3} m off the line");
+    assert!(off < 0.08, "a node {off:.3} m off the line");
     // ... where the knot's first segment is the nearest.
     let look = futures::executor::block_on(robot.look()).unwrap();
     let ranked = futures::executor::block_on(robot.nearest(&look.cloud, "")).unwrap();
