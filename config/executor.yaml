@@ -78,6 +78,15 @@ executor:
     # a gripper that closed to below this opening (m) holds nothing: the grasp missed, the step
     # lets go and ends, and the segment does not count towards a "done" state (0 = never)
     grasp_min_opening: 0.003
+    # after a missed grasp, the arms that approached go back along their approach, reversed, to
+    # where the step looked from: an open gripper left over the rope hides it from the next
+    # look, and the same transfer misses again
+    miss_retreat: true
+    # when the step after a missed grasp executes the same segment, that grasp moves onto the
+    # nearest point of the scene's rope cloud within this distance (m), at the demonstrated
+    # grasp's height, its approach with it: the same transfer from the same rope would miss
+    # again (0 = never)
+    retry_grasp_snap: 0.03
     # corrective segments (is_recovery) lay what they carry where the demonstration laid it on
     # the table: between a grasp and its release the transferred poses blend from the warped grasp
     # to the demonstrated place

@@ -147,6 +147,17 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 1.0),
         ParamSpec::new(
+            "miss_retreat",
+            ParamValue::Bool(true),
+            "after a missed grasp, the arms that approached go back along their approach, reversed, to where the step looked from: an open gripper left over the rope hides it from the next look, and the same transfer misses again",
+        ),
+        ParamSpec::new(
+            "retry_grasp_snap",
+            ParamValue::Double(0.03),
+            "when the step after a missed grasp executes the same segment, that grasp moves onto the nearest point of the scene's rope cloud within this distance (m), at the demonstrated grasp's height, its approach with it: the same transfer from the same rope would miss again (0 = never)",
+        )
+        .range(0.0, 0.5),
+        ParamSpec::new(
             "recovery_places_on_table",
             ParamValue::Bool(true),
             "corrective segments (is_recovery) lay what they carry where the demonstration laid it on the table: between a grasp and its release the transferred poses blend from the warped grasp to the demonstrated place",
@@ -335,6 +346,8 @@ impl ExecutorConfig {
                 gripper_closed_position: p.f64("gripper_closed_position")?,
                 gripper_max_effort: p.f64("gripper_max_effort")?,
                 grasp_min_opening: p.f64("grasp_min_opening")?,
+                miss_retreat: p.bool("miss_retreat")?,
+                retry_grasp_snap: p.f64("retry_grasp_snap")?,
                 recovery_places_on_table: p.bool("recovery_places_on_table")?,
                 recovery_grasp_snap: p.f64("recovery_grasp_snap")?,
                 recovery_level_grasps: p.bool("recovery_level_grasps")?,

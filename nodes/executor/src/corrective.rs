@@ -139,23 +139,72 @@ pub fn snap_grasps(
     closed_below: f64,
     radius: f64,
 ) {
-    each_grasp(
-        motion,
-        transferred,
-        closed_below,
-        |demo, poses, (from, grasp, t)| {
-            let p = poses[grasp].position;
-            let nearest = scene_n
-                .iter()
-                .map(|q| ((q[0] - p.x).hypot(q[1] - p.y), q))
-                .filter(|(d, _)| *d <= radius)
-                .min_by(|a, b| a.0.total_cmp(&b.0));
-            if let Some((_, q)) = nearest {
-                let d = [q[0] - p.x, q[1] - p.y, demo[grasp].position.z - p.z];
-                shift_grasp(motion, poses, (from, grasp, t), d);
-            }
-        },
-    );
+    each_grasp(motion, transferred, closed_below, |_, demo, poses, run| {
+        snap_grasp(motion, poses, demo, run, scene_n, radius);
+    });
+}
+
+/// As [`snap_grasps`], for one grasp only: the one of tool frame `frame` whose gripper
+/// closes at sample `grasp`. The retry of a grasp that closed on nothing: the same transfer,
+/// from the same rope, would put the gripper where it missed again.
+///
+/// # Example
+/// ```
+/// use lfd_executor::corrective::snap_grasp_at;
+/// use lfd_executor::DemoMotion;
+/// use lfd_msgs::geometry_msgs::Pose;
+/// let at = |x: f64| { let mut p = Pose::default(); p.position.x = x; p.orientation.w = 1.0; p };
+/// // Two grasps of one gripper: closed at samples 1 and 3.
+/// let motion = DemoMotion {
+///     demo_id: "d".into(), segment_index: 0, frame_id: "base_footprint".into(),
+///     joint_names: vec![], positions_tj: vec![vec![]; 4], times_t: vec![0.0, 1.0, 2.0, 3.0],
+///     tool_frames: vec!["r_gripper_tool_frame".into()],
+///     tool_poses_ft: vec![vec![at(0.0); 4]],
+///     grippers_tf: [0.08, 0.0, 0.08, 0.0].iter().map(|g| vec![*g]).collect(),
+/// };
+/// let mut moved = vec![vec![at(1.0); 4]];
+/// snap_grasp_at(&motion, &mut moved, &[[1.02, 0.0, 0.0]], 0.04, 0.03, 0, 3);
+/// let x: Vec<f64> = moved[0].iter().map(|p| p.position.x).collect();
+/// assert_eq!(x[1], 1.0); // the first grasp stays
+/// assert!((x[3] - 1.02).abs() < 1e-12); // the second moves onto the rope
+/// ```
+pub fn snap_grasp_at(
+    motion: &DemoMotion,
+    transferred: &mut [Vec<Pose>],
+    scene_n: &[[f64; 3]],
+    closed_below: f64,
+    radius: f64,
+    frame: usize,
+    grasp: usize,
+) {
+    each_grasp(motion, transferred, closed_below, |f, demo, poses, run| {
+        if f == frame && run.1 == grasp {
+            snap_grasp(motion, poses, demo, run, scene_n, radius);
+        }
+    });
+}
+
+/// Moves the grasp at `grasp` horizontally onto the nearest point of `scene_n` within `radius`
+/// (at the demonstrated grasp's height), its approach from `from` and its carry up to `t`
+/// with it; leaves it when no point is that near.
+fn snap_grasp(
+    motion: &DemoMotion,
+    poses: &mut [Pose],
+    demo: &[Pose],
+    (from, grasp, t): (usize, usize, usize),
+    scene_n: &[[f64; 3]],
+    radius: f64,
+) {
+    let p = poses[grasp].position;
+    let nearest = scene_n
+        .iter()
+        .map(|q| ((q[0] - p.x).hypot(q[1] - p.y), q))
+        .filter(|(d, _)| *d <= radius)
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    if let Some((_, q)) = nearest {
+        let d = [q[0] - p.x, q[1] - p.y, demo[grasp].position.z - p.z];
+        shift_grasp(motion, poses, (from, grasp, t), d);
+    }
 }
 
 /// Turns each grasp of `transferred` (per tool frame, the sample where the gripper closes) so
@@ -215,19 +264,20 @@ pub fn snap_grasps(
 /// assert_eq!(moved[0][2].position, tilted.position); // positions stay
 /// ```
 pub fn level_grasps(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed_below: f64) {
-    each_grasp(motion, transferred, closed_below, |demo, poses, run| {
+    each_grasp(motion, transferred, closed_below, |_, demo, poses, run| {
         level_grasp(motion, poses, &demo[run.1], run);
     });
 }
 
-/// Calls `f` with the demonstrated poses, the transferred ones and (the approach's first
-/// sample, the grasp, one past the carry) for each grasp of each tool frame of `transferred`,
+/// Calls `f` with the tool frame's index, its demonstrated poses, the transferred ones and
+/// (the approach's first sample, the grasp, one past the carry) for each grasp of each tool
+/// frame of `transferred`,
 /// in order (tool frames whose trajectory does not match the motion's length are skipped).
 fn each_grasp(
     motion: &DemoMotion,
     transferred: &mut [Vec<Pose>],
     closed_below: f64,
-    mut f: impl FnMut(&[Pose], &mut [Pose], (usize, usize, usize)),
+    mut f: impl FnMut(usize, &[Pose], &mut [Pose], (usize, usize, usize)),
 ) {
     let n = motion.len();
     for (k, poses) in transferred.iter_mut().enumerate() {
@@ -237,7 +287,7 @@ fn each_grasp(
         let closed = closed_t(motion, k, closed_below);
         let mut from = 0; // where the approach to the next grasp starts
         for (grasp, t) in closed_runs(&closed) {
-            f(demo, poses, (from, grasp, t));
+            f(k, demo, poses, (from, grasp, t));
             from = t;
         }
     }

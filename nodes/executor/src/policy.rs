@@ -24,9 +24,11 @@ use lfd_robot::pr2::Arm;
 use lfd_ros::goals::canceled;
 use tokio::sync::{mpsc, watch};
 
-use crate::corrective::{level_grasps, place_on_table, snap_grasps};
+use crate::corrective::{level_grasps, place_on_table, snap_grasp_at, snap_grasps};
 use crate::error::{ExecutorError, Result};
-use crate::segment::{plan_request, split_mini_segments, waypoints, ArmConfig, DemoMotion};
+use crate::segment::{
+    plan_request, reversed, split_mini_segments, waypoints, ArmConfig, DemoMotion,
+};
 use crate::select::{choose, done_in_sequence, Candidate, Choice, Executed, Limits};
 
 /// How a robot call failed.
@@ -136,6 +138,13 @@ pub struct PolicyConfig {
     /// A gripper that closed to below this opening (m) holds nothing: the grasp missed, and
     /// the step ends there (0 = never).
     pub grasp_min_opening: f64,
+    /// After a missed grasp, the arms go back along their approach to where the step looked
+    /// from, so that the next look sees the rope uncovered ([`crate::segment::reversed`]).
+    pub miss_retreat: bool,
+    /// When the step after a missed grasp executes the same segment, that grasp moves onto
+    /// the nearest scene point within this distance (m; 0 = never)
+    /// ([`crate::corrective::snap_grasp_at`]).
+    pub retry_grasp_snap: f64,
     /// Corrective segments lay what they carry at the demonstrated places on the table
     /// ([`crate::corrective::place_on_table`]).
     pub recovery_places_on_table: bool,
@@ -169,6 +178,8 @@ impl Default for PolicyConfig {
             gripper_closed_position: 0.0,
             gripper_max_effort: 50.0,
             grasp_min_opening: 0.003,
+            miss_retreat: true,
+            retry_grasp_snap: 0.03,
             recovery_places_on_table: true,
             recovery_grasp_snap: 0.04,
             recovery_level_grasps: true,
@@ -176,6 +187,28 @@ impl Default for PolicyConfig {
             crossing_rise: 0.006,
         }
     }
+}
+
+/// What a goal remembers between its steps: its own history, not the rope's.
+struct History {
+    /// Each arm's last gripper command (m); none before the first.
+    grippers: Vec<Option<f64>>,
+    /// The segment executed last.
+    last: Option<Executed>,
+    /// The grasp that closed on nothing in the last step.
+    missed: Option<Miss>,
+}
+
+/// A grasp that closed on nothing.
+struct Miss {
+    /// Demonstration id of the segment.
+    demo_id: String,
+    /// Its segment index.
+    segment_index: u32,
+    /// The tool frame whose gripper closed.
+    frame: usize,
+    /// The sample at which it closed.
+    grasp: usize,
 }
 
 /// The crossings `cloud` shows ([`count_crossings`]); `None` when it does not decode.
@@ -310,10 +343,13 @@ impl<'a, R: Robot> Policy<'a, R> {
             goal.step_limit
         };
         let mut steps = 0u32;
-        let mut grippers: Vec<Option<f64>> = vec![None; self.config.arms.len()];
-        let mut last: Option<Executed> = None;
+        let mut history = History {
+            grippers: vec![None; self.config.arms.len()],
+            last: None,
+            missed: None,
+        };
         for step in 0..limit {
-            let fut = self.step(goal, step, &mut grippers, &mut last, &mut cancel, &feedback);
+            let fut = self.step(goal, step, &mut history, &mut cancel, &feedback);
             match fut.await {
                 Ok(StepEnd::Done(message)) => return Ok(Outcome { steps, message }),
                 Ok(StepEnd::ExecutedDone(message)) => {
@@ -401,13 +437,19 @@ impl<'a, R: Robot> Policy<'a, R> {
         &self,
         goal: &ExecuteTaskGoal,
         step: u32,
-        grippers: &mut [Option<f64>],
-        last: &mut Option<Executed>,
+        history: &mut History,
         cancel: &mut watch::Receiver<bool>,
         feedback: &mpsc::UnboundedSender<ExecuteTaskFeedback>,
     ) -> Result<StepEnd> {
         let c = self.config;
         let robot = self.robot;
+        let History {
+            grippers,
+            last,
+            missed,
+        } = history;
+        // The grasp the last step missed, if any (retried below when the same segment runs).
+        let retry = missed.take();
         let mut times = StepTimes::default();
         let mut fb = ExecuteTaskFeedback {
             step,
@@ -512,7 +554,11 @@ impl<'a, R: Robot> Policy<'a, R> {
         // The runners-up, for the log (the passed-over "done" states among them).
         let alternatives: Vec<String> = ranking
             .iter()
-            .filter(|a| **a != choice.chosen && !choice.passed_over.contains(a))
+            .enumerate()
+            .filter(|(k, a)| {
+                **a != choice.chosen && !choice.passed_over.contains(a) && !ruled_out.contains(k)
+            })
+            .map(|(_, a)| a)
             .take(3)
             .map(|a| format!("{}/{} {:.2e}", a.demo_id, a.segment_index, a.cost))
             .collect();
@@ -574,9 +620,32 @@ impl<'a, R: Robot> Policy<'a, R> {
             }
             place_on_table(motion, &mut transferred, c.closed_below);
         }
+        if let Some(r) = retry.filter(|r| {
+            c.retry_grasp_snap > 0.0 && r.demo_id == demo_id && r.segment_index == segment_index
+        }) {
+            if let Ok(cloud) = lfd_msgs::point_cloud2::decode(&scene) {
+                log::info!(
+                    "step {step}: retrying the grasp at sample {} of {demo_id} segment {segment_index} on the nearest rope point",
+                    r.grasp
+                );
+                snap_grasp_at(
+                    motion,
+                    &mut transferred,
+                    &cloud.points,
+                    c.closed_below,
+                    c.retry_grasp_snap,
+                    r.frame,
+                    r.grasp,
+                );
+            }
+        }
         robot.show(&scene, &seg, &transferred);
 
         // 4. Mini-segments: grippers as demonstrated, then plan and execute the moving arms.
+        // The plans executed since the step looked, while every gripper was open: the way
+        // back after a missed grasp (none once something was carried).
+        let mut approach: Vec<(Vec<&ArmConfig>, JointTrajectory)> = Vec::new();
+        let mut carried = false;
         for (k, m) in mini.iter().enumerate() {
             fb.mini_segment = k as u32;
             for (i, arm) in c.arms.iter().enumerate() {
@@ -607,7 +676,7 @@ impl<'a, R: Robot> Policy<'a, R> {
                         grippers[i] = Some(g.position);
                     }
                 }
-                let missed: Vec<Arm> = commands
+                let missed_arms: Vec<Arm> = commands
                     .iter()
                     .zip(openings.iter().chain(std::iter::repeat(&f64::INFINITY)))
                     .filter(|(g, &o)| {
@@ -617,13 +686,13 @@ impl<'a, R: Robot> Policy<'a, R> {
                     })
                     .map(|(g, _)| g.arm)
                     .collect();
-                if !missed.is_empty() {
+                if !missed_arms.is_empty() {
                     // Carrying nothing round would only drag the rope about: let go, and
                     // look again at the next step.
                     times.execution += secs_since(t);
                     log::warn!(
                         "step {step}: mini-segment {k} of {demo_id} segment {segment_index}: the {} gripper closed on nothing (below {:.3} m); releasing and looking again",
-                        missed.iter().map(|a| a.to_string()).collect::<Vec<_>>().join(" and "),
+                        missed_arms.iter().map(|a| a.to_string()).collect::<Vec<_>>().join(" and "),
                         c.grasp_min_opening
                     );
                     let release: Vec<GripperGoal> = c
@@ -645,11 +714,36 @@ impl<'a, R: Robot> Policy<'a, R> {
                             }
                         }
                     }
+                    if c.miss_retreat && !carried && !approach.is_empty() {
+                        // An open gripper left over the rope hides it from the next look,
+                        // and the same transfer would miss again.
+                        log::info!(
+                            "step {step}: going back along the approach ({} plans) before looking again",
+                            approach.len()
+                        );
+                        let t = Instant::now();
+                        for (arms, plan) in approach.iter().rev() {
+                            self.command(robot.execute(arms, &reversed(plan)), cancel)
+                                .await?;
+                        }
+                        times.execution += secs_since(t);
+                    }
                     *last = Some(Executed {
                         demo_id: demo_id.clone(),
                         segment_index,
                         complete: false,
                     });
+                    *missed = c
+                        .arms
+                        .iter()
+                        .find(|a| missed_arms.contains(&a.arm))
+                        .and_then(|a| motion.tool_index(a))
+                        .map(|frame| Miss {
+                            demo_id: demo_id.clone(),
+                            segment_index,
+                            frame,
+                            grasp: m.start,
+                        });
                     fb.phase = "missed".into();
                     send(&fb, &times);
                     return Ok(StepEnd::Continue);
@@ -691,6 +785,15 @@ impl<'a, R: Robot> Policy<'a, R> {
             let r = self.command(robot.execute(&moving, &plan), cancel).await;
             times.execution += secs_since(t);
             r?;
+            if grippers
+                .iter()
+                .any(|p| p.is_some_and(|p| p < c.closed_below))
+            {
+                carried = true;
+                approach.clear();
+            } else if !carried {
+                approach.push((moving, plan));
+            }
         }
         *last = Some(Executed {
             demo_id: demo_id.clone(),

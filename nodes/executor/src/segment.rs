@@ -456,6 +456,56 @@ pub fn duration(traj: &JointTrajectory) -> f64 {
         .unwrap_or(0.0)
 }
 
+/// `traj` run backwards: the same path from its last point to its first, in the same time
+/// (velocities negated, accelerations kept). The way back of an approach that ended in a
+/// missed grasp.
+///
+/// # Examples
+/// ```
+/// use lfd_executor::segment::reversed;
+/// use lfd_msgs::builtin_interfaces::Duration;
+/// use lfd_msgs::trajectory_msgs::{JointTrajectory, JointTrajectoryPoint};
+///
+/// let point = |q: f64, v: f64, t: f64| JointTrajectoryPoint {
+///     positions: vec![q],
+///     velocities: vec![v],
+///     time_from_start: Duration::from_secs_f64(t),
+///     ..Default::default()
+/// };
+/// let there = JointTrajectory {
+///     joint_names: vec!["r_shoulder_pan_joint".into()],
+///     points: vec![point(0.0, 0.0, 0.0), point(0.3, 0.5, 1.0), point(0.4, 0.0, 3.0)],
+///     ..Default::default()
+/// };
+/// let back = reversed(&there);
+/// let q: Vec<f64> = back.points.iter().map(|p| p.positions[0]).collect();
+/// let t: Vec<f64> = back.points.iter().map(|p| p.time_from_start.as_secs_f64()).collect();
+/// assert_eq!(q, [0.4, 0.3, 0.0]);
+/// assert_eq!(t, [0.0, 2.0, 3.0]);
+/// assert_eq!(back.points[1].velocities, [-0.5]);
+/// ```
+pub fn reversed(traj: &JointTrajectory) -> JointTrajectory {
+    let end = duration(traj);
+    JointTrajectory {
+        header: traj.header.clone(),
+        joint_names: traj.joint_names.clone(),
+        points: traj
+            .points
+            .iter()
+            .rev()
+            .map(|p| JointTrajectoryPoint {
+                positions: p.positions.clone(),
+                velocities: p.velocities.iter().map(|v| -v).collect(),
+                accelerations: p.accelerations.clone(),
+                effort: p.effort.clone(),
+                time_from_start: RosDuration::from_secs_f64(
+                    (end - p.time_from_start.as_secs_f64()).max(0.0),
+                ),
+            })
+            .collect(),
+    }
+}
+
 /// The `TransferTrajectory` request that moves every tool trajectory of `motion` from the rope
 /// of `look` (the segment's look cloud) onto the rope of `scene`, registering with the preset
 /// `setting` and `rot_reg` (all 0: the preset's).

@@ -95,6 +95,10 @@ struct Fake {
     scene: PointCloud2,
     /// The look cloud of the "done" state (segment 9).
     done_look: PointCloud2,
+    /// This many gripper closes close on nothing (fully), the first ones.
+    misses: Cell<u32>,
+    /// The trajectories executed, in order.
+    executed: RefCell<Vec<JointTrajectory>>,
 }
 
 /// A rope cloud along y on a table (top at z 0.76), with `crossings` strands laid across it
@@ -145,6 +149,8 @@ impl Fake {
                 plans: RefCell::new(Vec::new()),
                 scene: PointCloud2::default(),
                 done_look: PointCloud2::default(),
+                misses: Cell::new(0),
+                executed: RefCell::new(Vec::new()),
             },
             rx,
         )
@@ -213,13 +219,15 @@ impl Robot for Fake {
         self.enter(Call::Plan).await?;
         assert_eq!(request.arms, vec!["right".to_string()]);
         self.plans.borrow_mut().push(request.clone());
+        // From the current state (0 rad) to 0.5 rad on the right arm in 1 s.
+        let point = |q: f64, t: f64| JointTrajectoryPoint {
+            positions: vec![q, 0.3],
+            time_from_start: RosDuration::from_secs_f64(t),
+            ..Default::default()
+        };
         Ok(JointTrajectory {
             joint_names: request.initial.joint_names.clone(),
-            points: vec![JointTrajectoryPoint {
-                positions: vec![0.0, 0.3],
-                time_from_start: RosDuration::from_secs_f64(1.0),
-                ..Default::default()
-            }],
+            points: vec![point(0.0, 0.0), point(0.5, 1.0)],
             ..Default::default()
         })
     }
@@ -227,13 +235,25 @@ impl Robot for Fake {
     async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<Vec<f64>> {
         self.enter(Call::Grippers).await?;
         self.gripper_goals.borrow_mut().extend_from_slice(commands);
-        // Closed on the rope (1 cm), or open as commanded.
-        Ok(commands.iter().map(|g| g.position.max(0.01)).collect())
+        // Closed on the rope (1 cm), on nothing (0) while misses are left, or open as
+        // commanded.
+        Ok(commands
+            .iter()
+            .map(|g| {
+                if g.position < 0.01 && self.misses.get() > 0 {
+                    self.misses.set(self.misses.get() - 1);
+                    0.0
+                } else {
+                    g.position.max(0.01)
+                }
+            })
+            .collect())
     }
 
-    async fn execute(&self, arms: &[&ArmConfig], _plan: &JointTrajectory) -> CallResult<()> {
+    async fn execute(&self, arms: &[&ArmConfig], plan: &JointTrajectory) -> CallResult<()> {
         self.enter(Call::Execute).await?;
         assert_eq!(arms.len(), 1);
+        self.executed.borrow_mut().push(plan.clone());
         Ok(())
     }
 
@@ -594,4 +614,44 @@ fn a_goal_with_control_characters_is_invalid() {
         ExecutorError::InvalidGoal(message).code(),
         ExecuteTaskResult::INVALID_GOAL
     );
+}
+
+#[test]
+fn a_missed_grasp_goes_back_along_its_approach_and_is_retried_on_the_rope() {
+    let (mut fake, rx) = Fake::new(vec![vec![candidate(8, 5e-5, false)]]);
+    // The transfer puts the grasp (sample 3, x 0.3 + 0.28) 2 cm short of the rope at x 0.6,
+    // and the first close takes nothing.
+    fake.shift = 0.28;
+    fake.scene = rope_cloud(0);
+    fake.misses.set(1);
+    let (r, feedback) = run(&fake, rx, 2);
+    assert!(matches!(
+        r,
+        Err(lfd_executor::policy::Failure {
+            error: ExecutorError::StepLimit(2),
+            ..
+        })
+    ));
+    assert!(feedback.iter().any(|f| f.phase == "missed"));
+    // Step 0: the approach (0 -> 0.5 rad), the miss, then the approach run backwards before
+    // the next look.
+    let executed = fake.executed.borrow();
+    let q = |k: usize| -> Vec<f64> { executed[k].points.iter().map(|p| p.positions[0]).collect() };
+    assert_eq!(q(0), [0.0, 0.5]);
+    assert_eq!(q(1), [0.5, 0.0]);
+    let t: Vec<f64> = executed[1]
+        .points
+        .iter()
+        .map(|p| p.time_from_start.as_secs_f64())
+        .collect();
+    assert_eq!(t, [0.0, 1.0]);
+    // Step 1: the same segment again, the approach and the carry (no way back).
+    assert_eq!(executed.len(), 4);
+    assert_eq!(q(2), [0.0, 0.5]);
+    // The retried grasp is on the rope; the first one was where the transfer put it.
+    let plans = fake.plans.borrow();
+    let grasp_x = |k: usize| plans[k].target_poses[0].poses.last().unwrap().position.x;
+    assert!((grasp_x(0) - 0.58).abs() < 1e-9, "{}", grasp_x(0));
+    // (the cloud stores f32)
+    assert!((grasp_x(1) - 0.6).abs() < 1e-6, "{}", grasp_x(1));
 }
