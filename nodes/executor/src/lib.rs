@@ -23,6 +23,7 @@ pub mod corrective;
 pub mod dds;
 pub mod error;
 pub mod policy;
+pub mod robot;
 pub mod segment;
 pub mod select;
 
