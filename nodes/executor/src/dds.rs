@@ -7,6 +7,7 @@
 //! is not symmetric). The arms are never left moving: when one arm fails or times out the
 //! others' goals are canceled, and [`Robot::stop`] cancels every goal on the arm drivers.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use futures::future::join_all;
@@ -47,6 +48,27 @@ pub struct DdsRobot {
     gripper_clients: Vec<ActionClientOf<GripperCommandAction>>,
     markers: Option<Publisher<MarkerArray>>,
     rt: NodeRuntime,
+    /// An arm goal request was abandoned before its server answered (a cancel): the server
+    /// may accept it after the next cancel-all.
+    interrupted_send: AtomicBool,
+}
+
+/// How long [`DdsRobot::stop_arms`] waits, after cancelling every goal, for an abandoned goal
+/// request to be accepted, before it cancels every goal again.
+pub const LATE_GOAL_WAIT: Duration = Duration::from_millis(500);
+
+/// Marks `flag` when dropped before [`SendGuard::done`]: the sends it guards were abandoned.
+struct SendGuard<'a> {
+    flag: &'a AtomicBool,
+    done: bool,
+}
+
+impl Drop for SendGuard<'_> {
+    fn drop(&mut self) {
+        if !self.done {
+            self.flag.store(true, Ordering::SeqCst);
+        }
+    }
 }
 
 impl DdsRobot {
@@ -83,6 +105,7 @@ impl DdsRobot {
             gripper_clients,
             markers,
             rt,
+            interrupted_send: AtomicBool::new(false),
         })
     }
 
@@ -144,11 +167,20 @@ impl DdsRobot {
     /// Cancels every goal this executor may have running on the arm drivers (cancel-all, the
     /// zero goal id, on each arm's action server), so the robot stops. Used on cancel and at
     /// shutdown.
+    ///
+    /// A cancel-all covers the goals a server has accepted. When a goal request was abandoned
+    /// on its way (the cancel came while the trajectory was being sent), the server may accept
+    /// it just after, and the arm would run it: then every goal is cancelled again after
+    /// [`LATE_GOAL_WAIT`].
     pub async fn stop_arms(&self) {
         let all: Vec<(usize, GoalId)> = (0..self.arm_clients.len())
             .map(|i| (i, GoalId::ZERO))
             .collect();
         self.cancel_goals(&all).await;
+        if self.interrupted_send.swap(false, Ordering::SeqCst) {
+            tokio::time::sleep(LATE_GOAL_WAIT).await;
+            self.cancel_goals(&all).await;
+        }
     }
 }
 
@@ -334,12 +366,17 @@ impl Robot for DdsRobot {
             };
             goals.push((i, goal));
         }
+        let mut guard = SendGuard {
+            flag: &self.interrupted_send,
+            done: false,
+        };
         let responses = join_all(goals.into_iter().map(|(i, goal)| async move {
             let client = &self.arm_clients[i];
             let resp = tokio::time::timeout(c.server_timeout, client.async_send_goal(goal)).await;
             (i, resp)
         }))
         .await;
+        guard.done = true;
         let mut sent: Vec<(usize, GoalId)> = Vec::new();
         let mut failures: Vec<String> = Vec::new();
         for (i, resp) in responses {
