@@ -82,10 +82,11 @@ executor:
     # where the step looked from: an open gripper left over the rope hides it from the next
     # look, and the same transfer misses again
     miss_retreat: true
-    # when the step after a missed grasp executes the same segment, that grasp moves onto the
-    # nearest point of the scene's rope cloud within this distance (m), at the demonstrated
-    # grasp's height, its approach with it: the same transfer from the same rope would miss
-    # again (0 = never)
+    # when the step after a missed grasp executes the same standard segment, that grasp moves
+    # onto the nearest point of the scene's rope cloud within this distance (m), at the
+    # demonstrated grasp's height, its approach with it: the same transfer from the same rope
+    # would miss again (0 = never; corrective segments snap every grasp already,
+    # recovery_grasp_snap)
     retry_grasp_snap: 0.03
     # corrective segments (is_recovery) lay what they carry where the demonstration laid it on
     # the table: between a grasp and its release the transferred poses blend from the warped grasp

@@ -154,7 +154,7 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "retry_grasp_snap",
             ParamValue::Double(0.03),
-            "when the step after a missed grasp executes the same segment, that grasp moves onto the nearest point of the scene's rope cloud within this distance (m), at the demonstrated grasp's height, its approach with it: the same transfer from the same rope would miss again (0 = never)",
+            "when the step after a missed grasp executes the same standard segment, that grasp moves onto the nearest point of the scene's rope cloud within this distance (m), at the demonstrated grasp's height, its approach with it: the same transfer from the same rope would miss again (0 = never; corrective segments snap every grasp already, recovery_grasp_snap)",
         )
         .range(0.0, 0.5),
         ParamSpec::new(

@@ -60,8 +60,8 @@ pub struct PolicyConfig {
     /// After a missed grasp, the arms go back along their approach to where the step looked
     /// from, so that the next look sees the rope uncovered ([`crate::segment::reversed`]).
     pub miss_retreat: bool,
-    /// When the step after a missed grasp executes the same segment, that grasp moves onto
-    /// the nearest scene point within this distance (m; 0 = never)
+    /// When the step after a missed grasp executes the same standard segment, that grasp
+    /// moves onto the nearest scene point within this distance (m; 0 = never)
     /// ([`crate::corrective::snap_grasp_at`]).
     pub retry_grasp_snap: f64,
     /// Corrective segments lay what they carry at the demonstrated places on the table
@@ -539,8 +539,13 @@ impl<'a, R: Robot> Policy<'a, R> {
             }
             place_on_table(motion, &mut transferred, c.closed_below);
         }
+        // (A corrective segment's grasps are on the cloud already, `recovery_grasp_snap`, and a
+        // move after `place_on_table` would shift its places.)
         if let Some(r) = retry.filter(|r| {
-            c.retry_grasp_snap > 0.0 && r.demo_id == demo_id && r.segment_index == segment_index
+            !seg.is_recovery
+                && c.retry_grasp_snap > 0.0
+                && r.demo_id == demo_id
+                && r.segment_index == segment_index
         }) {
             if let Ok(cloud) = lfd_msgs::point_cloud2::decode(&scene) {
                 log::info!(
@@ -709,7 +714,6 @@ impl<'a, R: Robot> Policy<'a, R> {
                 .any(|p| p.is_some_and(|p| p < c.closed_below))
             {
                 carried = true;
-                approach.clear();
             } else if !carried {
                 approach.push((moving, plan));
             }
