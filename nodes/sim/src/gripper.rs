@@ -75,6 +75,10 @@ pub struct Gripper {
     pub releasing: Vec<usize>,
     /// Force cap of the current grasp (N).
     pub grasp_force: f64,
+    /// Whether the last command closed the jaws: while they close on nothing, the rope they
+    /// meet on the way is grasped when they reach its diameter (see
+    /// [`World::step`](crate::world::World::step)).
+    pub closing: bool,
 }
 
 /// What closing a gripper did.
@@ -100,6 +104,7 @@ impl Gripper {
             held: Vec::new(),
             releasing: Vec::new(),
             grasp_force: params.max_grasp_force,
+            closing: false,
         }
     }
 

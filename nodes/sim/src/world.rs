@@ -226,6 +226,18 @@ pub fn gripper_index(name: &str) -> Result<usize, SimError> {
     }
 }
 
+/// `nodes` of the rope `x` held by gripper `gr` where they are now, centred between its jaws.
+fn held_nodes(gr: &Gripper, x: &[Vector3<f64>], nodes: &[usize]) -> Vec<HeldNode> {
+    nodes
+        .iter()
+        .map(|&i| {
+            let mut local = gr.pose.inverse_transform_point(&Point3::from(x[i])).coords;
+            local.y = 0.0;
+            HeldNode { node: i, local }
+        })
+        .collect()
+}
+
 fn depth_max(acc: &mut f64, d: f64) {
     *acc = acc.max(d);
 }
@@ -298,17 +310,8 @@ impl World {
         let nodes: Vec<usize> = (0..self.rope.x.len())
             .filter(|&i| reaches && gr.between_jaws(&self.rope.x[i], r))
             .collect();
-        gr.held = nodes
-            .iter()
-            .map(|&i| {
-                let mut local = gr
-                    .pose
-                    .inverse_transform_point(&Point3::from(self.rope.x[i]))
-                    .coords;
-                local.y = 0.0;
-                HeldNode { node: i, local }
-            })
-            .collect();
+        gr.held = held_nodes(gr, &self.rope.x, &nodes);
+        gr.closing = true;
         gr.grasp_force = if max_force > 0.0 {
             max_force.min(gr.params.max_grasp_force)
         } else {
@@ -334,7 +337,32 @@ impl World {
         gr.releasing.sort_unstable();
         gr.releasing.dedup();
         gr.held.clear();
+        gr.closing = false;
         gr.target_opening = opening.clamp(0.0, gr.params.max_opening);
+    }
+
+    /// Grasps what closing jaws of gripper `g` reach on their way: when they close on nothing
+    /// and narrow to the rope's diameter with rope between them (it came there after the
+    /// command, as when the arm still settles), those nodes are held and the jaws stop there,
+    /// as a real gripper's would. Without this the jaws went on squeezing the rope, and the
+    /// squeezed rope was flung off the table when they opened.
+    fn grasp_on_the_way(&mut self, g: usize) {
+        let r = self.rope.params.radius;
+        let gr = &mut self.grippers[g];
+        if !gr.closing || !gr.held.is_empty() || gr.opening > 2.0 * r {
+            return;
+        }
+        let narrowed = gr.opening;
+        gr.opening = 2.0 * r;
+        let nodes: Vec<usize> = (0..self.rope.x.len())
+            .filter(|&i| gr.between_jaws(&self.rope.x[i], r))
+            .collect();
+        if nodes.is_empty() {
+            gr.opening = narrowed;
+            return;
+        }
+        gr.held = held_nodes(gr, &self.rope.x, &nodes);
+        gr.target_opening = 2.0 * r;
     }
 
     /// Advances the world by `duration` seconds (rounded to whole substeps, at least one),
@@ -359,6 +387,7 @@ impl World {
                 let dmax = gr.params.jaw_speed * dt;
                 let d = (gr.target_opening - gr.opening).clamp(-dmax, dmax);
                 gr.opening += d;
+                self.grasp_on_the_way(g);
             }
             self.substep(dt, &before, &before_open);
             self.time += dt;

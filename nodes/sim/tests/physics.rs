@@ -160,6 +160,41 @@ fn closing_where_there_is_no_rope_grasps_nothing() {
 }
 
 #[test]
+fn jaws_that_close_on_nothing_grasp_the_rope_they_meet_and_do_not_fling_it() {
+    // The jaws close 7 mm above the rope's centre, out of reach, while the arm still sinks
+    // onto the table: the rope comes between the pads on the way.
+    let start = [[0.75, -0.5, 0.755], [0.75, 0.5, 0.755]];
+    let mut w = world_with(&start);
+    let at = |z: f64| down_pose(Vector3::new(0.75, 0.0, z), Vector3::x());
+    w.teleport_gripper(Arm::Right, at(0.762));
+    let out = w.close_gripper(Arm::Right, 0.0, 0.0);
+    assert!(out.nodes.is_empty(), "{:?}", out.nodes);
+    for k in 1..=50 {
+        w.set_gripper_target(Arm::Right, at(0.762 - 0.017 * (k as f64 / 20.0).min(1.0)));
+        w.step(0.01);
+    }
+    let gr = &w.grippers[Arm::Right];
+    assert!(
+        gr.held.iter().any(|h| h.node == 40),
+        "held {:?}",
+        gr.held.iter().map(|h| h.node).collect::<Vec<_>>()
+    );
+    assert!((gr.opening - 0.01).abs() < 1e-9, "opening {}", gr.opening);
+    // Let go, the rope lies where it lay: no node more than 2 cm from the line it started on.
+    w.open_gripper(Arm::Right, 0.08);
+    for _ in 0..100 {
+        w.step(0.01);
+    }
+    let worst = w
+        .rope
+        .x
+        .iter()
+        .map(|p| (p.x - 0.75).hypot(p.z - 0.755))
+        .fold(0.0, f64::max);
+    assert!(worst < 0.02, "a node {worst} m off the rope's line");
+}
+
+#[test]
 fn jaws_narrowed_but_wider_than_the_rope_grasp_nothing() {
     let mut w = world_with(&[[0.75, -0.5, 0.755], [0.75, 0.5, 0.755]]);
     w.open_gripper(Arm::Right, 0.08);
