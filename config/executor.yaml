@@ -58,6 +58,11 @@ executor:
     # height above the rope's usual top (the median height of its cloud) from which a point lies
     # on an upper strand, for done_crossings (m): about the rope's diameter, less its sag
     crossing_rise: 0.006
+    # whether a standard segment may be chosen more than one index after the segment executed
+    # last; false: it is passed over for the next nearest (a retry, the next step or a step
+    # back), since the rope after segment k lacks what segment k + 1 does however near it looks
+    # to a later segment's start; "done" states and corrective segments have their own rules
+    skip_ahead: false
     # when the nearest segment is a standard one that begins its demonstration (segment 0,
     # neither done nor corrective) and costs more than this (unitless), the nearest corrective
     # segment (is_recovery) is chosen instead, if the library holds one: a rope far from where

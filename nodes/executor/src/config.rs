@@ -99,6 +99,11 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 1.0),
         ParamSpec::new(
+            "skip_ahead",
+            ParamValue::Bool(false),
+            "whether a standard segment may be chosen more than one index after the segment executed last; false: it is passed over for the next nearest (a retry, the next step or a step back), since the rope after segment k lacks what segment k + 1 does however near it looks to a later segment's start; \"done\" states and corrective segments have their own rules",
+        ),
+        ParamSpec::new(
             "recovery_above_cost",
             ParamValue::Double(1.2e-4),
             "when the nearest segment is a standard one that begins its demonstration (segment 0, neither done nor corrective) and costs more than this (unitless), the nearest corrective segment (is_recovery) is chosen instead, if the library holds one: a rope far from where every demonstration begins is laid out first (0 = never)",
@@ -337,6 +342,7 @@ impl ExecutorConfig {
                 done_max_cost: p.f64("done_max_cost")?,
                 recovery_above_cost: p.f64("recovery_above_cost")?,
                 done_crossings: p.bool("done_crossings")?,
+                skip_ahead: p.bool("skip_ahead")?,
                 crossing_rise: p.f64("crossing_rise")?,
                 closed_below: p.f64("gripper_closed_below")?,
                 moved_threshold: p.f64("moved_threshold")?,

@@ -64,6 +64,9 @@ pub struct PolicyConfig {
     /// moves onto the nearest scene point within this distance (m; 0 = never)
     /// ([`crate::corrective::snap_grasp_at`]).
     pub retry_grasp_snap: f64,
+    /// Whether a standard segment may come more than one index after the segment executed
+    /// last ([`crate::select::follows_in_sequence`]).
+    pub skip_ahead: bool,
     /// Corrective segments lay what they carry at the demonstrated places on the table
     /// ([`crate::corrective::place_on_table`]).
     pub recovery_places_on_table: bool,
@@ -99,6 +102,7 @@ impl Default for PolicyConfig {
             grasp_min_opening: 0.003,
             miss_retreat: true,
             retry_grasp_snap: 0.03,
+            skip_ahead: false,
             recovery_places_on_table: true,
             recovery_grasp_snap: 0.04,
             recovery_level_grasps: true,
@@ -332,6 +336,19 @@ impl<'a, R: Robot> Policy<'a, R> {
             );
         }
         for d in &choice.passed_over {
+            if !d.is_done {
+                if let Some(e) = last {
+                    log::warn!(
+                        "step {step}: passing over {} segment {} at cost {:.3e}: out of sequence, the last step executed {} segment {} (skip_ahead is off)",
+                        d.demo_id,
+                        d.segment_index,
+                        d.cost,
+                        e.demo_id,
+                        e.segment_index
+                    );
+                }
+                continue;
+            }
             let why = if done_in_sequence(d, last) {
                 format!("above done_max_cost {:.3e}", c.done_max_cost)
             } else {
@@ -413,6 +430,7 @@ impl<'a, R: Robot> Policy<'a, R> {
         let limits = Limits {
             done_max_cost: c.done_max_cost,
             recovery_above_cost: c.recovery_above_cost,
+            skip_ahead: c.skip_ahead,
         };
         // "Done" states the rope's crossings rule out (`done_crossings`): their places in the
         // ranking, and the crossings the scene shows (counted once, when first needed).

@@ -91,6 +91,9 @@ pub struct Limits {
     /// Above this cost a nearest standard segment 0 gives way to the nearest corrective one,
     /// if the ranking holds one (≥ 0; 0 = never).
     pub recovery_above_cost: f64,
+    /// Whether a standard segment may come more than one index after the segment executed
+    /// last ([`follows_in_sequence`]).
+    pub skip_ahead: bool,
 }
 
 /// The segment a goal executed last (its own history: what the robot did, not what the rope
@@ -141,9 +144,42 @@ pub fn done_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
     }
 }
 
+/// Whether standard segment `c` may follow the segment executed last, `last`: its index is
+/// at most one past `last`'s (a retry, the next step, or a step back), or nothing has been
+/// executed yet. "Done" states have their own rule ([`done_in_sequence`]), and corrective
+/// segments may come at any time.
+///
+/// Why: the rope after segment k lacks what segment k + 1 does, however near it looks to the
+/// start of segment k + 2. Measured with `knot_eval --mode in-process` (one knot and one
+/// straightening, tuning seeds 41–100): 3 of the 7 failures at d_pert 3 cm went from the
+/// loop (segment 0) straight to the thread (segment 2), the drape skipped; with the rule
+/// 54/60 tied at 3 cm (53/60 without) and 53/60 at 10 cm (52/60).
+///
+/// # Example
+/// ```
+/// use lfd_executor::select::{follows_in_sequence, Candidate, Executed};
+/// let seg = |s| Candidate {
+///     demo_id: "d".into(), segment_index: s, cost: 1e-4, is_done: false, is_recovery: false,
+/// };
+/// let after = |s| Executed { demo_id: "d".into(), segment_index: s, complete: true };
+/// assert!(follows_in_sequence(&seg(2), None));
+/// assert!(follows_in_sequence(&seg(1), Some(&after(0))));
+/// assert!(!follows_in_sequence(&seg(2), Some(&after(0))));
+/// // A step back, or the same step again.
+/// assert!(follows_in_sequence(&seg(1), Some(&after(2))));
+/// assert!(follows_in_sequence(&seg(2), Some(&after(2))));
+/// ```
+pub fn follows_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
+    match last {
+        Some(e) if !c.is_done && !c.is_recovery => c.segment_index <= e.segment_index + 1,
+        _ => true,
+    }
+}
+
 /// Chooses from `ranked` (best first): the first candidate that is not a "done" segment
 /// costing more than `limits.done_max_cost` (0 = no limit) or out of sequence
-/// ([`done_in_sequence`]). When that is a standard segment that begins its demonstration
+/// ([`done_in_sequence`]), nor (unless `limits.skip_ahead`) a standard segment that skips
+/// ahead of the last one ([`follows_in_sequence`]). When that is a standard segment that begins its demonstration
 /// (index 0, neither "done" nor corrective) and costs more than
 /// `limits.recovery_above_cost`, the nearest corrective segment is chosen instead, if there
 /// is one.
@@ -181,7 +217,7 @@ pub fn done_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
 /// let c = |s, cost, is_done| Candidate {
 ///     demo_id: "d".into(), segment_index: s, cost, is_done, is_recovery: false,
 /// };
-/// let limits = Limits { done_max_cost: 1.5e-4, recovery_above_cost: 0.0 };
+/// let limits = Limits { done_max_cost: 1.5e-4, recovery_above_cost: 0.0, skip_ahead: false };
 /// // The nearest is the "done" state, but at 2e-4 it is no match for it.
 /// let ranked = [c(3, 2.0e-4, true), c(1, 2.1e-4, false)];
 /// let choice = choose(&ranked, &limits, None, "overhand_knot").unwrap();
@@ -216,7 +252,9 @@ pub fn choose(
         }));
     }
     let out_of_reach = |c: &Candidate| {
-        c.is_done && ((done_max_cost > 0.0 && c.cost > done_max_cost) || !done_in_sequence(c, last))
+        (c.is_done
+            && ((done_max_cost > 0.0 && c.cost > done_max_cost) || !done_in_sequence(c, last)))
+            || (!limits.skip_ahead && !follows_in_sequence(c, last))
     };
     let passed_over: Vec<Candidate> = ranked
         .iter()
@@ -238,9 +276,9 @@ pub fn choose(
             })
         }
         None => Err(ExecutorError::NoDemo(format!(
-            "the {} nearest segments are \"done\" states, the nearest at cost {:.3e}, above \
-             done_max_cost {done_max_cost:.3e} or out of sequence: the scene matches no \
-             demonstrated state",
+            "all {} segments are passed over, the nearest at cost {:.3e}: \"done\" states \
+             above done_max_cost {done_max_cost:.3e} or out of sequence, or segments that \
+             skip ahead of the last one: the scene matches no demonstrated state",
             ranked.len(),
             ranked[0].cost
         ))),
@@ -255,6 +293,7 @@ mod tests {
         Limits {
             done_max_cost,
             recovery_above_cost: 0.0,
+            skip_ahead: false,
         }
     }
 
@@ -266,6 +305,28 @@ mod tests {
             is_done,
             is_recovery: false,
         }
+    }
+
+    #[test]
+    fn a_segment_that_skips_ahead_of_the_last_is_passed_over_unless_allowed() {
+        let after = |s| Executed {
+            demo_id: "demo-0".into(),
+            segment_index: s,
+            complete: true,
+        };
+        let ranked = [c(2, 1.0e-4, false), c(1, 1.2e-4, false)];
+        let got = choose(&ranked, &limit(1.5e-4), Some(&after(0)), "").unwrap();
+        assert_eq!(got.chosen, ranked[1]);
+        assert_eq!(got.passed_over, vec![ranked[0].clone()]);
+        let allowed = Limits {
+            skip_ahead: true,
+            ..limit(1.5e-4)
+        };
+        let got = choose(&ranked, &allowed, Some(&after(0)), "").unwrap();
+        assert_eq!(got.chosen, ranked[0]);
+        // Nothing left: the error says so.
+        let err = choose(&ranked[..1], &limit(1.5e-4), Some(&after(0)), "").unwrap_err();
+        assert!(err.to_string().contains("skip ahead"), "{err}");
     }
 
     #[test]
@@ -346,6 +407,7 @@ mod tests {
         let limits = Limits {
             done_max_cost: 1.5e-4,
             recovery_above_cost: 1.2e-4,
+            skip_ahead: false,
         };
         // Above the limit: the corrective segment, however far down the ranking.
         let ranked = [c(0, 1.3e-4, false), c(2, 1.4e-4, false), fix(5e-4)];
