@@ -24,7 +24,7 @@ use tokio::sync::{mpsc, watch};
 use crate::corrective::{level_grasps, place_on_table, snap_grasp_at, snap_grasps};
 use crate::error::{ExecutorError, Result};
 use crate::segment::{plan_request, reversed, split_mini_segments, waypoints, ArmConfig};
-use crate::select::{choose, done_in_sequence, Candidate, Choice, Executed, Limits};
+use crate::select::{choose, passed_over_because, Candidate, Choice, Executed, Limits};
 
 pub use crate::robot::{CallError, CallResult, GripperGoal, Look, Robot, Segment};
 
@@ -336,36 +336,23 @@ impl<'a, R: Robot> Policy<'a, R> {
             );
         }
         for d in &choice.passed_over {
-            if !d.is_done {
-                if let Some(e) = last {
-                    log::warn!(
-                        "step {step}: passing over {} segment {} at cost {:.3e}: out of sequence, the last step executed {} segment {} (skip_ahead is off)",
-                        d.demo_id,
-                        d.segment_index,
-                        d.cost,
-                        e.demo_id,
-                        e.segment_index
-                    );
-                }
-                continue;
-            }
-            let why = if done_in_sequence(d, last) {
-                format!("above done_max_cost {:.3e}", c.done_max_cost)
-            } else {
-                match last {
-                    Some(e) => format!(
-                        "out of sequence: the last step executed {} segment {}",
-                        e.demo_id, e.segment_index
-                    ),
-                    None => "out of sequence".into(),
-                }
-            };
             log::warn!(
-                "step {step}: passing over {} segment {}, a \"done\" state at cost {:.3e} ({why}): the rope does not match it",
+                "step {step}: passing over {} segment {} at cost {:.3e}: {}",
                 d.demo_id,
                 d.segment_index,
                 d.cost,
+                passed_over_because(d, last, &self.limits())
             );
+        }
+    }
+
+    /// The choice's limits, from the settings.
+    fn limits(&self) -> Limits {
+        let c = self.config;
+        Limits {
+            done_max_cost: c.done_max_cost,
+            recovery_above_cost: c.recovery_above_cost,
+            skip_ahead: c.skip_ahead,
         }
     }
 
@@ -427,11 +414,7 @@ impl<'a, R: Robot> Policy<'a, R> {
                 message(ExecutorError::NoDemo),
             )
             .await?;
-        let limits = Limits {
-            done_max_cost: c.done_max_cost,
-            recovery_above_cost: c.recovery_above_cost,
-            skip_ahead: c.skip_ahead,
-        };
+        let limits = self.limits();
         // "Done" states the rope's crossings rule out (`done_crossings`): their places in the
         // ranking, and the crossings the scene shows (counted once, when first needed).
         let mut ruled_out: Vec<usize> = Vec::new();

@@ -176,6 +176,44 @@ pub fn follows_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
     }
 }
 
+/// Why [`choose`] passed over `c` (one of [`Choice::passed_over`]), for the log.
+///
+/// ```
+/// use lfd_executor::select::{passed_over_because, Candidate, Executed, Limits};
+/// let limits = Limits { done_max_cost: 1.1e-4, recovery_above_cost: 0.0, skip_ahead: false };
+/// let c = |s, is_done| Candidate {
+///     demo_id: "d".into(), segment_index: s, cost: 1.2e-4, is_done, is_recovery: false,
+/// };
+/// let after = Executed { demo_id: "d".into(), segment_index: 0, complete: true };
+/// assert_eq!(
+///     passed_over_because(&c(2, false), Some(&after), &limits),
+///     "out of sequence: the last step executed d segment 0 (skip_ahead is off)"
+/// );
+/// assert_eq!(
+///     passed_over_because(&c(1, true), Some(&after), &limits),
+///     "a \"done\" state above done_max_cost 1.100e-4: the rope does not match it"
+/// );
+/// ```
+pub fn passed_over_because(c: &Candidate, last: Option<&Executed>, limits: &Limits) -> String {
+    let after = match last {
+        Some(e) => format!(
+            "out of sequence: the last step executed {} segment {}",
+            e.demo_id, e.segment_index
+        ),
+        None => "out of sequence".into(),
+    };
+    if !c.is_done {
+        format!("{after} (skip_ahead is off)")
+    } else if done_in_sequence(c, last) {
+        format!(
+            "a \"done\" state above done_max_cost {:.3e}: the rope does not match it",
+            limits.done_max_cost
+        )
+    } else {
+        format!("a \"done\" state {after}: the rope does not match it")
+    }
+}
+
 /// Chooses from `ranked` (best first): the first candidate that is not a "done" segment
 /// costing more than `limits.done_max_cost` (0 = no limit) or out of sequence
 /// ([`done_in_sequence`]), nor (unless `limits.skip_ahead`) a standard segment that skips
