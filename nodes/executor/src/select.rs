@@ -147,7 +147,8 @@ pub fn done_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
 /// Whether standard segment `c` may follow the segment executed last, `last`: its index is
 /// at most one past `last`'s (a retry, the next step, or a step back), or nothing has been
 /// executed yet. "Done" states have their own rule ([`done_in_sequence`]), and corrective
-/// segments may come at any time.
+/// segments may come at any time (after one, as after any segment 0, the next is at most a
+/// segment 1).
 ///
 /// Why: the rope after segment k lacks what segment k + 1 does, however near it looks to the
 /// start of segment k + 2. Measured with `knot_eval --mode in-process` (one knot and one
@@ -217,8 +218,8 @@ pub fn passed_over_because(c: &Candidate, last: Option<&Executed>, limits: &Limi
 /// Chooses from `ranked` (best first): the first candidate that is not a "done" segment
 /// costing more than `limits.done_max_cost` (0 = no limit) or out of sequence
 /// ([`done_in_sequence`]), nor (unless `limits.skip_ahead`) a standard segment that skips
-/// ahead of the last one ([`follows_in_sequence`]). When that is a standard segment that begins its demonstration
-/// (index 0, neither "done" nor corrective) and costs more than
+/// ahead of the last one ([`follows_in_sequence`]). When that is a standard segment that
+/// begins its demonstration (index 0, neither "done" nor corrective) and costs more than
 /// `limits.recovery_above_cost`, the nearest corrective segment is chosen instead, if there
 /// is one.
 ///
@@ -246,8 +247,7 @@ pub fn passed_over_because(c: &Candidate, last: Option<&Executed>, limits: &Limi
 /// The choice.
 ///
 /// # Errors
-/// [`ExecutorError::NoDemo`] when `ranked` is empty or holds only "done" segments above the
-/// limit.
+/// [`ExecutorError::NoDemo`] when `ranked` is empty or every segment in it is passed over.
 ///
 /// # Example
 /// ```
