@@ -241,19 +241,21 @@ impl GoalHandler<GripperCommandAction> for GripperGoals {
                 shared.starting(&sim);
                 sim.command_gripper(g, c.position, c.max_effort)
             };
-            if let Some(grasp) = &out.grasp {
-                if grasp.nodes.is_empty() {
-                    log_missed_grasp(&shared.lock(), g);
-                } else {
-                    log::info!("gripper {g}: holding rope nodes {:?}", grasp.nodes);
-                }
-            }
             let mut tick = tokio::time::interval(TICK);
             loop {
                 tick.tick().await;
                 let sim = shared.lock();
                 let gr = &sim.world.grippers[g];
                 if (gr.opening - gr.target_opening).abs() < 1e-6 {
+                    // What the jaws hold once they stop: they may meet the rope on the way.
+                    if out.grasp.is_some() {
+                        if gr.held.is_empty() {
+                            log_missed_grasp(&sim, g);
+                        } else {
+                            let nodes: Vec<usize> = gr.held.iter().map(|h| h.node).collect();
+                            log::info!("gripper {g}: holding rope nodes {nodes:?}");
+                        }
+                    }
                     return (
                         GoalEndStatus::Succeeded,
                         node::gripper_result(&sim, g, c.position),
