@@ -50,6 +50,12 @@ executor:
     # nearest segment (0 = no limit); 1.1e-4 lies above a tied knot's cost against the done
     # state (up to 9.8e-5) and below the untied ropes that looked done (1.25e-4 and up)
     done_max_cost: 1.1e-4
+    # a segment marked "done" counts only when the segment executed just before it was chosen at
+    # a registration cost (unitless) of at most this; after a step executed on a rope far from
+    # its demonstration's start the rope can have the knot's look and no knot (0 = no limit);
+    # the threads before tied knots cost up to 1.22e-4 on the tuning seeds, before the false
+    # successes 1.25e-4 and up
+    done_after_max_cost: 1.2e-4
     # a segment marked "done" counts only when the scene's rope cloud shows at least as many
     # crossings (clusters of points one strand above the rest) as the segment's look; one that
     # shows fewer is passed over for the next nearest segment: a loop that was never threaded

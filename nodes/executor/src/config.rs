@@ -88,6 +88,12 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 1e9),
         ParamSpec::new(
+            "done_after_max_cost",
+            ParamValue::Double(1.2e-4),
+            "a segment marked \"done\" counts only when the segment executed just before it was chosen at a registration cost (unitless) of at most this; after a step executed on a rope far from its demonstration's start the rope can have the knot's look and no knot (0 = no limit); the threads before tied knots cost up to 1.22e-4 on the tuning seeds, before the false successes 1.25e-4 and up",
+        )
+        .range(0.0, 1e9),
+        ParamSpec::new(
             "done_crossings",
             ParamValue::Bool(true),
             "a segment marked \"done\" counts only when the scene's rope cloud shows at least as many crossings (clusters of points one strand above the rest) as the segment's look; one that shows fewer is passed over for the next nearest segment: a loop that was never threaded shows fewer crossings than a knot, at a registration cost that can be as low as a tied knot's",
@@ -340,6 +346,7 @@ impl ExecutorConfig {
                 arms,
                 step_limit: p.int("step_limit")? as u32,
                 done_max_cost: p.f64("done_max_cost")?,
+                done_after_max_cost: p.f64("done_after_max_cost")?,
                 recovery_above_cost: p.f64("recovery_above_cost")?,
                 done_crossings: p.bool("done_crossings")?,
                 skip_ahead: p.bool("skip_ahead")?,

@@ -37,6 +37,9 @@ pub struct PolicyConfig {
     pub step_limit: u32,
     /// Highest cost at which a "done" segment counts (0 = any).
     pub done_max_cost: f64,
+    /// A "done" segment counts only after a segment chosen at a cost of at most this (0 =
+    /// any) ([`crate::select::after_a_distant_step`]).
+    pub done_after_max_cost: f64,
     /// Above this cost the nearest standard segment that begins a demonstration gives way to
     /// the nearest corrective one (0 = never; [`crate::select::choose`]).
     pub recovery_above_cost: f64,
@@ -91,6 +94,7 @@ impl Default for PolicyConfig {
             arms: ArmConfig::pr2(),
             step_limit: 8,
             done_max_cost: 1.1e-4,
+            done_after_max_cost: 1.2e-4,
             recovery_above_cost: 1.2e-4,
             closed_below: 0.04,
             moved_threshold: 0.02,
@@ -353,6 +357,7 @@ impl<'a, R: Robot> Policy<'a, R> {
             done_max_cost: c.done_max_cost,
             recovery_above_cost: c.recovery_above_cost,
             skip_ahead: c.skip_ahead,
+            done_after_max_cost: c.done_after_max_cost,
         }
     }
 
@@ -657,6 +662,7 @@ impl<'a, R: Robot> Policy<'a, R> {
                         demo_id: demo_id.clone(),
                         segment_index,
                         complete: false,
+                        cost,
                     });
                     *missed = c
                         .arms
@@ -723,6 +729,7 @@ impl<'a, R: Robot> Policy<'a, R> {
             demo_id: demo_id.clone(),
             segment_index,
             complete: true,
+            cost,
         });
         fb.phase = if is_done { "done" } else { "execute" }.into();
         send(&fb, &times);

@@ -94,11 +94,14 @@ pub struct Limits {
     /// Whether a standard segment may come more than one index after the segment executed
     /// last ([`follows_in_sequence`]).
     pub skip_ahead: bool,
+    /// A "done" segment counts only after a segment chosen at a cost of at most this (≥ 0;
+    /// 0 = any).
+    pub done_after_max_cost: f64,
 }
 
 /// The segment a goal executed last (its own history: what the robot did, not what the rope
 /// is).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Executed {
     /// Demonstration id.
     pub demo_id: String,
@@ -106,6 +109,8 @@ pub struct Executed {
     pub segment_index: u32,
     /// Whether it ran to its end (not: a grasp missed and the step stopped).
     pub complete: bool,
+    /// Its registration cost when it was chosen (unitless).
+    pub cost: f64,
 }
 
 /// Whether "done" segment `c` may end a goal whose last executed segment was `last`: nothing
@@ -126,7 +131,7 @@ pub struct Executed {
 /// let done = Candidate {
 ///     demo_id: "d".into(), segment_index: 3, cost: 1e-4, is_done: true, is_recovery: false,
 /// };
-/// let after = |s| Executed { demo_id: "d".into(), segment_index: s, complete: true };
+/// let after = |s| Executed { demo_id: "d".into(), segment_index: s, complete: true, cost: 1e-4 };
 /// assert!(done_in_sequence(&done, None));
 /// assert!(done_in_sequence(&done, Some(&after(2))));
 /// assert!(!done_in_sequence(&done, Some(&after(1))));
@@ -162,7 +167,7 @@ pub fn done_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
 /// let seg = |s| Candidate {
 ///     demo_id: "d".into(), segment_index: s, cost: 1e-4, is_done: false, is_recovery: false,
 /// };
-/// let after = |s| Executed { demo_id: "d".into(), segment_index: s, complete: true };
+/// let after = |s| Executed { demo_id: "d".into(), segment_index: s, complete: true, cost: 1e-4 };
 /// assert!(follows_in_sequence(&seg(2), None));
 /// assert!(follows_in_sequence(&seg(1), Some(&after(0))));
 /// assert!(!follows_in_sequence(&seg(2), Some(&after(0))));
@@ -177,15 +182,39 @@ pub fn follows_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
     }
 }
 
+/// Whether the segment executed last, `last`, was chosen at a cost above
+/// `limits.done_after_max_cost` (when that is set): then no "done" state counts.
+///
+/// Why: a step executed on a rope far from the state its demonstration started from can
+/// leave a rope with the knot's look and no knot. Measured with `knot_eval --mode in-process`
+/// (one knot and one straightening, tuning seeds 41–140 at 3 and 10 cm): the thread before a
+/// tied knot's "done" state cost at most 1.22e-4 (171 goals), the one before the false success
+/// (seed 121) 1.25e-4; over DDS on spent report seeds, the two false successes came after
+/// threads at 1.33e-4 and 1.51e-4, 171 tied knots after at most 1.04e-4.
+///
+/// ```
+/// use lfd_executor::select::{after_a_distant_step, Executed, Limits};
+/// let limits = Limits {
+///     done_max_cost: 1.1e-4, recovery_above_cost: 0.0, skip_ahead: false, done_after_max_cost: 1.2e-4,
+/// };
+/// let thread = |cost| Executed { demo_id: "d".into(), segment_index: 2, complete: true, cost };
+/// assert!(after_a_distant_step(Some(&thread(1.5e-4)), &limits));
+/// assert!(!after_a_distant_step(Some(&thread(0.9e-4)), &limits));
+/// assert!(!after_a_distant_step(None, &limits));
+/// ```
+pub fn after_a_distant_step(last: Option<&Executed>, limits: &Limits) -> bool {
+    limits.done_after_max_cost > 0.0 && last.is_some_and(|e| e.cost > limits.done_after_max_cost)
+}
+
 /// Why [`choose`] passed over `c` (one of [`Choice::passed_over`]), for the log.
 ///
 /// ```
 /// use lfd_executor::select::{passed_over_because, Candidate, Executed, Limits};
-/// let limits = Limits { done_max_cost: 1.1e-4, recovery_above_cost: 0.0, skip_ahead: false };
+/// let limits = Limits { done_max_cost: 1.1e-4, recovery_above_cost: 0.0, skip_ahead: false, done_after_max_cost: 0.0 };
 /// let c = |s, is_done| Candidate {
 ///     demo_id: "d".into(), segment_index: s, cost: 1.2e-4, is_done, is_recovery: false,
 /// };
-/// let after = Executed { demo_id: "d".into(), segment_index: 0, complete: true };
+/// let after = Executed { demo_id: "d".into(), segment_index: 0, complete: true, cost: 1e-4 };
 /// assert_eq!(
 ///     passed_over_because(&c(2, false), Some(&after), &limits),
 ///     "out of sequence: the last step executed d segment 0 (skip_ahead is off)"
@@ -205,6 +234,11 @@ pub fn passed_over_because(c: &Candidate, last: Option<&Executed>, limits: &Limi
     };
     if !c.is_done {
         format!("{after} (skip_ahead is off)")
+    } else if let Some(e) = last.filter(|_| after_a_distant_step(last, limits)) {
+        format!(
+            "a \"done\" state after {} segment {}, chosen at cost {:.3e}, above done_after_max_cost {:.3e}: the rope may have the knot's look and no knot",
+            e.demo_id, e.segment_index, e.cost, limits.done_after_max_cost
+        )
     } else if done_in_sequence(c, last) {
         format!(
             "a \"done\" state above done_max_cost {:.3e}: the rope does not match it",
@@ -255,7 +289,7 @@ pub fn passed_over_because(c: &Candidate, last: Option<&Executed>, limits: &Limi
 /// let c = |s, cost, is_done| Candidate {
 ///     demo_id: "d".into(), segment_index: s, cost, is_done, is_recovery: false,
 /// };
-/// let limits = Limits { done_max_cost: 1.5e-4, recovery_above_cost: 0.0, skip_ahead: false };
+/// let limits = Limits { done_max_cost: 1.5e-4, recovery_above_cost: 0.0, skip_ahead: false, done_after_max_cost: 0.0 };
 /// // The nearest is the "done" state, but at 2e-4 it is no match for it.
 /// let ranked = [c(3, 2.0e-4, true), c(1, 2.1e-4, false)];
 /// let choice = choose(&ranked, &limits, None, "overhand_knot").unwrap();
@@ -291,7 +325,9 @@ pub fn choose(
     }
     let out_of_reach = |c: &Candidate| {
         (c.is_done
-            && ((done_max_cost > 0.0 && c.cost > done_max_cost) || !done_in_sequence(c, last)))
+            && ((done_max_cost > 0.0 && c.cost > done_max_cost)
+                || !done_in_sequence(c, last)
+                || after_a_distant_step(last, limits)))
             || (!limits.skip_ahead && !follows_in_sequence(c, last))
     };
     let passed_over: Vec<Candidate> = ranked
@@ -332,6 +368,7 @@ mod tests {
             done_max_cost,
             recovery_above_cost: 0.0,
             skip_ahead: false,
+            done_after_max_cost: 0.0,
         }
     }
 
@@ -351,6 +388,7 @@ mod tests {
             demo_id: "demo-0".into(),
             segment_index: s,
             complete: true,
+            cost: 1e-4,
         };
         let ranked = [c(2, 1.0e-4, false), c(1, 1.2e-4, false)];
         let got = choose(&ranked, &limit(1.5e-4), Some(&after(0)), "").unwrap();
@@ -399,6 +437,7 @@ mod tests {
             demo_id: demo.into(),
             segment_index: s,
             complete: true,
+            cost: 1e-4,
         };
         // demo-3 segment 3 is "done"; its predecessor is demo-3 segment 2.
         let done = Candidate {
@@ -446,6 +485,7 @@ mod tests {
             done_max_cost: 1.5e-4,
             recovery_above_cost: 1.2e-4,
             skip_ahead: false,
+            done_after_max_cost: 0.0,
         };
         // Above the limit: the corrective segment, however far down the ranking.
         let ranked = [c(0, 1.3e-4, false), c(2, 1.4e-4, false), fix(5e-4)];
@@ -476,6 +516,7 @@ mod tests {
             demo_id: "demo-3".into(),
             segment_index: 2,
             complete: true,
+            cost: 1e-4,
         };
         let ranked = [c(3, 1.4e-4, true), fix(5e-4)];
         let got = choose(&ranked, &limits, Some(&after2), "").unwrap();
