@@ -189,8 +189,9 @@ pub fn follows_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
 /// leave a rope with the knot's look and no knot. Measured with `knot_eval --mode in-process`
 /// (one knot and one straightening, tuning seeds 41–140 at 3 and 10 cm): the thread before a
 /// tied knot's "done" state cost at most 1.22e-4 (171 goals), the one before the false success
-/// (seed 121) 1.25e-4; over DDS on spent report seeds, the two false successes came after
-/// threads at 1.33e-4 and 1.51e-4, 171 tied knots after at most 1.04e-4.
+/// (seed 121) 1.25e-4. Over DDS on the spent report seeds 4001–4050 and 5001–5050, the two
+/// false successes came after threads at 1.33e-4 and 1.51e-4, the 171 tied knots after at
+/// most 1.04e-4.
 ///
 /// ```
 /// use lfd_executor::select::{after_a_distant_step, Executed, Limits};
