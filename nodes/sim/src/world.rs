@@ -341,8 +341,9 @@ impl World {
         gr.target_opening = opening.clamp(0.0, gr.params.max_opening);
     }
 
-    /// Grasps what closing jaws of gripper `g` reach on their way: when they close on nothing
-    /// and narrow to the rope's diameter with rope between them (it came there after the
+    /// Grasps what closing jaws of gripper `g` reach on their way (called while they narrow;
+    /// jaws already shut stay empty): when they close on nothing and narrow to the rope's
+    /// diameter with rope between them (it came there after the
     /// command, as when the arm still settles), those nodes are held and the jaws stop there,
     /// as a real gripper's would. Without this the jaws went on squeezing the rope, and the
     /// squeezed rope was flung off the table when they opened.
@@ -387,7 +388,9 @@ impl World {
                 let dmax = gr.params.jaw_speed * dt;
                 let d = (gr.target_opening - gr.opening).clamp(-dmax, dmax);
                 gr.opening += d;
-                self.grasp_on_the_way(g);
+                if d < 0.0 {
+                    self.grasp_on_the_way(g);
+                }
             }
             self.substep(dt, &before, &before_open);
             self.time += dt;
