@@ -99,6 +99,27 @@ executor:
     # would miss again (0 = never; corrective segments snap every grasp already,
     # recovery_grasp_snap)
     retry_grasp_snap: 0.03
+    # where the grippers may lay rope down, [x_min, x_max, y_min, y_max] in the segments' frame
+    # (m; [] = anywhere): a transferred carry that would release the rope beyond it bends, from
+    # its grasp on, to release at the region's nearest point (table::keep_places_in); the
+    # default is the simulated PR2's table, 3 cm in from its edges: a drape carried past the
+    # table's near edge slid the whole rope to the floor
+    place_region: [0.48, 1.07, -0.57, 0.57]
+    # whether a "done" state counts after the goal went back to an earlier step of a
+    # demonstration (a drape after a thread) since it began or since its last corrective
+    # segment; off, it is passed over: the earlier step redone on a rope that its later step
+    # changed leaves a state no demonstration shows, where the knot's look need not be a knot
+    done_after_step_back: false
+    # each grasp of a standard segment takes one strand: where the scene's rope points between
+    # the jaws (as wide as demonstrated when they closed) reach farther across than one strand,
+    # 8 mm, from the point nearest their centre, the grasp moves onto that point along the
+    # closing axis, its approach and carry with it, and the jaws open only grasp_narrow_opening
+    # before it: jaws open as wide as demonstrated take the tail's tip or a second strand with
+    # the strand meant (strand::one_strand)
+    grasp_one_strand: true
+    # the jaw opening (m) before a grasp that grasp_one_strand moved, at most as wide as
+    # demonstrated
+    grasp_narrow_opening: 0.02
     # corrective segments (is_recovery) lay what they carry where the demonstration laid it on
     # the table: between a grasp and its release the transferred poses blend from the warped grasp
     # to the demonstrated place

@@ -8,6 +8,8 @@ use lfd_robot::pr2::{names, Arm, RIGHT_LEFT};
 
 use crate::policy::PolicyConfig;
 use crate::segment::ArmConfig;
+use crate::strand::StrandParams;
+use crate::table::PlaceRegion;
 
 /// The executor's parameters (`config/executor.yaml`).
 pub fn specs() -> Vec<ParamSpec> {
@@ -168,6 +170,27 @@ pub fn specs() -> Vec<ParamSpec> {
             "when the step after a missed grasp executes the same standard segment, that grasp moves onto the nearest point of the scene's rope cloud within this distance (m), at the demonstrated grasp's height, its approach with it: the same transfer from the same rope would miss again (0 = never; corrective segments snap every grasp already, recovery_grasp_snap)",
         )
         .range(0.0, 0.5),
+        ParamSpec::new(
+            "place_region",
+            ParamValue::DoubleArray(vec![0.48, 1.07, -0.57, 0.57]),
+            "where the grippers may lay rope down, [x_min, x_max, y_min, y_max] in the segments' frame (m; [] = anywhere): a transferred carry that would release the rope beyond it bends, from its grasp on, to release at the region's nearest point (table::keep_places_in); the default is the simulated PR2's table, 3 cm in from its edges: a drape carried past the table's near edge slid the whole rope to the floor",
+        ),
+        ParamSpec::new(
+            "done_after_step_back",
+            ParamValue::Bool(false),
+            "whether a \"done\" state counts after the goal went back to an earlier step of a demonstration (a drape after a thread) since it began or since its last corrective segment; off, it is passed over: the earlier step redone on a rope that its later step changed leaves a state no demonstration shows, where the knot's look need not be a knot",
+        ),
+        ParamSpec::new(
+            "grasp_one_strand",
+            ParamValue::Bool(true),
+            "each grasp of a standard segment takes one strand: where the scene's rope points between the jaws (as wide as demonstrated when they closed) reach farther across than one strand, 8 mm, from the point nearest their centre, the grasp moves onto that point along the closing axis, its approach and carry with it, and the jaws open only grasp_narrow_opening before it: jaws open as wide as demonstrated take the tail's tip or a second strand with the strand meant (strand::one_strand)",
+        ),
+        ParamSpec::new(
+            "grasp_narrow_opening",
+            ParamValue::Double(0.02),
+            "the jaw opening (m) before a grasp that grasp_one_strand moved, at most as wide as demonstrated",
+        )
+        .range(0.0, 0.2),
         ParamSpec::new(
             "recovery_places_on_table",
             ParamValue::Bool(true),
@@ -364,6 +387,33 @@ impl ExecutorConfig {
                 recovery_places_on_table: p.bool("recovery_places_on_table")?,
                 recovery_grasp_snap: p.f64("recovery_grasp_snap")?,
                 recovery_level_grasps: p.bool("recovery_level_grasps")?,
+                grasp_one_strand: p.bool("grasp_one_strand")?,
+                done_after_step_back: p.bool("done_after_step_back")?,
+                place_region: {
+                    let v = p.f64_array("place_region")?;
+                    match v.as_slice() {
+                        [] => None,
+                        &[x0, x1, y0, y1]
+                            if v.iter().all(|r| r.is_finite()) && x0 < x1 && y0 < y1 =>
+                        {
+                            Some(PlaceRegion {
+                                x: [x0, x1],
+                                y: [y0, y1],
+                            })
+                        }
+                        _ => {
+                            return Err(RuntimeError::Parameter {
+                                message: format!(
+                                    "place_region {v:?}: must be [] or [x_min, x_max, y_min, y_max], finite, each min below its max"
+                                ),
+                            })
+                        }
+                    }
+                },
+                strand: StrandParams {
+                    narrow_opening: p.f64("grasp_narrow_opening")?,
+                    ..StrandParams::default()
+                },
             },
             perception_service: p.str("perception_service")?,
             find_nearest_service: p.str("find_nearest_service")?,

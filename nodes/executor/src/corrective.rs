@@ -339,7 +339,7 @@ fn level_grasp(
 
 /// Moves the grasp at sample `grasp` by `d`, its approach from `from` blending in (smoothstep
 /// in time) and its carry up to `t` with it.
-fn shift_grasp(
+pub(crate) fn shift_grasp(
     motion: &DemoMotion,
     poses: &mut [Pose],
     (from, grasp, t): (usize, usize, usize),
@@ -354,13 +354,13 @@ fn shift_grasp(
 }
 
 /// 3u² − 2u³ of `u` clamped to 0..=1: 0 and 1 at the ends, flat at both.
-fn smoothstep(u: f64) -> f64 {
+pub(crate) fn smoothstep(u: f64) -> f64 {
     let u = u.clamp(0.0, 1.0);
     u * u * (3.0 - 2.0 * u)
 }
 
 /// The runs of closed samples in `closed`: (first, one past the last), in order.
-fn closed_runs(closed: &[bool]) -> Vec<(usize, usize)> {
+pub(crate) fn closed_runs(closed: &[bool]) -> Vec<(usize, usize)> {
     let mut runs = Vec::new();
     let mut t = 0;
     while t < closed.len() {
@@ -378,7 +378,7 @@ fn closed_runs(closed: &[bool]) -> Vec<(usize, usize)> {
 }
 
 /// Whether tool frame `f`'s gripper is closed (below `closed_below`) at each sample.
-fn closed_t(motion: &DemoMotion, f: usize, closed_below: f64) -> Vec<bool> {
+pub(crate) fn closed_t(motion: &DemoMotion, f: usize, closed_below: f64) -> Vec<bool> {
     motion
         .grippers_tf
         .iter()

@@ -11,6 +11,8 @@
 //!   requests — plain data;
 //! - [`select`]: the segment chosen from the nearest-demonstration ranking (a "done" state
 //!   only counts up to `done_max_cost`);
+//! - [`strand`]: grasps that take one strand of the rope;
+//! - [`table`]: rope laid down on the table, not beyond its edge;
 //! - [`error`]: [`ExecutorError`] and its `ExecuteTask` result codes;
 //! - `config` and `dds` (feature `node`): the node's parameters and the robot over DDS.
 #![warn(missing_docs)]
@@ -26,6 +28,8 @@ pub mod policy;
 pub mod robot;
 pub mod segment;
 pub mod select;
+pub mod strand;
+pub mod table;
 
 pub use error::ExecutorError;
 pub use policy::{Policy, PolicyConfig, Robot};

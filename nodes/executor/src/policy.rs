@@ -25,6 +25,8 @@ use crate::corrective::{level_grasps, place_on_table, snap_grasp_at, snap_grasps
 use crate::error::{ExecutorError, Result};
 use crate::segment::{plan_request, reversed, split_mini_segments, waypoints, ArmConfig};
 use crate::select::{choose, passed_over_because, Candidate, Choice, Executed, Limits};
+use crate::strand::{one_strand, NarrowGrasp, StrandParams};
+use crate::table::{keep_places_in, PlaceRegion};
 
 pub use crate::robot::{CallError, CallResult, GripperGoal, Look, Robot, Segment};
 
@@ -85,6 +87,18 @@ pub struct PolicyConfig {
     /// Height above the rope's usual top from which a cloud point lies on an upper strand (m)
     /// ([`CrossingParams::rise`]).
     pub crossing_rise: f64,
+    /// Each grasp of a standard segment takes one strand: where the rope between the jaws
+    /// reaches farther across than one strand, the grasp moves onto the point nearest their
+    /// centre and they open only `strand.narrow_opening` ([`crate::strand::one_strand`]).
+    pub grasp_one_strand: bool,
+    /// The jaws and sizes of `grasp_one_strand`.
+    pub strand: StrandParams,
+    /// Whether a "done" state counts after the goal went back to an earlier step of a
+    /// demonstration (since its last corrective segment).
+    pub done_after_step_back: bool,
+    /// Where the grippers may lay rope down (`None`: anywhere); a carry that would release
+    /// beyond it is bent to its nearest point ([`crate::table::keep_places_in`]).
+    pub place_region: Option<PlaceRegion>,
 }
 
 impl Default for PolicyConfig {
@@ -112,18 +126,37 @@ impl Default for PolicyConfig {
             recovery_level_grasps: true,
             done_crossings: true,
             crossing_rise: 0.006,
+            grasp_one_strand: true,
+            strand: StrandParams::default(),
+            done_after_step_back: false,
+            place_region: Some(PlaceRegion {
+                x: [0.48, 1.07],
+                y: [-0.57, 0.57],
+            }),
         }
     }
 }
 
 /// What a goal remembers between its steps: its own history, not the rope's.
 struct History {
-    /// Each arm's last gripper command (m); none before the first.
-    grippers: Vec<Option<f64>>,
+    /// Each arm's last gripper command; none before the first.
+    grippers: Vec<Option<Jaws>>,
     /// The segment executed last.
     last: Option<Executed>,
     /// The grasp that closed on nothing in the last step.
     missed: Option<Miss>,
+    /// Whether the goal has gone back to an earlier step of a demonstration since it began or
+    /// since its last corrective segment.
+    stepped_back: bool,
+}
+
+/// A gripper command as the history remembers it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Jaws {
+    /// The commanded opening (m).
+    position: f64,
+    /// Whether it closed the jaws (a grasp), not only narrowed them.
+    closed: bool,
 }
 
 /// A grasp that closed on nothing.
@@ -274,6 +307,7 @@ impl<'a, R: Robot> Policy<'a, R> {
             grippers: vec![None; self.config.arms.len()],
             last: None,
             missed: None,
+            stepped_back: false,
         };
         for step in 0..limit {
             let fut = self.step(goal, step, &mut history, &mut cancel, &feedback);
@@ -375,6 +409,7 @@ impl<'a, R: Robot> Policy<'a, R> {
             grippers,
             last,
             missed,
+            stepped_back,
         } = history;
         // The grasp the last step missed, if any (retried below when the same segment runs).
         let retry = missed.take();
@@ -432,6 +467,18 @@ impl<'a, R: Robot> Policy<'a, R> {
                 .map(|(_, r)| r.clone())
                 .collect();
             let choice = choose(&ranked, &limits, last.as_ref(), &goal.task)?;
+            if choice.chosen.is_done && !c.done_after_step_back && *stepped_back {
+                if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
+                    log::warn!(
+                        "step {step}: passing over {} segment {}, a \"done\" state at cost {:.3e}: the goal went back to an earlier step (done_after_step_back is off)",
+                        choice.chosen.demo_id,
+                        choice.chosen.segment_index,
+                        choice.chosen.cost
+                    );
+                    ruled_out.push(k);
+                    continue;
+                }
+            }
             let (demo_id, segment_index) = (&choice.chosen.demo_id, choice.chosen.segment_index);
             let seg = self
                 .call(robot.segment(demo_id, segment_index), cancel, |e| {
@@ -466,6 +513,14 @@ impl<'a, R: Robot> Policy<'a, R> {
             break (choice, seg);
         };
         self.log_choice(step, &choice, last.as_ref());
+        if choice.chosen.is_recovery {
+            *stepped_back = false;
+        } else if last
+            .as_ref()
+            .is_some_and(|e| choice.chosen.segment_index < e.segment_index)
+        {
+            *stepped_back = true;
+        }
         let Candidate {
             demo_id,
             segment_index,
@@ -569,6 +624,39 @@ impl<'a, R: Robot> Policy<'a, R> {
                 );
             }
         }
+        let mut narrowed: Vec<NarrowGrasp> = Vec::new();
+        if !seg.is_recovery && c.grasp_one_strand {
+            if let Ok(cloud) = lfd_msgs::point_cloud2::decode(&scene) {
+                narrowed = one_strand(
+                    motion,
+                    &mut transferred,
+                    &cloud.points,
+                    c.closed_below,
+                    &c.strand,
+                );
+            }
+            for g in &narrowed {
+                log::info!(
+                    "step {step}: the rope between the jaws of the grasp at sample {} of {} reaches {:.3} m across: the grasp moves {:.3} m onto the point nearest their centre, and they open {:.3} m",
+                    g.grasp,
+                    motion.tool_frames.get(g.frame).map_or("?", String::as_str),
+                    g.reach,
+                    g.moved,
+                    g.opening
+                );
+            }
+        }
+        if let Some(region) = &c.place_region {
+            for m in keep_places_in(motion, &mut transferred, c.closed_below, region) {
+                log::info!(
+                    "step {step}: the release at sample {} of {} lay beyond place_region: it moves ({:.3}, {:.3}) m",
+                    m.release,
+                    motion.tool_frames.get(m.frame).map_or("?", String::as_str),
+                    m.moved[0],
+                    m.moved[1]
+                );
+            }
+        }
         robot.show(&scene, &seg, &transferred);
 
         // 4. Mini-segments: grippers as demonstrated, then plan and execute the moving arms.
@@ -580,7 +668,7 @@ impl<'a, R: Robot> Policy<'a, R> {
             fb.mini_segment = k as u32;
             for (i, arm) in c.arms.iter().enumerate() {
                 let Some(closed) = m.closed[i] else { continue };
-                let was_closed = grippers[i].map(|p| p < c.closed_below);
+                let was_closed = grippers[i].map(|j| j.closed);
                 if was_closed == Some(closed) || (was_closed.is_none() && !closed) {
                     continue;
                 }
@@ -598,23 +686,22 @@ impl<'a, R: Robot> Policy<'a, R> {
                 }
             }
             let t = Instant::now();
-            let commands = self.gripper_goals(m, grippers);
+            let (commands, jaws) = self.gripper_goals(m, grippers, motion, &narrowed);
             if !commands.is_empty() {
                 let openings = self.command(robot.grippers(&commands), cancel).await?;
-                for g in &commands {
+                for (g, j) in commands.iter().zip(&jaws) {
                     if let Some(i) = c.arms.iter().position(|a| a.arm == g.arm) {
-                        grippers[i] = Some(g.position);
+                        grippers[i] = Some(*j);
                     }
                 }
                 let missed_arms: Vec<Arm> = commands
                     .iter()
+                    .zip(&jaws)
                     .zip(openings.iter().chain(std::iter::repeat(&f64::INFINITY)))
-                    .filter(|(g, &o)| {
-                        g.position < c.closed_below
-                            && c.grasp_min_opening > 0.0
-                            && o < c.grasp_min_opening
+                    .filter(|((_, j), &o)| {
+                        j.closed && c.grasp_min_opening > 0.0 && o < c.grasp_min_opening
                     })
-                    .map(|(g, _)| g.arm)
+                    .map(|((g, _), _)| g.arm)
                     .collect();
                 if !missed_arms.is_empty() {
                     // Carrying nothing round would only drag the rope about: let go, and
@@ -629,7 +716,7 @@ impl<'a, R: Robot> Policy<'a, R> {
                         .arms
                         .iter()
                         .zip(grippers.iter())
-                        .filter(|(_, p)| p.is_some_and(|p| p < c.closed_below))
+                        .filter(|(_, j)| j.is_some_and(|j| j.closed))
                         .map(|(a, _)| GripperGoal {
                             arm: a.arm,
                             position: RELEASE_OPENING,
@@ -640,7 +727,10 @@ impl<'a, R: Robot> Policy<'a, R> {
                         self.command(robot.grippers(&release), cancel).await?;
                         for g in &release {
                             if let Some(i) = c.arms.iter().position(|a| a.arm == g.arm) {
-                                grippers[i] = Some(g.position);
+                                grippers[i] = Some(Jaws {
+                                    position: g.position,
+                                    closed: false,
+                                });
                             }
                         }
                     }
@@ -716,10 +806,7 @@ impl<'a, R: Robot> Policy<'a, R> {
             let r = self.command(robot.execute(&moving, &plan), cancel).await;
             times.execution += secs_since(t);
             r?;
-            if grippers
-                .iter()
-                .any(|p| p.is_some_and(|p| p < c.closed_below))
-            {
+            if grippers.iter().any(|j| j.is_some_and(|j| j.closed)) {
                 carried = true;
             } else if !carried {
                 approach.push((moving, plan));
@@ -752,12 +839,15 @@ impl<'a, R: Robot> Policy<'a, R> {
     }
 
     /// The gripper commands of mini-segment `m`: every gripper whose demonstrated state
-    /// differs from its last command.
+    /// differs from its last command. An open gripper whose next grasp is in `narrowed` opens
+    /// only as wide as that says. Each command comes with the history's record of it.
     fn gripper_goals(
         &self,
         m: &crate::segment::MiniSegment,
-        last: &[Option<f64>],
-    ) -> Vec<GripperGoal> {
+        last: &[Option<Jaws>],
+        motion: &crate::segment::DemoMotion,
+        narrowed: &[NarrowGrasp],
+    ) -> (Vec<GripperGoal>, Vec<Jaws>) {
         let c = self.config;
         (0..c.arms.len())
             .filter_map(|i| {
@@ -765,18 +855,37 @@ impl<'a, R: Robot> Policy<'a, R> {
                 let position = if closed {
                     c.gripper_closed_position
                 } else {
-                    m.opening[i].max(c.closed_below)
+                    // The grasp this opening is for: the arm's next close.
+                    let frame = motion.tool_index(&c.arms[i]);
+                    let next = frame.and_then(|f| {
+                        (m.end..motion.len()).find(|&t| {
+                            motion.grippers_tf[t]
+                                .get(f)
+                                .is_some_and(|g| *g < c.closed_below)
+                        })
+                    });
+                    let demonstrated = m.opening[i].max(c.closed_below);
+                    narrowed
+                        .iter()
+                        .find(|g| Some(g.frame) == frame && Some(g.grasp) == next)
+                        .map_or(demonstrated, |g| g.opening.min(demonstrated))
                 };
-                if last[i].is_some_and(|p| (p - position).abs() < 1e-4) {
+                let jaws = Jaws { position, closed };
+                if last[i]
+                    .is_some_and(|j| j.closed == closed && (j.position - position).abs() < 1e-4)
+                {
                     return None;
                 }
-                Some(GripperGoal {
-                    arm: c.arms[i].arm,
-                    position,
-                    max_effort: if closed { c.gripper_max_effort } else { 0.0 },
-                })
+                Some((
+                    GripperGoal {
+                        arm: c.arms[i].arm,
+                        position,
+                        max_effort: if closed { c.gripper_max_effort } else { 0.0 },
+                    },
+                    jaws,
+                ))
             })
-            .collect()
+            .unzip()
     }
 }
 

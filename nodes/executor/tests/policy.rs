@@ -262,21 +262,27 @@ impl Robot for Fake {
     }
 }
 
-fn run(
+type Ran = (
+    Result<lfd_executor::policy::Outcome, lfd_executor::policy::Failure>,
+    Vec<ExecuteTaskFeedback>,
+);
+
+fn run(fake: &Fake, cancel: watch::Receiver<bool>, step_limit: u32) -> Ran {
+    run_with(fake, cancel, step_limit, &PolicyConfig::default())
+}
+
+fn run_with(
     fake: &Fake,
     cancel: watch::Receiver<bool>,
     step_limit: u32,
-) -> (
-    Result<lfd_executor::policy::Outcome, lfd_executor::policy::Failure>,
-    Vec<ExecuteTaskFeedback>,
-) {
-    let config = PolicyConfig::default();
+    config: &PolicyConfig,
+) -> Ran {
     let (tx, mut rx) = mpsc::unbounded_channel();
     let goal = ExecuteTaskGoal {
         task: "overhand_knot".into(),
         step_limit,
     };
-    let r = futures::executor::block_on(Policy::new(fake, &config).run_goal(&goal, cancel, tx));
+    let r = futures::executor::block_on(Policy::new(fake, config).run_goal(&goal, cancel, tx));
     let mut feedback = Vec::new();
     while let Ok(f) = rx.try_recv() {
         feedback.push(f);
@@ -654,4 +660,86 @@ fn a_missed_grasp_goes_back_along_its_approach_and_is_retried_on_the_rope() {
     assert!((grasp_x(0) - 0.58).abs() < 1e-9, "{}", grasp_x(0));
     // (the cloud stores f32)
     assert!((grasp_x(1) - 0.6).abs() < 1e-6, "{}", grasp_x(1));
+}
+
+#[test]
+fn a_grasp_with_more_than_one_strand_between_its_jaws_moves_onto_one_and_opens_narrow() {
+    // The grasp (sample 3) is at x 0.3, the jaws (tool y) 8 cm wide as demonstrated. Between
+    // them lie a strand 3 mm off their centre and a tip 2 cm beyond it: the grasp moves onto
+    // the strand and the jaws open 2 cm before it. Without the rule they open as demonstrated.
+    for one_strand in [true, false] {
+        let (mut fake, rx) = Fake::new(vec![vec![candidate(8, 5e-5, false)]]);
+        fake.scene = lfd_msgs::point_cloud2::encode(
+            Default::default(),
+            &[[0.29, 0.003, 0.0], [0.29, 0.023, 0.0]],
+            None,
+            lfd_msgs::point_cloud2::EncodeOptions::default(),
+        )
+        .unwrap();
+        let config = PolicyConfig {
+            grasp_one_strand: one_strand,
+            ..PolicyConfig::default()
+        };
+        let _ = run_with(&fake, rx, 1, &config);
+        let goals = fake.gripper_goals.borrow();
+        let right: Vec<f64> = goals
+            .iter()
+            .filter(|g| g.arm == Arm::Right)
+            .map(|g| g.position)
+            .collect();
+        let plans = fake.plans.borrow();
+        let grasp_y = plans[0].target_poses[0].poses.last().unwrap().position.y;
+        if one_strand {
+            assert_eq!(right, [0.02, 0.0]);
+            // (the cloud stores f32)
+            assert!((grasp_y - 0.003).abs() < 1e-6, "{grasp_y}");
+        } else {
+            assert_eq!(right, [0.08, 0.0]);
+            assert_eq!(grasp_y, 0.0);
+        }
+    }
+}
+
+#[test]
+fn a_done_state_after_a_step_back_is_passed_over_until_a_corrective_segment() {
+    // Segments 8, then 7 (a step back), 8 again; then the "done" state 9 is nearest. Off
+    // (the default), it is passed over for segment 8, to the step limit; on, it ends the goal.
+    // After a corrective segment the step back no longer counts.
+    let rankings = |corrective: bool| {
+        let fix = Candidate {
+            is_recovery: true,
+            ..candidate(0, 3e-4, false)
+        };
+        vec![
+            vec![candidate(8, 5e-5, false)],
+            vec![candidate(7, 5e-5, false)],
+            if corrective {
+                vec![fix]
+            } else {
+                vec![candidate(8, 5e-5, false)]
+            },
+            vec![candidate(8, 5e-5, false)],
+            vec![candidate(9, 6e-5, true), candidate(8, 1e-4, false)],
+        ]
+    };
+    for (allowed, corrective, want) in [
+        (false, false, vec![8, 7, 8, 8, 8, 8]),
+        (true, false, vec![8, 7, 8, 8, 9]),
+        (false, true, vec![8, 7, 0, 8, 9]),
+    ] {
+        let (fake, rx) = Fake::new(rankings(corrective));
+        // (skip_ahead on: segment 8 may follow the corrective segment 0.)
+        let config = PolicyConfig {
+            done_after_step_back: allowed,
+            skip_ahead: true,
+            ..PolicyConfig::default()
+        };
+        let (r, feedback) = run_with(&fake, rx, 6, &config);
+        assert_eq!(
+            lfd_trial_steps(&feedback),
+            want,
+            "allowed {allowed}, corrective {corrective}"
+        );
+        assert_eq!(r.is_ok(), want.len() == 5);
+    }
 }
