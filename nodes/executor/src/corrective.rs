@@ -59,18 +59,7 @@ pub fn place_on_table(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed
         // How far the demonstrated tool has travelled along samples a..=k, as a fraction of
         // a..=b: the blend follows the carry, not the clock (a hand that holds still while
         // the other one takes its end holds still here too).
-        let travelled = |a: usize, b: usize| -> Vec<f64> {
-            let mut d = vec![0.0];
-            for k in a + 1..=b {
-                let (p, q) = (&demo[k - 1].position, &demo[k].position);
-                let step = ((q.x - p.x).powi(2) + (q.y - p.y).powi(2) + (q.z - p.z).powi(2)).sqrt();
-                d.push(d[d.len() - 1] + step);
-            }
-            let total = d[d.len() - 1];
-            d.iter()
-                .map(|x| if total > 1e-9 { x / total } else { 0.0 })
-                .collect()
-        };
+        let travelled = |a: usize, b: usize| travelled(demo, a, b);
         // The weight of the demonstrated pose at each sample.
         let mut w_t = vec![0.0; n];
         let runs = closed_runs(&closed);
@@ -273,7 +262,7 @@ pub fn level_grasps(motion: &DemoMotion, transferred: &mut [Vec<Pose>], closed_b
 /// (the approach's first sample, the grasp, one past the carry) for each grasp of each tool
 /// frame of `transferred`,
 /// in order (tool frames whose trajectory does not match the motion's length are skipped).
-fn each_grasp(
+pub(crate) fn each_grasp(
     motion: &DemoMotion,
     transferred: &mut [Vec<Pose>],
     closed_below: f64,
@@ -354,6 +343,21 @@ pub(crate) fn shift_grasp(
 }
 
 /// 3u² − 2u³ of `u` clamped to 0..=1: 0 and 1 at the ends, flat at both.
+/// How far `poses` travel along samples a..=k, for each k of a..=b, as a fraction of a..=b
+/// (all 0 when they do not move).
+pub(crate) fn travelled(poses: &[Pose], a: usize, b: usize) -> Vec<f64> {
+    let mut d = vec![0.0];
+    for k in a + 1..=b {
+        let (p, q) = (&poses[k - 1].position, &poses[k].position);
+        let step = ((q.x - p.x).powi(2) + (q.y - p.y).powi(2) + (q.z - p.z).powi(2)).sqrt();
+        d.push(d[d.len() - 1] + step);
+    }
+    let total = d[d.len() - 1];
+    d.iter()
+        .map(|x| if total > 1e-9 { x / total } else { 0.0 })
+        .collect()
+}
+
 pub(crate) fn smoothstep(u: f64) -> f64 {
     let u = u.clamp(0.0, 1.0);
     u * u * (3.0 - 2.0 * u)

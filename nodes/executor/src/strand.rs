@@ -13,7 +13,7 @@
 use lfd_msgs::geometry_msgs::Pose;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-use crate::corrective::{closed_runs, closed_t, shift_grasp};
+use crate::corrective::{each_grasp, shift_grasp};
 use crate::segment::DemoMotion;
 
 /// The jaws' geometry and the rule's sizes (m).
@@ -148,41 +148,38 @@ pub fn one_strand(
     closed_below: f64,
     params: &StrandParams,
 ) -> Vec<NarrowGrasp> {
-    let n = motion.len();
     let mut out = Vec::new();
-    for (f, poses) in transferred.iter_mut().enumerate() {
-        if poses.len() != n || f >= motion.tool_frames.len() {
-            continue;
-        }
-        let closed = closed_t(motion, f, closed_below);
-        let mut from = 0;
-        for (grasp, t) in closed_runs(&closed) {
+    each_grasp(
+        motion,
+        transferred,
+        closed_below,
+        |f, _, poses, (from, grasp, t)| {
             let demonstrated = (from..grasp)
                 .rev()
                 .filter_map(|k| motion.grippers_tf[k].get(f).copied())
                 .find(|g| *g >= closed_below)
                 .unwrap_or(closed_below);
             let y_n = between_jaws(&poses[grasp], demonstrated, scene_n, params);
-            let centre = y_n
+            let Some(centre) = y_n
                 .iter()
                 .copied()
-                .min_by(|a, b| a.abs().total_cmp(&b.abs()));
-            if let Some(centre) = centre {
-                let reach = y_n.iter().map(|y| (y - centre).abs()).fold(0.0, f64::max);
-                if reach > params.strand_width {
-                    let d = rotation(&poses[grasp]) * Vector3::new(0.0, centre, 0.0);
-                    shift_grasp(motion, poses, (from, grasp, t), [d.x, d.y, d.z]);
-                    out.push(NarrowGrasp {
-                        frame: f,
-                        grasp,
-                        opening: params.narrow_opening.min(demonstrated),
-                        moved: centre,
-                        reach,
-                    });
-                }
+                .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+            else {
+                return;
+            };
+            let reach = y_n.iter().map(|y| (y - centre).abs()).fold(0.0, f64::max);
+            if reach > params.strand_width {
+                let d = rotation(&poses[grasp]) * Vector3::new(0.0, centre, 0.0);
+                shift_grasp(motion, poses, (from, grasp, t), [d.x, d.y, d.z]);
+                out.push(NarrowGrasp {
+                    frame: f,
+                    grasp,
+                    opening: params.narrow_opening.min(demonstrated),
+                    moved: centre,
+                    reach,
+                });
             }
-            from = t;
-        }
-    }
+        },
+    );
     out
 }

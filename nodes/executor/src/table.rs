@@ -10,7 +10,7 @@
 
 use lfd_msgs::geometry_msgs::Pose;
 
-use crate::corrective::{closed_runs, closed_t, smoothstep};
+use crate::corrective::{closed_runs, closed_t, smoothstep, travelled};
 use crate::segment::DemoMotion;
 
 /// A horizontal region of the segment's frame (m): x from `x[0]` to `x[1]`, y from `y[0]` to
@@ -108,13 +108,8 @@ pub fn keep_places_in(
                 continue;
             }
             // The fraction of the carry's path travelled at each of its samples.
-            let mut along = vec![0.0];
-            for k in grasp + 1..=release {
-                let (a, b) = (&poses[k - 1].position, &poses[k].position);
-                let step = ((b.x - a.x).powi(2) + (b.y - a.y).powi(2) + (b.z - a.z).powi(2)).sqrt();
-                along.push(along[along.len() - 1] + step);
-            }
-            let total = along[along.len() - 1];
+            let along = travelled(poses, grasp, release);
+            let moves = along.last().is_some_and(|u| *u > 0.0);
             let next = runs.get(r + 1).map_or(n, |g| g.0);
             let (t0, t1) = (
                 motion.times_t[release],
@@ -122,8 +117,8 @@ pub fn keep_places_in(
             );
             for k in grasp..next {
                 let w = if k <= release {
-                    if total > 1e-12 {
-                        smoothstep(along[k - grasp] / total)
+                    if moves {
+                        smoothstep(along[k - grasp])
                     } else {
                         1.0
                     }
