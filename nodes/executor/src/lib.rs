@@ -24,6 +24,8 @@ pub mod corrective;
 #[cfg(feature = "node")]
 pub mod dds;
 pub mod error;
+mod fit;
+mod outcome;
 pub mod policy;
 pub mod robot;
 pub mod segment;

@@ -14,20 +14,21 @@
 use std::time::Instant;
 
 use lfd_cloud::crossings::{count_crossings, CrossingParams};
-use lfd_msgs::lfd::{ExecuteTaskFeedback, ExecuteTaskGoal, ExecuteTaskResult};
+use lfd_msgs::lfd::{ExecuteTaskFeedback, ExecuteTaskGoal};
 use lfd_msgs::sensor_msgs::PointCloud2;
 use lfd_msgs::trajectory_msgs::JointTrajectory;
 use lfd_robot::pr2::Arm;
 use lfd_ros::goals::canceled;
 use tokio::sync::{mpsc, watch};
 
-use crate::corrective::{level_grasps, place_on_table, snap_grasp_at, snap_grasps};
 use crate::error::{ExecutorError, Result};
+use crate::fit::fit_to_scene;
 use crate::segment::{plan_request, reversed, split_mini_segments, waypoints, ArmConfig};
 use crate::select::{choose, passed_over_because, Candidate, Choice, Executed, Limits};
-use crate::strand::{one_strand, NarrowGrasp, StrandParams};
-use crate::table::{keep_places_in, PlaceRegion};
+use crate::strand::{NarrowGrasp, StrandParams};
+use crate::table::PlaceRegion;
 
+pub use crate::outcome::{check_goal, task_result, Failure, Outcome};
 pub use crate::robot::{CallError, CallResult, GripperGoal, Look, Robot, Segment};
 
 /// The policy's settings (the executor node's parameters of the same names).
@@ -193,55 +194,6 @@ pub struct StepTimes {
     pub execution: f64,
 }
 
-/// How a goal ended well.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Outcome {
-    /// Segments executed.
-    pub steps: u32,
-    /// What the last step did.
-    pub message: String,
-}
-
-/// A failed goal: the error and how many segments had been executed.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Failure {
-    /// Why.
-    pub error: ExecutorError,
-    /// Segments executed before.
-    pub steps: u32,
-}
-
-/// The `ExecuteTask` result of a goal that ended as `r`: success with the steps and the last
-/// step's message, or the error's result code and message.
-///
-/// # Example
-/// ```
-/// use lfd_executor::policy::{task_result, Failure, Outcome};
-/// use lfd_executor::ExecutorError;
-/// use lfd_msgs::lfd::ExecuteTaskResult;
-/// let ok = task_result(&Ok(Outcome { steps: 3, message: "done".into() }));
-/// assert_eq!((ok.success, ok.error_code, ok.steps), (true, ExecuteTaskResult::SUCCESSFUL, 3));
-/// let failed = task_result(&Err(Failure { error: ExecutorError::StepLimit(8), steps: 8 }));
-/// assert_eq!(failed.error_code, ExecuteTaskResult::STEP_LIMIT);
-/// assert!(!failed.success);
-/// ```
-pub fn task_result(r: &std::result::Result<Outcome, Failure>) -> ExecuteTaskResult {
-    match r {
-        Ok(o) => ExecuteTaskResult {
-            success: true,
-            error_code: ExecuteTaskResult::SUCCESSFUL,
-            steps: o.steps,
-            error_string: o.message.clone(),
-        },
-        Err(f) => ExecuteTaskResult {
-            success: false,
-            error_code: f.error.code(),
-            steps: f.steps,
-            error_string: f.error.to_string(),
-        },
-    }
-}
-
 /// How a step ended.
 enum StepEnd {
     /// The nearest segment is a "done" state without motion: nothing executed.
@@ -250,24 +202,6 @@ enum StepEnd {
     ExecutedDone(String),
     /// A segment was executed; go on.
     Continue,
-}
-
-/// Checks a goal before it runs.
-///
-/// # Errors
-/// A message saying what is wrong.
-///
-/// # Example
-/// ```
-/// use lfd_msgs::lfd::ExecuteTaskGoal;
-/// let bad = ExecuteTaskGoal { task: "knot\n".into(), ..Default::default() };
-/// assert!(lfd_executor::policy::check_goal(&bad).is_err());
-/// ```
-pub fn check_goal(goal: &ExecuteTaskGoal) -> std::result::Result<(), String> {
-    if goal.task.chars().any(char::is_control) {
-        return Err(format!("task {:?} contains control characters", goal.task));
-    }
-    Ok(())
 }
 
 fn secs_since(t: Instant) -> f64 {
@@ -583,80 +517,10 @@ impl<'a, R: Robot> Policy<'a, R> {
                 motion.len()
             )));
         }
-        if seg.is_recovery && c.recovery_places_on_table {
-            if c.recovery_level_grasps {
-                level_grasps(motion, &mut transferred, c.closed_below);
-            }
-            if c.recovery_grasp_snap > 0.0 {
-                if let Ok(cloud) = lfd_msgs::point_cloud2::decode(&scene) {
-                    snap_grasps(
-                        motion,
-                        &mut transferred,
-                        &cloud.points,
-                        c.closed_below,
-                        c.recovery_grasp_snap,
-                    );
-                }
-            }
-            place_on_table(motion, &mut transferred, c.closed_below);
-        }
-        // (A corrective segment's grasps are on the cloud already, `recovery_grasp_snap`, and a
-        // move after `place_on_table` would shift its places.)
-        if let Some(r) = retry.filter(|r| {
-            !seg.is_recovery
-                && c.retry_grasp_snap > 0.0
-                && r.demo_id == demo_id
-                && r.segment_index == segment_index
-        }) {
-            if let Ok(cloud) = lfd_msgs::point_cloud2::decode(&scene) {
-                log::info!(
-                    "step {step}: retrying the grasp at sample {} of {demo_id} segment {segment_index} on the nearest rope point",
-                    r.grasp
-                );
-                snap_grasp_at(
-                    motion,
-                    &mut transferred,
-                    &cloud.points,
-                    c.closed_below,
-                    c.retry_grasp_snap,
-                    r.frame,
-                    r.grasp,
-                );
-            }
-        }
-        let mut narrowed: Vec<NarrowGrasp> = Vec::new();
-        if !seg.is_recovery && c.grasp_one_strand {
-            if let Ok(cloud) = lfd_msgs::point_cloud2::decode(&scene) {
-                narrowed = one_strand(
-                    motion,
-                    &mut transferred,
-                    &cloud.points,
-                    c.closed_below,
-                    &c.strand,
-                );
-            }
-            for g in &narrowed {
-                log::info!(
-                    "step {step}: the rope between the jaws of the grasp at sample {} of {} reaches {:.3} m across: the grasp moves {:.3} m onto the point nearest their centre, and they open {:.3} m",
-                    g.grasp,
-                    motion.tool_frames.get(g.frame).map_or("?", String::as_str),
-                    g.reach,
-                    g.moved,
-                    g.opening
-                );
-            }
-        }
-        if let Some(region) = &c.place_region {
-            for m in keep_places_in(motion, &mut transferred, c.closed_below, region) {
-                log::info!(
-                    "step {step}: the release at sample {} of {} lay beyond place_region: it moves ({:.3}, {:.3}) m",
-                    m.release,
-                    motion.tool_frames.get(m.frame).map_or("?", String::as_str),
-                    m.moved[0],
-                    m.moved[1]
-                );
-            }
-        }
+        let retry = retry
+            .filter(|r| r.demo_id == demo_id && r.segment_index == segment_index)
+            .map(|r| (r.frame, r.grasp));
+        let narrowed = fit_to_scene(c, step, &seg, &scene, retry, &mut transferred);
         robot.show(&scene, &seg, &transferred);
 
         // 4. Mini-segments: grippers as demonstrated, then plan and execute the moving arms.

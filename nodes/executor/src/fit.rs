@@ -1,0 +1,101 @@
+//! The transferred tool poses fitted to the scene before they are planned: a corrective
+//! segment's grasps levelled and snapped onto the rope and its places put where the
+//! demonstration put them ([`crate::corrective`]); a grasp that missed retried on the rope; each
+//! grasp taking one strand ([`crate::strand`]); and every release on the table
+//! ([`crate::table`]). The policy calls [`fit_to_scene`] once per step, in that order.
+
+use lfd_msgs::geometry_msgs::Pose;
+use lfd_msgs::sensor_msgs::PointCloud2;
+
+use crate::corrective::{level_grasps, place_on_table, snap_grasp_at, snap_grasps};
+use crate::policy::{PolicyConfig, Segment};
+use crate::strand::{one_strand, NarrowGrasp};
+use crate::table::keep_places_in;
+
+/// Fits `transferred` (segment `seg`'s tool poses, transferred onto `scene`) to the scene as
+/// the settings `c` say; `retry` is the grasp (tool frame, sample) of this segment that closed
+/// on nothing in the step before, if any.
+///
+/// # Returns
+/// The grasps that take one strand, with the opening to command before each.
+pub(crate) fn fit_to_scene(
+    c: &PolicyConfig,
+    step: u32,
+    seg: &Segment,
+    scene: &PointCloud2,
+    retry: Option<(usize, usize)>,
+    transferred: &mut [Vec<Pose>],
+) -> Vec<NarrowGrasp> {
+    let motion = &seg.motion;
+    let (demo_id, segment_index) = (&motion.demo_id, motion.segment_index);
+    // The scene's points, decoded once when first needed.
+    let mut decoded: Option<Option<Vec<[f64; 3]>>> = None;
+    let mut points = || {
+        decoded
+            .get_or_insert_with(|| lfd_msgs::point_cloud2::decode(scene).ok().map(|c| c.points))
+            .clone()
+    };
+    if seg.is_recovery && c.recovery_places_on_table {
+        if c.recovery_level_grasps {
+            level_grasps(motion, transferred, c.closed_below);
+        }
+        if c.recovery_grasp_snap > 0.0 {
+            if let Some(scene_n) = points() {
+                snap_grasps(
+                    motion,
+                    transferred,
+                    &scene_n,
+                    c.closed_below,
+                    c.recovery_grasp_snap,
+                );
+            }
+        }
+        place_on_table(motion, transferred, c.closed_below);
+    }
+    // (A corrective segment's grasps are on the cloud already, `recovery_grasp_snap`, and a
+    // move after `place_on_table` would shift its places.)
+    if let Some((frame, grasp)) = retry.filter(|_| !seg.is_recovery && c.retry_grasp_snap > 0.0) {
+        if let Some(scene_n) = points() {
+            log::info!(
+                "step {step}: retrying the grasp at sample {grasp} of {demo_id} segment {segment_index} on the nearest rope point"
+            );
+            snap_grasp_at(
+                motion,
+                transferred,
+                &scene_n,
+                c.closed_below,
+                c.retry_grasp_snap,
+                frame,
+                grasp,
+            );
+        }
+    }
+    let mut narrowed = Vec::new();
+    if !seg.is_recovery && c.grasp_one_strand {
+        if let Some(scene_n) = points() {
+            narrowed = one_strand(motion, transferred, &scene_n, c.closed_below, &c.strand);
+        }
+        for g in &narrowed {
+            log::info!(
+                "step {step}: the rope between the jaws of the grasp at sample {} of {} reaches {:.3} m across: the grasp moves {:.3} m onto the point nearest their centre, and they open {:.3} m",
+                g.grasp,
+                motion.tool_frames.get(g.frame).map_or("?", String::as_str),
+                g.reach,
+                g.moved,
+                g.opening
+            );
+        }
+    }
+    if let Some(region) = &c.place_region {
+        for m in keep_places_in(motion, transferred, c.closed_below, region) {
+            log::info!(
+                "step {step}: the release at sample {} of {} lay beyond place_region: it moves ({:.3}, {:.3}) m",
+                m.release,
+                motion.tool_frames.get(m.frame).map_or("?", String::as_str),
+                m.moved[0],
+                m.moved[1]
+            );
+        }
+    }
+    narrowed
+}
