@@ -303,12 +303,9 @@ fn level_grasp(
     demo: &Pose,
     (from, grasp, t): (usize, usize, usize),
 ) {
-    use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-    let q = |o: &lfd_msgs::geometry_msgs::Quaternion| {
-        UnitQuaternion::from_quaternion(Quaternion::new(o.w, o.x, o.y, o.z))
-    };
-    let a_t = q(&poses[grasp].orientation) * Vector3::x();
-    let a_d = q(&demo.orientation) * Vector3::x();
+    use nalgebra::{UnitQuaternion, Vector3};
+    let a_t = rotation(&poses[grasp]) * Vector3::x();
+    let a_d = rotation(demo) * Vector3::x();
     let Some(turn) = UnitQuaternion::rotation_between(&a_t, &a_d) else {
         return;
     };
@@ -317,7 +314,7 @@ fn level_grasp(
         if w <= 0.0 {
             continue;
         }
-        let r = UnitQuaternion::identity().slerp(&turn, w) * q(&pose.orientation);
+        let r = UnitQuaternion::identity().slerp(&turn, w) * rotation(pose);
         let c = r.quaternion();
         pose.orientation.x = c.i;
         pose.orientation.y = c.j;
@@ -356,6 +353,12 @@ pub(crate) fn travelled(poses: &[Pose], a: usize, b: usize) -> Vec<f64> {
     d.iter()
         .map(|x| if total > 1e-9 { x / total } else { 0.0 })
         .collect()
+}
+
+/// The orientation of `pose` as a rotation.
+pub(crate) fn rotation(pose: &Pose) -> nalgebra::UnitQuaternion<f64> {
+    let o = &pose.orientation;
+    nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(o.w, o.x, o.y, o.z))
 }
 
 pub(crate) fn smoothstep(u: f64) -> f64 {

@@ -28,23 +28,23 @@ pub(crate) fn fit_to_scene(
 ) -> Vec<NarrowGrasp> {
     let motion = &seg.motion;
     let (demo_id, segment_index) = (&motion.demo_id, motion.segment_index);
-    // The scene's points, decoded once when first needed.
-    let mut decoded: Option<Option<Vec<[f64; 3]>>> = None;
-    let mut points = || {
-        decoded
-            .get_or_insert_with(|| lfd_msgs::point_cloud2::decode(scene).ok().map(|c| c.points))
-            .clone()
-    };
-    if seg.is_recovery && c.recovery_places_on_table {
+    let corrective = seg.is_recovery && c.recovery_places_on_table;
+    let retry = retry.filter(|_| !seg.is_recovery && c.retry_grasp_snap > 0.0);
+    let one = !seg.is_recovery && c.grasp_one_strand;
+    // The scene's points, decoded once, when a rule below reads them.
+    let scene_n = (corrective && c.recovery_grasp_snap > 0.0 || retry.is_some() || one)
+        .then(|| lfd_msgs::point_cloud2::decode(scene).ok().map(|c| c.points))
+        .flatten();
+    if corrective {
         if c.recovery_level_grasps {
             level_grasps(motion, transferred, c.closed_below);
         }
         if c.recovery_grasp_snap > 0.0 {
-            if let Some(scene_n) = points() {
+            if let Some(scene_n) = &scene_n {
                 snap_grasps(
                     motion,
                     transferred,
-                    &scene_n,
+                    scene_n,
                     c.closed_below,
                     c.recovery_grasp_snap,
                 );
@@ -54,15 +54,15 @@ pub(crate) fn fit_to_scene(
     }
     // (A corrective segment's grasps are on the cloud already, `recovery_grasp_snap`, and a
     // move after `place_on_table` would shift its places.)
-    if let Some((frame, grasp)) = retry.filter(|_| !seg.is_recovery && c.retry_grasp_snap > 0.0) {
-        if let Some(scene_n) = points() {
+    if let Some((frame, grasp)) = retry {
+        if let Some(scene_n) = &scene_n {
             log::info!(
                 "step {step}: retrying the grasp at sample {grasp} of {demo_id} segment {segment_index} on the nearest rope point"
             );
             snap_grasp_at(
                 motion,
                 transferred,
-                &scene_n,
+                scene_n,
                 c.closed_below,
                 c.retry_grasp_snap,
                 frame,
@@ -71,9 +71,9 @@ pub(crate) fn fit_to_scene(
         }
     }
     let mut narrowed = Vec::new();
-    if !seg.is_recovery && c.grasp_one_strand {
-        if let Some(scene_n) = points() {
-            narrowed = one_strand(motion, transferred, &scene_n, c.closed_below, &c.strand);
+    if one {
+        if let Some(scene_n) = &scene_n {
+            narrowed = one_strand(motion, transferred, scene_n, c.closed_below, &c.strand);
         }
         for g in &narrowed {
             log::info!(

@@ -11,9 +11,9 @@
 //! tell which point is the strand meant; it takes the one nearest the transferred grasp.
 
 use lfd_msgs::geometry_msgs::Pose;
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
-use crate::corrective::{each_grasp, shift_grasp};
+use crate::corrective::{each_grasp, rotation, shift_grasp};
 use crate::segment::DemoMotion;
 
 /// The jaws' geometry and the rule's sizes (m).
@@ -97,11 +97,6 @@ pub fn between_jaws(
         .collect();
     y_n.sort_by(f64::total_cmp);
     y_n
-}
-
-fn rotation(pose: &Pose) -> UnitQuaternion<f64> {
-    let o = &pose.orientation;
-    UnitQuaternion::from_quaternion(Quaternion::new(o.w, o.x, o.y, o.z))
 }
 
 /// Makes every grasp of `transferred` take one strand of `scene_n`. For each grasp, the
