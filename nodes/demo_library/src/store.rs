@@ -105,11 +105,12 @@ CREATE INDEX segments_task ON segments(task);
 ";
 
 impl Library {
-    /// Opens the library at `path`, creating it if it does not exist.
+    /// Opens the library at `path`, creating it if it does not exist. A file that is not a
+    /// library is refused before anything is written to it.
     ///
     /// # Errors
-    /// The file is not an SQLite database, is a database of something else, has another
-    /// schema version, or cannot be read or written.
+    /// The file is empty (0 bytes), is not an SQLite database, is a database of something
+    /// else, has another schema version, or cannot be read or written.
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
         Self::open_with(path.as_ref(), true)
     }
@@ -133,40 +134,49 @@ impl Library {
         if path.is_dir() {
             return Err(fail("it is a directory".into()));
         }
+        // An empty file is SQLite's empty database, but no library is ever left empty: its
+        // first open writes the schema (held in the `-wal` file until a checkpoint).
+        let mut wal = path.as_os_str().to_owned();
+        wal.push("-wal");
+        if path.metadata().is_ok_and(|m| m.len() == 0) && !Path::new(&wal).exists() {
+            return Err(fail(
+                "the file is empty (0 bytes), not a demo library: remove it, or name a path that does not exist, to start a new library".into(),
+            ));
+        }
         let mut flags = OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX;
         if create {
             flags |= OpenFlags::SQLITE_OPEN_CREATE;
         }
         let conn = Connection::open_with_flags(path, flags).map_err(|e| fail(e.to_string()))?;
+        let not_ours = |e: rusqlite::Error| fail(format!("{e} (is it an lfd demo library?)"));
+        conn.busy_timeout(std::time::Duration::from_secs(5))
+            .map_err(not_ours)?;
+        // What the file holds, read before anything is written to it: another program's
+        // database is refused as it was found (its journal mode untouched).
+        let (tables, has_meta): (i64, bool) = conn
+            .query_row(
+                "SELECT count(*), coalesce(sum(type='table' AND name='meta'), 0) FROM sqlite_master",
+                [],
+                |r| Ok((r.get(0)?, r.get::<_, i64>(1)? > 0)),
+            )
+            .map_err(not_ours)?;
+        if tables > 0 && !has_meta {
+            return Err(fail(
+                "it is an SQLite database but not an lfd demo library (no meta table)".into(),
+            ));
+        }
         let setup = |c: &Connection| -> rusqlite::Result<String> {
-            c.busy_timeout(std::time::Duration::from_secs(5))?;
             let mode: String = c.query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0))?;
             c.execute_batch("PRAGMA synchronous=FULL; PRAGMA foreign_keys=ON;")?;
             Ok(mode)
         };
-        let mode = setup(&conn).map_err(|e| fail(format!("{e} (is it an lfd demo library?)")))?;
+        let mode = setup(&conn).map_err(not_ours)?;
         if !mode.eq_ignore_ascii_case("wal") {
             return Err(fail(format!(
                 "cannot switch to WAL journaling (got {mode})"
             )));
         }
-        let has_meta: bool = conn
-            .query_row(
-                "SELECT count(*) FROM sqlite_master WHERE type='table' AND name='meta'",
-                [],
-                |r| r.get::<_, i64>(0),
-            )
-            .map_err(|e| fail(e.to_string()))?
-            > 0;
         if !has_meta {
-            let tables: i64 = conn
-                .query_row("SELECT count(*) FROM sqlite_master", [], |r| r.get(0))
-                .map_err(|e| fail(e.to_string()))?;
-            if tables > 0 {
-                return Err(fail(
-                    "it is an SQLite database but not an lfd demo library (no meta table)".into(),
-                ));
-            }
             let tx = conn.unchecked_transaction()?;
             tx.execute_batch(SCHEMA)?;
             tx.execute(

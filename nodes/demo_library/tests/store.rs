@@ -135,8 +135,23 @@ fn files_that_are_not_libraries_are_named() {
         let c = rusqlite::Connection::open(&other).unwrap();
         c.execute_batch("CREATE TABLE t(x)").unwrap();
     }
+    let before = std::fs::read(&other).unwrap();
     let e = Library::open(&other).unwrap_err().to_string();
     assert!(e.contains("not an lfd demo library"), "{e}");
+    // Refused as it was found: not a byte changed (bytes 18-19 are the journal mode), and no
+    // recordings directory beside it.
+    assert_eq!(std::fs::read(&other).unwrap(), before);
+    assert_eq!(before[18..20], [1, 1]);
+    assert!(!dir.join("other.db.bags").exists());
+
+    let empty = dir.join("empty.db");
+    std::fs::write(&empty, b"").unwrap();
+    for open in [Library::open, Library::open_existing] {
+        let e = open(&empty).unwrap_err().to_string();
+        assert!(e.contains("the file is empty (0 bytes)"), "{e}");
+    }
+    assert_eq!(std::fs::metadata(&empty).unwrap().len(), 0);
+    assert!(!dir.join("empty.db.bags").exists());
 
     let newer = dir.join("newer.db");
     drop(Library::open(&newer).unwrap());
