@@ -29,6 +29,19 @@ pub enum RegistrationError {
         /// The offending point.
         value: [f64; 3],
     },
+    /// A coordinate is finite but so far out that the squared distances overflow
+    /// ([`crate::fit::MAX_COORDINATE`]).
+    #[error("{what} point {index} has a coordinate beyond ±{limit:e} m: {value:?}")]
+    OutOfRange {
+        /// Which input (e.g. "target cloud").
+        what: &'static str,
+        /// Index of the point.
+        index: usize,
+        /// The offending point.
+        value: [f64; 3],
+        /// The largest magnitude accepted (m).
+        limit: f64,
+    },
     /// All points coincide, so no map can be determined from them.
     #[error(
         "{what}: all {n} points are identical (spread 0); a map cannot be fitted to one location"

@@ -54,8 +54,14 @@ impl FitParams {
     }
 }
 
-/// Checks that a cloud is usable for fitting: enough points, all finite, not all identical,
-/// and of full affine rank unless the affine regularizer is on in every axis.
+/// The largest coordinate magnitude a cloud may have (m). A robot's clouds span metres; far
+/// beyond this the squared distances of the kernels and costs overflow to infinity (at
+/// ±3e38, a registration came out with an infinite cost).
+pub const MAX_COORDINATE: f64 = 1e6;
+
+/// Checks that a cloud is usable for fitting: enough points, all finite and within
+/// ±[`MAX_COORDINATE`], not all identical, and of full affine rank unless the affine
+/// regularizer is on in every axis.
 pub(crate) fn check_cloud(
     what: &'static str,
     x: &[[f64; 3]],
@@ -74,6 +80,17 @@ pub(crate) fn check_cloud(
             what,
             index,
             value: x[index],
+        });
+    }
+    if let Some(index) = x
+        .iter()
+        .position(|p| p.iter().any(|c| c.abs() > MAX_COORDINATE))
+    {
+        return Err(RegistrationError::OutOfRange {
+            what,
+            index,
+            value: x[index],
+            limit: MAX_COORDINATE,
         });
     }
     let rank = affine_rank(x);

@@ -61,6 +61,16 @@ fn non_finite_coordinates() {
     );
     let m = err_msg(fit_tps(&good, &bad, None, &P));
     assert!(m.contains("target points point 7"), "{m}");
+    // Finite, but the squared distances overflow: refused rather than an infinite cost.
+    for setting in [RpmParams::cost(), RpmParams::transfer()] {
+        let mut far = rope(50);
+        far[3] = [3e38, -3e38, 0.77];
+        let m = err_msg(register(&good, &far, &setting));
+        assert!(
+            m.contains("target cloud point 3") && m.contains("beyond ±1e6 m"),
+            "{m}"
+        );
+    }
 }
 
 #[test]
