@@ -134,8 +134,8 @@ impl Library {
         if path.is_dir() {
             return Err(fail("it is a directory".into()));
         }
-        // An empty file is SQLite's empty database, but no library is ever left empty: its
-        // first open writes the schema (held in the `-wal` file until a checkpoint).
+        // An empty file is SQLite's empty database, but a library is not empty once its first
+        // open has written the schema (held in the `-wal` file until a checkpoint).
         let mut wal = path.as_os_str().to_owned();
         wal.push("-wal");
         if path.metadata().is_ok_and(|m| m.len() == 0) && !Path::new(&wal).exists() {

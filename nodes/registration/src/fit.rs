@@ -75,22 +75,21 @@ pub(crate) fn check_cloud(
             need,
         });
     }
-    if let Some(index) = x.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
-        return Err(RegistrationError::NonFinite {
-            what,
-            index,
-            value: x[index],
-        });
-    }
-    if let Some(index) = x
-        .iter()
-        .position(|p| p.iter().any(|c| c.abs() > MAX_COORDINATE))
-    {
-        return Err(RegistrationError::OutOfRange {
-            what,
-            index,
-            value: x[index],
-            limit: MAX_COORDINATE,
+    // One pass for both: NaN, infinities and far-out values are not within the range.
+    if let Some(index) = x.iter().position(|p| {
+        p.iter()
+            .any(|c| !(-MAX_COORDINATE..=MAX_COORDINATE).contains(c))
+    }) {
+        let value = x[index];
+        return Err(if value.iter().all(|c| c.is_finite()) {
+            RegistrationError::OutOfRange {
+                what,
+                index,
+                value,
+                limit: MAX_COORDINATE,
+            }
+        } else {
+            RegistrationError::NonFinite { what, index, value }
         });
     }
     let rank = affine_rank(x);
