@@ -18,3 +18,12 @@ registration:
     publish_markers: true
     # print the resolved parameters as one JSON line on stdout at start
     print_parameters: false
+    # largest cloud a request may send, in points after its voxel grid (params.voxel); larger
+    # ones are refused at once (time grows as n^3, memory as n^2: 2,000 points take about 10 s
+    # and 0.3 GB)
+    max_points: 2000
+    # most poses one TransferTrajectory request may send, all trajectories together
+    max_poses: 10000
+    # requests worked on at once, off the thread that takes requests (more wait in order of
+    # arrival)
+    max_concurrent: 2

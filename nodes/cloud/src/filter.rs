@@ -26,6 +26,20 @@ pub fn voxel_downsample(points: &[[f64; 3]], voxel: f64) -> Result<Vec<[f64; 3]>
             reason: "must be finite and > 0",
         });
     }
+    // Cell indices must fit an i64 exactly, or distinct cells saturate into one (at a voxel
+    // of 1e-20 m, half of a cloud's points were merged).
+    const MAX_INDEX: f64 = (1u64 << 52) as f64;
+    if points
+        .iter()
+        .flatten()
+        .any(|c| c.is_finite() && (c / voxel).abs() >= MAX_INDEX)
+    {
+        return Err(CloudError::Parameter {
+            name: "voxel",
+            value: voxel.to_string(),
+            reason: "is too fine for the cloud's coordinates: a cell index would exceed 2^52",
+        });
+    }
     let mut cells: HashMap<[i64; 3], ([f64; 3], usize)> = HashMap::new();
     for p in points.iter().filter(|p| p.iter().all(|c| c.is_finite())) {
         let key = p.map(|c| (c / voxel).floor() as i64);
@@ -58,5 +72,9 @@ mod tests {
         let e = voxel_downsample(&pts, 0.0).unwrap_err().to_string();
         assert!(e.contains("invalid parameter voxel = 0"), "{e}");
         assert!(voxel_downsample(&pts, f64::NAN).is_err());
+        // A grid so fine that the cell indices overflow is refused, not merged into one cell.
+        let e = voxel_downsample(&pts, 1e-20).unwrap_err().to_string();
+        assert!(e.contains("voxel = 0.00000000000000000001") && e.contains("too fine"), "{e}");
+        assert_eq!(voxel_downsample(&pts, 1e-9).unwrap().len(), 100);
     }
 }

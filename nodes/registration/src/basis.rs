@@ -51,9 +51,10 @@ impl TpsBasis {
     /// Precomputes the basis for the given centres (already in the frame the fit works in).
     ///
     /// # Errors
-    /// Fewer than 5 points, non-finite or all-identical points.
+    /// Fewer than 5 points, more than [`MAX_DENSE_POINTS`], non-finite or all-identical points.
     pub fn new(centres: &[[f64; 3]]) -> Result<Self> {
         check_cloud("cloud", centres, 5, None)?;
+        check_dense("cloud", centres.len())?;
         let n = centres.len();
         let np = n - 4;
         let k = kernel_matrix(centres);

@@ -42,6 +42,21 @@ pub enum RegistrationError {
         /// The largest magnitude accepted (m).
         limit: f64,
     },
+    /// A cloud has more points than the fit may take: its dense matrices grow as n² and its
+    /// solves as n³ ([`crate::fit::MAX_DENSE_POINTS`], or a service's `max_points`).
+    #[error("{what} has {got} points{after}, more than the {limit} allowed ({limit_name}); downsample it (params.voxel sets a voxel grid)")]
+    TooManyPoints {
+        /// Which cloud.
+        what: &'static str,
+        /// Points it has (after the voxel grid, if one is set).
+        got: usize,
+        /// Points allowed.
+        limit: usize,
+        /// " after the voxel grid" when one was applied, else "".
+        after: &'static str,
+        /// What sets the limit (e.g. "the registration node's max_points parameter").
+        limit_name: &'static str,
+    },
     /// All points coincide, so no map can be determined from them.
     #[error(
         "{what}: all {n} points are identical (spread 0); a map cannot be fitted to one location"

@@ -59,6 +59,26 @@ impl FitParams {
 /// ±3e38, a registration came out with an infinite cost).
 pub const MAX_COORDINATE: f64 = 1e6;
 
+/// The most points a dense fit takes ([`TpsBasis::new`], the exact weighted fit). Its
+/// matrices grow as n² (at 10,000 points each n × n matrix is 800 MB, and a fit holds a few)
+/// and its solves as n³; beyond this an allocation would fail, which aborts the process.
+/// Services set lower limits of their own (the registration node's `max_points`).
+pub const MAX_DENSE_POINTS: usize = 10_000;
+
+/// Refuses a fit of more than [`MAX_DENSE_POINTS`] points, before anything is allocated.
+pub(crate) fn check_dense(what: &'static str, n: usize) -> Result<()> {
+    if n > MAX_DENSE_POINTS {
+        return Err(RegistrationError::TooManyPoints {
+            what,
+            got: n,
+            limit: MAX_DENSE_POINTS,
+            after: "",
+            limit_name: "lfd_registration::fit::MAX_DENSE_POINTS, the most a dense fit takes",
+        });
+    }
+    Ok(())
+}
+
 /// Checks that a cloud is usable for fitting: enough points, all finite and within
 /// ±[`MAX_COORDINATE`], not all identical, and of full affine rank unless the affine
 /// regularizer is on in every axis.
@@ -427,6 +447,7 @@ pub(crate) fn fit_exact(
     scaling: Scaling,
 ) -> Result<Tps> {
     let n = x.len();
+    check_dense("source points", n)?;
     let dt = d_tilde(&params.rot_reg);
     if n < 5 {
         // No kernel freedom is left by the 4 side conditions: a weighted affine fit.

@@ -6,17 +6,26 @@
 //! registration_node [--help-params] [--ros-args --params-file config/registration.yaml -p name:=value]
 //! ```
 
+use std::collections::VecDeque;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use futures::StreamExt;
-use lfd_msgs::lfd::{RegisterClouds, TransferTrajectory};
+use futures::stream::{FuturesUnordered, StreamExt};
+use lfd_msgs::lfd::{
+    RegisterClouds, RegisterCloudsRequest, RegisterCloudsResponse, TransferTrajectory,
+    TransferTrajectoryRequest, TransferTrajectoryResponse,
+};
 use lfd_msgs::visualization_msgs::MarkerArray;
-use lfd_registration::node::{handle_register, handle_transfer, markers, RegistrationRecord};
+use lfd_registration::fit::MAX_DENSE_POINTS;
+use lfd_registration::node::{
+    handle_register, handle_transfer, markers, Limits, RegistrationRecord,
+};
+use lfd_ros::ros2_client::RmwRequestId;
 use lfd_ros::pace::Pacer;
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 
 fn specs() -> Vec<ParamSpec> {
+    let d = Limits::default();
     vec![
         ParamSpec::new(
             "publish_markers",
@@ -28,6 +37,24 @@ fn specs() -> Vec<ParamSpec> {
             ParamValue::Bool(false),
             "print the resolved parameters as one JSON line on stdout at start",
         ),
+        ParamSpec::new(
+            "max_points",
+            ParamValue::Integer(d.max_points as i64),
+            "largest cloud a request may send, in points after its voxel grid (params.voxel); larger ones are refused at once (time grows as n^3, memory as n^2: 2,000 points take about 10 s and 0.3 GB)",
+        )
+        .range(5.0, MAX_DENSE_POINTS as f64),
+        ParamSpec::new(
+            "max_poses",
+            ParamValue::Integer(d.max_poses as i64),
+            "most poses one TransferTrajectory request may send, all trajectories together",
+        )
+        .range(1.0, 1e7),
+        ParamSpec::new(
+            "max_concurrent",
+            ParamValue::Integer(2),
+            "requests worked on at once, off the thread that takes requests (more wait in order of arrival)",
+        )
+        .range(1.0, 64.0),
     ]
 }
 
@@ -40,6 +67,39 @@ fn main() -> ExitCode {
     )
 }
 
+/// A request taken, waiting for a worker.
+enum Job {
+    Register(RmwRequestId, RegisterCloudsRequest),
+    Transfer(RmwRequestId, TransferTrajectoryRequest),
+}
+
+/// A request served, its reply not yet sent.
+enum Served {
+    Register(RmwRequestId, RegisterCloudsResponse, Option<RegistrationRecord>),
+    Transfer(RmwRequestId, TransferTrajectoryResponse, Option<RegistrationRecord>),
+}
+
+impl Job {
+    /// Serves the request (on a blocking-pool thread: a registration takes up to seconds).
+    fn serve(self, limits: &Limits) -> Served {
+        match self {
+            Job::Register(id, req) => {
+                let (resp, rec) = handle_register(&req, limits);
+                Served::Register(id, resp, rec)
+            }
+            Job::Transfer(id, req) => {
+                let (resp, rec) = handle_transfer(&req, limits);
+                Served::Transfer(id, resp, rec)
+            }
+        }
+    }
+}
+
+fn int_param(rt: &NodeRuntime, name: &str) -> Result<usize, RuntimeError> {
+    let v = rt.params.int(name)?;
+    usize::try_from(v).map_err(|_| RuntimeError::Ros(format!("parameter {name} = {v} must be >= 0")))
+}
+
 async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let mut rt = NodeRuntime::start("registration", &specs(), &args)?;
     if rt.params.bool("print_parameters")? {
@@ -47,6 +107,11 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             serde_json::to_string(&rt.params).map_err(|e| RuntimeError::Ros(e.to_string()))?;
         println!("parameters: {json}");
     }
+    let limits = Limits {
+        max_points: int_param(&rt, "max_points")?,
+        max_poses: int_param(&rt, "max_poses")?,
+    };
+    let max_concurrent = int_param(&rt, "max_concurrent")?.max(1);
     let mapping = rt.config.service_mapping;
     let register_name = rt.private_name("register_clouds")?;
     let transfer_name = rt.private_name("transfer_trajectory")?;
@@ -54,49 +119,72 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let transfer = rt.server::<TransferTrajectory>("~/transfer_trajectory")?;
     let marker_pub = rt.publisher::<MarkerArray>("~/markers", &qos::latched())?;
     let mut pacer = Pacer::new(Duration::from_millis(20));
-    log::info!("serving {register_name:?} and {transfer_name:?} ({mapping:?} service mapping)");
+    log::info!(
+        "serving {register_name:?} and {transfer_name:?} ({mapping:?} service mapping; up to {} points per cloud, {} poses per request, {max_concurrent} at once)",
+        limits.max_points,
+        limits.max_poses
+    );
 
     let mut register_requests = register.receive_request_stream();
     let mut transfer_requests = transfer.receive_request_stream();
     let shutdown = lfd_ros::shutdown::signal();
     tokio::pin!(shutdown);
+    // Requests are taken as they come and served on the blocking pool, `max_concurrent` at a
+    // time: a long registration never keeps the node from taking (and queueing) the next one.
+    let mut queue: VecDeque<Job> = VecDeque::new();
+    let mut working = FuturesUnordered::new();
     loop {
-        let record: Option<RegistrationRecord> = tokio::select! {
+        while working.len() < max_concurrent {
+            let Some(job) = queue.pop_front() else { break };
+            working.push(tokio::task::spawn_blocking(move || job.serve(&limits)));
+        }
+        let served: Served = tokio::select! {
             _ = &mut shutdown => break,
-            req = register_requests.next() => match req {
-                Some(Ok((id, req))) => {
-                    let (resp, record) = tokio::task::block_in_place(|| handle_register(&req));
-                    if !resp.success {
-                        log::warn!("register_clouds: {}", resp.message);
-                    }
-                    if let Err(e) = register.async_send_response(id, resp).await {
-                        log::error!("register_clouds: cannot send the response: {e:?}");
-                    }
-                    record
+            req = register_requests.next() => {
+                match req {
+                    Some(Ok((id, req))) => queue.push_back(Job::Register(id, req)),
+                    Some(Err(e)) => log::warn!("register_clouds: unreadable request: {e:?}"),
+                    None => break,
                 }
-                Some(Err(e)) => {
-                    log::warn!("register_clouds: unreadable request: {e:?}");
-                    None
+                continue;
+            }
+            req = transfer_requests.next() => {
+                match req {
+                    Some(Ok((id, req))) => queue.push_back(Job::Transfer(id, req)),
+                    Some(Err(e)) => log::warn!("transfer_trajectory: unreadable request: {e:?}"),
+                    None => break,
                 }
-                None => break,
+                continue;
+            }
+            Some(done) = working.next(), if !working.is_empty() => match done {
+                Ok(served) => served,
+                Err(e) => {
+                    // A panic in a handler is a bug; the request it served gets no reply, and
+                    // the node keeps serving the others.
+                    log::error!("a request's worker failed: {e}");
+                    continue;
+                }
             },
-            req = transfer_requests.next() => match req {
-                Some(Ok((id, req))) => {
-                    let (resp, record) = tokio::task::block_in_place(|| handle_transfer(&req));
-                    if !resp.success {
-                        log::warn!("transfer_trajectory: {}", resp.message);
-                    }
-                    if let Err(e) = transfer.async_send_response(id, resp).await {
-                        log::error!("transfer_trajectory: cannot send the response: {e:?}");
-                    }
-                    record
+        };
+        let record = match served {
+            Served::Register(id, resp, record) => {
+                if !resp.success {
+                    log::warn!("register_clouds: {}", resp.message);
                 }
-                Some(Err(e)) => {
-                    log::warn!("transfer_trajectory: unreadable request: {e:?}");
-                    None
+                if let Err(e) = register.async_send_response(id, resp).await {
+                    log::error!("register_clouds: cannot send the response: {e:?}");
                 }
-                None => break,
-            },
+                record
+            }
+            Served::Transfer(id, resp, record) => {
+                if !resp.success {
+                    log::warn!("transfer_trajectory: {}", resp.message);
+                }
+                if let Err(e) = transfer.async_send_response(id, resp).await {
+                    log::error!("transfer_trajectory: cannot send the response: {e:?}");
+                }
+                record
+            }
         };
         let publish = matches!(rt.param("publish_markers"), Some(ParamValue::Bool(true)));
         if let (Some(rec), true) = (record, publish) {

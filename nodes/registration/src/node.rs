@@ -17,7 +17,7 @@ use lfd_msgs::visualization_msgs::{Marker, MarkerArray};
 use nalgebra::Isometry3;
 
 use crate::correspondence::CorrKernel;
-use crate::rpm::{register, Registration, RegistrationCost, RpmParams};
+use crate::rpm::{check_point_limit, register, Registration, RegistrationCost, RpmParams};
 use crate::scaling::{Scaling, ScalingMode};
 use crate::tps::Tps;
 use crate::transfer::transfer_poses;
@@ -25,6 +25,28 @@ use crate::transfer::transfer_poses;
 /// The setting "rope_transfer": "transfer", with the forward map fit along the rope when both
 /// clouds lie as one open curve ([`crate::rope::register_rope_aware`]).
 pub const ROPE_TRANSFER: &str = "rope_transfer";
+
+/// The largest request the node serves; larger ones are refused at once, before any heavy
+/// work (the node's `max_points` and `max_poses` parameters).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Points per cloud, counted after the request's voxel grid (`params.voxel`).
+    pub max_points: usize,
+    /// Poses in one `TransferTrajectory` request, all trajectories together.
+    pub max_poses: usize,
+}
+
+impl Default for Limits {
+    /// 2,000 points (the transfer setting then takes about 10 s and 0.3 GB on a 2-core machine,
+    /// `docs/results.md`)
+    /// and 10,000 poses.
+    fn default() -> Self {
+        Self {
+            max_points: 2000,
+            max_poses: 10_000,
+        }
+    }
+}
 
 /// Turns the message's parameters into [`RpmParams`], validated.
 ///
@@ -213,11 +235,17 @@ fn run_registration(
     source: &PointCloud2,
     target: &PointCloud2,
     params: &RegistrationParams,
+    limits: &Limits,
 ) -> Result<(RegistrationRecord, f64), String> {
     let frame_id = frames_agree(source, target)?;
     let p = params_from_msg(params)?;
     let src = points_of("source", source)?;
     let tgt = points_of("target", target)?;
+    const LIMIT: &str = "the registration node's max_points parameter";
+    for (what, points) in [("source cloud", &src), ("target cloud", &tgt)] {
+        check_point_limit(what, points, &p, limits.max_points, LIMIT)
+            .map_err(|e| e.to_string())?;
+    }
     let t = Instant::now();
     let registration = if params.setting == ROPE_TRANSFER {
         crate::rope::register_rope_aware(&src, &tgt, &p, &crate::rope::RopeTraceParams::default())
@@ -248,14 +276,15 @@ fn run_registration(
     ))
 }
 
-/// Serves `RegisterClouds`.
+/// Serves `RegisterClouds`; a cloud over `limits` is refused before any heavy work.
 ///
 /// # Returns
 /// The response, and the record of a successful registration.
 pub fn handle_register(
     req: &RegisterCloudsRequest,
+    limits: &Limits,
 ) -> (RegisterCloudsResponse, Option<RegistrationRecord>) {
-    match run_registration(&req.source, &req.target, &req.params) {
+    match run_registration(&req.source, &req.target, &req.params, limits) {
         Ok((rec, ms)) => {
             let r = &rec.registration;
             let resp = RegisterCloudsResponse {
@@ -288,9 +317,10 @@ fn pose_to_iso(p: &Pose, arm: usize, index: usize) -> Result<Isometry3<f64>, Str
 }
 
 /// Serves `TransferTrajectory`: registers (or uses the given map) and warps every pose
-/// trajectory (paper eq. 3–4).
+/// trajectory (paper eq. 3–4). A request over `limits` is refused before any heavy work.
 pub fn handle_transfer(
     req: &TransferTrajectoryRequest,
+    limits: &Limits,
 ) -> (TransferTrajectoryResponse, Option<RegistrationRecord>) {
     let fail = |message: String| {
         (
@@ -309,13 +339,28 @@ pub fn handle_transfer(
             req.trajectories.len()
         ));
     }
+    let poses: usize = req.trajectories.iter().map(|t| t.poses.len()).sum();
+    if poses > limits.max_poses {
+        return fail(format!(
+            "{poses} poses in {} trajectories, more than the {} allowed; send them in parts or raise the registration node's max_poses parameter",
+            req.trajectories.len(),
+            limits.max_poses
+        ));
+    }
+    if req.use_transform && req.transform.centres.len() > limits.max_points {
+        return fail(format!(
+            "transform has {} centres, more than the {} allowed by the registration node's max_points parameter",
+            req.transform.centres.len(),
+            limits.max_points
+        ));
+    }
     let (f, frame_id, cost, record) = if req.use_transform {
         match tps_from_msg(&req.transform) {
             Ok(f) => (f, req.transform.frame_id.clone(), CostMsg::default(), None),
             Err(m) => return fail(m),
         }
     } else {
-        match run_registration(&req.source, &req.target, &req.params) {
+        match run_registration(&req.source, &req.target, &req.params, limits) {
             Ok((rec, _)) => (
                 rec.registration.forward.clone(),
                 rec.frame_id.clone(),

@@ -18,6 +18,11 @@ use crate::fit::{check_cloud, fit_exact, to_mat, BasisCoeffs, FitParams, TpsBasi
 use crate::scaling::{Frame, Scaling, ScalingMode};
 use crate::tps::Tps;
 
+/// The finest voxel grid a registration takes (m): 0.1 mm, far below a depth camera's noise.
+/// Finer grids keep every point, and at 1e-20 m the cells' integer indices overflowed (half the
+/// points were merged into one cell).
+pub const MIN_VOXEL: f64 = 1e-4;
+
 /// Parameters of a bidirectional TPS-RPM registration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -184,11 +189,11 @@ impl RpmParams {
                 "must be in (0, 10]",
             );
         }
-        if !(self.voxel.is_finite() && (0.0..=1.0).contains(&self.voxel)) {
+        if !(self.voxel == 0.0 || (MIN_VOXEL..=1.0).contains(&self.voxel)) {
             return bad(
                 "voxel",
                 self.voxel.to_string(),
-                "must be in [0, 1] metres (0 = off)",
+                "must be 0 (off) or in [1e-4, 1] metres",
             );
         }
         if self.sinkhorn_iters == 0 || self.sinkhorn_iters > 10_000 {
@@ -241,6 +246,19 @@ impl PreparedCloud {
             RegistrationError::TooFewPoints { got, need, .. } => {
                 RegistrationError::TooFewPoints { what, got, need }
             }
+            RegistrationError::TooManyPoints {
+                got,
+                limit,
+                after,
+                limit_name,
+                ..
+            } => RegistrationError::TooManyPoints {
+                what,
+                got,
+                limit,
+                after,
+                limit_name,
+            },
             other => other,
         })?;
         Ok(Self {
@@ -359,6 +377,58 @@ pub fn register(
     let src = PreparedCloud::for_params("source cloud", source, params)?;
     let tgt = PreparedCloud::for_params("target cloud", target, params)?;
     register_prepared(&src, &tgt, params)
+}
+
+/// Refuses, before any heavy work, a cloud that keeps more than `max_points` points for a
+/// registration with `params` (counted after its voxel grid when `params.voxel` > 0). The
+/// transfer setting's time grows as n³ and its memory as n² (`docs/results.md`), so a
+/// service states the largest cloud it takes and refuses the others at once.
+///
+/// # Arguments
+/// * `what` — the cloud's name in the message ("source cloud").
+/// * `limit_name` — what sets the limit, for the message ("the node's max_points parameter").
+///
+/// # Returns
+/// The number of points the registration will use.
+///
+/// # Example
+/// ```
+/// use lfd_registration::{rpm::check_point_limit, RpmParams};
+/// let line: Vec<[f64; 3]> = (0..3000).map(|i| [i as f64 * 1e-3, 0.0, 0.0]).collect();
+/// let e = check_point_limit("source cloud", &line, &RpmParams::transfer(), 2000, "max_points");
+/// assert!(e.unwrap_err().to_string().contains("3000 points, more than the 2000 allowed"));
+/// // The cost setting's 0.015 m voxel grid keeps 200 of them.
+/// assert_eq!(check_point_limit("source cloud", &line, &RpmParams::cost(), 2000, "max_points"), Ok(200));
+/// ```
+pub fn check_point_limit(
+    what: &'static str,
+    points: &[[f64; 3]],
+    params: &RpmParams,
+    max_points: usize,
+    limit_name: &'static str,
+) -> Result<usize> {
+    let (got, after) = if params.voxel > 0.0 {
+        let kept = lfd_cloud::voxel_downsample(points, params.voxel)
+            .map_err(|_| RegistrationError::InvalidParameter {
+                name: "voxel",
+                value: params.voxel.to_string(),
+                reason: "must be finite and > 0",
+            })?
+            .len();
+        (kept, " after the voxel grid")
+    } else {
+        (points.len(), "")
+    };
+    if got > max_points {
+        return Err(RegistrationError::TooManyPoints {
+            what,
+            got,
+            limit: max_points,
+            after,
+            limit_name,
+        });
+    }
+    Ok(got)
 }
 
 fn median(points: &[[f64; 3]]) -> [f64; 3] {

@@ -281,3 +281,53 @@ fn ranking_reports_the_bad_scene() {
     ));
     assert!(m.contains("demo cloud") && m.contains("identical"), "{m}");
 }
+
+/// More points than a dense fit takes is an error naming the limit, before any n² allocation
+/// (50,000 points under the transfer setting aborted the process on a failed 20 GB
+/// allocation). The cost setting's voxel grid brings the same cloud under it.
+#[test]
+fn too_many_points_for_a_dense_fit() {
+    let big = rope(50_000);
+    let good = rope(50);
+    let e = register(&big, &good, &RpmParams::transfer()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            RegistrationError::TooManyPoints {
+                what: "source cloud",
+                got: 50_000,
+                limit: 10_000,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert!(e.to_string().contains("MAX_DENSE_POINTS"), "{e}");
+    let m = err_msg(fit_tps(&big, &big, None, &P));
+    assert!(m.contains("source points has 50000 points"), "{m}");
+    let r = register(&big, &good, &RpmParams::cost()).unwrap();
+    assert!(r.cost.total.is_finite());
+}
+
+/// A voxel grid finer than 0.1 mm is refused by name (at 1e-20 m half the points were merged
+/// into one cell, and at 1e-300 the registration failed with "2 point(s)").
+#[test]
+fn a_voxel_grid_too_fine_is_refused() {
+    let good = rope(50);
+    for voxel in [1e-20, 1e-300, 5e-5] {
+        let p = RpmParams {
+            voxel,
+            ..RpmParams::cost()
+        };
+        let m = err_msg(register(&good, &good, &p));
+        assert!(
+            m.contains("invalid parameter voxel") && m.contains("0 (off) or in [1e-4, 1] metres"),
+            "{voxel}: {m}"
+        );
+    }
+    let p = RpmParams {
+        voxel: 1e-4,
+        ..RpmParams::cost()
+    };
+    assert!(register(&good, &good, &p).is_ok());
+}

@@ -11,7 +11,7 @@ use lfd_msgs::lfd::{RegisterCloudsRequest, RegistrationParams, TransferTrajector
 use lfd_msgs::std_msgs::Header;
 use lfd_msgs::visualization_msgs::Marker;
 use lfd_registration::node::{
-    handle_register, handle_transfer, markers, params_from_msg, tps_from_msg,
+    handle_register, handle_transfer, markers, Limits, params_from_msg, tps_from_msg,
 };
 use lfd_registration::RpmParams;
 use lfd_ros::cloud2::{encode, EncodeOptions};
@@ -25,6 +25,12 @@ fn cloud(points: &[[f64; 3]], frame: &str) -> lfd_msgs::sensor_msgs::PointCloud2
 }
 
 type Points = Vec<[f64; 3]>;
+
+/// The node's default limits.
+const L: Limits = Limits {
+    max_points: 2000,
+    max_poses: 10_000,
+};
 
 /// Source, target and ground truth of a bench pair.
 fn pair() -> (Points, Points, Points) {
@@ -72,7 +78,7 @@ fn register_then_transfer_with_the_returned_map_and_markers() {
         source: cloud(&src, "base_footprint"),
         target: cloud(&tgt, "base_footprint"),
         params: RegistrationParams::transfer(),
-    });
+    }, &L);
     assert!(resp.success, "{}", resp.message);
     let f = tps_from_msg(&resp.forward).unwrap();
     let err = common::mean_dist(&f.apply_all(&src), &gt);
@@ -116,7 +122,7 @@ fn register_then_transfer_with_the_returned_map_and_markers() {
         }],
         arm_names: vec!["r".into()],
         ..Default::default()
-    });
+    }, &L);
     assert!(t.success, "{}", t.message);
     assert_eq!(t.trajectories[0].poses.len(), 3);
     let o = &t.trajectories[0].poses[0].orientation;
@@ -130,7 +136,7 @@ fn bad_requests_get_messages() {
         source: cloud(&src, "base_footprint"),
         target: cloud(&tgt, "odom"),
         params: RegistrationParams::transfer(),
-    });
+    }, &L);
     assert!(!r.success && rec.is_none());
     assert!(
         r.message
@@ -144,7 +150,7 @@ fn bad_requests_get_messages() {
         source: broken,
         target: cloud(&tgt, ""),
         params: RegistrationParams::cost(),
-    });
+    }, &L);
     assert!(
         r.message
             .starts_with("source: PointCloud2: data has 10 bytes"),
@@ -176,7 +182,7 @@ fn bad_requests_get_messages() {
             ],
         }],
         ..Default::default()
-    });
+    }, &L);
     assert!(!t.success);
     assert!(
         t.message
@@ -189,9 +195,95 @@ fn bad_requests_get_messages() {
         trajectories: vec![PoseArray::default()],
         arm_names: vec!["l".into(), "r".into()],
         ..Default::default()
-    });
+    }, &L);
     assert!(
         t.message.contains("2 arm_names for 1 trajectories"),
+        "{}",
+        t.message
+    );
+}
+
+/// A cloud over `max_points` is refused at once, naming the limit; the same cloud under the cost
+/// setting's voxel grid is served. (Before the limit, 50,000 points under the transfer setting
+/// aborted the node on a failed 20 GB allocation, and 5,000 took 69 s and 1.9 GB.)
+#[test]
+fn clouds_and_trajectories_over_the_limits_are_refused_at_once() {
+    assert_eq!(Limits::default(), L);
+    let (src, tgt, _) = pair();
+    // 50,000 points along a 1 m rope-like curve, 2 cm apart at most across.
+    let big: Points = (0..50_000)
+        .map(|i| {
+            let t = i as f64 / 50_000.0;
+            [0.4 + 0.5 * t, 0.2 * (5.0 * t).sin(), 0.77 + 0.01 * ((i % 7) as f64 / 7.0)]
+        })
+        .collect();
+    let (r, rec) = handle_register(
+        &RegisterCloudsRequest {
+            source: cloud(&src, "base_footprint"),
+            target: cloud(&big, "base_footprint"),
+            params: RegistrationParams::transfer(),
+        },
+        &L,
+    );
+    assert!(!r.success && rec.is_none());
+    assert!(
+        r.message.contains("target cloud has 50000 points, more than the 2000 allowed")
+            && r.message.contains("max_points"),
+        "{}",
+        r.message
+    );
+    // With a voxel grid in the request, the same cloud is counted after it and served.
+    let (r, _) = handle_register(
+        &RegisterCloudsRequest {
+            source: cloud(&big, "base_footprint"),
+            target: cloud(&tgt, "base_footprint"),
+            params: RegistrationParams::cost(),
+        },
+        &L,
+    );
+    assert!(r.success, "{}", r.message);
+    let tight = Limits {
+        max_points: 100,
+        ..L
+    };
+    let (r, _) = handle_register(
+        &RegisterCloudsRequest {
+            source: cloud(&big, "base_footprint"),
+            target: cloud(&tgt, "base_footprint"),
+            params: RegistrationParams::cost(),
+        },
+        &tight,
+    );
+    assert!(
+        r.message.contains("target cloud has 106 points after the voxel grid, more than the 100 allowed"),
+        "{}",
+        r.message
+    );
+    let pose = Pose {
+        orientation: Quaternion {
+            w: 1.0,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let (t, _) = handle_transfer(
+        &TransferTrajectoryRequest {
+            use_transform: true,
+            trajectories: vec![
+                PoseArray {
+                    header: Header::default(),
+                    poses: vec![pose.clone(); 6000],
+                };
+                2
+            ],
+            ..Default::default()
+        },
+        &L,
+    );
+    assert!(!t.success);
+    assert!(
+        t.message
+            .contains("12000 poses in 2 trajectories, more than the 10000 allowed"),
         "{}",
         t.message
     );

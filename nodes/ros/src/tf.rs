@@ -244,13 +244,15 @@ impl TfBuffer {
         time: Option<Nanos>,
     ) -> Result<Isometry3<f64>, TfError> {
         let (target, source) = (strip(target), strip(source));
+        // As tf2: a frame to itself is the identity, known to the buffer or not (a cloud
+        // already in the base frame needs no TF publisher).
+        if target == source && !target.is_empty() {
+            return Ok(Isometry3::identity());
+        }
         for f in [target, source] {
             if !self.has_frame(f) {
                 return Err(TfError::UnknownFrame(f.to_string()));
             }
-        }
-        if target == source {
-            return Ok(Isometry3::identity());
         }
         let up_s = self.chain(source)?;
         let up_t = self.chain(target)?;
@@ -395,6 +397,17 @@ mod tests {
         let t = tf.lookup("camera", "r_gripper", None).unwrap();
         let t11 = tf.lookup("camera", "r_gripper", Some(11 * S)).unwrap();
         assert!((t.to_homogeneous() - t11.to_homogeneous()).norm() < 1e-12);
+    }
+
+    /// As tf2: a frame to itself is the identity even with no transform published at all (a
+    /// cloud already in base_footprint was refused: "frame base_footprint does not exist").
+    #[test]
+    fn a_frame_to_itself_is_the_identity_without_any_transform() {
+        let empty = TfBuffer::default();
+        let t = empty.lookup("base_footprint", "/base_footprint", Some(3 * S)).unwrap();
+        assert_eq!(t, Isometry3::identity());
+        assert!(empty.lookup("base_footprint", "odom", None).is_err());
+        assert!(empty.lookup("", "", None).is_err());
     }
 
     #[test]
