@@ -38,6 +38,14 @@ trajopt:
     collision_check_distance: 0.04
     # most QPs per request when a request gives max_iterations 0
     max_qp_solves: 100
+    # most waypoints a request may plan, given and after resampling; more are refused at once (a
+    # knot segment plans a few hundred)
+    max_waypoints: 2000
+    # most QPs a request may ask for in max_iterations; more are refused at once
+    max_iterations: 1000
+    # requests planned at once, off the thread that takes requests and joint states (more wait
+    # in order of arrival)
+    max_concurrent: 2
     # longest joint-space step of the initial trajectory (rad; every given point is kept, longer
     # steps are cut; 0 = keep its steps); 0.03, finer than rapprentice's 0.1, keeps the plan close
     # to the demonstrated path between waypoints

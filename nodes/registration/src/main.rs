@@ -6,11 +6,10 @@
 //! registration_node [--help-params] [--ros-args --params-file config/registration.yaml -p name:=value]
 //! ```
 
-use std::collections::VecDeque;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use futures::stream::{FuturesUnordered, StreamExt};
+use futures::StreamExt;
 use lfd_msgs::lfd::{
     RegisterClouds, RegisterCloudsRequest, RegisterCloudsResponse, TransferTrajectory,
     TransferTrajectoryRequest, TransferTrajectoryResponse,
@@ -22,6 +21,7 @@ use lfd_registration::node::{
 };
 use lfd_ros::ros2_client::RmwRequestId;
 use lfd_ros::pace::Pacer;
+use lfd_ros::workers::Workers;
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 
 fn specs() -> Vec<ParamSpec> {
@@ -131,18 +131,16 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     tokio::pin!(shutdown);
     // Requests are taken as they come and served on the blocking pool, `max_concurrent` at a
     // time: a long registration never keeps the node from taking (and queueing) the next one.
-    let mut queue: VecDeque<Job> = VecDeque::new();
-    let mut working = FuturesUnordered::new();
+    let mut workers: Workers<Served> = Workers::new(max_concurrent);
     loop {
-        while working.len() < max_concurrent {
-            let Some(job) = queue.pop_front() else { break };
-            working.push(tokio::task::spawn_blocking(move || job.serve(&limits)));
-        }
         let served: Served = tokio::select! {
             _ = &mut shutdown => break,
             req = register_requests.next() => {
                 match req {
-                    Some(Ok((id, req))) => queue.push_back(Job::Register(id, req)),
+                    Some(Ok((id, req))) => {
+                        let job = Job::Register(id, req);
+                        workers.push(move || job.serve(&limits));
+                    }
                     Some(Err(e)) => log::warn!("register_clouds: unreadable request: {e:?}"),
                     None => break,
                 }
@@ -150,13 +148,16 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             }
             req = transfer_requests.next() => {
                 match req {
-                    Some(Ok((id, req))) => queue.push_back(Job::Transfer(id, req)),
+                    Some(Ok((id, req))) => {
+                        let job = Job::Transfer(id, req);
+                        workers.push(move || job.serve(&limits));
+                    }
                     Some(Err(e)) => log::warn!("transfer_trajectory: unreadable request: {e:?}"),
                     None => break,
                 }
                 continue;
             }
-            Some(done) = working.next(), if !working.is_empty() => match done {
+            done = workers.next() => match done {
                 Ok(served) => served,
                 Err(e) => {
                     // A panic in a handler is a bug; the request it served gets no reply, and

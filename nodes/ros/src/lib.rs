@@ -25,6 +25,7 @@ pub mod shutdown;
 pub mod testing;
 pub mod tf;
 pub mod tf_listener;
+pub mod workers;
 
 pub use entities::{ActionClientOf, ActionServerOf, ClientOf, Msg, ServerOf};
 pub use error::{ros_err, RuntimeError};

@@ -19,6 +19,19 @@ pub enum TrajoptError {
     /// The same arm twice, or two arms sharing joints.
     #[error("arm {0:?} requested twice or shares joints with another arm")]
     DuplicateArm(String),
+    /// A request asks for more work than the node takes (its `max_waypoints` or
+    /// `max_iterations` limit).
+    #[error("{what}: {got}, more than the {limit} allowed (the trajopt node's {param} parameter)")]
+    TooLarge {
+        /// What was counted.
+        what: String,
+        /// The count asked for.
+        got: usize,
+        /// The most allowed.
+        limit: usize,
+        /// The parameter that sets the limit.
+        param: &'static str,
+    },
     /// The trajectory has no points.
     #[error("the initial trajectory is empty")]
     EmptyTrajectory,

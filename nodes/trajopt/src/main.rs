@@ -11,12 +11,14 @@
 
 use lfd_robot::pr2::Arm;
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use futures::StreamExt;
 use lfd_msgs::lfd::PlanFollowTrajectory;
 use lfd_msgs::sensor_msgs::JointState;
 use lfd_msgs::sim::StringMsg;
 use lfd_robot::RobotModel;
+use lfd_ros::workers::Workers;
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 use lfd_trajopt::node::{
     configuration_from_joint_state, handle_plan, obstacles_from_params, Planner,
@@ -85,6 +87,24 @@ fn specs() -> Vec<ParamSpec> {
             "most QPs per request when a request gives max_iterations 0",
         )
         .range(1.0, 10000.0),
+        ParamSpec::new(
+            "max_waypoints",
+            ParamValue::Integer(2000),
+            "most waypoints a request may plan, given and after resampling; more are refused at once (a knot segment plans a few hundred)",
+        )
+        .range(2.0, 100000.0),
+        ParamSpec::new(
+            "max_iterations",
+            ParamValue::Integer(1000),
+            "most QPs a request may ask for in max_iterations; more are refused at once",
+        )
+        .range(1.0, 100000.0),
+        ParamSpec::new(
+            "max_concurrent",
+            ParamValue::Integer(2),
+            "requests planned at once, off the thread that takes requests and joint states (more wait in order of arrival)",
+        )
+        .range(1.0, 64.0),
         ParamSpec::new(
             "resample_max_step",
             ParamValue::Double(0.03),
@@ -175,6 +195,8 @@ fn planner_from(rt: &NodeRuntime, model: RobotModel) -> Result<Planner, RuntimeE
     planner.resample_max_step = p.f64("resample_max_step")?;
     planner.velocity_scale = p.f64("velocity_scale")?;
     planner.min_clearance = p.f64("min_clearance")?;
+    planner.max_waypoints = usize::try_from(p.int("max_waypoints")?).map_err(param_err)?;
+    planner.max_iterations = usize::try_from(p.int("max_iterations")?).map_err(param_err)?;
     Ok(planner)
 }
 
@@ -188,7 +210,11 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let path = rt.params.str("robot_description")?;
     let model = RobotModel::from_urdf_file(&path)
         .map_err(|e| param_err(format!("robot_description {path:?}: {e}")))?;
-    let mut planner = planner_from(&rt, model)?;
+    let mut planner = Arc::new(planner_from(&rt, model)?);
+    // Plans are made on the blocking pool, `max_concurrent` at a time: a long plan never keeps
+    // the node from reading joint states and taking the next request.
+    let max_concurrent = usize::try_from(rt.params.int("max_concurrent")?).map_err(param_err)?;
+    let mut workers = Workers::new(max_concurrent);
     let desc_topic_name = rt.params.str("robot_description_topic")?;
     let descriptions = if desc_topic_name.is_empty() {
         None
@@ -238,7 +264,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     {
                         Ok(p) => {
                             log::info!("robot model {:?} from the robot description topic ({} joints)", p.model.name(), p.model.dof());
-                            planner = p;
+                            planner = Arc::new(p);
                             current = None;
                         }
                         Err(e) => log::warn!("ignoring the robot description: {e}"),
@@ -249,7 +275,14 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             },
             req = requests.next() => match req {
                 Some(Ok((id, req))) => {
-                    let resp = tokio::task::block_in_place(|| handle_plan(&planner, current.as_deref(), &req));
+                    let (planner, current) = (Arc::clone(&planner), current.clone());
+                    workers.push(move || (id, handle_plan(&planner, current.as_deref(), &req)));
+                }
+                Some(Err(e)) => log::warn!("plan_follow_trajectory: unreadable request: {e:?}"),
+                None => break,
+            },
+            done = workers.next() => match done {
+                Ok((id, resp)) => {
                     if resp.success {
                         let bytes = lfd_msgs::cdr::try_to_cdr(&resp).map_or(0, |b| b.len());
                         log::info!("plan_follow_trajectory: {} ({bytes} bytes)", resp.message);
@@ -260,8 +293,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                         log::error!("plan_follow_trajectory: cannot send the response: {e:?}");
                     }
                 }
-                Some(Err(e)) => log::warn!("plan_follow_trajectory: unreadable request: {e:?}"),
-                None => break,
+                // A panic in the planner is a bug; its request gets no reply, the others do.
+                Err(e) => log::error!("plan_follow_trajectory: a request's worker failed: {e}"),
             },
         }
     }

@@ -32,6 +32,11 @@ pub struct Planner {
     /// link comes nearer an obstacle than this (m; `collision_margin_reached` stays false);
     /// negative: never.
     pub min_clearance: f64,
+    /// The most waypoints a request may plan, given and after resampling (the node's
+    /// `max_waypoints`).
+    pub max_waypoints: usize,
+    /// The most QPs a request may ask for in `max_iterations` (the node's `max_iterations`).
+    pub max_iterations: usize,
 }
 
 impl Planner {
@@ -60,6 +65,8 @@ impl Planner {
             resample_max_step: 0.1,
             velocity_scale: 1.0,
             min_clearance: -1.0,
+            max_waypoints: 2000,
+            max_iterations: 1000,
         })
     }
 }
@@ -193,6 +200,16 @@ pub fn request_to_input(
             got: req.target_poses.len(),
         });
     }
+    for (name, poses) in req.arms.iter().zip(&req.target_poses) {
+        if poses.poses.len() > planner.max_waypoints {
+            return Err(TrajoptError::TooLarge {
+                what: format!("target poses of arm {name:?}"),
+                got: poses.poses.len(),
+                limit: planner.max_waypoints,
+                param: "max_waypoints",
+            });
+        }
+    }
     let root = planner.model.root_link().to_string();
     let mut arms = Vec::new();
     let mut targets = Vec::new();
@@ -252,6 +269,14 @@ pub fn request_to_input(
     if check("collision_margin", req.collision_margin)? > 0.0 {
         options.collision_margin = req.collision_margin;
     }
+    if req.max_iterations as usize > planner.max_iterations {
+        return Err(TrajoptError::TooLarge {
+            what: "max_iterations".into(),
+            got: req.max_iterations as usize,
+            limit: planner.max_iterations,
+            param: "max_iterations",
+        });
+    }
     if req.max_iterations > 0 {
         options.max_qp_solves = req.max_iterations as usize;
     }
@@ -281,6 +306,7 @@ pub fn request_to_input(
         options,
         resample_max_step: planner.resample_max_step,
         velocity_scale: planner.velocity_scale,
+        max_waypoints: planner.max_waypoints,
     })
 }
 

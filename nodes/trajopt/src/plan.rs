@@ -72,6 +72,9 @@ pub struct PlanInput {
     pub options: ScoOptions,
     /// Largest joint-space step when resampling (rad; 0 = keep the given steps).
     pub resample_max_step: f64,
+    /// The most waypoints the optimization takes, given and resampled
+    /// ([`TrajoptError::TooLarge`] beyond).
+    pub max_waypoints: usize,
     /// Fraction of the URDF velocity limits the retimed trajectory may use.
     pub velocity_scale: f64,
 }
@@ -121,6 +124,14 @@ pub fn plan(model: &RobotModel, input: &PlanInput) -> Result<Plan, TrajoptError>
     let n_points = input.points.len();
     if n_points == 0 {
         return Err(TrajoptError::EmptyTrajectory);
+    }
+    if n_points > input.max_waypoints {
+        return Err(TrajoptError::TooLarge {
+            what: "points of the initial trajectory".into(),
+            got: n_points,
+            limit: input.max_waypoints,
+            param: "max_waypoints",
+        });
     }
     let mut seen = HashSet::new();
     for n in &input.joint_names {
@@ -245,7 +256,7 @@ pub fn plan(model: &RobotModel, input: &PlanInput) -> Result<Plan, TrajoptError>
     unwrap_continuous(&mut x, &continuous, start.as_deref());
     // Resample by arc length.
     let samples: Vec<f64> = if input.resample_max_step > 0.0 && n_points > 1 {
-        arc_length_samples(&x, input.resample_max_step)?
+        arc_length_samples(&x, input.resample_max_step, input.max_waypoints)?
     } else {
         (0..n_points).map(|i| i as f64).collect()
     };

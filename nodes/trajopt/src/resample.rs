@@ -20,21 +20,29 @@ use crate::TrajoptError;
 /// # Arguments
 /// * `traj` - the trajectory, one row per step (all rows the same length).
 /// * `max_step` - the largest joint-space distance between consecutive samples (> 0).
+/// * `max_samples` - the most samples allowed: a step of 1e9 rad (a continuous joint far
+///   out) would otherwise be cut into more samples than memory holds.
 ///
 /// # Returns
 /// The sample positions (`0.0` … `traj.len() − 1`, every integer among them); `[0.0]` for a
 /// single point.
 ///
 /// # Errors
-/// [`TrajoptError::EmptyTrajectory`], [`TrajoptError::BadOption`] for `max_step ≤ 0`.
+/// [`TrajoptError::EmptyTrajectory`], [`TrajoptError::BadOption`] for `max_step ≤ 0`,
+/// [`TrajoptError::TooLarge`] for more than `max_samples` samples (counted before any is made).
 ///
 /// # Example
 /// ```
 /// let traj = vec![vec![0.0], vec![1.0], vec![1.1]];
-/// let s = lfd_trajopt::resample::arc_length_samples(&traj, 0.25).unwrap();
+/// let s = lfd_trajopt::resample::arc_length_samples(&traj, 0.25, 100).unwrap();
 /// assert_eq!(s, vec![0.0, 0.25, 0.5, 0.75, 1.0, 2.0]);
+/// assert!(lfd_trajopt::resample::arc_length_samples(&traj, 0.25, 5).is_err());
 /// ```
-pub fn arc_length_samples(traj: &[Vec<f64>], max_step: f64) -> Result<Vec<f64>, TrajoptError> {
+pub fn arc_length_samples(
+    traj: &[Vec<f64>],
+    max_step: f64,
+    max_samples: usize,
+) -> Result<Vec<f64>, TrajoptError> {
     if traj.is_empty() {
         return Err(TrajoptError::EmptyTrajectory);
     }
@@ -44,15 +52,36 @@ pub fn arc_length_samples(traj: &[Vec<f64>], max_step: f64) -> Result<Vec<f64>, 
             message: format!("{max_step} must be > 0"),
         });
     }
-    let mut out = vec![0.0];
-    for (i, w) in traj.windows(2).enumerate() {
-        let d: f64 = w[0]
-            .iter()
-            .zip(&w[1])
-            .map(|(a, b)| (b - a).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let parts = ((d / max_step) - 1e-9).ceil().max(1.0) as usize;
+    let parts_w: Vec<f64> = traj
+        .windows(2)
+        .map(|w| {
+            let d: f64 = w[0]
+                .iter()
+                .zip(&w[1])
+                .map(|(a, b)| (b - a).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            ((d / max_step) - 1e-9).ceil().max(1.0)
+        })
+        .collect();
+    // Counted in f64 first: a NaN or an astronomically long step is refused, not cast.
+    let total = 1.0 + parts_w.iter().sum::<f64>();
+    if !(total <= max_samples as f64) {
+        return Err(TrajoptError::TooLarge {
+            what: format!("samples of the initial trajectory resampled at {max_step} rad steps"),
+            got: if total.is_finite() {
+                total as usize
+            } else {
+                usize::MAX
+            },
+            limit: max_samples,
+            param: "max_waypoints",
+        });
+    }
+    let mut out = Vec::with_capacity(total as usize);
+    out.push(0.0);
+    for (i, parts) in parts_w.iter().enumerate() {
+        let parts = *parts as usize;
         for k in 1..parts {
             out.push(i as f64 + k as f64 / parts as f64);
         }

@@ -458,3 +458,56 @@ fn a_self_collision_failure_names_the_links() {
         r.message
     );
 }
+
+/// Requests over the node's limits are refused at once, naming the limit: more target poses
+/// than `max_waypoints`, a `max_iterations` above the node's (4e9 QPs were taken), and an
+/// initial trajectory whose resampling would make more samples than `max_waypoints`.
+#[test]
+fn requests_over_the_limits_are_refused() {
+    let mut p = planner();
+    p.max_waypoints = 20;
+    let r = handle_plan(&p, None, &request(&p, &["right"], 25, 0.05));
+    assert!(!r.success);
+    assert!(
+        r.message
+            .contains("target poses of arm \"right\": 25, more than the 20 allowed (the trajopt node's max_waypoints parameter)"),
+        "{}",
+        r.message
+    );
+    let p = planner();
+    let mut req = request(&p, &["right"], 10, 0.05);
+    req.max_iterations = 4_000_000_000;
+    let r = handle_plan(&p, None, &req);
+    assert!(
+        r.message
+            .contains("max_iterations: 4000000000, more than the 1000 allowed (the trajopt node's max_iterations parameter)"),
+        "{}",
+        r.message
+    );
+    // The forearm roll (a continuous joint) turning 3 rad per point: each step is cut into 30
+    // at 0.1 rad (the other joints move a little too): 280 samples in all.
+    let mut tight = planner();
+    tight.max_waypoints = 100;
+    let mut req = request(&tight, &["right"], 10, 0.05);
+    let roll = req
+        .initial
+        .joint_names
+        .iter()
+        .position(|n| n == "r_forearm_roll_joint")
+        .unwrap();
+    for (k, pt) in req.initial.points.iter_mut().enumerate() {
+        pt.positions[roll] = 3.0 * k as f64;
+    }
+    let r = handle_plan(&tight, None, &req);
+    assert!(!r.success);
+    assert!(
+        r.message.contains(
+            "samples of the initial trajectory resampled at 0.1 rad steps: 280, more than the 100 allowed"
+        ),
+        "{}",
+        r.message
+    );
+    // Within the limits the same planner serves.
+    let r = handle_plan(&p, None, &request(&p, &["right"], 10, 0.05));
+    assert!(r.success, "{}", r.message);
+}

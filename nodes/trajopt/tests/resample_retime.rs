@@ -26,7 +26,7 @@ fn resampling_keeps_every_point_and_cuts_long_steps_evenly() {
         vec![0.6, 0.3],
         vec![0.7, 0.35],
     ];
-    let s = arc_length_samples(&traj, 0.1).unwrap();
+    let s = arc_length_samples(&traj, 0.1, 10_000).unwrap();
     // Every given point (the corners, the pause) is a sample.
     for i in 0..traj.len() {
         assert!(s.contains(&(i as f64)), "{i} missing from {s:?}");
@@ -46,16 +46,16 @@ fn resampling_keeps_every_point_and_cuts_long_steps_evenly() {
     assert_eq!(s.len(), traj.len() + 7);
     // A standing trajectory keeps its end points; one point stays one point.
     assert_eq!(
-        arc_length_samples(&[vec![1.0], vec![1.0]], 0.1).unwrap(),
+        arc_length_samples(&[vec![1.0], vec![1.0]], 0.1, 10_000).unwrap(),
         vec![0.0, 1.0]
     );
-    assert_eq!(arc_length_samples(&[vec![1.0]], 0.1).unwrap(), vec![0.0]);
+    assert_eq!(arc_length_samples(&[vec![1.0]], 0.1, 10_000).unwrap(), vec![0.0]);
     assert!(matches!(
-        arc_length_samples(&[], 0.1),
+        arc_length_samples(&[], 0.1, 10_000),
         Err(TrajoptError::EmptyTrajectory)
     ));
     assert!(matches!(
-        arc_length_samples(&traj, 0.0),
+        arc_length_samples(&traj, 0.0, 10_000),
         Err(TrajoptError::BadOption { .. })
     ));
 }

@@ -1,0 +1,85 @@
+//! Requests served off the thread that takes them.
+//!
+//! A node that serves a request inside its receive loop hears nothing else until it is done: a
+//! registration of 5,000 points kept the registration node deaf for 69 s. [`Workers`] runs each
+//! job on tokio's blocking pool, at most `limit` at a time and the others in order of arrival,
+//! and hands back each result as it ends, so the loop keeps taking requests (and joint states)
+//! meanwhile.
+
+use std::collections::VecDeque;
+
+use futures::stream::{FuturesUnordered, StreamExt};
+use tokio::task::JoinHandle;
+
+type Job<T> = Box<dyn FnOnce() -> T + Send + 'static>;
+
+/// A queue of blocking jobs, `limit` of them running at once.
+///
+/// # Example
+/// ```
+/// use lfd_ros::workers::Workers;
+/// let rt = tokio::runtime::Builder::new_multi_thread().build().unwrap();
+/// let done = rt.block_on(async {
+///     let mut w = Workers::new(1);
+///     w.push(|| 2 + 2);
+///     w.push(|| 3 * 3);
+///     let a = w.next().await.unwrap();
+///     let b = w.next().await.unwrap();
+///     (a, b, w.is_idle())
+/// });
+/// assert_eq!(done, (4, 9, true));
+/// ```
+pub struct Workers<T> {
+    limit: usize,
+    queue: VecDeque<Job<T>>,
+    running: FuturesUnordered<JoinHandle<T>>,
+}
+
+impl<T: Send + 'static> Workers<T> {
+    /// Runs at most `limit` jobs at once (at least 1).
+    pub fn new(limit: usize) -> Self {
+        Self {
+            limit: limit.max(1),
+            queue: VecDeque::new(),
+            running: FuturesUnordered::new(),
+        }
+    }
+
+    /// Queues `job`; it starts when fewer than `limit` jobs run.
+    pub fn push(&mut self, job: impl FnOnce() -> T + Send + 'static) {
+        self.queue.push_back(Box::new(job));
+        self.start();
+    }
+
+    fn start(&mut self) {
+        while self.running.len() < self.limit {
+            let Some(job) = self.queue.pop_front() else {
+                break;
+            };
+            self.running.push(tokio::task::spawn_blocking(job));
+        }
+    }
+
+    /// Jobs waiting to start.
+    pub fn waiting(&self) -> usize {
+        self.queue.len()
+    }
+
+    /// True when no job runs or waits.
+    pub fn is_idle(&self) -> bool {
+        self.running.is_empty() && self.queue.is_empty()
+    }
+
+    /// The result of the next job to end, then the next waiting job starts. Pending for ever
+    /// while nothing runs (so that it can sit in a `select!` beside the request streams).
+    ///
+    /// # Errors
+    /// A job that panicked; the others go on.
+    pub async fn next(&mut self) -> Result<T, tokio::task::JoinError> {
+        let Some(done) = self.running.next().await else {
+            return std::future::pending().await;
+        };
+        self.start();
+        done
+    }
+}
