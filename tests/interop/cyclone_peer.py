@@ -9,6 +9,12 @@ implementation.
   cyclone_peer.py cloud-out TOPIC IN.cdr SECONDS        publish a PointCloud2 (CDR file) at 10 Hz
   cyclone_peer.py register SERVICE MAPPING REQ.json     call RegisterClouds, print the response JSON
   cyclone_peer.py get-demo SERVICE MAPPING DEMO SEGMENT call GetDemo, print a JSON summary
+  cyclone_peer.py clients SERVICE N ROUNDS REQ.json [SECONDS]
+                                                        N clients (a participant each, cyclone
+                                                        mapping) call RegisterClouds at once,
+                                                        ROUNDS times; print replies per round.
+                                                        With SECONDS: then one client at a time,
+                                                        in turn, for at least SECONDS
 
 MAPPING is "enhanced" (rmw_fastrtps style: plain request/response payloads) or "cyclone"
 (rmw_cyclonedds style: a 16-byte request header before the payload). REQ.json holds
@@ -352,10 +358,90 @@ def reliable():
     )
 
 
+def many_clients(domain, service, n, rounds, spec, in_turn_for=None):
+    """N clients, each a participant of its own with the cyclone mapping; a reply is matched to
+    its request by the request header (guid, sequence number), as rmw_cyclonedds does."""
+    parts = [DomainParticipant(domain) for _ in range(n)]
+    ends = []
+    for k, dp in enumerate(parts):
+        rq = Topic(dp, "rq" + service + "Request", CycloneRegisterRequest)
+        rr = Topic(dp, "rr" + service + "Reply", CycloneRegisterResponse)
+        ends.append((DataWriter(dp, rq, qos=reliable()), DataReader(dp, rr, qos=reliable())))
+    fields = dict(
+        source=cloud_of(spec["source"], spec.get("frame_id", "")),
+        target=cloud_of(spec["target"], spec.get("frame_id", "")),
+        params=RegistrationParams(setting=spec.get("setting", "cost")),
+    )
+    guid = lambda k: list(struct.pack(">Q", 0x1000 + k))
+
+    def mine(reader, k, seq):
+        return any(list(r.guid) == guid(k) and r.seq_low == seq for r in reader.take(1000))
+
+    for w, r in ends:
+        wait(lambda: w.get_matched_subscriptions() and r.get_matched_publications(), 60,
+             "the service " + service)
+    # Warm-up: each client resends until it is answered (discovery is asymmetric).
+    for k, (w, r) in enumerate(ends):
+        got = False
+        for attempt in range(30):
+            w.write(CycloneRegisterRequest(guid=guid(k), seq_high=0, seq_low=1, **fields))
+            end = time.monotonic() + 2
+            while time.monotonic() < end and not got:
+                got = mine(r, k, 1)
+                time.sleep(0.01)
+            if got:
+                break
+        if not got:
+            raise SystemExit(f"client {k} never answered")
+    out = []
+    for rnd in range(rounds):
+        seq = rnd + 2
+        t0 = time.monotonic()
+        for k, (w, _) in enumerate(ends):
+            w.write(CycloneRegisterRequest(guid=guid(k), seq_high=0, seq_low=seq, **fields))
+        latency = [None] * n
+        while time.monotonic() < t0 + 20 and None in latency:
+            for k, (_, r) in enumerate(ends):
+                if latency[k] is None and mine(r, k, seq):
+                    latency[k] = time.monotonic() - t0
+            time.sleep(0.005)
+        done = sorted(x for x in latency if x is not None)
+        out.append({"answered": len(done), "of": n,
+                    "latency_s": [round(done[0], 3), round(done[len(done) // 2], 3), round(done[-1], 3)] if done else []})
+    turns = []
+    if in_turn_for is not None:
+        # One call at a time, so that no reply waits behind another, for at least
+        # `in_turn_for` seconds: longer than a participant's lease (Cyclone: 10 s).
+        t_start, seq = time.monotonic(), rounds + 1
+        while time.monotonic() < t_start + in_turn_for:
+            seq += 1
+            answered, latency = 0, []
+            for k, (w, r) in enumerate(ends):
+                t0 = time.monotonic()
+                w.write(CycloneRegisterRequest(guid=guid(k), seq_high=0, seq_low=seq, **fields))
+                got = False
+                while time.monotonic() < t0 + 10 and not got:
+                    got = mine(r, k, seq)
+                    time.sleep(0.002)
+                if got:
+                    answered += 1
+                    latency.append(time.monotonic() - t0)
+            latency.sort()
+            turns.append({"answered": answered, "of": n, "at_s": round(time.monotonic() - t_start, 1),
+                        "latency_s": [round(latency[0], 3), round(latency[len(latency) // 2], 3), round(latency[-1], 3)] if latency else []})
+    print(json.dumps({"rounds": out, "in_turn": turns}))
+
+
 def main():
     domain = int(os.environ.get("ROS_DOMAIN_ID", "0"))
-    dp = DomainParticipant(domain)
     mode = sys.argv[1]
+    if mode == "clients":
+        with open(sys.argv[5]) as fh:
+            spec = json.load(fh)
+        in_turn = float(sys.argv[6]) if len(sys.argv) > 6 else None
+        many_clients(domain, sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), spec, in_turn)
+        return
+    dp = DomainParticipant(domain)
     if mode == "cloud":
         topic = Topic(dp, "rt" + sys.argv[2], PointCloud2)
         qos = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(seconds=1)),

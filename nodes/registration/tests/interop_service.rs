@@ -133,3 +133,53 @@ fn cyclone_client_calls_register_clouds_with_the_enhanced_mapping() {
 fn cyclone_client_calls_register_clouds_with_the_cyclone_mapping() {
     check("cyclone", 43);
 }
+
+/// Twenty Cyclone DDS clients in one process (a participant each, the cyclone mapping) call at
+/// once, twice, and then one at a time for 12 s, past a participant's 10 s lease: every client
+/// is still answered. Before `third_party/rustdds` patch 3, the burst filled the 8-note channel
+/// that renews remote participants' leases, 12 of the 20 leases ran out, and those clients
+/// were never answered again (8 of 20 in every later call). The burst itself still loses
+/// replies: each reply goes to all 20 readers (docs/results.md).
+#[test]
+fn twenty_cyclone_clients_are_all_still_served_after_a_burst() {
+    let dir = data_dir().join("pairs");
+    let src = read_pcd(&dir.join("h200000_N200_src.pcd"));
+    let tgt = read_pcd(&dir.join("h200000_N200_tgt.pcd"));
+    let tmp = std::env::temp_dir().join(format!("lfd_clients_{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    let req = tmp.join("req.json");
+    let spec = serde_json::json!({"source": src, "target": tgt, "setting": "cost", "frame_id": "base_footprint"});
+    std::fs::write(&req, spec.to_string()).unwrap();
+    let script = format!(
+        "export ROS_DOMAIN_ID=44\n{bin} --ros-args -p loopback_only:=true -p service_mapping:=cyclone -p log_level:=warn &\nP=$!\ntrap 'kill -9 $P 2>/dev/null || true' EXIT\ntimeout 300 python3 {peer} clients /registration/register_clouds 20 2 {req} 12\n",
+        bin = env!("CARGO_BIN_EXE_registration_node"),
+        peer = peer().display(),
+        req = req.display(),
+    );
+    let out = lfd_ros::netns::run_in_private_netns(&script).expect("unshare -n must be available");
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        out.status.success(),
+        "status {:?}\nstdout: {stdout}\nstderr: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with('{'))
+        .unwrap_or_else(|| panic!("no result: {stdout}"));
+    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    let burst: Vec<u64> = v["rounds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["answered"].as_u64().unwrap())
+        .collect();
+    let turns = v["in_turn"].as_array().unwrap();
+    println!("20 clients at once: {burst:?} answered; then in turn: {turns:?}");
+    assert!(!turns.is_empty());
+    assert!(turns.last().unwrap()["at_s"].as_f64().unwrap() >= 12.0);
+    for t in turns {
+        assert_eq!(t["answered"], 20, "{t}");
+    }
+}
