@@ -74,7 +74,10 @@ mod tests {
         assert!(voxel_downsample(&pts, f64::NAN).is_err());
         // A grid so fine that the cell indices overflow is refused, not merged into one cell.
         let e = voxel_downsample(&pts, 1e-20).unwrap_err().to_string();
-        assert!(e.contains("voxel = 0.00000000000000000001") && e.contains("too fine"), "{e}");
+        assert!(
+            e.contains("voxel = 0.00000000000000000001") && e.contains("too fine"),
+            "{e}"
+        );
         assert_eq!(voxel_downsample(&pts, 1e-9).unwrap().len(), 100);
     }
 }

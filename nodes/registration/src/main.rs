@@ -19,8 +19,8 @@ use lfd_registration::fit::MAX_DENSE_POINTS;
 use lfd_registration::node::{
     handle_register, handle_transfer, markers, Limits, RegistrationRecord,
 };
-use lfd_ros::ros2_client::RmwRequestId;
 use lfd_ros::pace::Pacer;
+use lfd_ros::ros2_client::RmwRequestId;
 use lfd_ros::workers::Workers;
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 
@@ -75,8 +75,16 @@ enum Job {
 
 /// A request served, its reply not yet sent.
 enum Served {
-    Register(RmwRequestId, RegisterCloudsResponse, Option<RegistrationRecord>),
-    Transfer(RmwRequestId, TransferTrajectoryResponse, Option<RegistrationRecord>),
+    Register(
+        RmwRequestId,
+        RegisterCloudsResponse,
+        Option<RegistrationRecord>,
+    ),
+    Transfer(
+        RmwRequestId,
+        TransferTrajectoryResponse,
+        Option<RegistrationRecord>,
+    ),
 }
 
 impl Job {
@@ -97,7 +105,8 @@ impl Job {
 
 fn int_param(rt: &NodeRuntime, name: &str) -> Result<usize, RuntimeError> {
     let v = rt.params.int(name)?;
-    usize::try_from(v).map_err(|_| RuntimeError::Ros(format!("parameter {name} = {v} must be >= 0")))
+    usize::try_from(v)
+        .map_err(|_| RuntimeError::Ros(format!("parameter {name} = {v} must be >= 0")))
 }
 
 async fn run(args: RosArgs) -> Result<(), RuntimeError> {

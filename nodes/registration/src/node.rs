@@ -243,8 +243,7 @@ fn run_registration(
     let tgt = points_of("target", target)?;
     const LIMIT: &str = "the registration node's max_points parameter";
     for (what, points) in [("source cloud", &src), ("target cloud", &tgt)] {
-        check_point_limit(what, points, &p, limits.max_points, LIMIT)
-            .map_err(|e| e.to_string())?;
+        check_point_limit(what, points, &p, limits.max_points, LIMIT).map_err(|e| e.to_string())?;
     }
     let t = Instant::now();
     let registration = if params.setting == ROPE_TRANSFER {

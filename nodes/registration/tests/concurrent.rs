@@ -1,6 +1,8 @@
-//! Many clients at once: each of `LFD_CLIENTS` (default 20) clients, in a participant of its
-//! own, sends one `RegisterClouds` per round, all at once, for 5 rounds; every request must be
-//! answered (issue 22: 20 Cyclone clients got 20, 20, 9, 8 and 8 replies).
+//! Many clients at once: each of `LFD_CLIENTS` (default 20) RustDDS clients, in a participant
+//! of its own, sends one `RegisterClouds` per round, all at once, for 5 rounds; every request
+//! must be answered. (`LFD_NODE_LOG` sets the node's log level for a diagnosis.) With 100
+//! clients on 2 cores it fails today: the rounds got 0–100 of 100 (docs/results.md). The
+//! Cyclone DDS clients' test is `interop_service.rs`.
 //!
 //! Runs inside the private network namespace of the README's test command.
 
@@ -81,7 +83,10 @@ fn every_request_of_many_concurrent_clients_is_answered() {
         let r = rt.block_on(h).unwrap().unwrap();
         assert!(r.success, "{}", r.message);
     }
-    println!("{:.1} s: every client heard the node", t0.elapsed().as_secs_f64());
+    println!(
+        "{:.1} s: every client heard the node",
+        t0.elapsed().as_secs_f64()
+    );
     let mut answered = Vec::new();
     for _round in 0..5 {
         let calls: Vec<_> = handles
@@ -99,6 +104,10 @@ fn every_request_of_many_concurrent_clients_is_answered() {
         answered.push(ok);
         println!("{:.1} s: round answered {ok}", t0.elapsed().as_secs_f64());
     }
-    println!("answered per round of {clients}: {answered:?}; node pid {:?} alive: {}", node.id(), node.signal(0).is_ok());
+    println!(
+        "answered per round of {clients}: {answered:?}; node pid {:?} alive: {}",
+        node.id(),
+        node.signal(0).is_ok()
+    );
     assert_eq!(answered, vec![clients; 5]);
 }

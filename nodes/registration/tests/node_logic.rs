@@ -11,7 +11,7 @@ use lfd_msgs::lfd::{RegisterCloudsRequest, RegistrationParams, TransferTrajector
 use lfd_msgs::std_msgs::Header;
 use lfd_msgs::visualization_msgs::Marker;
 use lfd_registration::node::{
-    handle_register, handle_transfer, markers, Limits, params_from_msg, tps_from_msg,
+    handle_register, handle_transfer, markers, params_from_msg, tps_from_msg, Limits,
 };
 use lfd_registration::RpmParams;
 use lfd_ros::cloud2::{encode, EncodeOptions};
@@ -74,11 +74,14 @@ fn presets_and_overrides_of_registration_params() {
 #[test]
 fn register_then_transfer_with_the_returned_map_and_markers() {
     let (src, tgt, gt) = pair();
-    let (resp, rec) = handle_register(&RegisterCloudsRequest {
-        source: cloud(&src, "base_footprint"),
-        target: cloud(&tgt, "base_footprint"),
-        params: RegistrationParams::transfer(),
-    }, &L);
+    let (resp, rec) = handle_register(
+        &RegisterCloudsRequest {
+            source: cloud(&src, "base_footprint"),
+            target: cloud(&tgt, "base_footprint"),
+            params: RegistrationParams::transfer(),
+        },
+        &L,
+    );
     assert!(resp.success, "{}", resp.message);
     let f = tps_from_msg(&resp.forward).unwrap();
     let err = common::mean_dist(&f.apply_all(&src), &gt);
@@ -110,19 +113,22 @@ fn register_then_transfer_with_the_returned_map_and_markers() {
             ..Default::default()
         },
     };
-    let (t, _) = handle_transfer(&TransferTrajectoryRequest {
-        transform: resp.forward.clone(),
-        use_transform: true,
-        trajectories: vec![PoseArray {
-            header: Header {
-                frame_id: "base_footprint".into(),
-                ..Default::default()
-            },
-            poses: vec![pose; 3],
-        }],
-        arm_names: vec!["r".into()],
-        ..Default::default()
-    }, &L);
+    let (t, _) = handle_transfer(
+        &TransferTrajectoryRequest {
+            transform: resp.forward.clone(),
+            use_transform: true,
+            trajectories: vec![PoseArray {
+                header: Header {
+                    frame_id: "base_footprint".into(),
+                    ..Default::default()
+                },
+                poses: vec![pose; 3],
+            }],
+            arm_names: vec!["r".into()],
+            ..Default::default()
+        },
+        &L,
+    );
     assert!(t.success, "{}", t.message);
     assert_eq!(t.trajectories[0].poses.len(), 3);
     let o = &t.trajectories[0].poses[0].orientation;
@@ -132,11 +138,14 @@ fn register_then_transfer_with_the_returned_map_and_markers() {
 #[test]
 fn bad_requests_get_messages() {
     let (src, tgt, _) = pair();
-    let (r, rec) = handle_register(&RegisterCloudsRequest {
-        source: cloud(&src, "base_footprint"),
-        target: cloud(&tgt, "odom"),
-        params: RegistrationParams::transfer(),
-    }, &L);
+    let (r, rec) = handle_register(
+        &RegisterCloudsRequest {
+            source: cloud(&src, "base_footprint"),
+            target: cloud(&tgt, "odom"),
+            params: RegistrationParams::transfer(),
+        },
+        &L,
+    );
     assert!(!r.success && rec.is_none());
     assert!(
         r.message
@@ -146,11 +155,14 @@ fn bad_requests_get_messages() {
     );
     let mut broken = cloud(&src, "");
     broken.data.truncate(10);
-    let (r, _) = handle_register(&RegisterCloudsRequest {
-        source: broken,
-        target: cloud(&tgt, ""),
-        params: RegistrationParams::cost(),
-    }, &L);
+    let (r, _) = handle_register(
+        &RegisterCloudsRequest {
+            source: broken,
+            target: cloud(&tgt, ""),
+            params: RegistrationParams::cost(),
+        },
+        &L,
+    );
     assert!(
         r.message
             .starts_with("source: PointCloud2: data has 10 bytes"),
@@ -166,23 +178,26 @@ fn bad_requests_get_messages() {
         },
         ..Default::default()
     };
-    let (t, _) = handle_transfer(&TransferTrajectoryRequest {
-        use_transform: true,
-        trajectories: vec![PoseArray {
-            header: Header::default(),
-            poses: vec![
-                Pose {
-                    orientation: Quaternion {
-                        w: 1.0,
+    let (t, _) = handle_transfer(
+        &TransferTrajectoryRequest {
+            use_transform: true,
+            trajectories: vec![PoseArray {
+                header: Header::default(),
+                poses: vec![
+                    Pose {
+                        orientation: Quaternion {
+                            w: 1.0,
+                            ..Default::default()
+                        },
                         ..Default::default()
                     },
-                    ..Default::default()
-                },
-                bad_q,
-            ],
-        }],
-        ..Default::default()
-    }, &L);
+                    bad_q,
+                ],
+            }],
+            ..Default::default()
+        },
+        &L,
+    );
     assert!(!t.success);
     assert!(
         t.message
@@ -190,12 +205,15 @@ fn bad_requests_get_messages() {
         "{}",
         t.message
     );
-    let (t, _) = handle_transfer(&TransferTrajectoryRequest {
-        use_transform: true,
-        trajectories: vec![PoseArray::default()],
-        arm_names: vec!["l".into(), "r".into()],
-        ..Default::default()
-    }, &L);
+    let (t, _) = handle_transfer(
+        &TransferTrajectoryRequest {
+            use_transform: true,
+            trajectories: vec![PoseArray::default()],
+            arm_names: vec!["l".into(), "r".into()],
+            ..Default::default()
+        },
+        &L,
+    );
     assert!(
         t.message.contains("2 arm_names for 1 trajectories"),
         "{}",
@@ -214,7 +232,11 @@ fn clouds_and_trajectories_over_the_limits_are_refused_at_once() {
     let big: Points = (0..50_000)
         .map(|i| {
             let t = i as f64 / 50_000.0;
-            [0.4 + 0.5 * t, 0.2 * (5.0 * t).sin(), 0.77 + 0.01 * ((i % 7) as f64 / 7.0)]
+            [
+                0.4 + 0.5 * t,
+                0.2 * (5.0 * t).sin(),
+                0.77 + 0.01 * ((i % 7) as f64 / 7.0),
+            ]
         })
         .collect();
     let (r, rec) = handle_register(
@@ -227,7 +249,8 @@ fn clouds_and_trajectories_over_the_limits_are_refused_at_once() {
     );
     assert!(!r.success && rec.is_none());
     assert!(
-        r.message.contains("target cloud has 50000 points, more than the 2000 allowed")
+        r.message
+            .contains("target cloud has 50000 points, more than the 2000 allowed")
             && r.message.contains("max_points"),
         "{}",
         r.message
@@ -255,7 +278,9 @@ fn clouds_and_trajectories_over_the_limits_are_refused_at_once() {
         &tight,
     );
     assert!(
-        r.message.contains("target cloud has 106 points after the voxel grid, more than the 100 allowed"),
+        r.message.contains(
+            "target cloud has 106 points after the voxel grid, more than the 100 allowed"
+        ),
         "{}",
         r.message
     );

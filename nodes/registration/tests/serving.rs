@@ -74,7 +74,12 @@ fn large_requests_are_refused_at_once_and_a_long_one_leaves_the_node_serving() {
     // Both clients hear the node (a registration may run twice here: it is a query).
     for c in [&good, &long] {
         let r = rt
-            .block_on(call_resending(c, good_req.clone(), T, Duration::from_secs(2)))
+            .block_on(call_resending(
+                c,
+                good_req.clone(),
+                T,
+                Duration::from_secs(2),
+            ))
             .unwrap();
         assert!(r.success, "{}", r.message);
     }

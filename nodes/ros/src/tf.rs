@@ -404,7 +404,9 @@ mod tests {
     #[test]
     fn a_frame_to_itself_is_the_identity_without_any_transform() {
         let empty = TfBuffer::default();
-        let t = empty.lookup("base_footprint", "/base_footprint", Some(3 * S)).unwrap();
+        let t = empty
+            .lookup("base_footprint", "/base_footprint", Some(3 * S))
+            .unwrap();
         assert_eq!(t, Isometry3::identity());
         assert!(empty.lookup("base_footprint", "odom", None).is_err());
         assert!(empty.lookup("", "", None).is_err());

@@ -49,7 +49,10 @@ fn resampling_keeps_every_point_and_cuts_long_steps_evenly() {
         arc_length_samples(&[vec![1.0], vec![1.0]], 0.1, 10_000).unwrap(),
         vec![0.0, 1.0]
     );
-    assert_eq!(arc_length_samples(&[vec![1.0]], 0.1, 10_000).unwrap(), vec![0.0]);
+    assert_eq!(
+        arc_length_samples(&[vec![1.0]], 0.1, 10_000).unwrap(),
+        vec![0.0]
+    );
     assert!(matches!(
         arc_length_samples(&[], 0.1, 10_000),
         Err(TrajoptError::EmptyTrajectory)

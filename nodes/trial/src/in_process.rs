@@ -545,7 +545,10 @@ impl Robot for InProcessRobot {
         }
         let (setting, rot_reg) = &self.transfer_setting;
         let req = transfer_request(&segment.motion, &segment.look, scene, setting, *rot_reg);
-        let (resp, _) = lfd_registration::node::handle_transfer(&req, &lfd_registration::node::Limits::default());
+        let (resp, _) = lfd_registration::node::handle_transfer(
+            &req,
+            &lfd_registration::node::Limits::default(),
+        );
         if !resp.success {
             return Err(CallError::Refused(resp.message));
         }
