@@ -104,6 +104,65 @@ CREATE TABLE recordings (
 CREATE INDEX segments_task ON segments(task);
 ";
 
+/// Writes the schema and the meta rows of a new library, in one transaction.
+fn write_schema(conn: &Connection) -> rusqlite::Result<()> {
+    let tx = conn.unchecked_transaction()?;
+    tx.execute_batch(SCHEMA)?;
+    tx.execute(
+        "INSERT INTO meta(key, value) VALUES ('schema_version', ?1), ('next_demo', '1'), ('created_ns', ?2), ('descriptor_version', ?3)",
+        params![SCHEMA_VERSION.to_string(), now_ns().to_string(), DESCRIPTOR_VERSION.to_string()],
+    )?;
+    tx.commit()
+}
+
+/// Creates a new, empty library at `path`, which does not exist: written whole under a
+/// temporary name beside it, then linked into place (an atomic step that never replaces a
+/// file). A crash or an error on the way leaves no file at `path`; before, SQLite created
+/// `path` empty first, and a crash or a failed first write left a 0-byte file that every later
+/// open refused. Another process creating the same library at the same moment wins the link;
+/// this one then opens that library.
+fn create_new(path: &Path) -> std::result::Result<(), String> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| "the path has no file name".to_string())?
+        .to_string_lossy();
+    let tmp = path.with_file_name(format!(
+        ".{name}.creating-{}-{}",
+        std::process::id(),
+        now_ns()
+    ));
+    let result = (|| {
+        let conn = Connection::open_with_flags(
+            &tmp,
+            OpenFlags::SQLITE_OPEN_READ_WRITE
+                | OpenFlags::SQLITE_OPEN_CREATE
+                | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+        )
+        .map_err(|e| e.to_string())?;
+        // A rollback journal here, so that the committed schema is in the file itself.
+        conn.execute_batch("PRAGMA journal_mode=DELETE; PRAGMA synchronous=FULL;")
+            .map_err(|e| e.to_string())?;
+        write_schema(&conn).map_err(|e| e.to_string())?;
+        conn.close().map_err(|(_, e)| e.to_string())?;
+        match std::fs::hard_link(&tmp, path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+            // A file system without hard links: a rename, which would replace a file that
+            // appeared since the check above (a race this machine's file systems do not have).
+            Err(_) if !path.exists() => std::fs::rename(&tmp, path).map_err(|e| e.to_string())?,
+            Err(e) => return Err(e.to_string()),
+        }
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::File::open(dir)
+                .and_then(|d| d.sync_all())
+                .map_err(|e| format!("cannot sync {}: {e}", dir.display()))?;
+        }
+        Ok(())
+    })();
+    let _ = std::fs::remove_file(&tmp);
+    result
+}
+
 impl Library {
     /// Opens the library at `path`, creating it if it does not exist. A file that is not a
     /// library is refused before anything is written to it.
@@ -143,10 +202,10 @@ impl Library {
                 "the file is empty (0 bytes), not a demo library: remove it, or name a path that does not exist, to start a new library".into(),
             ));
         }
-        let mut flags = OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX;
-        if create {
-            flags |= OpenFlags::SQLITE_OPEN_CREATE;
+        if create && !path.exists() {
+            create_new(path).map_err(|e| fail(format!("cannot create the library: {e}")))?;
         }
+        let flags = OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX;
         let conn = Connection::open_with_flags(path, flags).map_err(|e| fail(e.to_string()))?;
         let not_ours = |e: rusqlite::Error| fail(format!("{e} (is it an lfd demo library?)"));
         conn.busy_timeout(std::time::Duration::from_secs(5))
@@ -177,13 +236,7 @@ impl Library {
             )));
         }
         if !has_meta {
-            let tx = conn.unchecked_transaction()?;
-            tx.execute_batch(SCHEMA)?;
-            tx.execute(
-                "INSERT INTO meta(key, value) VALUES ('schema_version', ?1), ('next_demo', '1'), ('created_ns', ?2), ('descriptor_version', ?3)",
-                params![SCHEMA_VERSION.to_string(), now_ns().to_string(), DESCRIPTOR_VERSION.to_string()],
-            )?;
-            tx.commit()?;
+            write_schema(&conn)?;
         }
         let version: Option<String> = conn
             .query_row(

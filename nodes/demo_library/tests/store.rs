@@ -170,6 +170,33 @@ fn files_that_are_not_libraries_are_named() {
     }
 }
 
+/// A new library that cannot be finished leaves no file behind: its first open failed (here
+/// the WAL file's name is taken by a directory), and once the obstacle is gone the library
+/// opens. Before, SQLite created the file empty first, and the failed (or killed) first write
+/// left a 0-byte file that every later open refused as "not a demo library".
+#[test]
+fn a_new_library_is_never_left_empty() {
+    let dir = temp_dir("never_empty");
+    let path = dir.join("demos.db");
+    let wal = dir.join("demos.db-wal");
+    std::fs::create_dir(&wal).unwrap();
+    assert!(Library::open(&path).is_err());
+    if path.exists() {
+        assert!(std::fs::metadata(&path).unwrap().len() > 0);
+    }
+    std::fs::remove_dir(&wal).unwrap();
+    let mut lib = Library::open(&path).unwrap();
+    assert_eq!(lib.next_demo_id().unwrap(), "demo-000001");
+    // Nothing but the library, its WAL files and its recordings directory is left beside it.
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.ends_with("-wal") && !n.ends_with("-shm"))
+        .collect();
+    names.sort();
+    assert_eq!(names, ["demos.db", "demos.db.bags"]);
+}
+
 #[test]
 fn unfinished_recordings_are_removed_at_open() {
     let dir = temp_dir("orphans");
