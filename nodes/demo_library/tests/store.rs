@@ -185,7 +185,7 @@ fn a_new_library_is_never_left_empty() {
         assert!(std::fs::metadata(&path).unwrap().len() > 0);
     }
     std::fs::remove_dir(&wal).unwrap();
-    let mut lib = Library::open(&path).unwrap();
+    let lib = Library::open(&path).unwrap();
     assert_eq!(lib.next_demo_id().unwrap(), "demo-000001");
     // Nothing but the library, its WAL files and its recordings directory is left beside it.
     let mut names: Vec<String> = std::fs::read_dir(&dir)

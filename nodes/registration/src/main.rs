@@ -67,23 +67,21 @@ fn main() -> ExitCode {
     )
 }
 
-/// A request taken, waiting for a worker.
+/// A request taken, waiting for a worker (boxed: the requests are large and unequal).
 enum Job {
-    Register(RmwRequestId, RegisterCloudsRequest),
-    Transfer(RmwRequestId, TransferTrajectoryRequest),
+    Register(RmwRequestId, Box<RegisterCloudsRequest>),
+    Transfer(RmwRequestId, Box<TransferTrajectoryRequest>),
 }
 
-/// A request served, its reply not yet sent.
+/// A request served, its reply not yet sent (boxed, as [`Job`]).
 enum Served {
     Register(
         RmwRequestId,
-        RegisterCloudsResponse,
-        Option<RegistrationRecord>,
+        Box<(RegisterCloudsResponse, Option<RegistrationRecord>)>,
     ),
     Transfer(
         RmwRequestId,
-        TransferTrajectoryResponse,
-        Option<RegistrationRecord>,
+        Box<(TransferTrajectoryResponse, Option<RegistrationRecord>)>,
     ),
 }
 
@@ -91,14 +89,8 @@ impl Job {
     /// Serves the request (on a blocking-pool thread: a registration takes up to seconds).
     fn serve(self, limits: &Limits) -> Served {
         match self {
-            Job::Register(id, req) => {
-                let (resp, rec) = handle_register(&req, limits);
-                Served::Register(id, resp, rec)
-            }
-            Job::Transfer(id, req) => {
-                let (resp, rec) = handle_transfer(&req, limits);
-                Served::Transfer(id, resp, rec)
-            }
+            Job::Register(id, req) => Served::Register(id, Box::new(handle_register(&req, limits))),
+            Job::Transfer(id, req) => Served::Transfer(id, Box::new(handle_transfer(&req, limits))),
         }
     }
 }
@@ -147,7 +139,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             req = register_requests.next() => {
                 match req {
                     Some(Ok((id, req))) => {
-                        let job = Job::Register(id, req);
+                        let job = Job::Register(id, Box::new(req));
                         workers.push(move || job.serve(&limits));
                     }
                     Some(Err(e)) => log::warn!("register_clouds: unreadable request: {e:?}"),
@@ -158,7 +150,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             req = transfer_requests.next() => {
                 match req {
                     Some(Ok((id, req))) => {
-                        let job = Job::Transfer(id, req);
+                        let job = Job::Transfer(id, Box::new(req));
                         workers.push(move || job.serve(&limits));
                     }
                     Some(Err(e)) => log::warn!("transfer_trajectory: unreadable request: {e:?}"),
@@ -177,7 +169,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             },
         };
         let record = match served {
-            Served::Register(id, resp, record) => {
+            Served::Register(id, served) => {
+                let (resp, record) = *served;
                 if !resp.success {
                     log::warn!("register_clouds: {}", resp.message);
                 }
@@ -186,7 +179,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 }
                 record
             }
-            Served::Transfer(id, resp, record) => {
+            Served::Transfer(id, served) => {
+                let (resp, record) = *served;
                 if !resp.success {
                     log::warn!("transfer_trajectory: {}", resp.message);
                 }

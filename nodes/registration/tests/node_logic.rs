@@ -297,7 +297,7 @@ fn clouds_and_trajectories_over_the_limits_are_refused_at_once() {
             trajectories: vec![
                 PoseArray {
                     header: Header::default(),
-                    poses: vec![pose.clone(); 6000],
+                    poses: vec![pose; 6000],
                 };
                 2
             ],

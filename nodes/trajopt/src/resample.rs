@@ -66,7 +66,7 @@ pub fn arc_length_samples(
         .collect();
     // Counted in f64 first: a NaN or an astronomically long step is refused, not cast.
     let total = 1.0 + parts_w.iter().sum::<f64>();
-    if !(total <= max_samples as f64) {
+    if total.is_nan() || total > max_samples as f64 {
         return Err(TrajoptError::TooLarge {
             what: format!("samples of the initial trajectory resampled at {max_step} rad steps"),
             got: if total.is_finite() {
