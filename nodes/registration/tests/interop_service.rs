@@ -15,6 +15,19 @@ fn peer() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/interop/cyclone_peer.py")
 }
 
+/// Runs `script` in a private network namespace; its stdout, once it has exited with 0.
+fn run_script(script: &str) -> String {
+    let out = lfd_ros::netns::run_in_private_netns(script).expect("unshare -n must be available");
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        out.status.success(),
+        "status {:?}\nstdout: {stdout}\nstderr: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
 fn call(
     mapping: &str,
     domain: u32,
@@ -36,14 +49,7 @@ fn call(
         "export ROS_DOMAIN_ID={domain}\n{bin} --ros-args -p loopback_only:=true -p service_mapping:={mapping} -p log_level:=warn &\nP=$!\ntrap 'kill -9 $P 2>/dev/null || true' EXIT\n{calls}kill -TERM $P\ntimeout 20 tail --pid=$P -f /dev/null || {{ echo \"the node did not stop on SIGTERM\" >&2; kill -9 $P; exit 1; }}\nwait $P",
         bin = env!("CARGO_BIN_EXE_registration_node"),
     );
-    let out = lfd_ros::netns::run_in_private_netns(&script).expect("unshare -n must be available");
-    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
-    assert!(
-        out.status.success(),
-        "status {:?}\nstdout: {stdout}\nstderr: {}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = run_script(&script);
     stdout
         .lines()
         .filter(|l| l.starts_with('{'))
@@ -156,14 +162,7 @@ fn twenty_cyclone_clients_are_all_still_served_after_a_burst() {
         peer = peer().display(),
         req = req.display(),
     );
-    let out = lfd_ros::netns::run_in_private_netns(&script).expect("unshare -n must be available");
-    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
-    assert!(
-        out.status.success(),
-        "status {:?}\nstdout: {stdout}\nstderr: {}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let stdout = run_script(&script);
     let line = stdout
         .lines()
         .find(|l| l.starts_with('{'))
