@@ -38,8 +38,8 @@ trajopt:
     collision_check_distance: 0.04
     # most QPs per request when a request gives max_iterations 0
     max_qp_solves: 100
-    # most waypoints a request may plan, given and after resampling; more are refused at once (a
-    # knot segment plans a few hundred)
+    # most waypoints a request may plan, given and after resampling; more are refused at once
+    # (the knot's segments send 40 and plan at most 166)
     max_waypoints: 2000
     # most QPs a request may ask for in max_iterations; more are refused at once
     max_iterations: 1000

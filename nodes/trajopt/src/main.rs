@@ -90,7 +90,7 @@ fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "max_waypoints",
             ParamValue::Integer(2000),
-            "most waypoints a request may plan, given and after resampling; more are refused at once (a knot segment plans a few hundred)",
+            "most waypoints a request may plan, given and after resampling; more are refused at once (the knot's segments send 40 and plan at most 166)",
         )
         .range(2.0, 100000.0),
         ParamSpec::new(
