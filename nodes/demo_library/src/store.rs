@@ -120,7 +120,8 @@ fn write_schema(conn: &Connection) -> rusqlite::Result<()> {
 /// file). A crash or an error on the way leaves no file at `path`; before, SQLite created
 /// `path` empty first, and a crash or a failed first write left a 0-byte file that every later
 /// open refused. Another process creating the same library at the same moment wins the link;
-/// this one then opens that library.
+/// this one then opens that library. (A crash between the two steps leaves the temporary
+/// `.NAME.creating-PID-NS` file beside it, which nothing reads.)
 fn create_new(path: &Path) -> std::result::Result<(), String> {
     let name = path
         .file_name()
@@ -152,11 +153,13 @@ fn create_new(path: &Path) -> std::result::Result<(), String> {
             Err(_) if !path.exists() => std::fs::rename(&tmp, path).map_err(|e| e.to_string())?,
             Err(e) => return Err(e.to_string()),
         }
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::File::open(dir)
-                .and_then(|d| d.sync_all())
-                .map_err(|e| format!("cannot sync {}: {e}", dir.display()))?;
-        }
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        std::fs::File::open(dir)
+            .and_then(|d| d.sync_all())
+            .map_err(|e| format!("cannot sync {}: {e}", dir.display()))?;
         Ok(())
     })();
     let _ = std::fs::remove_file(&tmp);
@@ -203,6 +206,11 @@ impl Library {
             ));
         }
         if create && !path.exists() {
+            if path.symlink_metadata().is_ok() {
+                return Err(fail(
+                    "it is a symbolic link to a file that does not exist".into(),
+                ));
+            }
             create_new(path).map_err(|e| fail(format!("cannot create the library: {e}")))?;
         }
         let flags = OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX;

@@ -60,9 +60,10 @@ impl FitParams {
 pub const MAX_COORDINATE: f64 = 1e6;
 
 /// The most points a dense fit takes ([`TpsBasis::new`], the exact weighted fit). Its
-/// matrices grow as n² (at 10,000 points each n × n matrix is 800 MB, and a fit holds a few)
-/// and its solves as n³; beyond this an allocation would fail, which aborts the process.
-/// Services set lower limits of their own (the registration node's `max_points`).
+/// matrices grow as n² (at 10,000 points each n × n matrix is 800 MB, and a fit holds a few:
+/// several GB) and its solves as n³; at 50,000 points one allocation asked for 20 GB, and a
+/// failed allocation aborts the process. Services set lower limits of their own (the
+/// registration node's `max_points`).
 pub const MAX_DENSE_POINTS: usize = 10_000;
 
 /// Refuses a fit of more than [`MAX_DENSE_POINTS`] points, before anything is allocated.

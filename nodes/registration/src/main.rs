@@ -17,7 +17,8 @@ use lfd_msgs::lfd::{
 use lfd_msgs::visualization_msgs::MarkerArray;
 use lfd_registration::fit::MAX_DENSE_POINTS;
 use lfd_registration::node::{
-    handle_register, handle_transfer, markers, Limits, RegistrationRecord,
+    handle_register, handle_transfer, markers, refuse_register, refuse_transfer, Limits,
+    RegistrationRecord,
 };
 use lfd_ros::pace::Pacer;
 use lfd_ros::ros2_client::RmwRequestId;
@@ -136,28 +137,43 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     loop {
         let served: Served = tokio::select! {
             _ = &mut shutdown => break,
-            req = register_requests.next() => {
-                match req {
-                    Some(Ok((id, req))) => {
+            req = register_requests.next() => match req {
+                // Refused at once when over a limit or when the queue is full; else queued.
+                Some(Ok((id, req))) => match refuse_register(&req, &limits).or_else(|| workers.busy()) {
+                    Some(message) => {
+                        let resp = RegisterCloudsResponse { success: false, message, ..Default::default() };
+                        Served::Register(id, Box::new((resp, None)))
+                    }
+                    None => {
                         let job = Job::Register(id, Box::new(req));
                         workers.push(move || job.serve(&limits));
+                        continue;
                     }
-                    Some(Err(e)) => log::warn!("register_clouds: unreadable request: {e:?}"),
-                    None => break,
+                },
+                Some(Err(e)) => {
+                    log::warn!("register_clouds: unreadable request: {e:?}");
+                    continue;
                 }
-                continue;
-            }
-            req = transfer_requests.next() => {
-                match req {
-                    Some(Ok((id, req))) => {
+                None => break,
+            },
+            req = transfer_requests.next() => match req {
+                Some(Ok((id, req))) => match refuse_transfer(&req, &limits).or_else(|| workers.busy()) {
+                    Some(message) => {
+                        let resp = TransferTrajectoryResponse { success: false, message, ..Default::default() };
+                        Served::Transfer(id, Box::new((resp, None)))
+                    }
+                    None => {
                         let job = Job::Transfer(id, Box::new(req));
                         workers.push(move || job.serve(&limits));
+                        continue;
                     }
-                    Some(Err(e)) => log::warn!("transfer_trajectory: unreadable request: {e:?}"),
-                    None => break,
+                },
+                Some(Err(e)) => {
+                    log::warn!("transfer_trajectory: unreadable request: {e:?}");
+                    continue;
                 }
-                continue;
-            }
+                None => break,
+            },
             done = workers.next() => match done {
                 Ok(served) => served,
                 Err(e) => {

@@ -231,12 +231,21 @@ pub struct RegistrationRecord {
     pub frame_id: String,
 }
 
-fn run_registration(
+/// What a registration request checks before any heavy work: its frames and parameters,
+/// its clouds decoded, and their sizes within `limits`.
+struct CheckedClouds {
+    frame_id: String,
+    params: RpmParams,
+    source: Vec<[f64; 3]>,
+    target: Vec<[f64; 3]>,
+}
+
+fn check_clouds(
     source: &PointCloud2,
     target: &PointCloud2,
     params: &RegistrationParams,
     limits: &Limits,
-) -> Result<(RegistrationRecord, f64), String> {
+) -> Result<CheckedClouds, String> {
     let frame_id = frames_agree(source, target)?;
     let p = params_from_msg(params)?;
     let src = points_of("source", source)?;
@@ -245,6 +254,64 @@ fn run_registration(
     for (what, points) in [("source cloud", &src), ("target cloud", &tgt)] {
         check_point_limit(what, points, &p, limits.max_points, LIMIT).map_err(|e| e.to_string())?;
     }
+    Ok(CheckedClouds {
+        frame_id,
+        params: p,
+        source: src,
+        target: tgt,
+    })
+}
+
+/// The refusal of a `RegisterClouds` request, from the checks that cost little next to a
+/// registration (decoding, parameters, `limits`): the node runs them where it takes requests,
+/// so that an oversized request is refused at once rather than after the queue.
+pub fn refuse_register(req: &RegisterCloudsRequest, limits: &Limits) -> Option<String> {
+    check_clouds(&req.source, &req.target, &req.params, limits).err()
+}
+
+/// As [`refuse_register`], for `TransferTrajectory`.
+pub fn refuse_transfer(req: &TransferTrajectoryRequest, limits: &Limits) -> Option<String> {
+    if let Err(m) = transfer_limits(req, limits) {
+        return Some(m);
+    }
+    if req.use_transform {
+        return None;
+    }
+    check_clouds(&req.source, &req.target, &req.params, limits).err()
+}
+
+/// The pose and centre counts of a `TransferTrajectory` request within `limits`.
+fn transfer_limits(req: &TransferTrajectoryRequest, limits: &Limits) -> Result<(), String> {
+    let poses: usize = req.trajectories.iter().map(|t| t.poses.len()).sum();
+    if poses > limits.max_poses {
+        return Err(format!(
+            "{poses} poses in {} trajectories, more than the {} allowed; send them in parts or raise the registration node's max_poses parameter",
+            req.trajectories.len(),
+            limits.max_poses
+        ));
+    }
+    if req.use_transform && req.transform.centres.len() > limits.max_points {
+        return Err(format!(
+            "transform has {} centres, more than the {} allowed by the registration node's max_points parameter",
+            req.transform.centres.len(),
+            limits.max_points
+        ));
+    }
+    Ok(())
+}
+
+fn run_registration(
+    source: &PointCloud2,
+    target: &PointCloud2,
+    params: &RegistrationParams,
+    limits: &Limits,
+) -> Result<(RegistrationRecord, f64), String> {
+    let CheckedClouds {
+        frame_id,
+        params: p,
+        source: src,
+        target: tgt,
+    } = check_clouds(source, target, params, limits)?;
     let t = Instant::now();
     let registration = if params.setting == ROPE_TRANSFER {
         crate::rope::register_rope_aware(&src, &tgt, &p, &crate::rope::RopeTraceParams::default())
@@ -338,20 +405,8 @@ pub fn handle_transfer(
             req.trajectories.len()
         ));
     }
-    let poses: usize = req.trajectories.iter().map(|t| t.poses.len()).sum();
-    if poses > limits.max_poses {
-        return fail(format!(
-            "{poses} poses in {} trajectories, more than the {} allowed; send them in parts or raise the registration node's max_poses parameter",
-            req.trajectories.len(),
-            limits.max_poses
-        ));
-    }
-    if req.use_transform && req.transform.centres.len() > limits.max_points {
-        return fail(format!(
-            "transform has {} centres, more than the {} allowed by the registration node's max_points parameter",
-            req.transform.centres.len(),
-            limits.max_points
-        ));
+    if let Err(m) = transfer_limits(req, limits) {
+        return fail(m);
     }
     let (f, frame_id, cost, record) = if req.use_transform {
         match tps_from_msg(&req.transform) {

@@ -276,14 +276,7 @@ impl PreparedCloud {
     pub fn for_params(what: &'static str, points: &[[f64; 3]], params: &RpmParams) -> Result<Self> {
         if params.voxel > 0.0 {
             check_cloud(what, points, 5, None)?;
-            let down = lfd_cloud::voxel_downsample(points, params.voxel).map_err(|_| {
-                RegistrationError::InvalidParameter {
-                    name: "voxel",
-                    value: params.voxel.to_string(),
-                    reason: "must be finite and > 0",
-                }
-            })?;
-            Self::new(what, &down, params.scaling)
+            Self::new(what, &downsample(points, params.voxel)?, params.scaling)
         } else {
             Self::new(what, points, params.scaling)
         }
@@ -407,15 +400,12 @@ pub fn check_point_limit(
     max_points: usize,
     limit_name: &'static str,
 ) -> Result<usize> {
+    check_cloud(what, points, 5, None)?;
     let (got, after) = if params.voxel > 0.0 {
-        let kept = lfd_cloud::voxel_downsample(points, params.voxel)
-            .map_err(|_| RegistrationError::InvalidParameter {
-                name: "voxel",
-                value: params.voxel.to_string(),
-                reason: "must be finite and > 0",
-            })?
-            .len();
-        (kept, " after the voxel grid")
+        (
+            downsample(points, params.voxel)?.len(),
+            " after the voxel grid",
+        )
     } else {
         (points.len(), "")
     };
@@ -429,6 +419,21 @@ pub fn check_point_limit(
         });
     }
     Ok(got)
+}
+
+/// The voxel-grid centroids of `points` (already checked), the grid's own refusal named.
+fn downsample(points: &[[f64; 3]], voxel: f64) -> Result<Vec<[f64; 3]>> {
+    lfd_cloud::voxel_downsample(points, voxel).map_err(|e| {
+        let reason = match e {
+            lfd_cloud::CloudError::Parameter { reason, .. } => reason,
+            _ => "the voxel grid failed",
+        };
+        RegistrationError::InvalidParameter {
+            name: "voxel",
+            value: voxel.to_string(),
+            reason,
+        }
+    })
 }
 
 fn median(points: &[[f64; 3]]) -> [f64; 3] {

@@ -13,6 +13,9 @@ use tokio::task::JoinHandle;
 
 type Job<T> = Box<dyn FnOnce() -> T + Send + 'static>;
 
+/// Jobs that may wait, per job allowed to run; [`Workers::busy`] refuses more.
+pub const QUEUE_PER_WORKER: usize = 4;
+
 /// A queue of blocking jobs, `limit` of them running at once.
 ///
 /// # Example
@@ -23,6 +26,8 @@ type Job<T> = Box<dyn FnOnce() -> T + Send + 'static>;
 ///     let mut w = Workers::new(1);
 ///     w.push(|| 2 + 2);
 ///     w.push(|| 3 * 3);
+///     // One runs, one waits: room for 3 more before the queue is full.
+///     assert!(w.busy().is_none());
 ///     let a = w.next().await.unwrap();
 ///     let b = w.next().await.unwrap();
 ///     (a, b, w.is_idle())
@@ -65,6 +70,18 @@ impl<T: Send + 'static> Workers<T> {
         self.queue.len()
     }
 
+    /// The refusal of a new request when `limit` × 4 jobs already wait: a node answers it at
+    /// once ("busy") instead of queueing without bound (each waiting job holds its request).
+    pub fn busy(&self) -> Option<String> {
+        let waiting = self.queue.len();
+        (waiting >= QUEUE_PER_WORKER * self.limit).then(|| {
+            format!(
+                "busy: {waiting} requests are waiting for the node's {} workers (its max_concurrent parameter); try again later",
+                self.limit
+            )
+        })
+    }
+
     /// True when no job runs or waits.
     pub fn is_idle(&self) -> bool {
         self.running.is_empty() && self.queue.is_empty()
@@ -81,5 +98,37 @@ impl<T: Send + 'static> Workers<T> {
         };
         self.start();
         done
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With one worker held busy, 4 jobs may wait; the 5th finds the queue full, and once
+    /// the worker is free every queued job runs.
+    #[test]
+    fn a_full_queue_is_refused_as_busy() {
+        let rt = tokio::runtime::Builder::new_multi_thread().build().unwrap();
+        rt.block_on(async {
+            let (go, hold) = std::sync::mpsc::channel::<()>();
+            let mut w = Workers::new(1);
+            w.push(move || hold.recv().map_or(0, |_| 1));
+            for k in 0..4 {
+                assert!(w.busy().is_none(), "{k} waiting");
+                w.push(move || 10 + k);
+            }
+            let m = w.busy().unwrap();
+            assert!(
+                m.starts_with("busy: 4 requests are waiting for the node's 1 workers"),
+                "{m}"
+            );
+            go.send(()).unwrap();
+            let mut got = Vec::new();
+            while !w.is_idle() {
+                got.push(w.next().await.unwrap());
+            }
+            assert_eq!(got, [1, 10, 11, 12, 13]);
+        });
     }
 }

@@ -11,17 +11,17 @@
 
 use lfd_robot::pr2::Arm;
 use std::process::ExitCode;
-use std::sync::Arc;
+use std::sync::{Arc, RwLock};
 
 use futures::StreamExt;
-use lfd_msgs::lfd::PlanFollowTrajectory;
+use lfd_msgs::lfd::{PlanFollowTrajectory, PlanFollowTrajectoryResponse};
 use lfd_msgs::sensor_msgs::JointState;
 use lfd_msgs::sim::StringMsg;
 use lfd_robot::RobotModel;
 use lfd_ros::workers::Workers;
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 use lfd_trajopt::node::{
-    configuration_from_joint_state, handle_plan, obstacles_from_params, Planner,
+    configuration_from_joint_state, handle_plan, obstacles_from_params, plan_limits, Planner,
 };
 use lfd_trajopt::ScoOptions;
 
@@ -236,6 +236,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let mut desc_stream = descriptions.as_ref().map(|d| Box::pin(d.async_stream()));
     let mut requests = server.receive_request_stream();
     let mut current: Option<Vec<f64>> = None;
+    // The latest configuration, for plans that start after they were queued.
+    let state: Arc<RwLock<Option<Vec<f64>>>> = Arc::new(RwLock::new(None));
     let shutdown = lfd_ros::shutdown::signal();
     tokio::pin!(shutdown);
     loop {
@@ -244,7 +246,12 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             js = js_stream.next() => match js {
                 Some(Ok((msg, _))) => {
                     match configuration_from_joint_state(&planner.model, current.as_deref(), &msg) {
-                        Ok(q) => current = Some(q),
+                        Ok(q) => {
+                            if let Ok(mut c) = state.write() {
+                                *c = Some(q.clone());
+                            }
+                            current = Some(q);
+                        }
                         Err(e) => log::warn!("ignoring a joint state: {e}"),
                     }
                 }
@@ -266,6 +273,9 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                             log::info!("robot model {:?} from the robot description topic ({} joints)", p.model.name(), p.model.dof());
                             planner = Arc::new(p);
                             current = None;
+                            if let Ok(mut c) = state.write() {
+                                *c = None;
+                            }
                         }
                         Err(e) => log::warn!("ignoring the robot description: {e}"),
                     }
@@ -274,10 +284,24 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                 None => desc_stream = None,
             },
             req = requests.next() => match req {
-                Some(Ok((id, req))) => {
-                    let (planner, current) = (Arc::clone(&planner), current.clone());
-                    workers.push(move || (id, handle_plan(&planner, current.as_deref(), &req)));
-                }
+                // Refused at once when over a limit or when the queue is full; else queued, to
+                // plan from the joint state of when it starts.
+                Some(Ok((id, req))) => match plan_limits(&planner, &req).err().map(|e| e.to_string()).or_else(|| workers.busy()) {
+                    Some(message) => {
+                        log::warn!("plan_follow_trajectory: {message}");
+                        let resp = PlanFollowTrajectoryResponse { success: false, message, ..Default::default() };
+                        if let Err(e) = server.async_send_response(id, resp).await {
+                            log::error!("plan_follow_trajectory: cannot send the response: {e:?}");
+                        }
+                    }
+                    None => {
+                        let (planner, state) = (Arc::clone(&planner), Arc::clone(&state));
+                        workers.push(move || {
+                            let current = state.read().map_or(None, |c| c.clone());
+                            (id, handle_plan(&planner, current.as_deref(), &req))
+                        });
+                    }
+                },
                 Some(Err(e)) => log::warn!("plan_follow_trajectory: unreadable request: {e:?}"),
                 None => break,
             },

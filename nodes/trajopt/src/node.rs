@@ -180,11 +180,55 @@ fn seconds(d: &Duration) -> f64 {
     f64::from(d.sec) + f64::from(d.nanosec) * 1e-9
 }
 
+/// The request's sizes within the planner's limits: target poses per arm and initial points
+/// (`max_waypoints`, as given; the resampled count is checked in [`plan`]) and QPs
+/// (`max_iterations`). Cheap next to a plan: the node checks them where it takes requests, so
+/// that an oversized one is refused at once.
+///
+/// # Errors
+/// [`TrajoptError::TooLarge`] naming the first count over its limit.
+pub fn plan_limits(
+    planner: &Planner,
+    req: &PlanFollowTrajectoryRequest,
+) -> Result<(), TrajoptError> {
+    if req.max_iterations as usize > planner.max_iterations {
+        return Err(TrajoptError::TooLarge {
+            what: "max_iterations".into(),
+            got: req.max_iterations as usize,
+            limit: planner.max_iterations,
+            param: "max_iterations",
+        });
+    }
+    let counts = req
+        .arms
+        .iter()
+        .zip(&req.target_poses)
+        .map(|(name, poses)| (format!("target poses of arm {name:?}"), poses.poses.len()))
+        .chain(std::iter::once((
+            "points of the initial trajectory".to_string(),
+            req.initial.points.len(),
+        )));
+    for (what, got) in counts {
+        if got > planner.max_waypoints {
+            return Err(TrajoptError::TooLarge {
+                what,
+                got,
+                limit: planner.max_waypoints,
+                param: "max_waypoints",
+            });
+        }
+    }
+    Ok(())
+}
+
 /// The planning input of a request.
 ///
 /// # Errors
 /// [`TrajoptError`] naming the bad field: unknown arm, NaN or non-unit target poses, poses in
 /// another frame, bad weights, and everything [`plan`] checks later.
+///
+/// # Errors
+/// As [`plan_limits`], and every malformed field.
 pub fn request_to_input(
     planner: &Planner,
     current: Option<&[f64]>,
@@ -200,16 +244,7 @@ pub fn request_to_input(
             got: req.target_poses.len(),
         });
     }
-    for (name, poses) in req.arms.iter().zip(&req.target_poses) {
-        if poses.poses.len() > planner.max_waypoints {
-            return Err(TrajoptError::TooLarge {
-                what: format!("target poses of arm {name:?}"),
-                got: poses.poses.len(),
-                limit: planner.max_waypoints,
-                param: "max_waypoints",
-            });
-        }
-    }
+    plan_limits(planner, req)?;
     let root = planner.model.root_link().to_string();
     let mut arms = Vec::new();
     let mut targets = Vec::new();
@@ -268,14 +303,6 @@ pub fn request_to_input(
     }
     if check("collision_margin", req.collision_margin)? > 0.0 {
         options.collision_margin = req.collision_margin;
-    }
-    if req.max_iterations as usize > planner.max_iterations {
-        return Err(TrajoptError::TooLarge {
-            what: "max_iterations".into(),
-            got: req.max_iterations as usize,
-            limit: planner.max_iterations,
-            param: "max_iterations",
-        });
     }
     if req.max_iterations > 0 {
         options.max_qp_solves = req.max_iterations as usize;

@@ -64,7 +64,8 @@ pub fn arc_length_samples(
             ((d / max_step) - 1e-9).ceil().max(1.0)
         })
         .collect();
-    // Counted in f64 first: a NaN or an astronomically long step is refused, not cast.
+    // Counted in f64 first: an astronomically long step is refused, not cast. (A NaN step
+    // counts as one part; `plan` refuses non-finite joint values before resampling.)
     let total = 1.0 + parts_w.iter().sum::<f64>();
     if total.is_nan() || total > max_samples as f64 {
         return Err(TrajoptError::TooLarge {
