@@ -13,8 +13,10 @@ use tokio::task::JoinHandle;
 
 type Job<T> = Box<dyn FnOnce() -> T + Send + 'static>;
 
-/// Jobs that may wait, per job allowed to run; [`Workers::busy`] refuses more.
-pub const QUEUE_PER_WORKER: usize = 4;
+/// Jobs that may wait, per job allowed to run; [`Workers::busy`] refuses more. Generous: a
+/// node checks its size limits before it queues a request, so each waiting one is bounded, and
+/// a burst of 100 clients is queued, not refused.
+pub const QUEUE_PER_WORKER: usize = 64;
 
 /// A queue of blocking jobs, `limit` of them running at once.
 ///
@@ -26,7 +28,7 @@ pub const QUEUE_PER_WORKER: usize = 4;
 ///     let mut w = Workers::new(1);
 ///     w.push(|| 2 + 2);
 ///     w.push(|| 3 * 3);
-///     // One runs, one waits: room for 3 more before the queue is full.
+///     // One runs, one waits: room for more before the queue is full.
 ///     assert!(w.busy().is_none());
 ///     let a = w.next().await.unwrap();
 ///     let b = w.next().await.unwrap();
@@ -70,8 +72,9 @@ impl<T: Send + 'static> Workers<T> {
         self.queue.len()
     }
 
-    /// The refusal of a new request when `limit` × 4 jobs already wait: a node answers it at
-    /// once ("busy") instead of queueing without bound (each waiting job holds its request).
+    /// The refusal of a new request when `limit` × [`QUEUE_PER_WORKER`] jobs already wait: a
+    /// node answers it at once ("busy") instead of queueing without bound (each waiting job
+    /// holds its request).
     pub fn busy(&self) -> Option<String> {
         let waiting = self.queue.len();
         (waiting >= QUEUE_PER_WORKER * self.limit).then(|| {
@@ -105,8 +108,8 @@ impl<T: Send + 'static> Workers<T> {
 mod tests {
     use super::*;
 
-    /// With one worker held busy, 4 jobs may wait; the 5th finds the queue full, and once
-    /// the worker is free every queued job runs.
+    /// With one worker held busy, `QUEUE_PER_WORKER` jobs may wait; the next finds the queue
+    /// full, and once the worker is free every queued job runs, in order.
     #[test]
     fn a_full_queue_is_refused_as_busy() {
         let rt = tokio::runtime::Builder::new_multi_thread().build().unwrap();
@@ -114,13 +117,13 @@ mod tests {
             let (go, hold) = std::sync::mpsc::channel::<()>();
             let mut w = Workers::new(1);
             w.push(move || hold.recv().map_or(0, |_| 1));
-            for k in 0..4 {
+            for k in 0..QUEUE_PER_WORKER {
                 assert!(w.busy().is_none(), "{k} waiting");
                 w.push(move || 10 + k);
             }
             let m = w.busy().unwrap();
             assert!(
-                m.starts_with("busy: 4 requests are waiting for the node's 1 workers"),
+                m.starts_with("busy: 64 requests are waiting for the node's 1 workers"),
                 "{m}"
             );
             go.send(()).unwrap();
@@ -128,7 +131,10 @@ mod tests {
             while !w.is_idle() {
                 got.push(w.next().await.unwrap());
             }
-            assert_eq!(got, [1, 10, 11, 12, 13]);
+            let expected: Vec<usize> = std::iter::once(1)
+                .chain(10..10 + QUEUE_PER_WORKER)
+                .collect();
+            assert_eq!(got, expected);
         });
     }
 }
