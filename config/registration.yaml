@@ -25,5 +25,5 @@ registration:
     # most poses one TransferTrajectory request may send, all trajectories together
     max_poses: 10000
     # requests worked on at once, off the thread that takes requests (more wait in order of
-    # arrival)
+    # arrival, up to 64 per worker; beyond that the reply is busy)
     max_concurrent: 2

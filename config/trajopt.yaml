@@ -43,8 +43,8 @@ trajopt:
     max_waypoints: 2000
     # most QPs a request may ask for in max_iterations; more are refused at once
     max_iterations: 1000
-    # requests planned at once, off the thread that takes requests and joint states (more wait
-    # in order of arrival)
+    # requests worked on at once, off the thread that takes requests (more wait in order of
+    # arrival, up to 64 per worker; beyond that the reply is busy)
     max_concurrent: 2
     # longest joint-space step of the initial trajectory (rad; every given point is kept, longer
     # steps are cut; 0 = keep its steps); 0.03, finer than rapprentice's 0.1, keeps the plan close

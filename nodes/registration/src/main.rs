@@ -22,7 +22,7 @@ use lfd_registration::node::{
 };
 use lfd_ros::pace::Pacer;
 use lfd_ros::ros2_client::RmwRequestId;
-use lfd_ros::workers::Workers;
+use lfd_ros::workers::{max_concurrent_spec, Workers};
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 
 fn specs() -> Vec<ParamSpec> {
@@ -50,12 +50,7 @@ fn specs() -> Vec<ParamSpec> {
             "most poses one TransferTrajectory request may send, all trajectories together",
         )
         .range(1.0, 1e7),
-        ParamSpec::new(
-            "max_concurrent",
-            ParamValue::Integer(2),
-            "requests worked on at once, off the thread that takes requests (more wait in order of arrival)",
-        )
-        .range(1.0, 64.0),
+        max_concurrent_spec(),
     ]
 }
 
@@ -113,7 +108,9 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         max_points: int_param(&rt, "max_points")?,
         max_poses: int_param(&rt, "max_poses")?,
     };
-    let max_concurrent = int_param(&rt, "max_concurrent")?.max(1);
+    // Requests are taken as they come and served on the blocking pool, `max_concurrent` at a
+    // time: a long registration never keeps the node from taking (and queueing) the next one.
+    let mut workers: Workers<Served> = Workers::from_params(&rt.params)?;
     let mapping = rt.config.service_mapping;
     let register_name = rt.private_name("register_clouds")?;
     let transfer_name = rt.private_name("transfer_trajectory")?;
@@ -122,18 +119,16 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let marker_pub = rt.publisher::<MarkerArray>("~/markers", &qos::latched())?;
     let mut pacer = Pacer::new(Duration::from_millis(20));
     log::info!(
-        "serving {register_name:?} and {transfer_name:?} ({mapping:?} service mapping; up to {} points per cloud, {} poses per request, {max_concurrent} at once)",
+        "serving {register_name:?} and {transfer_name:?} ({mapping:?} service mapping; up to {} points per cloud, {} poses per request, {} at once)",
         limits.max_points,
-        limits.max_poses
+        limits.max_poses,
+        workers.limit()
     );
 
     let mut register_requests = register.receive_request_stream();
     let mut transfer_requests = transfer.receive_request_stream();
     let shutdown = lfd_ros::shutdown::signal();
     tokio::pin!(shutdown);
-    // Requests are taken as they come and served on the blocking pool, `max_concurrent` at a
-    // time: a long registration never keeps the node from taking (and queueing) the next one.
-    let mut workers: Workers<Served> = Workers::new(max_concurrent);
     loop {
         let served: Served = tokio::select! {
             _ = &mut shutdown => break,

@@ -11,12 +11,29 @@ use std::collections::VecDeque;
 use futures::stream::{FuturesUnordered, StreamExt};
 use tokio::task::JoinHandle;
 
+use crate::error::RuntimeError;
+use crate::params::{ParamSpec, ParamValue, Params};
+
 type Job<T> = Box<dyn FnOnce() -> T + Send + 'static>;
 
 /// Jobs that may wait, per job allowed to run; [`Workers::busy`] refuses more. Generous: a
 /// node checks its size limits before it queues a request, so each waiting one is bounded, and
 /// a burst of 100 clients is queued, not refused.
 pub const QUEUE_PER_WORKER: usize = 64;
+
+/// The name of the parameter that sets how many jobs run at once.
+pub const MAX_CONCURRENT: &str = "max_concurrent";
+
+/// The `max_concurrent` parameter, declared once for every node that serves through
+/// [`Workers`].
+pub fn max_concurrent_spec() -> ParamSpec {
+    ParamSpec::new(
+        MAX_CONCURRENT,
+        ParamValue::Integer(2),
+        "requests worked on at once, off the thread that takes requests (more wait in order of arrival, up to 64 per worker; beyond that the reply is busy)",
+    )
+    .range(1.0, 64.0)
+}
 
 /// A queue of blocking jobs, `limit` of them running at once.
 ///
@@ -52,6 +69,18 @@ impl<T: Send + 'static> Workers<T> {
         }
     }
 
+    /// Workers as the node's `max_concurrent` parameter ([`max_concurrent_spec`]) says.
+    ///
+    /// # Errors
+    /// The parameter is missing or not a positive integer.
+    pub fn from_params(params: &Params) -> Result<Self, RuntimeError> {
+        let v = params.int(MAX_CONCURRENT)?;
+        let limit = usize::try_from(v).map_err(|_| RuntimeError::Parameter {
+            message: format!("{MAX_CONCURRENT} = {v} must be >= 1"),
+        })?;
+        Ok(Self::new(limit))
+    }
+
     /// Queues `job`; it starts when fewer than `limit` jobs run.
     pub fn push(&mut self, job: impl FnOnce() -> T + Send + 'static) {
         self.queue.push_back(Box::new(job));
@@ -65,6 +94,11 @@ impl<T: Send + 'static> Workers<T> {
             };
             self.running.push(tokio::task::spawn_blocking(job));
         }
+    }
+
+    /// Jobs allowed to run at once.
+    pub fn limit(&self) -> usize {
+        self.limit
     }
 
     /// Jobs waiting to start.

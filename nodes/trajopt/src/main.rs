@@ -18,7 +18,7 @@ use lfd_msgs::lfd::{PlanFollowTrajectory, PlanFollowTrajectoryResponse};
 use lfd_msgs::sensor_msgs::JointState;
 use lfd_msgs::sim::StringMsg;
 use lfd_robot::RobotModel;
-use lfd_ros::workers::Workers;
+use lfd_ros::workers::{max_concurrent_spec, Workers};
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 use lfd_trajopt::node::{
     configuration_from_joint_state, handle_plan, obstacles_from_params, plan_limits, Planner,
@@ -99,12 +99,7 @@ fn specs() -> Vec<ParamSpec> {
             "most QPs a request may ask for in max_iterations; more are refused at once",
         )
         .range(1.0, 100000.0),
-        ParamSpec::new(
-            "max_concurrent",
-            ParamValue::Integer(2),
-            "requests planned at once, off the thread that takes requests and joint states (more wait in order of arrival)",
-        )
-        .range(1.0, 64.0),
+        max_concurrent_spec(),
         ParamSpec::new(
             "resample_max_step",
             ParamValue::Double(0.03),
@@ -213,8 +208,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let mut planner = Arc::new(planner_from(&rt, model)?);
     // Plans are made on the blocking pool, `max_concurrent` at a time: a long plan never keeps
     // the node from reading joint states and taking the next request.
-    let max_concurrent = usize::try_from(rt.params.int("max_concurrent")?).map_err(param_err)?;
-    let mut workers = Workers::new(max_concurrent);
+    let mut workers = Workers::from_params(&rt.params)?;
     let desc_topic_name = rt.params.str("robot_description_topic")?;
     let descriptions = if desc_topic_name.is_empty() {
         None
