@@ -190,6 +190,11 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
     let mut find_reqs = find_srv.receive_request_stream();
     let (look_tx, mut look_rx) =
         tokio::sync::mpsc::unbounded_channel::<(u64, usize, Result<LookCloud, String>)>();
+    let looks = LookFetcher {
+        client: rope_client.clone(),
+        tx: look_tx,
+        timeout: look_timeout,
+    };
     let mut latest_raw: Option<PointCloud2> = None;
     // The robot's state as last received: the first sample of a recording (see START below).
     let mut latest_js: Option<JointState> = None;
@@ -203,7 +208,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             Some(msg) = js_stream.next() => {
                 let Ok((js, _)) = msg else { continue };
                 latest_js = Some(js.clone());
-                on_joint_state(&mut recorder, &tf, &base_frame, js, &rope_client, &look_tx, look_timeout, &latest_raw);
+                on_joint_state(&mut recorder, &tf, &base_frame, js, &looks, &latest_raw);
             },
             Some(msg) = tf_stream.next() => {
                 if let Ok((m, _)) = msg {
@@ -221,7 +226,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             Some((take, number, r)) = look_rx.recv() => {
                 match r {
                     Ok(look) => if let Err(e) = recorder.attach_look(take, number, look) { log::warn!("{e}"); },
-                    Err(e) => log::warn!("look after release {number}: {e}"),
+                    Err(e) => looks.failed(&mut recorder, take, number, &e, &latest_raw),
                 }
             },
             Some(req) = record_reqs.next() => {
@@ -246,7 +251,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     // trajectory's result, and whether it made the segment varied by run.)
                     for js in states_until_published_after(&mut js_stream, now_ns(), state_sync).await {
                         latest_js = Some(js.clone());
-                        on_joint_state(&mut recorder, &tf, &base_frame, js, &rope_client, &look_tx, look_timeout, &latest_raw);
+                        on_joint_state(&mut recorder, &tf, &base_frame, js, &looks, &latest_raw);
                     }
                     while let Some(Some(Ok((m, _)))) = tf_stream.next().now_or_never() {
                         on_tf(&mut recorder, m);
@@ -259,7 +264,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                         latest_js = Some(js);
                     }
                 }
-                let resp = handle_record(&mut recorder, &mut library, &mut index, &req, &rope_client, &tf, &base_frame, look_timeout, latest_raw.clone(), &mut look_rx).await;
+                let resp = handle_record(&mut recorder, &mut library, &mut index, &req, &looks, &tf, &base_frame, &latest_raw, &mut look_rx).await;
                 if req.command == RecordDemoRequest::START && resp.success {
                     // The recording's first sample is the robot as it stands at START, so
                     // that the samples (every joint state, or one per `max_record_rate` period from
@@ -267,7 +272,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     // on the same simulated instants whether or not a joint state happened to
                     // arrive between START and the first motion.
                     if let Some(js) = latest_js.clone() {
-                        on_joint_state(&mut recorder, &tf, &base_frame, js, &rope_client, &look_tx, look_timeout, &latest_raw);
+                        on_joint_state(&mut recorder, &tf, &base_frame, js, &looks, &latest_raw);
                     }
                     for m in &statics {
                         let t = m.transforms.first().map(|x| stamp_ns(&x.header.stamp)).unwrap_or(0);
@@ -328,6 +333,47 @@ fn on_tf(recorder: &mut Recorder, m: TFMessage) {
 
 type LookSender = tokio::sync::mpsc::UnboundedSender<(u64, usize, Result<LookCloud, String>)>;
 
+/// Takes the looks after releases off the receive loop: each result comes back on the
+/// node's look channel as `(take, boundary number, look)`.
+struct LookFetcher {
+    client: RopeClient,
+    tx: LookSender,
+    timeout: f64,
+}
+
+impl LookFetcher {
+    fn spawn(&self, take: u64, number: usize, raw: &Option<PointCloud2>) {
+        let (client, tx, raw, timeout) = (
+            self.client.clone(),
+            self.tx.clone(),
+            raw.clone(),
+            self.timeout,
+        );
+        tokio::spawn(async move {
+            let r = fetch_look(client, timeout, raw).await;
+            let _ = tx.send((take, number, r));
+        });
+    }
+
+    /// A look that failed: tried again while the rope is still as the release left it
+    /// ([`Recorder::look_failed`]).
+    fn failed(
+        &self,
+        recorder: &mut Recorder,
+        take: u64,
+        number: usize,
+        why: &str,
+        raw: &Option<PointCloud2>,
+    ) {
+        if recorder.look_failed(take, number, why) {
+            log::warn!("the look after release {number} failed ({why}); trying again");
+            self.spawn(take, number, raw);
+        } else {
+            log::warn!("the look after release {number} failed: {why}");
+        }
+    }
+}
+
 /// A `/joint_states` message: a sample with the tool poses from TF at its stamp (or the
 /// latest), and at a release that ends a segment, a look for the next one.
 #[allow(clippy::too_many_arguments)]
@@ -336,9 +382,7 @@ fn on_joint_state(
     tf: &TfListener,
     base_frame: &str,
     js: JointState,
-    rope_client: &RopeClient,
-    look_tx: &LookSender,
-    look_timeout: f64,
+    looks: &LookFetcher,
     latest_raw: &Option<PointCloud2>,
 ) {
     if !recorder.is_recording() {
@@ -377,11 +421,7 @@ fn on_joint_state(
             b.stamp_ns as f64 * 1e-9,
             b.number
         );
-        let (client, tx, raw) = (rope_client.clone(), look_tx.clone(), latest_raw.clone());
-        tokio::spawn(async move {
-            let r = fetch_look(client, look_timeout, raw).await;
-            let _ = tx.send((b.take, b.number, r));
-        });
+        looks.spawn(b.take, b.number, latest_raw);
     }
 }
 
@@ -391,11 +431,10 @@ async fn handle_record(
     library: &mut MaybeLibrary,
     index: &mut NearestIndex,
     req: &RecordDemoRequest,
-    rope: &RopeClient,
+    looks: &LookFetcher,
     tf: &TfListener,
     base_frame: &str,
-    look_timeout: f64,
-    raw: Option<PointCloud2>,
+    raw: &Option<PointCloud2>,
     look_rx: &mut tokio::sync::mpsc::UnboundedReceiver<(u64, usize, Result<LookCloud, String>)>,
 ) -> RecordDemoResponse {
     let lib = match library {
@@ -423,7 +462,7 @@ async fn handle_record(
                     "LOOK while recording: STOP or CANCEL the segment first".into(),
                 );
             }
-            let look = match fetch_look(rope.clone(), look_timeout, raw).await {
+            let look = match fetch_look(looks.client.clone(), looks.timeout, raw.clone()).await {
                 Ok(l) => l,
                 Err(e) => return reply(recorder, false, format!("LOOK: {e}")),
             };
@@ -458,19 +497,15 @@ async fn handle_record(
                 );
             }
             // Looks after releases still on their way (a failed one only matters if its
-            // segment exists: `finish` says so).
-            let deadline = tokio::time::Instant::now() + Duration::from_secs_f64(look_timeout);
-            let mut failed: Vec<usize> = Vec::new();
-            while recorder.missing_looks().iter().any(|n| !failed.contains(n)) {
+            // segment exists: `finish` says so, with why it failed).
+            let deadline = tokio::time::Instant::now() + Duration::from_secs_f64(looks.timeout);
+            while !recorder.missing_looks().is_empty() {
                 match tokio::time::timeout_at(deadline, look_rx.recv()).await {
                     Ok(Some((take, number, Ok(look)))) => {
                         let _ = recorder.attach_look(take, number, look);
                     }
                     Ok(Some((take, number, Err(e)))) => {
-                        if Some(take) == recorder.current_take() {
-                            log::warn!("the look after release {number} failed: {e}");
-                            failed.push(number);
-                        }
+                        looks.failed(recorder, take, number, &e, raw)
                     }
                     _ => break,
                 }

@@ -131,10 +131,22 @@ struct Take {
     samples: Vec<Sample>,
     names: Vec<String>,
     bag: Vec<BagMessage>,
-    /// Sample index of each release that completes a grasp, and the look taken after it.
-    boundaries: Vec<(usize, Option<LookCloud>)>,
+    /// Each release that completes a grasp, and the look taken after it.
+    boundaries: Vec<Boundary>,
     grasped: bool,
     skipped: usize,
+}
+
+/// A release that ends a segment, and where the next segment's look stands.
+#[derive(Debug, Clone)]
+struct Boundary {
+    /// Sample index of the release.
+    end: usize,
+    look: Option<LookCloud>,
+    /// Why the last try at the look failed (kept while a retry is on its way).
+    failure: Option<String>,
+    /// A try at the look is on its way.
+    pending: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -359,7 +371,12 @@ impl Recorder {
         } else if t.grasped {
             t.grasped = false;
             let number = t.boundaries.len();
-            t.boundaries.push((idx, None));
+            t.boundaries.push(Boundary {
+                end: idx,
+                look: None,
+                failure: None,
+                pending: true,
+            });
             let stamp_ns = t.samples[idx].stamp_ns;
             t.bag.push(Self::event(
                 stamp_ns,
@@ -402,8 +419,34 @@ impl Recorder {
                 cdr: c.clone(),
             });
         }
-        slot.1 = Some(cloud);
+        slot.look = Some(cloud);
+        slot.pending = false;
         Ok(())
+    }
+
+    /// The look after boundary `number` of take `take` failed (`why`).
+    ///
+    /// # Returns
+    /// Whether to try again: only for the take being recorded, while the look is still missing
+    /// and no gripper has closed since that release, so that a later frame still shows the
+    /// rope as the release left it. If not, the failure is kept and [`Recorder::finish`]
+    /// names it.
+    pub fn look_failed(&mut self, take: u64, number: usize, why: &str) -> bool {
+        let current = self.take;
+        let State::Recording(t) = &mut self.state else {
+            return false;
+        };
+        let last = t.boundaries.len().checked_sub(1);
+        let untouched = !t.grasped && last == Some(number);
+        let Some(slot) = t.boundaries.get_mut(number).filter(|_| take == current) else {
+            return false;
+        };
+        if slot.look.is_some() {
+            return false;
+        }
+        slot.failure = Some(why.to_string());
+        slot.pending = untouched;
+        untouched
     }
 
     /// Fills the tool poses that were not available when their sample came in (TF arriving
@@ -430,14 +473,15 @@ impl Recorder {
         missing
     }
 
-    /// Segment boundaries still waiting for their look cloud.
+    /// Segment boundaries whose look cloud is still on its way (not those whose look failed
+    /// for good: [`Recorder::look_failed`]).
     pub fn missing_looks(&self) -> Vec<usize> {
         match &self.state {
             State::Recording(t) => t
                 .boundaries
                 .iter()
                 .enumerate()
-                .filter(|(_, b)| b.1.is_none())
+                .filter(|(_, b)| b.look.is_none() && b.pending)
                 .map(|(i, _)| i)
                 .collect(),
             _ => Vec::new(),
@@ -470,17 +514,16 @@ impl Recorder {
         }
         let cfg = &self.config;
         // Segment ranges: up to each completing release; a tail without a grasp joins the last.
-        let mut ranges: Vec<(usize, usize, Option<&LookCloud>)> = Vec::new();
+        // Each range's look: the take's own, then the one after each release (`Err` with why
+        // it is missing; checked below, once we know whether the tail is a segment).
+        type Look<'a> = std::result::Result<&'a LookCloud, Option<&'a str>>;
+        let mut ranges: Vec<(usize, usize, Look)> = Vec::new();
         let mut begin = 0usize;
-        let mut look: Option<&LookCloud> = Some(&t.look);
-        for (b, (end, next_look)) in t.boundaries.iter().enumerate() {
-            ranges.push((begin, *end, look));
-            begin = end + 1;
-            look = next_look.as_ref();
-            if look.is_none() && begin < t.samples.len() {
-                // Checked below, once we know whether the tail is a segment.
-                let _ = b;
-            }
+        let mut look: Look = Ok(&t.look);
+        for b in &t.boundaries {
+            ranges.push((begin, b.end, look));
+            begin = b.end + 1;
+            look = b.look.as_ref().ok_or(b.failure.as_deref());
         }
         let n = t.samples.len();
         if begin < n {
@@ -501,11 +544,17 @@ impl Recorder {
         let mut segments = Vec::new();
         for (k, (a, b, look)) in ranges.iter().enumerate() {
             let index = demo.next_index + k as u32;
-            let look = look.ok_or_else(|| {
-                DemoError::Recording(format!(
-                    "STOP: segment {index} has no look cloud (the rope cloud after the release at {:.3} s did not arrive; is perception running?)",
-                    t.samples[*a].stamp_ns as f64 * 1e-9
-                ))
+            let look = look.map_err(|why| {
+                // The release is the last sample of the segment before.
+                let at = t.samples[a.saturating_sub(1)].stamp_ns as f64 * 1e-9;
+                DemoError::Recording(match why {
+                    Some(why) => format!(
+                        "STOP: segment {index} has no look cloud (the look after the release at {at:.3} s failed: {why})"
+                    ),
+                    None => format!(
+                        "STOP: segment {index} has no look cloud (the rope cloud after the release at {at:.3} s did not arrive; is perception running?)"
+                    ),
+                })
             })?;
             let rows = &t.samples[*a..=*b];
             let mut tool_poses = vec![Vec::with_capacity(rows.len()); cfg.tool_frames.len()];

@@ -78,10 +78,18 @@ async fn record_a_demonstration_over_dds() {
     let perception_bin =
         lfd_ros::process::sibling_binary("perception_node", "lfd_perception").unwrap();
     let _perception = spawn(perception_bin.to_str().unwrap(), domain, &[]);
+    // look_timeout above its default (5 s): on two loaded cores a 640 x 480 camera frame
+    // (best effort, 10 MB) can miss the look after a release, and in this scripted motion the
+    // next grasp follows 50 ms later, leaving no time to look again.
     let _library = spawn(
         env!("CARGO_BIN_EXE_demo_library_node"),
         domain,
-        &["-p".into(), format!("library:={}", lib_path.display())],
+        &[
+            "-p".into(),
+            format!("library:={}", lib_path.display()),
+            "-p".into(),
+            "look_timeout:=20.0".into(),
+        ],
     );
     let mut rt = testing::test_node("demo_test_robot", domain).unwrap();
 

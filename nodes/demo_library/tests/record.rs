@@ -85,6 +85,59 @@ fn two_grasps_make_two_segments_with_their_own_looks() {
 }
 
 #[test]
+fn a_failed_look_is_tried_again_only_while_the_rope_is_untouched_and_stop_names_why() {
+    let mut r = Recorder::new(RecorderConfig::default()).unwrap();
+    r.look("overhand_knot", "demo-000001".into(), look(50, 0.6))
+        .unwrap();
+    r.start(0).unwrap();
+    // Closed on [50, 100) and [200, 250): the release at 100 begins segment 1.
+    let samples = scripted_samples(300, 2, 1_000_000_000);
+    let mut it = samples.into_iter();
+    let mut boundary = None;
+    for s in it.by_ref().take(120) {
+        boundary = boundary.or(r.on_sample(s));
+    }
+    let b = boundary.unwrap();
+    assert!(
+        !r.look_failed(b.take + 1, b.number, "stale"),
+        "a look of another take is not tried again"
+    );
+    assert!(
+        r.look_failed(b.take, b.number, "no camera frame within 4.00 s"),
+        "no gripper has closed since the release: a later frame still shows that rope"
+    );
+    assert_eq!(r.missing_looks(), vec![0], "the retry is on its way");
+    // The next grasp begins (sample 200): a look now would show the rope being moved.
+    for s in it.by_ref().take(90) {
+        assert_eq!(r.on_sample(s), None);
+    }
+    assert!(!r.look_failed(b.take, b.number, "perception: no rope in view"));
+    assert_eq!(r.missing_looks(), Vec::<usize>::new(), "failed for good");
+    for s in it {
+        r.on_sample(s);
+    }
+    let e = r.finish(true, false, "", 0).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "STOP: segment 1 has no look cloud (the look after the release at 3.000 s failed: \
+         perception: no rope in view)"
+    );
+    // A look that came in is never replaced by a failure.
+    let mut r = Recorder::new(RecorderConfig::default()).unwrap();
+    r.look("overhand_knot", "demo-000002".into(), look(50, 0.6))
+        .unwrap();
+    r.start(0).unwrap();
+    let mut boundary = None;
+    for s in scripted_samples(120, 2, 0) {
+        boundary = boundary.or(r.on_sample(s));
+    }
+    let b = boundary.unwrap();
+    r.attach_look(b.take, b.number, look(40, 0.7)).unwrap();
+    assert!(!r.look_failed(b.take, b.number, "late"));
+    assert_eq!(r.finish(true, false, "", 0).unwrap().segments.len(), 2);
+}
+
+#[test]
 fn a_grasp_held_at_stop_is_its_own_segment_and_rounds_continue_the_demo() {
     let mut r = Recorder::new(RecorderConfig::default()).unwrap();
     r.look("t", "demo-000007".into(), look(10, 0.6)).unwrap();
