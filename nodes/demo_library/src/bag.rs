@@ -61,8 +61,17 @@ pub fn schema(type_name: &str) -> Option<String> {
     Some(parts.join(SEP))
 }
 
-fn mcap_err(e: mcap::McapError) -> DemoError {
-    DemoError::Mcap(e.to_string())
+/// An MCAP error with what caused it (an I/O error says which: "No space left on device").
+fn mcap_err(path: &Path) -> impl Fn(mcap::McapError) -> DemoError + '_ {
+    move |e| {
+        let mut text = format!("cannot write {}: {e}", path.display());
+        let mut cause = std::error::Error::source(&e);
+        while let Some(c) = cause {
+            text += &format!(": {c}");
+            cause = c.source();
+        }
+        DemoError::Mcap(text)
+    }
 }
 
 /// Writes `messages` as the bag directory `dir` (created; must not exist) holding
@@ -79,7 +88,7 @@ pub fn write_bag(dir: &Path, name: &str, messages: &[BagMessage]) -> Result<()> 
         .profile("ros2")
         .library(concat!("lfd_demo_library ", env!("CARGO_PKG_VERSION")))
         .compression(None);
-    let mut w = opts.create(BufWriter::new(file)).map_err(mcap_err)?;
+    let mut w = opts.create(BufWriter::new(file)).map_err(mcap_err(&path))?;
     let mut schemas: BTreeMap<&str, u16> = BTreeMap::new();
     let mut channels: BTreeMap<(&str, &str), (u16, u64)> = BTreeMap::new();
     for (seq, m) in messages.iter().enumerate() {
@@ -91,7 +100,7 @@ pub fn write_bag(dir: &Path, name: &str, messages: &[BagMessage]) -> Result<()> 
                 })?;
                 let id = w
                     .add_schema(m.type_name, "ros2msg", text.as_bytes())
-                    .map_err(mcap_err)?;
+                    .map_err(mcap_err(&path))?;
                 schemas.insert(m.type_name, id);
                 id
             }
@@ -107,7 +116,7 @@ pub fn write_bag(dir: &Path, name: &str, messages: &[BagMessage]) -> Result<()> 
                 meta.insert("offered_qos_profiles".to_string(), String::new());
                 let id = w
                     .add_channel(schema_id, &m.topic, "cdr", &meta)
-                    .map_err(mcap_err)?;
+                    .map_err(mcap_err(&path))?;
                 channels.insert(key, (id, 1));
                 id
             }
@@ -121,9 +130,9 @@ pub fn write_bag(dir: &Path, name: &str, messages: &[BagMessage]) -> Result<()> 
             },
             &m.cdr,
         )
-        .map_err(mcap_err)?;
+        .map_err(mcap_err(&path))?;
     }
-    w.finish().map_err(mcap_err)?;
+    w.finish().map_err(mcap_err(&path))?;
     let buf = w.into_inner();
     let file = buf
         .into_inner()

@@ -214,8 +214,21 @@ impl Library {
             create_new(path).map_err(|e| fail(format!("cannot create the library: {e}")))?;
         }
         let flags = OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX;
-        let conn = Connection::open_with_flags(path, flags).map_err(|e| fail(e.to_string()))?;
-        let not_ours = |e: rusqlite::Error| fail(format!("{e} (is it an lfd demo library?)"));
+        // A damaged file says so (SQLite reports it as "malformed" or "not a database").
+        let damaged = |why: &str| {
+            fail(format!(
+                "the file is damaged ({why}); it is left as found: restore the library from a copy"
+            ))
+        };
+        let sqlite_fail = |e: rusqlite::Error| match e.sqlite_error_code() {
+            Some(rusqlite::ErrorCode::DatabaseCorrupt) => damaged(&e.to_string()),
+            _ => fail(e.to_string()),
+        };
+        let conn = Connection::open_with_flags(path, flags).map_err(sqlite_fail)?;
+        let not_ours = |e: rusqlite::Error| match e.sqlite_error_code() {
+            Some(rusqlite::ErrorCode::DatabaseCorrupt) => damaged(&e.to_string()),
+            _ => fail(format!("{e} (is it an lfd demo library?)")),
+        };
         conn.busy_timeout(std::time::Duration::from_secs(5))
             .map_err(not_ours)?;
         // What the file holds, read before anything is written to it: another program's
@@ -231,6 +244,16 @@ impl Library {
             return Err(fail(
                 "it is an SQLite database but not an lfd demo library (no meta table)".into(),
             ));
+        }
+        // Every page's structure, read before anything is written (80 ms for 200 MB here): a
+        // damaged library is refused at open, not halfway through a lookup.
+        if has_meta {
+            let check: String = conn
+                .query_row("PRAGMA quick_check(1)", [], |r| r.get(0))
+                .map_err(sqlite_fail)?;
+            if check != "ok" {
+                return Err(damaged(&format!("SQLite's quick_check: {check}")));
+            }
         }
         let setup = |c: &Connection| -> rusqlite::Result<String> {
             let mode: String = c.query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0))?;
@@ -253,7 +276,7 @@ impl Library {
                 |r| r.get(0),
             )
             .optional()
-            .map_err(|e| fail(e.to_string()))?;
+            .map_err(sqlite_fail)?;
         let found = version
             .as_deref()
             .and_then(|v| v.parse::<i64>().ok())
@@ -479,22 +502,26 @@ impl Library {
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).map_err(io("cannot remove", &tmp))?;
         }
-        write_bag(&tmp, &bag_name, &rec.bag)?;
-        crash_point("bag-written");
         let final_dir = bags.join(&bag_name);
-        if final_dir.exists() {
-            // Left by a crash before its transaction: not referenced, safe to replace.
-            std::fs::remove_dir_all(&final_dir).map_err(io("cannot remove", &final_dir))?;
-        }
-        std::fs::rename(&tmp, &final_dir).map_err(io("cannot move the bag into", &final_dir))?;
-        sync_dir(&bags)?;
-        crash_point("bag-renamed");
-        let result = Self::insert(&tx, rec, &bag_name, stored_task.is_none()).and_then(|out| {
+        let result = (|| {
+            write_bag(&tmp, &bag_name, &rec.bag)?;
+            crash_point("bag-written");
+            if final_dir.exists() {
+                // Left by a crash before its transaction: not referenced, safe to replace.
+                std::fs::remove_dir_all(&final_dir).map_err(io("cannot remove", &final_dir))?;
+            }
+            std::fs::rename(&tmp, &final_dir)
+                .map_err(io("cannot move the bag into", &final_dir))?;
+            sync_dir(&bags)?;
+            crash_point("bag-renamed");
+            let out = Self::insert(&tx, rec, &bag_name, stored_task.is_none())?;
             crash_point("in-transaction");
             tx.commit()?;
             Ok(out)
-        });
+        })();
         if result.is_err() {
+            // Nothing of a failed commit stays (a full disk gets its space back).
+            let _ = std::fs::remove_dir_all(&tmp);
             let _ = std::fs::remove_dir_all(&final_dir);
         }
         result

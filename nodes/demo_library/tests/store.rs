@@ -270,3 +270,64 @@ fn two_writers_get_distinct_ids_and_both_commits_stay() {
     assert!(c.bags_of(&ib).unwrap()[0].join("metadata.yaml").is_file());
     assert_eq!(c.next_demo_id().unwrap(), "demo-000003");
 }
+
+/// A library whose file was damaged (a disk error, a copy cut short, another program writing
+/// into it) is refused at open with a message that says so, and the file is left as it was
+/// found: not a byte changed, no journal beside it.
+#[test]
+fn a_corrupt_library_is_refused_and_left_untouched() {
+    let dir = temp_dir("corrupt");
+    let good = dir.join("good.db");
+    {
+        let mut lib = Library::open(&good).unwrap();
+        for k in 0..6 {
+            let id = lib.next_demo_id().unwrap();
+            let rec = recording(&id, "overhand_knot", 0, cloud(2000, k as f64), 200, k == 5);
+            lib.commit(&rec).unwrap();
+        }
+    }
+    let bytes = std::fs::read(&good).unwrap();
+    let page = u16::from_be_bytes([bytes[16], bytes[17]]) as usize;
+    let pages = bytes.len() / page;
+    assert!(pages > 20, "{pages} pages");
+    // Three kinds of damage: a b-tree page overwritten, the file cut short, the schema page
+    // overwritten past its header.
+    let damaged: Vec<(&str, Vec<u8>)> = vec![
+        ("a page overwritten", {
+            let mut b = bytes.clone();
+            b[page..2 * page].fill(0xA5);
+            b
+        }),
+        ("cut short", bytes[..bytes.len() / 2].to_vec()),
+        ("the schema page overwritten", {
+            let mut b = bytes.clone();
+            b[100..page].fill(0x5A);
+            b
+        }),
+        ("a page in the middle overwritten", {
+            let mut b = bytes.clone();
+            let k = pages / 2;
+            b[k * page..(k + 1) * page].fill(0);
+            b
+        }),
+    ];
+    for (what, b) in damaged {
+        let path = dir.join("lib.db");
+        std::fs::write(&path, &b).unwrap();
+        for open in [Library::open, Library::open_existing] {
+            let e = open(&path).map(|_| ()).unwrap_err().to_string();
+            assert!(
+                e.starts_with(&format!("cannot open the demo library {}", path.display()))
+                    && e.contains(": the file is damaged ("),
+                "{what}: {e}"
+            );
+            assert_eq!(std::fs::read(&path).unwrap(), b, "{what}: the file changed");
+            for side in ["-wal", "-shm", "-journal"] {
+                let mut p = path.clone().into_os_string();
+                p.push(side);
+                assert!(!std::path::Path::new(&p).exists(), "{what}: {side} left");
+            }
+        }
+        std::fs::remove_file(&path).unwrap();
+    }
+}
