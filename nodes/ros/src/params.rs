@@ -425,6 +425,35 @@ impl Params {
         specs: &[ParamSpec],
         args: &RosArgs,
     ) -> Result<Self, RuntimeError> {
+        Self::resolve_with(node, namespace, specs, args, |path, node, fqn| {
+            Self::read_file(path, node, fqn)
+        })
+    }
+
+    /// As [`Params::resolve`], with the text of each of `args.params_files` given by `text`
+    /// instead of read from disk (tests and fuzzing: the same parsing and checks, no files).
+    ///
+    /// # Errors
+    /// As [`Params::resolve`].
+    pub fn resolve_texts(
+        node: &str,
+        namespace: &str,
+        specs: &[ParamSpec],
+        args: &RosArgs,
+        text: impl Fn(&Path) -> String,
+    ) -> Result<Self, RuntimeError> {
+        Self::resolve_with(node, namespace, specs, args, |path, node, fqn| {
+            Self::parse_file_text(&text(path), path, node, fqn)
+        })
+    }
+
+    fn resolve_with(
+        node: &str,
+        namespace: &str,
+        specs: &[ParamSpec],
+        args: &RosArgs,
+        read: impl Fn(&Path, &str, &str) -> Result<Vec<(String, Yaml, String)>, RuntimeError>,
+    ) -> Result<Self, RuntimeError> {
         let mut values: BTreeMap<String, ParamValue> = specs
             .iter()
             .map(|s| (s.name.to_string(), s.default.clone()))
@@ -436,7 +465,7 @@ impl Params {
         };
         let find = |name: &str| specs.iter().find(|s| s.name == name);
         for file in &args.params_files {
-            for (name, y, origin) in Self::read_file(file, node, &fqn)? {
+            for (name, y, origin) in read(file, node, &fqn)? {
                 let spec = find(&name).ok_or_else(|| RuntimeError::Parameter {
                     message: format!(
                         "parameter '{name}' ({origin}) is not declared by node {node}"
@@ -469,7 +498,18 @@ impl Params {
         let text = std::fs::read_to_string(path).map_err(|e| RuntimeError::Parameter {
             message: format!("cannot read parameter file {}: {e}", path.display()),
         })?;
-        let docs = YamlLoader::load_from_str(&text).map_err(|e| RuntimeError::Parameter {
+        Self::parse_file_text(&text, path, node, fqn)
+    }
+
+    /// The parameters that the text of the parameter file `path` gives node `node` (fully
+    /// qualified `fqn`): `(name, value, origin)`, the most specific section last.
+    fn parse_file_text(
+        text: &str,
+        path: &Path,
+        node: &str,
+        fqn: &str,
+    ) -> Result<Vec<(String, Yaml, String)>, RuntimeError> {
+        let docs = YamlLoader::load_from_str(text).map_err(|e| RuntimeError::Parameter {
             message: format!("parameter file {}: {e}", path.display()),
         })?;
         let mut sections: Vec<(u8, Vec<(String, Yaml)>)> = Vec::new();
