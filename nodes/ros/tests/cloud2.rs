@@ -74,6 +74,28 @@ fn field(name: &str, offset: u32, datatype: u8) -> PointField {
     }
 }
 
+/// A cloud of width 0 and 4·10⁹ rows has no points, and its layout has no rows to walk (found
+/// by fuzzing: decoding walked every empty row, a 4-second hang on a 200-byte message).
+#[test]
+fn a_cloud_of_no_points_has_no_rows_to_walk() {
+    let m = PointCloud2 {
+        height: u32::MAX,
+        width: 0,
+        fields: vec![
+            field("x", 0, PointField::FLOAT32),
+            field("y", 4, PointField::FLOAT32),
+            field("z", 8, PointField::FLOAT32),
+        ],
+        point_step: 16,
+        row_step: 0,
+        ..PointCloud2::default()
+    };
+    let layout = lfd_ros::cloud2::Layout::of(&m).unwrap();
+    let text = format!("{layout:?}");
+    assert!(text.contains("width: 0, height: 0,"), "{text}");
+    assert_eq!(decode(&m).unwrap().points.len(), 0);
+}
+
 #[test]
 fn malformed_clouds_are_errors() {
     let good = encode(Header::default(), &pts(), None, EncodeOptions::default()).unwrap();
