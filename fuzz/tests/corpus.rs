@@ -61,7 +61,9 @@ fn mutate(rng: &mut Rng, a: &[u8], b: &[u8]) -> Vec<u8> {
             }
             4 => {
                 let i = at(rng, v.len() + 1);
-                let run: Vec<u8> = (0..1 + rng.below(16)).map(|_| rng.below(256) as u8).collect();
+                let run: Vec<u8> = (0..1 + rng.below(16))
+                    .map(|_| rng.below(256) as u8)
+                    .collect();
                 v.splice(i..i, run);
             }
             5 if !v.is_empty() => {
@@ -194,7 +196,9 @@ fn write_seed_corpus() {
             &v,
         );
     }
-    let points: Vec<[f64; 3]> = (0..5).map(|i| [0.6 + 0.01 * i as f64, -0.1, 0.76]).collect();
+    let points: Vec<[f64; 3]> = (0..5)
+        .map(|i| [0.6 + 0.01 * i as f64, -0.1, 0.76])
+        .collect();
     let rgb = [[200u8, 25, 30]; 5];
     for (name, colours, big_endian) in [
         ("xyz", None, false),
@@ -203,11 +207,7 @@ fn write_seed_corpus() {
     ] {
         let opts = EncodeOptions { big_endian };
         let c = encode(Default::default(), &points, colours, opts).unwrap();
-        write(
-            &corpus.join("point_cloud2"),
-            name,
-            &lfd_msgs::to_cdr(&c),
-        );
+        write(&corpus.join("point_cloud2"), name, &lfd_msgs::to_cdr(&c));
     }
     let cloud = lfd_cloud::PointCloud::new(points.clone());
     for (name, enc) in [
@@ -251,7 +251,10 @@ fn write_seed_corpus() {
         b"\x00/**:\n  ros__parameters:\n    flag: true\n    count: 7\n    gain: 0.25\n    mode: b\n    name: x\n    flags: [true, false]\n    ids: [3, 4]\n    pose: [0.1, 0.2, 0.3]\n    frames: [a, b]\n",
     );
     for (name, line) in [
-        ("plain", &["--ros-args", "-p", "gain:=0.5", "-p", "mode:=b"][..]),
+        (
+            "plain",
+            &["--ros-args", "-p", "gain:=0.5", "-p", "mode:=b"][..],
+        ),
         (
             "everything",
             &[

@@ -467,11 +467,9 @@ async fn run(args: Args) -> Result<(), String> {
                 .filter(|i| i.key.demo_id == *n)
                 .count();
         }
-        if (k + 1) % 50 == 0 {
+        if k % 50 == 0 {
             println!(
-                "{} recordings, {} kills (before LOOK's reply {}, recording {}, during STOP {}, after STOP {}), {} stored, {committed_unreported} committed but killed before the reply; 0 lost or changed; {:.0} s",
-                k + 1,
-                landed.iter().sum::<usize>(),
+                "{k} recordings killed (before LOOK's reply {}, recording {}, during STOP {}, after STOP {}), {} stored, {committed_unreported} committed but killed before the reply; 0 lost or changed; {:.0} s",
                 landed[0],
                 landed[1],
                 landed[2],
@@ -485,7 +483,7 @@ async fn run(args: Args) -> Result<(), String> {
     camera.abort();
     robot.abort();
     println!(
-        "PASSED: {} recordings, {} SIGKILLs (before LOOK's reply {}, recording {}, during STOP {}, after STOP {}); {} demonstrations stored ({committed_unreported} committed but killed before the reply), 0 lost, 0 changed, 0 half-present; the node restarted and served every time; {:.0} s",
+        "PASSED: {} killed recordings (after one not killed), {} SIGKILLs (before LOOK's reply {}, recording {}, during STOP {}, after STOP {}); {} demonstrations stored ({committed_unreported} committed but killed before the reply), 0 lost, 0 changed, 0 half-present; the node restarted and served every time; {:.0} s",
         args.recordings,
         landed.iter().sum::<usize>(),
         landed[0],
