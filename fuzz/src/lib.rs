@@ -176,8 +176,9 @@ fn specs() -> Vec<ParamSpec> {
     ]
 }
 
-/// Node names the parameter files of `config/` are for; the first byte picks one.
-const NODES: &[&str] = &[
+/// Node names the parameter files of `config/` are for; the first byte of a `params_file`
+/// input picks one.
+pub const NODES: &[&str] = &[
     "perception",
     "registration",
     "demo_library",

@@ -229,17 +229,7 @@ fn write_seed_corpus() {
     lfd_cloud::poses::write_poses_csv_to(&mut v, &poses).unwrap();
     write(&corpus.join("poses_csv"), "three.csv", &v);
     // params_file: the node's index in lfd_fuzz's list, then the file.
-    let nodes = [
-        "perception",
-        "registration",
-        "demo_library",
-        "trajopt",
-        "executor",
-        "sim",
-        "demonstrator",
-        "pcd_publisher",
-    ];
-    for (k, node) in nodes.iter().enumerate() {
+    for (k, node) in lfd_fuzz::NODES.iter().enumerate() {
         let text = std::fs::read(root.join("config").join(format!("{node}.yaml"))).unwrap();
         let mut v = vec![k as u8];
         v.extend_from_slice(&text);

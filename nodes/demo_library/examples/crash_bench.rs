@@ -30,10 +30,10 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use lfd_cloud::rng::Rng;
-use lfd_demo_library::synth::scripted_samples;
+use lfd_demo_library::synth::{scripted_samples, tool_transform};
 use lfd_demo_library::Library;
 use lfd_msgs::builtin_interfaces::Time;
-use lfd_msgs::geometry_msgs::{Quaternion, Transform, TransformStamped, Vector3};
+use lfd_msgs::geometry_msgs::TransformStamped;
 use lfd_msgs::lfd::*;
 use lfd_msgs::sensor_msgs::{JointState, PointCloud2};
 use lfd_msgs::std_msgs::Header;
@@ -128,29 +128,6 @@ fn verify(path: &Path, must: &BTreeMap<String, u64>) -> Result<Vec<String>, Stri
         .collect())
 }
 
-fn tf_of(child: &str, p: &[f64; 7], stamp: Time) -> TransformStamped {
-    TransformStamped {
-        header: Header {
-            stamp,
-            frame_id: "base_footprint".into(),
-        },
-        child_frame_id: child.into(),
-        transform: Transform {
-            translation: Vector3 {
-                x: p[0],
-                y: p[1],
-                z: p[2],
-            },
-            rotation: Quaternion {
-                x: p[3],
-                y: p[4],
-                z: p[5],
-                w: p[6],
-            },
-        },
-    }
-}
-
 fn record(command: u8, task: &str) -> RecordDemoRequest {
     RecordDemoRequest {
         command,
@@ -159,6 +136,24 @@ fn record(command: u8, task: &str) -> RecordDemoRequest {
         is_recovery: false,
         note: "crash bench".into(),
     }
+}
+
+/// Where the kills landed and what was stored, so far.
+fn tally(
+    killed: usize,
+    landed: &[usize; 4],
+    stored: usize,
+    unreported: usize,
+    t0: Instant,
+) -> String {
+    format!(
+        "{killed} recordings killed (before LOOK's reply {}, recording {}, during STOP {}, after STOP {}); {stored} demonstrations stored ({unreported} committed but killed before the reply); 0 lost, changed or half-present; {:.0} s",
+        landed[0],
+        landed[1],
+        landed[2],
+        landed[3],
+        t0.elapsed().as_secs_f64()
+    )
 }
 
 struct Args {
@@ -292,7 +287,7 @@ async fn run(args: Args) -> Result<(), String> {
             let tfs = ["r_gripper_tool_frame", "l_gripper_tool_frame"]
                 .iter()
                 .zip(&s.tool_poses)
-                .filter_map(|(f, p)| p.map(|p| tf_of(f, &p, stamp)))
+                .filter_map(|(f, p)| p.map(|p| tool_transform("base_footprint", f, &p, stamp)))
                 .collect();
             let _ = tf_pub.async_publish(TFMessage { transforms: tfs }).await;
             let _ = js_pub
@@ -469,13 +464,8 @@ async fn run(args: Args) -> Result<(), String> {
         }
         if k % 50 == 0 {
             println!(
-                "{k} recordings killed (before LOOK's reply {}, recording {}, during STOP {}, after STOP {}), {} stored, {committed_unreported} committed but killed before the reply; 0 lost or changed; {:.0} s",
-                landed[0],
-                landed[1],
-                landed[2],
-                landed[3],
-                must.len(),
-                t_start.elapsed().as_secs_f64()
+                "{}",
+                tally(k, &landed, must.len(), committed_unreported, t_start)
             );
         }
         node = spawn(&library_bin, &library_args)?;
@@ -483,15 +473,14 @@ async fn run(args: Args) -> Result<(), String> {
     camera.abort();
     robot.abort();
     println!(
-        "PASSED: {} killed recordings (after one not killed), {} SIGKILLs (before LOOK's reply {}, recording {}, during STOP {}, after STOP {}); {} demonstrations stored ({committed_unreported} committed but killed before the reply), 0 lost, 0 changed, 0 half-present; the node restarted and served every time; {:.0} s",
-        args.recordings,
-        landed.iter().sum::<usize>(),
-        landed[0],
-        landed[1],
-        landed[2],
-        landed[3],
-        must.len(),
-        t_start.elapsed().as_secs_f64()
+        "PASSED: {} (after one not killed); the node restarted and served every time",
+        tally(
+            args.recordings,
+            &landed,
+            must.len(),
+            committed_unreported,
+            t_start
+        )
     );
     drop(node);
     Ok(())

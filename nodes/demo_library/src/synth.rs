@@ -187,3 +187,42 @@ pub fn multi_segment_recording(
         bag: Vec::new(),
     }
 }
+
+/// The transform of a scripted tool pose (`[x, y, z, qx, qy, qz, qw]`) as TF publishes it:
+/// `child` in `parent` at `stamp` (tests and benchmarks that play the robot).
+///
+/// ```
+/// use lfd_demo_library::synth::{scripted_samples, tool_transform};
+/// let s = &scripted_samples(1, 0, 0)[0];
+/// let t = tool_transform("base_footprint", "r_gripper_tool_frame", &s.tool_poses[0].unwrap(), Default::default());
+/// assert_eq!(t.transform.translation.z, 0.80);
+/// ```
+pub fn tool_transform(
+    parent: &str,
+    child: &str,
+    pose: &crate::segment::PoseXyzQuat,
+    stamp: lfd_msgs::builtin_interfaces::Time,
+) -> lfd_msgs::geometry_msgs::TransformStamped {
+    use lfd_msgs::geometry_msgs::{Quaternion, Transform, TransformStamped, Vector3};
+    let p = pose;
+    TransformStamped {
+        header: lfd_msgs::std_msgs::Header {
+            stamp,
+            frame_id: parent.into(),
+        },
+        child_frame_id: child.into(),
+        transform: Transform {
+            translation: Vector3 {
+                x: p[0],
+                y: p[1],
+                z: p[2],
+            },
+            rotation: Quaternion {
+                x: p[3],
+                y: p[4],
+                z: p[5],
+                w: p[6],
+            },
+        },
+    }
+}

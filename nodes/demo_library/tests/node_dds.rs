@@ -13,10 +13,10 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use common::{library148, read_bag_with_rosbags, temp_dir};
-use lfd_demo_library::synth::{recording, scripted_samples};
+use lfd_demo_library::synth::{recording, scripted_samples, tool_transform};
 use lfd_demo_library::Library;
 use lfd_msgs::builtin_interfaces::Time;
-use lfd_msgs::geometry_msgs::{Quaternion, Transform, TransformStamped, Vector3};
+use lfd_msgs::geometry_msgs::TransformStamped;
 use lfd_msgs::lfd::*;
 use lfd_msgs::sensor_msgs::{JointState, PointCloud2};
 use lfd_msgs::std_msgs::Header;
@@ -35,29 +35,6 @@ fn spawn(bin: &str, domain: u32, extra: &[String]) -> NodeProcess {
 
 fn time(ns: i64) -> Time {
     Time::from_nanos(ns)
-}
-
-fn tf_of(parent: &str, child: &str, p: &[f64; 7], stamp: Time) -> TransformStamped {
-    TransformStamped {
-        header: Header {
-            stamp,
-            frame_id: parent.into(),
-        },
-        child_frame_id: child.into(),
-        transform: Transform {
-            translation: Vector3 {
-                x: p[0],
-                y: p[1],
-                z: p[2],
-            },
-            rotation: Quaternion {
-                x: p[3],
-                y: p[4],
-                z: p[5],
-                w: p[6],
-            },
-        },
-    }
 }
 
 fn record(cmd: u8, task: &str, is_done: bool) -> RecordDemoRequest {
@@ -254,13 +231,13 @@ async fn record_a_demonstration_over_dds() {
         tf_pub
             .publish(TFMessage {
                 transforms: vec![
-                    tf_of(
+                    tool_transform(
                         "base_footprint",
                         "r_gripper_tool_frame",
                         &s.tool_poses[0].unwrap(),
                         stamp,
                     ),
-                    tf_of(
+                    tool_transform(
                         "base_footprint",
                         "l_gripper_tool_frame",
                         &s.tool_poses[1].unwrap(),
@@ -308,13 +285,13 @@ async fn record_a_demonstration_over_dds() {
                 let _ = tf_pub
                     .publish(TFMessage {
                         transforms: vec![
-                            tf_of(
+                            tool_transform(
                                 "base_footprint",
                                 "r_gripper_tool_frame",
                                 &last.tool_poses[0].unwrap(),
                                 stamp,
                             ),
-                            tf_of(
+                            tool_transform(
                                 "base_footprint",
                                 "l_gripper_tool_frame",
                                 &last.tool_poses[1].unwrap(),
