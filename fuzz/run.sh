@@ -7,7 +7,7 @@
 #   JOBS=2 bash fuzz/run.sh                   targets run JOBS at a time (default 2)
 #   MAX_TIME=600 bash fuzz/run.sh             stop each target after this many seconds (0 = none)
 #   SANITIZER=address bash fuzz/run.sh        cargo fuzz's sanitizer (default none: lfd is safe
-#                                            Rust, and without one the targets run 4-8x faster)
+#                                            Rust, and the runs are faster; docs/results.md)
 #
 # Needs the nightly toolchain and cargo-fuzz (`cargo install cargo-fuzz`). Each target's
 # corpus grows in target/fuzz-corpus/<target> (the committed seeds in fuzz/corpus/<target>

@@ -169,7 +169,7 @@ impl Layout {
             )));
         }
         // A cloud of no points visits nothing: 0 × 4·10⁹ rows would otherwise be walked one
-        // by one (found by fuzzing: a 4-second hang on a 200-byte message).
+        // by one (found by fuzzing: a hang of over 10 s on a 200-byte message).
         let (w, h) = if n == 0 { (0, 0) } else { (w, h) };
         Ok(Self {
             xyz,

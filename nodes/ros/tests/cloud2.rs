@@ -75,7 +75,7 @@ fn field(name: &str, offset: u32, datatype: u8) -> PointField {
 }
 
 /// A cloud of width 0 and 4·10⁹ rows has no points, and its layout has no rows to walk (found
-/// by fuzzing: decoding walked every empty row, a 4-second hang on a 200-byte message).
+/// by fuzzing: decoding walked every empty row, a hang of over 10 s on a 200-byte message).
 #[test]
 fn a_cloud_of_no_points_has_no_rows_to_walk() {
     let m = PointCloud2 {
