@@ -142,11 +142,17 @@ struct Take {
 struct Boundary {
     /// Sample index of the release.
     end: usize,
-    look: Option<LookCloud>,
-    /// Why the last try at the look failed (kept while a retry is on its way).
-    failure: Option<String>,
-    /// A try at the look is on its way.
-    pending: bool,
+    look: BoundaryLook,
+}
+
+/// The look after a release.
+#[derive(Debug, Clone)]
+enum BoundaryLook {
+    /// A try is on its way; `Some` says why the one before it failed.
+    Pending(Option<String>),
+    /// It failed, and cannot be tried again.
+    Failed(String),
+    Taken(LookCloud),
 }
 
 #[derive(Debug, Clone)]
@@ -373,9 +379,7 @@ impl Recorder {
             let number = t.boundaries.len();
             t.boundaries.push(Boundary {
                 end: idx,
-                look: None,
-                failure: None,
-                pending: true,
+                look: BoundaryLook::Pending(None),
             });
             let stamp_ns = t.samples[idx].stamp_ns;
             t.bag.push(Self::event(
@@ -419,8 +423,7 @@ impl Recorder {
                 cdr: c.clone(),
             });
         }
-        slot.look = Some(cloud);
-        slot.pending = false;
+        slot.look = BoundaryLook::Taken(cloud);
         Ok(())
     }
 
@@ -441,11 +444,14 @@ impl Recorder {
         let Some(slot) = t.boundaries.get_mut(number).filter(|_| take == current) else {
             return false;
         };
-        if slot.look.is_some() {
+        if matches!(slot.look, BoundaryLook::Taken(_)) {
             return false;
         }
-        slot.failure = Some(why.to_string());
-        slot.pending = untouched;
+        slot.look = if untouched {
+            BoundaryLook::Pending(Some(why.to_string()))
+        } else {
+            BoundaryLook::Failed(why.to_string())
+        };
         untouched
     }
 
@@ -481,7 +487,7 @@ impl Recorder {
                 .boundaries
                 .iter()
                 .enumerate()
-                .filter(|(_, b)| b.look.is_none() && b.pending)
+                .filter(|(_, b)| matches!(b.look, BoundaryLook::Pending(_)))
                 .map(|(i, _)| i)
                 .collect(),
             _ => Vec::new(),
@@ -523,7 +529,11 @@ impl Recorder {
         for b in &t.boundaries {
             ranges.push((begin, b.end, look));
             begin = b.end + 1;
-            look = b.look.as_ref().ok_or(b.failure.as_deref());
+            look = match &b.look {
+                BoundaryLook::Taken(c) => Ok(c),
+                BoundaryLook::Pending(why) => Err(why.as_deref()),
+                BoundaryLook::Failed(why) => Err(Some(why.as_str())),
+            };
         }
         let n = t.samples.len();
         if begin < n {

@@ -13,19 +13,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use common::{segment_hash, temp_dir};
+use common::{random_cloud as cloud, segment_hash, temp_dir};
 use lfd_cloud::rng::Rng;
 use lfd_demo_library::synth::recording;
 use lfd_demo_library::Library;
 
 const CHILD_ENV: &str = "LFD_DURABILITY_CHILD_LIBRARY";
-
-fn cloud(n: usize, seed: u64) -> Vec<[f64; 3]> {
-    let mut rng = Rng::seed_from_u64(seed);
-    (0..n)
-        .map(|_| [rng.uniform(), rng.uniform(), rng.uniform()])
-        .collect()
-}
 
 /// The writer: commits demonstrations forever, printing `committed <id> <hash>` after each.
 /// It is not a test of its own: `sigkill_at_random_moments_and_at_every_commit_step` runs it

@@ -14,19 +14,11 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
-use common::{segment_hash, temp_dir};
-use lfd_cloud::rng::Rng;
+use common::{random_cloud as cloud, segment_hash, temp_dir};
 use lfd_demo_library::synth::recording;
 use lfd_demo_library::Library;
 
 const CHILD_ENV: &str = "LFD_FULL_DISK_CHILD_DIR";
-
-fn cloud(n: usize, seed: u64) -> Vec<[f64; 3]> {
-    let mut rng = Rng::seed_from_u64(seed);
-    (0..n)
-        .map(|_| [rng.uniform(), rng.uniform(), rng.uniform()])
-        .collect()
-}
 
 /// Every stored demonstration reads back as it was committed; the bags directory holds exactly
 /// the bags of the stored recordings.

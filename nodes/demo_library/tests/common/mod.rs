@@ -27,6 +27,14 @@ pub fn read_pcd(path: &std::path::Path) -> Vec<[f64; 3]> {
 /// A list of points.
 pub type Cloud = Vec<[f64; 3]>;
 
+/// `n` points uniform in the unit cube, from `seed`.
+pub fn random_cloud(n: usize, seed: u64) -> Cloud {
+    let mut rng = lfd_cloud::rng::Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| [rng.uniform(), rng.uniform(), rng.uniform()])
+        .collect()
+}
+
 /// The 148-demo bench library: the demos' clouds, the scene, and the index of the demo the
 /// scene was made from.
 pub fn library148() -> (Vec<Cloud>, Cloud, u32) {
