@@ -576,6 +576,8 @@ impl ExecuteTaskResult {
     pub const STEP_LIMIT: i32 = -6;
     /// The goal was canceled.
     pub const CANCELED: i32 = -7;
+    /// A bug in the executor (its step panicked); `error_string` says where.
+    pub const INTERNAL_ERROR: i32 = -8;
 }
 
 /// `lfd_msgs/action/ExecuteTask` feedback.

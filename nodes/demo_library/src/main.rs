@@ -18,7 +18,8 @@ use lfd_demo_library::node::{
 use lfd_demo_library::store::now_ns;
 use lfd_demo_library::{Library, LookCloud, NearestIndex, Recorder, RecorderConfig, Sample};
 use lfd_msgs::lfd::{
-    DeleteDemo, FindNearestDemo, GetDemo, GetRopeCloud, GetRopeCloudRequest, ListDemos, RecordDemo,
+    DeleteDemo, DeleteDemoResponse, FindNearestDemo, FindNearestDemoResponse, GetDemo,
+    GetDemoResponse, GetRopeCloud, GetRopeCloudRequest, ListDemos, ListDemosResponse, RecordDemo,
     RecordDemoRequest, RecordDemoResponse,
 };
 use lfd_msgs::sensor_msgs::{JointState, PointCloud2};
@@ -26,6 +27,7 @@ use lfd_msgs::tf2_msgs::TFMessage;
 use lfd_registration::RpmParams;
 use lfd_ros::call::call_resending;
 use lfd_ros::tf_listener::TfListener;
+use lfd_ros::workers::{guarded, panic_message, panicked};
 use lfd_ros::{qos, ClientOf, NodeRuntime, RosArgs, RuntimeError};
 
 fn main() -> ExitCode {
@@ -145,7 +147,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
         },
         ..RecorderConfig::default()
     };
-    let mut recorder = Recorder::new(config).map_err(|e| RuntimeError::Parameter {
+    let mut recorder = Recorder::new(config.clone()).map_err(|e| RuntimeError::Parameter {
         message: e.to_string(),
     })?;
     let mut library: MaybeLibrary = Library::open(&library_path).map_err(|e| e.to_string());
@@ -264,7 +266,16 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                         latest_js = Some(js);
                     }
                 }
-                let resp = handle_record(&mut recorder, &mut library, &mut index, &req, &looks, &tf, &base_frame, &latest_raw, &mut look_rx).await;
+                let served = std::panic::AssertUnwindSafe(handle_record(&mut recorder, &mut library, &mut index, &req, &looks, &tf, &base_frame, &latest_raw, &mut look_rx)).catch_unwind().await;
+                let resp = served.unwrap_or_else(|p| {
+                    // What the recorder held is not trusted after a bug: it starts over, and
+                    // the library is what its last finished transaction left.
+                    if let Ok(fresh) = Recorder::new(config.clone()) {
+                        recorder = fresh;
+                    }
+                    index.invalidate();
+                    RecordDemoResponse { success: false, message: panicked("record", &panic_message(&*p)), ..Default::default() }
+                });
                 if req.command == RecordDemoRequest::START && resp.success {
                     // The recording's first sample is the robot as it stands at START, so
                     // that the samples (every joint state, or one per `max_record_rate` period from
@@ -286,24 +297,28 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             },
             Some(req) = list_reqs.next() => {
                 let Ok((id, req)) = req else { continue };
-                let resp = handle_list(&library, &req);
+                let resp = guarded(|| handle_list(&library, &req), |m| ListDemosResponse { success: false, message: panicked("list", &m), ..Default::default() });
                 if let Err(e) = list_srv.async_send_response(id, resp).await { log::error!("list: cannot reply: {e:?}"); }
             },
             Some(req) = get_reqs.next() => {
                 let Ok((id, req)) = req else { continue };
-                let resp = handle_get(&library, &req, &base_frame);
+                let resp = guarded(|| handle_get(&library, &req, &base_frame), |m| GetDemoResponse { success: false, message: panicked("get", &m), ..Default::default() });
                 if !resp.success { log::warn!("get: {}", resp.message); }
                 if let Err(e) = get_srv.async_send_response(id, resp).await { log::error!("get: cannot reply: {e:?}"); }
             },
             Some(req) = delete_reqs.next() => {
                 let Ok((id, req)) = req else { continue };
-                let resp = handle_delete(&mut library, &mut index, &req);
+                let mut broke = false;
+                let resp = guarded(|| handle_delete(&mut library, &mut index, &req), |m| { broke = true; DeleteDemoResponse { success: false, message: panicked("delete", &m), ..Default::default() } });
+                if broke { index.invalidate(); }
                 if !resp.success { log::warn!("delete: {}", resp.message); }
                 if let Err(e) = delete_srv.async_send_response(id, resp).await { log::error!("delete: cannot reply: {e:?}"); }
             },
             Some(req) = find_reqs.next() => {
                 let Ok((id, req)) = req else { continue };
-                let resp = tokio::task::block_in_place(|| handle_find(&library, &mut index, &req, prefilter));
+                let mut broke = false;
+                let resp = tokio::task::block_in_place(|| guarded(|| handle_find(&library, &mut index, &req, prefilter), |m| { broke = true; FindNearestDemoResponse { success: false, message: panicked("find_nearest", &m), ..Default::default() } }));
+                if broke { index.invalidate(); }
                 if !resp.success { log::warn!("find_nearest: {}", resp.message); }
                 if let Err(e) = find_srv.async_send_response(id, resp).await { log::error!("find_nearest: cannot reply: {e:?}"); }
             },

@@ -70,6 +70,15 @@ impl GoalHandler<ExecuteTask> for ExecuteTaskGoals<'_> {
         invalid("preempted by a new goal".into())
     }
 
+    fn panicked(&self, _goal: &ExecuteTaskGoal, message: &str) -> ExecuteTaskResult {
+        ExecuteTaskResult {
+            success: false,
+            error_code: ExecuteTaskResult::INTERNAL_ERROR,
+            steps: 0,
+            error_string: lfd_ros::workers::panicked("the goal", message),
+        }
+    }
+
     fn run<'a>(
         &'a self,
         goal: ExecuteTaskGoal,

@@ -22,7 +22,7 @@ use lfd_registration::node::{
 };
 use lfd_ros::pace::Pacer;
 use lfd_ros::ros2_client::RmwRequestId;
-use lfd_ros::workers::{max_concurrent_spec, Workers};
+use lfd_ros::workers::{max_concurrent_spec, panicked, Workers};
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 
 fn specs() -> Vec<ParamSpec> {
@@ -89,6 +89,33 @@ impl Job {
             Job::Transfer(id, req) => Served::Transfer(id, Box::new(handle_transfer(&req, limits))),
         }
     }
+
+    /// The reply should [`Job::serve`] panic: `success: false`, the panic named.
+    fn on_panic(&self) -> impl FnOnce(String) -> Served + Send + 'static {
+        let (id, register) = match self {
+            Job::Register(id, _) => (*id, true),
+            Job::Transfer(id, _) => (*id, false),
+        };
+        move |m| {
+            if register {
+                let message = panicked("register_clouds", &m);
+                let resp = RegisterCloudsResponse {
+                    success: false,
+                    message,
+                    ..Default::default()
+                };
+                Served::Register(id, Box::new((resp, None)))
+            } else {
+                let message = panicked("transfer_trajectory", &m);
+                let resp = TransferTrajectoryResponse {
+                    success: false,
+                    message,
+                    ..Default::default()
+                };
+                Served::Transfer(id, Box::new((resp, None)))
+            }
+        }
+    }
 }
 
 fn int_param(rt: &NodeRuntime, name: &str) -> Result<usize, RuntimeError> {
@@ -141,7 +168,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     }
                     None => {
                         let job = Job::Register(id, Box::new(req));
-                        workers.push(move || job.serve(&limits));
+                        let on_panic = job.on_panic();
+                        workers.push(move || job.serve(&limits), on_panic);
                         continue;
                     }
                 },
@@ -159,7 +187,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     }
                     None => {
                         let job = Job::Transfer(id, Box::new(req));
-                        workers.push(move || job.serve(&limits));
+                        let on_panic = job.on_panic();
+                        workers.push(move || job.serve(&limits), on_panic);
                         continue;
                     }
                 },
@@ -171,9 +200,8 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
             },
             done = workers.next() => match done {
                 Ok(served) => served,
+                // Only when the runtime cancels a job (a handler's panic is its reply).
                 Err(e) => {
-                    // A panic in a handler is a bug; the request it served gets no reply, and
-                    // the node keeps serving the others.
                     log::error!("a request's worker failed: {e}");
                     continue;
                 }

@@ -2,13 +2,17 @@
 //! time (a new goal either preempts the running one or is refused by its check), cancel
 //! requests raise the running goal's cancel flag, feedback is published as the goal sends it,
 //! and every result is handed over beside the loop (a client that is slow to ask for it does
-//! not hold up the next goal). What a goal does is the server's [`GoalHandler`].
+//! not hold up the next goal). What a goal does is the server's [`GoalHandler`]. A goal whose
+//! run panics is aborted with the handler's [`GoalHandler::panicked`] result, and the server
+//! goes on serving.
 
 use std::future::Future;
+use std::panic::AssertUnwindSafe;
 use std::pin::Pin;
 use std::time::Duration;
 
 use futures::stream::{FuturesUnordered, StreamExt};
+use futures::FutureExt;
 use lfd_msgs::RosAction;
 use ros2_client::action::{ExecutingGoalHandle, GoalEndStatus};
 use tokio::sync::{mpsc, watch};
@@ -33,6 +37,10 @@ pub trait GoalHandler<A: RosAction> {
 
     /// The result of a running goal that a new, accepted one preempts (it ends `Aborted`).
     fn preempted(&self, goal: &A::Goal) -> A::Result;
+
+    /// The result of a goal whose run panicked with `message` (it ends `Aborted`): a bug,
+    /// reported to the client instead of leaving it waiting.
+    fn panicked(&self, goal: &A::Goal, message: &str) -> A::Result;
 
     /// Whether cancel requests are answered (and raise the running goal's cancel flag).
     fn cancelable(&self) -> bool {
@@ -167,7 +175,15 @@ pub async fn serve_goals<A, H>(
             }
             (status, result) = async {
                 match running.as_mut() {
-                    Some(r) => r.run.as_mut().await,
+                    // The future is dropped after it panicked, never polled again.
+                    Some(r) => match AssertUnwindSafe(r.run.as_mut()).catch_unwind().await {
+                        Ok(ended) => ended,
+                        Err(p) => {
+                            let message = crate::workers::panic_message(&*p);
+                            log::error!("{} goal panicked: {message}", A::TYPE_NAME);
+                            (GoalEndStatus::Aborted, handler.panicked(&r.goal, &message))
+                        }
+                    },
                     None => futures::future::pending().await,
                 }
             } => {

@@ -125,6 +125,18 @@ impl GoalHandler<FollowJointTrajectory> for ArmGoals {
         }
     }
 
+    fn panicked(
+        &self,
+        _goal: &FollowJointTrajectoryGoal,
+        message: &str,
+    ) -> FollowJointTrajectoryResult {
+        // control_msgs has no code for a server's own failure; the string says what it was.
+        FollowJointTrajectoryResult {
+            error_code: FollowJointTrajectoryResult::INVALID_GOAL,
+            error_string: lfd_ros::workers::panicked("the trajectory", message),
+        }
+    }
+
     fn run<'a>(
         &'a self,
         goal: FollowJointTrajectoryGoal,
@@ -221,6 +233,14 @@ impl GoalHandler<GripperCommandAction> for GripperGoals {
 
     fn preempted(&self, goal: &GripperCommandGoal) -> GripperCommandResult {
         node::gripper_result(&self.shared.lock(), self.arm, goal.command.position)
+    }
+
+    fn panicked(&self, goal: &GripperCommandGoal, _message: &str) -> GripperCommandResult {
+        // The result has no string: where the jaws are, and not reached (the panic is logged).
+        GripperCommandResult {
+            reached_goal: false,
+            ..node::gripper_result(&self.shared.lock(), self.arm, goal.command.position)
+        }
     }
 
     fn cancelable(&self) -> bool {

@@ -18,7 +18,7 @@ use lfd_msgs::lfd::{PlanFollowTrajectory, PlanFollowTrajectoryResponse};
 use lfd_msgs::sensor_msgs::JointState;
 use lfd_msgs::sim::StringMsg;
 use lfd_robot::RobotModel;
-use lfd_ros::workers::{max_concurrent_spec, Workers};
+use lfd_ros::workers::{max_concurrent_spec, panicked, Workers};
 use lfd_ros::{qos, NodeRuntime, ParamSpec, ParamValue, RosArgs, RuntimeError};
 use lfd_trajopt::node::{
     configuration_from_joint_state, handle_plan, obstacles_from_params, plan_limits, Planner,
@@ -290,10 +290,16 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                     }
                     None => {
                         let (planner, state) = (Arc::clone(&planner), Arc::clone(&state));
-                        workers.push(move || {
-                            let current = state.read().map_or(None, |c| c.clone());
-                            (id, handle_plan(&planner, current.as_deref(), &req))
-                        });
+                        workers.push(
+                            move || {
+                                let current = state.read().map_or(None, |c| c.clone());
+                                (id, handle_plan(&planner, current.as_deref(), &req))
+                            },
+                            move |m| {
+                                let message = panicked("plan_follow_trajectory", &m);
+                                (id, PlanFollowTrajectoryResponse { success: false, message, ..Default::default() })
+                            },
+                        );
                     }
                 },
                 Some(Err(e)) => log::warn!("plan_follow_trajectory: unreadable request: {e:?}"),
@@ -311,7 +317,7 @@ async fn run(args: RosArgs) -> Result<(), RuntimeError> {
                         log::error!("plan_follow_trajectory: cannot send the response: {e:?}");
                     }
                 }
-                // A panic in the planner is a bug; its request gets no reply, the others do.
+                // Only when the runtime cancels a job (a planner's panic is its reply).
                 Err(e) => log::error!("plan_follow_trajectory: a request's worker failed: {e}"),
             },
         }
