@@ -29,6 +29,9 @@ demonstrator:
     perturb_distance: 0.02
     # also record one recovery demonstration, marked is_recovery and not is_done (--recovery)
     record_recovery: false
+    # with record_recovery, also one straightening (is_recovery) from each of these failure
+    # states: polyline files of the rope (x y z per line, m), as /sim/reset reads them
+    recovery_states: [config/failure_states/twisted_loop_182.csv, config/failure_states/twisted_loop_230.csv, config/failure_states/twisted_loop_273.csv]
     # attempts per demonstration: a knot the judge does not call a trefoil is cancelled and tried
     # again from a new start state
     max_attempts: 3

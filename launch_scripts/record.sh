@@ -5,7 +5,9 @@
 # With --variation layouts each knot starts from its own start layout (lfd layouts: seeds N,
 # N + 1, ...), laid straight first and that recorded as a corrective segment (is_recovery):
 # K layouts give 4·K segments. With --recovery one corrective demonstration follows the knots:
-# the rope moved, turned and perturbed by 8 cm, laid straight (is_recovery).
+# the rope moved, turned and perturbed by 8 cm, laid straight (is_recovery), then one more
+# from each failure state of config/demonstrator.yaml's recovery_states (loops laid twisted),
+# each laid straight (is_recovery).
 #
 #   launch_scripts/record.sh [--library FILE] [--sim [--demos K] [--seed N] [--variation V]
 #                            [--recovery]] [--robot-network] [--no-build]
@@ -30,11 +32,12 @@ while [[ $# -gt 0 ]]; do
         --recovery) recovery=(--recovery); shift ;;
         --robot-network) shift ;;
         --no-build) build=0; shift ;;
-        -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
         *) echo "record.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
 logs=${LFD_LOG_DIR:-out/record/logs}
+mkdir -p "$(dirname "$library")"
 if [[ $build == 1 ]]; then
     cargo build --release -p lfd_perception -p lfd_demo_library -p lfd_cli $([[ $sim == 1 ]] && echo -p lfd_sim -p lfd_demonstrator)
 fi

@@ -125,6 +125,17 @@ fn files_that_are_not_libraries_are_named() {
     let e = Library::open(&dir).unwrap_err().to_string();
     assert!(e.ends_with("it is a directory"), "{e}");
 
+    let nowhere = dir.join("no_such_dir").join("demos.db");
+    let e = Library::open(&nowhere).unwrap_err().to_string();
+    assert!(
+        e.ends_with(&format!(
+            "cannot create the library: its directory {} does not exist (or is not a directory): create it first",
+            dir.join("no_such_dir").display()
+        )),
+        "{e}"
+    );
+    assert!(!dir.join("no_such_dir").exists());
+
     let e = Library::open_existing(dir.join("missing.db"))
         .unwrap_err()
         .to_string();

@@ -55,6 +55,7 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new("perturb_distance", ParamValue::Double(0.02), "d_pert (m) of variation perturbed")
             .range(0.0, 0.2),
         ParamSpec::new("record_recovery", ParamValue::Bool(false), "also record one recovery demonstration, marked is_recovery and not is_done (--recovery)"),
+        ParamSpec::new("recovery_states", ParamValue::StringArray(vec![]), "with record_recovery, also one straightening (is_recovery) from each of these failure states: polyline files of the rope (x y z per line, m), as /sim/reset reads them"),
         ParamSpec::new("max_attempts", ParamValue::Integer(3), "attempts per demonstration: a knot the judge does not call a trefoil is cancelled and tried again from a new start state")
             .range(1.0, 100.0),
         ParamSpec::new("task", s("overhand_knot"), "task name given to LOOK"),

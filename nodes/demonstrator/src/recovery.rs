@@ -15,6 +15,10 @@ use crate::execute::Script;
 use crate::overhand::{down, pick, GRIP_DEPTH, SHOULDERS};
 use crate::scenes::StartLayout;
 
+/// How far (m) every node of a rope laid straight may lie from the standard line: a recorded
+/// recovery that leaves the rope further off is not kept.
+pub const STRAIGHT_WITHIN: f64 = 0.03;
+
 /// The recovery script.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecoveryScript {

@@ -304,6 +304,9 @@ pub struct SessionConfig {
     pub perturb_distance: f64,
     /// Also record one recovery demonstration.
     pub record_recovery: bool,
+    /// With `record_recovery`, also one straightening from each of these failure states
+    /// (polyline files, as `/sim/reset` reads them).
+    pub recovery_states: Vec<String>,
     /// Attempts per demonstration.
     pub max_attempts: usize,
     /// Task name.
@@ -324,6 +327,7 @@ impl SessionConfig {
             variation: p.str("variation")?,
             perturb_distance: p.f64("perturb_distance")?,
             record_recovery: p.bool("record_recovery")?,
+            recovery_states: p.str_array("recovery_states")?,
             max_attempts: p.int("max_attempts")?.max(1) as usize,
             task: p.str("task")?,
             settle_time: p.f64("settle_time")?,
@@ -349,6 +353,8 @@ enum Start {
     State(crate::scenes::StartState),
     /// Start layout `seed` ([`lfd_sim::layout`]).
     Layout(u64),
+    /// The rope laid along this polyline (a failure state).
+    Shape(Vec<[f64; 3]>),
 }
 
 fn set_up(
@@ -388,12 +394,13 @@ fn set_up(
             .map_err(|e| DemonstratorError::Script(format!("start layout {l}: {e}")))?
             .shape
         }
+        Start::Shape(shape) => shape.clone(),
     };
     services.reset(&handle, &t, &shape, seed)?;
     hands.backend.forget();
     if let Some((p, s)) = match start {
         Start::State(s) => s.perturbation(),
-        Start::Layout(_) => None,
+        Start::Layout(_) | Start::Shape(_) => None,
     } {
         services.perturb(&handle, &t, p.distance, s as i64)?;
     }
@@ -473,16 +480,38 @@ pub fn run_session(
             )));
         }
         kept.push(out);
+        for path in &cfg.recovery_states {
+            let shape = lfd_sim::scenario::read_polyline(path).map_err(|e| {
+                DemonstratorError::BadParameter {
+                    name: "recovery_states".into(),
+                    reason: e.to_string(),
+                }
+            })?;
+            set_up(
+                hands,
+                services,
+                &Start::Shape(shape),
+                None,
+                cfg.seed as i64,
+                cfg.settle_time,
+            )?;
+            let out = record_straightening(hands, services, &cfg.task, 1)?;
+            report(&out);
+            if !out.kept {
+                return Err(DemonstratorError::Script(format!(
+                    "the recovery from {path} did not lay the rope back: {}",
+                    out.note
+                )));
+            }
+            kept.push(out);
+        }
     }
     Ok(kept)
 }
 
-/// How far (m) every node of a rope laid straight may lie from the standard line.
-pub const STRAIGHT_WITHIN: f64 = 0.03;
-
 /// Records one corrective demonstration: the rope, as it lies, laid straight along the
 /// standard start line ([`crate::recovery::RecoveryScript`]), one segment marked
-/// `is_recovery`. Kept when every node ends within [`STRAIGHT_WITHIN`] of the line.
+/// `is_recovery`. Kept when every node ends within [`crate::recovery::STRAIGHT_WITHIN`] of the line.
 ///
 /// # Errors
 /// A recording call failed.
@@ -506,8 +535,8 @@ fn record_straightening(
                 .map(|p| (p.x - layout.start[0]).abs())
                 .fold(0.0, f64::max);
             Ok((
-                off < STRAIGHT_WITHIN,
-                if off < STRAIGHT_WITHIN {
+                off < crate::recovery::STRAIGHT_WITHIN,
+                if off < crate::recovery::STRAIGHT_WITHIN {
                     "recovery".to_string()
                 } else {
                     format!("not straight (a node {off:.3} m off the line)")

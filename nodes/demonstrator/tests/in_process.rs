@@ -156,3 +156,65 @@ fn a_backend_keeping_frames_keeps_the_world_after_every_command() {
         d.backend.rope().unwrap().nodes.len()
     );
 }
+
+/// The failure states the recording session lays straight after the knot
+/// (`config/demonstrator.yaml`'s `recovery_states`, gathered with the trial crate's
+/// `failure_states` example) are loops laid twisted: two crossings in the top view where an
+/// open loop has one. The recovery lays each of them straight.
+#[test]
+fn each_twisted_loop_of_the_recovery_states_is_laid_straight() {
+    use lfd_demonstrator::recovery::RecoveryScript;
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let yaml = std::fs::read_to_string(format!("{root}/config/demonstrator.yaml")).unwrap();
+    let line = yaml
+        .lines()
+        .find(|l| l.trim_start().starts_with("recovery_states:"))
+        .unwrap();
+    let files: Vec<&str> = line
+        .split_once('[')
+        .unwrap()
+        .1
+        .trim_end_matches(']')
+        .split(',')
+        .map(str::trim)
+        .collect();
+    assert_eq!(files.len(), 3, "{line}");
+    let layout = StartLayout::default();
+    for f in files {
+        let shape = lfd_sim::scenario::read_polyline(format!("{root}/{f}")).unwrap();
+        let sim = lfd_demonstrator::scenes::settled_along(SimParams::default(), model(), &shape, 1)
+            .unwrap();
+        let mut d = Demonstrator::new(
+            SimBackend::new(sim),
+            MotionPlanner::new(model(), MotionParams::default()).unwrap(),
+        );
+        let crossings = |d: &mut Demonstrator<SimBackend>| {
+            let x: Vec<[f64; 3]> = d
+                .backend
+                .rope()
+                .unwrap()
+                .nodes
+                .iter()
+                .map(|p| [p.x, p.y, p.z])
+                .collect();
+            lfd_sim::judge::gauss_code(&x, [0.0, 0.0, 1.0])
+                .unwrap()
+                .len()
+                / 2
+        };
+        assert_eq!(crossings(&mut d), 2, "{f}: not a twisted loop");
+        d.run(&mut RecoveryScript::new(layout)).unwrap();
+        let rope = d.backend.rope().unwrap();
+        let off = rope
+            .nodes
+            .iter()
+            .map(|p| (p.x - layout.start[0]).abs())
+            .fold(0.0, f64::max);
+        println!("{f}: laid straight, {off:.3} m off the line at most");
+        assert!(
+            off < lfd_demonstrator::recovery::STRAIGHT_WITHIN,
+            "{f}: {off} m off the line"
+        );
+        assert_eq!(crossings(&mut d), 0, "{f}: crossings left");
+    }
+}

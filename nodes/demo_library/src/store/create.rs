@@ -18,6 +18,16 @@ pub(super) fn create_new(path: &Path) -> std::result::Result<(), String> {
         .file_name()
         .ok_or_else(|| "the path has no file name".to_string())?
         .to_string_lossy();
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(format!(
+            "its directory {} does not exist (or is not a directory): create it first",
+            dir.display()
+        ));
+    }
     let tmp = path.with_file_name(format!(
         ".{name}.creating-{}-{}",
         std::process::id(),
@@ -44,10 +54,6 @@ pub(super) fn create_new(path: &Path) -> std::result::Result<(), String> {
             Err(_) if !path.exists() => std::fs::rename(&tmp, path).map_err(|e| e.to_string())?,
             Err(e) => return Err(e.to_string()),
         }
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
         std::fs::File::open(dir)
             .and_then(|d| d.sync_all())
             .map_err(|e| format!("cannot sync {}: {e}", dir.display()))?;
