@@ -37,7 +37,7 @@ executor:
     # control_msgs/action/GripperCommand server of each arm
     gripper_actions: [/r_gripper_controller/gripper_cmd, /l_gripper_controller/gripper_cmd]
     # most segments per goal when the goal gives 0
-    step_limit: 8
+    step_limit: 12
     # registration preset of the transfer (see msg/RegistrationParams.msg): rope_transfer fits the
     # map along the rope when scene and demonstration each lie as one open curve
     transfer_setting: rope_transfer
@@ -99,6 +99,10 @@ executor:
     # would miss again (0 = never; corrective segments snap every grasp already,
     # recovery_grasp_snap)
     retry_grasp_snap: 0.03
+    # a segment whose grasp missed on this many steps in a row is passed over at the next step,
+    # for the next in the ranking: from a rope it leaves as it found it, the same segment misses
+    # again (0 = never)
+    max_repeated_misses: 2
     # where the grippers may lay rope down, [x_min, x_max, y_min, y_max] in the segments' frame
     # (m; [] = anywhere): a transferred carry that would release the rope beyond it bends, from
     # its grasp on, to release at the region's nearest point (table::keep_places_in); the

@@ -67,7 +67,7 @@ pub fn specs() -> Vec<ParamSpec> {
         ),
         ParamSpec::new(
             "step_limit",
-            ParamValue::Integer(8),
+            ParamValue::Integer(12),
             "most segments per goal when the goal gives 0",
         )
         .range(1.0, 1000.0),
@@ -170,6 +170,12 @@ pub fn specs() -> Vec<ParamSpec> {
             "when the step after a missed grasp executes the same standard segment, that grasp moves onto the nearest point of the scene's rope cloud within this distance (m), at the demonstrated grasp's height, its approach with it: the same transfer from the same rope would miss again (0 = never; corrective segments snap every grasp already, recovery_grasp_snap)",
         )
         .range(0.0, 0.5),
+        ParamSpec::new(
+            "max_repeated_misses",
+            ParamValue::Integer(2),
+            "a segment whose grasp missed on this many steps in a row is passed over at the next step, for the next in the ranking: from a rope it leaves as it found it, the same segment misses again (0 = never)",
+        )
+        .range(0.0, 1000.0),
         ParamSpec::new(
             "place_region",
             ParamValue::DoubleArray(vec![0.48, 1.07, -0.57, 0.57]),
@@ -383,6 +389,7 @@ impl ExecutorConfig {
                 gripper_max_effort: p.f64("gripper_max_effort")?,
                 grasp_min_opening: p.f64("grasp_min_opening")?,
                 miss_retreat: p.bool("miss_retreat")?,
+                max_repeated_misses: p.int("max_repeated_misses")?.max(0) as u32,
                 retry_grasp_snap: p.f64("retry_grasp_snap")?,
                 recovery_places_on_table: p.bool("recovery_places_on_table")?,
                 recovery_grasp_snap: p.f64("recovery_grasp_snap")?,

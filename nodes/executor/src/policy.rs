@@ -70,6 +70,10 @@ pub struct PolicyConfig {
     /// moves onto the nearest scene point within this distance (m; 0 = never)
     /// ([`crate::corrective::snap_grasp_at`]).
     pub retry_grasp_snap: f64,
+    /// A segment whose grasp missed on this many steps in a row is passed over at the next
+    /// step, for the next in the ranking (0 = never): from a rope it leaves as it found it,
+    /// the same segment misses again.
+    pub max_repeated_misses: u32,
     /// Whether a standard segment may come more than one index after the segment executed
     /// last ([`crate::select::follows_in_sequence`]).
     pub skip_ahead: bool,
@@ -107,7 +111,7 @@ impl Default for PolicyConfig {
     fn default() -> Self {
         Self {
             arms: ArmConfig::pr2(),
-            step_limit: 8,
+            step_limit: 12,
             done_max_cost: 1.1e-4,
             done_after_max_cost: 1.2e-4,
             recovery_above_cost: 1.2e-4,
@@ -121,6 +125,7 @@ impl Default for PolicyConfig {
             grasp_min_opening: 0.003,
             miss_retreat: true,
             retry_grasp_snap: 0.03,
+            max_repeated_misses: 2,
             skip_ahead: false,
             recovery_places_on_table: true,
             recovery_grasp_snap: 0.04,
@@ -146,6 +151,8 @@ struct History {
     last: Option<Executed>,
     /// The grasp that closed on nothing in the last step.
     missed: Option<Miss>,
+    /// The segment whose grasp missed on the last steps, and on how many in a row.
+    miss_run: Option<(String, u32, u32)>,
     /// Whether the goal has gone back to an earlier step of a demonstration since it began or
     /// since its last corrective segment.
     stepped_back: bool,
@@ -241,6 +248,7 @@ impl<'a, R: Robot> Policy<'a, R> {
             grippers: vec![None; self.config.arms.len()],
             last: None,
             missed: None,
+            miss_run: None,
             stepped_back: false,
         };
         for step in 0..limit {
@@ -343,6 +351,7 @@ impl<'a, R: Robot> Policy<'a, R> {
             grippers,
             last,
             missed,
+            miss_run,
             stepped_back,
         } = history;
         // The grasp the last step missed, if any (retried below when the same segment runs).
@@ -411,6 +420,19 @@ impl<'a, R: Robot> Policy<'a, R> {
                     );
                     ruled_out.push(k);
                     continue;
+                }
+            }
+            if let Some((d, s, n)) = miss_run.as_ref() {
+                let again = *d == choice.chosen.demo_id && *s == choice.chosen.segment_index;
+                if again && c.max_repeated_misses > 0 && *n >= c.max_repeated_misses {
+                    if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
+                        log::warn!(
+                            "step {step}: passing over {d} segment {s} at cost {:.3e}: its grasp missed on the last {n} steps (max_repeated_misses)",
+                            choice.chosen.cost
+                        );
+                        ruled_out.push(k);
+                        continue;
+                    }
                 }
             }
             let (demo_id, segment_index) = (&choice.chosen.demo_id, choice.chosen.segment_index);
@@ -618,6 +640,11 @@ impl<'a, R: Robot> Policy<'a, R> {
                         complete: false,
                         cost,
                     });
+                    let run = match miss_run.take() {
+                        Some((d, s, n)) if d == demo_id && s == segment_index => n + 1,
+                        _ => 1,
+                    };
+                    *miss_run = Some((demo_id.clone(), segment_index, run));
                     *missed = c
                         .arms
                         .iter()
@@ -682,6 +709,7 @@ impl<'a, R: Robot> Policy<'a, R> {
             complete: true,
             cost,
         });
+        *miss_run = None;
         fb.phase = if is_done { "done" } else { "execute" }.into();
         send(&fb, &times);
         log::info!(

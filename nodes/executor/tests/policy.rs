@@ -449,10 +449,10 @@ fn the_step_limit_of_the_goal_and_of_the_config() {
     let (r, _) = run(&fake, cancel, 3);
     let f = r.unwrap_err();
     assert_eq!((f.error.clone(), f.steps), (ExecutorError::StepLimit(3), 3));
-    // 0: the config's (8).
+    // 0: the config's (12).
     let (fake, cancel) = Fake::new(vec![vec![candidate(0, 5e-5, false)]]);
     let (r, _) = run(&fake, cancel, 0);
-    assert_eq!(r.unwrap_err().steps, 8);
+    assert_eq!(r.unwrap_err().steps, 12);
 }
 
 /// The result of a goal whose `call` fails with `error`, on the usual library.
@@ -742,4 +742,34 @@ fn a_done_state_after_a_step_back_is_passed_over_until_a_corrective_segment() {
         );
         assert_eq!(r.is_ok(), want.len() == 5);
     }
+}
+
+/// A segment whose grasp missed on `max_repeated_misses` steps in a row is passed over once
+/// for the next in the ranking; after that one (it misses too) the nearest is tried again. With
+/// 0 the nearest is taken every time.
+#[test]
+fn a_segment_that_missed_on_two_steps_in_a_row_gives_way_to_the_next() {
+    let ranking = vec![vec![candidate(8, 5e-5, false), candidate(7, 9e-5, false)]];
+    let (fake, rx) = Fake::new(ranking.clone());
+    fake.misses.set(4);
+    let (r, feedback) = run(&fake, rx, 5);
+    assert!(matches!(
+        r,
+        Err(lfd_executor::policy::Failure {
+            error: ExecutorError::StepLimit(5),
+            ..
+        })
+    ));
+    assert_eq!(PolicyConfig::default().max_repeated_misses, 2);
+    assert_eq!(lfd_trial_steps(&feedback), [8, 8, 7, 8, 8]);
+    assert_eq!(feedback.iter().filter(|f| f.phase == "missed").count(), 4);
+
+    let (fake, rx) = Fake::new(ranking);
+    fake.misses.set(4);
+    let never = PolicyConfig {
+        max_repeated_misses: 0,
+        ..PolicyConfig::default()
+    };
+    let (_, feedback) = run_with(&fake, rx, 5, &never);
+    assert_eq!(lfd_trial_steps(&feedback), [8, 8, 8, 8, 8]);
 }
