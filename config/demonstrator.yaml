@@ -31,6 +31,7 @@ demonstrator:
     record_recovery: false
     # with record_recovery, also one straightening (is_recovery) from each of these failure
     # states: polyline files of the rope (x y z per line, m), as /sim/reset reads them
+    # Here: three loops laid twisted, left by failed executions (config/failure_states/)
     recovery_states: [config/failure_states/twisted_loop_182.csv, config/failure_states/twisted_loop_230.csv, config/failure_states/twisted_loop_273.csv]
     # attempts per demonstration: a knot the judge does not call a trefoil is cancelled and tried
     # again from a new start state

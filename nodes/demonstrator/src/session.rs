@@ -462,24 +462,13 @@ pub fn run_session(
         }
     }
     if cfg.record_recovery {
+        // The built-in failure state first, then each of `recovery_states`.
         let (start, d, s) = RECOVERY_FAILURE;
-        set_up(
-            hands,
-            services,
-            &Start::State(start),
+        let mut failures = vec![(
+            Start::State(start),
             Some((d, s)),
-            cfg.seed as i64,
-            cfg.settle_time,
-        )?;
-        let out = record_straightening(hands, services, &cfg.task, 1)?;
-        report(&out);
-        if !out.kept {
-            return Err(DemonstratorError::Script(format!(
-                "the recovery did not lay the rope back: {}",
-                out.note
-            )));
-        }
-        kept.push(out);
+            "the recovery".to_string(),
+        )];
         for path in &cfg.recovery_states {
             let shape = lfd_sim::scenario::read_polyline(path).map_err(|e| {
                 DemonstratorError::BadParameter {
@@ -487,11 +476,18 @@ pub fn run_session(
                     reason: e.to_string(),
                 }
             })?;
+            failures.push((
+                Start::Shape(shape),
+                None,
+                format!("the recovery from {path}"),
+            ));
+        }
+        for (start, extra, what) in failures {
             set_up(
                 hands,
                 services,
-                &Start::Shape(shape),
-                None,
+                &start,
+                extra,
                 cfg.seed as i64,
                 cfg.settle_time,
             )?;
@@ -499,7 +495,7 @@ pub fn run_session(
             report(&out);
             if !out.kept {
                 return Err(DemonstratorError::Script(format!(
-                    "the recovery from {path} did not lay the rope back: {}",
+                    "{what} did not lay the rope back: {}",
                     out.note
                 )));
             }
