@@ -152,10 +152,18 @@ struct History {
     /// The grasp that closed on nothing in the last step.
     missed: Option<Miss>,
     /// The segment whose grasp missed on the last steps, and on how many in a row.
-    miss_run: Option<(String, u32, u32)>,
+    miss_run: Option<MissRun>,
     /// Whether the goal has gone back to an earlier step of a demonstration since it began or
     /// since its last corrective segment.
     stepped_back: bool,
+}
+
+/// A segment whose grasp missed on the last `steps` steps in a row.
+#[derive(Debug, Clone, PartialEq)]
+struct MissRun {
+    demo_id: String,
+    segment_index: u32,
+    steps: u32,
 }
 
 /// A gripper command as the history remembers it.
@@ -422,13 +430,17 @@ impl<'a, R: Robot> Policy<'a, R> {
                     continue;
                 }
             }
-            if let Some((d, s, n)) = miss_run.as_ref() {
-                let again = *d == choice.chosen.demo_id && *s == choice.chosen.segment_index;
-                if again && c.max_repeated_misses > 0 && *n >= c.max_repeated_misses {
+            if let Some(run) = miss_run.as_ref() {
+                let again = run.demo_id == choice.chosen.demo_id
+                    && run.segment_index == choice.chosen.segment_index;
+                if again && c.max_repeated_misses > 0 && run.steps >= c.max_repeated_misses {
                     if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
                         log::warn!(
-                            "step {step}: passing over {d} segment {s} at cost {:.3e}: its grasp missed on the last {n} steps (max_repeated_misses)",
-                            choice.chosen.cost
+                            "step {step}: passing over {} segment {} at cost {:.3e}: its grasp missed on the last {} steps (max_repeated_misses)",
+                            run.demo_id,
+                            run.segment_index,
+                            choice.chosen.cost,
+                            run.steps
                         );
                         ruled_out.push(k);
                         continue;
@@ -640,11 +652,17 @@ impl<'a, R: Robot> Policy<'a, R> {
                         complete: false,
                         cost,
                     });
-                    let run = match miss_run.take() {
-                        Some((d, s, n)) if d == demo_id && s == segment_index => n + 1,
+                    let steps = match miss_run.take() {
+                        Some(r) if r.demo_id == demo_id && r.segment_index == segment_index => {
+                            r.steps + 1
+                        }
                         _ => 1,
                     };
-                    *miss_run = Some((demo_id.clone(), segment_index, run));
+                    *miss_run = Some(MissRun {
+                        demo_id: demo_id.clone(),
+                        segment_index,
+                        steps,
+                    });
                     *missed = c
                         .arms
                         .iter()
