@@ -25,6 +25,7 @@ pub mod corrective;
 pub mod dds;
 pub mod error;
 mod fit;
+mod history;
 mod outcome;
 pub mod policy;
 pub mod robot;

@@ -23,6 +23,7 @@ use tokio::sync::{mpsc, watch};
 
 use crate::error::{ExecutorError, Result};
 use crate::fit::fit_to_scene;
+use crate::history::{History, Jaws, Miss, MissRun};
 use crate::segment::{plan_request, reversed, split_mini_segments, waypoints, ArmConfig};
 use crate::select::{choose, passed_over_because, Candidate, Choice, Executed, Limits};
 use crate::strand::{NarrowGrasp, StrandParams};
@@ -141,50 +142,6 @@ impl Default for PolicyConfig {
             }),
         }
     }
-}
-
-/// What a goal remembers between its steps: its own history, not the rope's.
-struct History {
-    /// Each arm's last gripper command; none before the first.
-    grippers: Vec<Option<Jaws>>,
-    /// The segment executed last.
-    last: Option<Executed>,
-    /// The grasp that closed on nothing in the last step.
-    missed: Option<Miss>,
-    /// The segment whose grasp missed on the last steps, and on how many in a row.
-    miss_run: Option<MissRun>,
-    /// Whether the goal has gone back to an earlier step of a demonstration since it began or
-    /// since its last corrective segment.
-    stepped_back: bool,
-}
-
-/// A segment whose grasp missed on the last `steps` steps in a row.
-#[derive(Debug, Clone, PartialEq)]
-struct MissRun {
-    demo_id: String,
-    segment_index: u32,
-    steps: u32,
-}
-
-/// A gripper command as the history remembers it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Jaws {
-    /// The commanded opening (m).
-    position: f64,
-    /// Whether it closed the jaws (a grasp), not only narrowed them.
-    closed: bool,
-}
-
-/// A grasp that closed on nothing.
-struct Miss {
-    /// Demonstration id of the segment.
-    demo_id: String,
-    /// Its segment index.
-    segment_index: u32,
-    /// The tool frame whose gripper closed.
-    frame: usize,
-    /// The sample at which it closed.
-    grasp: usize,
 }
 
 /// The crossings `cloud` shows ([`count_crossings`]); `None` when it does not decode.
@@ -430,21 +387,20 @@ impl<'a, R: Robot> Policy<'a, R> {
                     continue;
                 }
             }
-            if let Some(run) = miss_run.as_ref() {
-                let again = run.demo_id == choice.chosen.demo_id
-                    && run.segment_index == choice.chosen.segment_index;
-                if again && c.max_repeated_misses > 0 && run.steps >= c.max_repeated_misses {
-                    if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
-                        log::warn!(
-                            "step {step}: passing over {} segment {} at cost {:.3e}: its grasp missed on the last {} steps (max_repeated_misses)",
-                            run.demo_id,
-                            run.segment_index,
-                            choice.chosen.cost,
-                            run.steps
-                        );
-                        ruled_out.push(k);
-                        continue;
-                    }
+            if let Some(run) = miss_run
+                .as_ref()
+                .filter(|r| r.rules_out(&choice.chosen, c.max_repeated_misses))
+            {
+                if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
+                    log::warn!(
+                        "step {step}: passing over {} segment {} at cost {:.3e}: its grasp missed on the last {} steps (max_repeated_misses)",
+                        run.demo_id,
+                        run.segment_index,
+                        choice.chosen.cost,
+                        run.steps
+                    );
+                    ruled_out.push(k);
+                    continue;
                 }
             }
             let (demo_id, segment_index) = (&choice.chosen.demo_id, choice.chosen.segment_index);
@@ -652,17 +608,7 @@ impl<'a, R: Robot> Policy<'a, R> {
                         complete: false,
                         cost,
                     });
-                    let steps = match miss_run.take() {
-                        Some(r) if r.demo_id == demo_id && r.segment_index == segment_index => {
-                            r.steps + 1
-                        }
-                        _ => 1,
-                    };
-                    *miss_run = Some(MissRun {
-                        demo_id: demo_id.clone(),
-                        segment_index,
-                        steps,
-                    });
+                    *miss_run = Some(MissRun::after(miss_run.take(), &demo_id, segment_index));
                     *missed = c
                         .arms
                         .iter()
