@@ -128,6 +128,14 @@ executor:
     # point of the scene's rope cloud within this distance (m), at the demonstrated grasp's
     # height; its approach moves with it (0 = never)
     recovery_grasp_snap: 0.04
+    # with recovery_places_on_table, each grasp of a corrective segment that took the demonstrated
+    # rope within this distance (m, along the rope) of one of its ends takes the scene's rope as
+    # far in from the matching end, before recovery_grasp_snap: the ends are the rope's ends as
+    # each cloud shows them (lfd_registration::rope::rope_path, which tells an end from a leaf
+    # that a crossing leaves), and the pairing of ends is the one that moves the transferred
+    # grasps least (rope_end::take_ends); a transferred grasp meant for an end of a bunched rope
+    # lands beside it (0 = never)
+    recovery_grasp_ends: 0.12
     # with recovery_places_on_table, each grasp of a corrective segment approaches the rope
     # along the demonstrated grasp's approach axis, turned by the least rotation from the
     # transferred one (its approach and carry turn with it): the map's Jacobian tilts a

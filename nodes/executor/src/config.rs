@@ -209,6 +209,12 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 0.5),
         ParamSpec::new(
+            "recovery_grasp_ends",
+            ParamValue::Double(0.12),
+            "with recovery_places_on_table, each grasp of a corrective segment that took the demonstrated rope within this distance (m, along the rope) of one of its ends takes the scene's rope as far in from the matching end, before recovery_grasp_snap: the ends are the rope's ends as each cloud shows them (lfd_registration::rope::rope_path, which tells an end from a leaf that a crossing leaves), and the pairing of ends is the one that moves the transferred grasps least (rope_end::take_ends); a transferred grasp meant for an end of a bunched rope lands beside it (0 = never)",
+        )
+        .range(0.0, 1.0),
+        ParamSpec::new(
             "recovery_level_grasps",
             ParamValue::Bool(true),
             "with recovery_places_on_table, each grasp of a corrective segment approaches the rope along the demonstrated grasp's approach axis, turned by the least rotation from the transferred one (its approach and carry turn with it): the map's Jacobian tilts a transferred gripper, and a tilted gripper pressed onto the table holds its fingertips above the rope",
@@ -393,6 +399,7 @@ impl ExecutorConfig {
                 retry_grasp_snap: p.f64("retry_grasp_snap")?,
                 recovery_places_on_table: p.bool("recovery_places_on_table")?,
                 recovery_grasp_snap: p.f64("recovery_grasp_snap")?,
+                recovery_grasp_ends: p.f64("recovery_grasp_ends")?,
                 recovery_level_grasps: p.bool("recovery_level_grasps")?,
                 grasp_one_strand: p.bool("grasp_one_strand")?,
                 done_after_step_back: p.bool("done_after_step_back")?,

@@ -1,5 +1,6 @@
 //! The transferred tool poses fitted to the scene before they are planned: a corrective
-//! segment's grasps levelled and snapped onto the rope and its places put where the
+//! segment's grasps levelled, moved onto the rope's ends where it took the ends
+//! ([`crate::rope_end`]) and snapped onto the rope, and its places put where the
 //! demonstration put them ([`crate::corrective`]); a grasp that missed retried on the rope; each
 //! grasp taking one strand ([`crate::strand`]); and every release on the table
 //! ([`crate::table`]). The policy calls [`fit_to_scene`] once per step, in that order.
@@ -9,6 +10,7 @@ use lfd_msgs::sensor_msgs::PointCloud2;
 
 use crate::corrective::{level_grasps, place_on_table, snap_grasp_at, snap_grasps};
 use crate::policy::{PolicyConfig, Segment};
+use crate::rope_end::take_ends;
 use crate::strand::{one_strand, NarrowGrasp};
 use crate::table::keep_places_in;
 
@@ -32,12 +34,36 @@ pub(crate) fn fit_to_scene(
     let retry = retry.filter(|_| !seg.is_recovery && c.retry_grasp_snap > 0.0);
     let one = !seg.is_recovery && c.grasp_one_strand;
     // The scene's points, decoded once, when a rule below reads them.
-    let scene_n = (corrective && c.recovery_grasp_snap > 0.0 || retry.is_some() || one)
+    let scene_n = (corrective && (c.recovery_grasp_snap > 0.0 || c.recovery_grasp_ends > 0.0)
+        || retry.is_some()
+        || one)
         .then(|| lfd_msgs::point_cloud2::decode(scene).ok().map(|c| c.points))
         .flatten();
     if corrective {
         if c.recovery_level_grasps {
             level_grasps(motion, transferred, c.closed_below);
+        }
+        if c.recovery_grasp_ends > 0.0 {
+            let look_n = lfd_msgs::point_cloud2::decode(&seg.look).map(|c| c.points);
+            if let (Some(scene_n), Ok(look_n)) = (&scene_n, look_n) {
+                let taken = take_ends(
+                    motion,
+                    transferred,
+                    &look_n,
+                    scene_n,
+                    c.closed_below,
+                    c.recovery_grasp_ends,
+                );
+                for g in taken {
+                    log::info!(
+                        "step {step}: the grasp at sample {} of {} took the rope {:.3} m in from its end: it moves {:.3} m to as far in from the scene's rope's end",
+                        g.grasp,
+                        motion.tool_frames.get(g.frame).map_or("?", String::as_str),
+                        g.from_end,
+                        g.moved
+                    );
+                }
+            }
         }
         if c.recovery_grasp_snap > 0.0 {
             if let Some(scene_n) = &scene_n {

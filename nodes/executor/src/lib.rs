@@ -11,6 +11,8 @@
 //!   requests — plain data;
 //! - [`select`]: the segment chosen from the nearest-demonstration ranking (a "done" state
 //!   only counts up to `done_max_cost`);
+//! - [`corrective`] and [`rope_end`]: corrective segments that take the rope where, and by
+//!   the ends that, the camera sees, and lay it where the demonstrator did;
 //! - [`strand`]: grasps that take one strand of the rope;
 //! - [`table`]: rope laid down on the table, not beyond its edge;
 //! - [`error`]: [`ExecutorError`] and its `ExecuteTask` result codes;
@@ -29,6 +31,7 @@ mod history;
 mod outcome;
 pub mod policy;
 pub mod robot;
+pub mod rope_end;
 pub mod segment;
 pub mod select;
 pub mod strand;

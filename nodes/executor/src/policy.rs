@@ -84,6 +84,10 @@ pub struct PolicyConfig {
     /// With it, each grasp of a corrective segment moves onto the nearest scene point within
     /// this distance (m; 0 = never) ([`crate::corrective::snap_grasps`]).
     pub recovery_grasp_snap: f64,
+    /// With it, each grasp of a corrective segment that took the demonstrated rope within
+    /// this distance of an end (m, along the rope; 0 = never) takes the scene's rope as far
+    /// in from the matching end ([`crate::rope_end::take_ends`]).
+    pub recovery_grasp_ends: f64,
     /// With it, each grasp of a corrective segment approaches along the demonstrated axis
     /// ([`crate::corrective::level_grasps`]).
     pub recovery_level_grasps: bool,
@@ -130,6 +134,7 @@ impl Default for PolicyConfig {
             skip_ahead: false,
             recovery_places_on_table: true,
             recovery_grasp_snap: 0.04,
+            recovery_grasp_ends: 0.12,
             recovery_level_grasps: true,
             done_crossings: true,
             crossing_rise: 0.006,

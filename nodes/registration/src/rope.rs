@@ -81,6 +81,42 @@ impl RopeCurve {
         self.points.iter().map(|p| [p.x, p.y, p.z]).collect()
     }
 
+    /// The arc length of the point of the curve nearest (`x`, `y`) seen from above, and how
+    /// far (m) that point lies from it.
+    ///
+    /// # Example
+    /// ```
+    /// use lfd_registration::rope::{trace_rope, RopeTraceParams};
+    /// let line: Vec<[f64; 3]> = (0..200).map(|i| [0.6, -0.5 + i as f64 * 0.005, 0.76]).collect();
+    /// let curve = trace_rope(&line, &RopeTraceParams::default()).unwrap();
+    /// let (s, d) = curve.nearest_xy(0.62, -0.4);
+    /// let from_end = s.min(curve.length() - s); // 0.1 m in from the end at y = -0.5
+    /// assert!((from_end - 0.1).abs() < 0.01 && (d - 0.02).abs() < 1e-3, "{s} {d}");
+    /// ```
+    pub fn nearest_xy(&self, x: f64, y: f64) -> (f64, f64) {
+        let q = Vector3::new(x, y, 0.0);
+        let flat = |p: &Vector3<f64>| Vector3::new(p.x, p.y, 0.0);
+        if self.points.len() == 1 {
+            return (0.0, (flat(&self.points[0]) - q).norm());
+        }
+        let mut best = (0.0, f64::INFINITY);
+        for (k, w) in self.points.windows(2).enumerate() {
+            let (a, b) = (flat(&w[0]), flat(&w[1]));
+            let d = b - a;
+            let l2 = d.norm_squared();
+            let t = if l2 > 0.0 {
+                ((q - a).dot(&d) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let dist = (q - (a + d * t)).norm();
+            if dist < best.1 {
+                best = (self.arc[k] + t * (self.arc[k + 1] - self.arc[k]), dist);
+            }
+        }
+        best
+    }
+
     /// The point at arc length `s` (clamped to the curve).
     pub fn at(&self, s: f64) -> Vector3<f64> {
         let n = self.points.len();
@@ -124,100 +160,75 @@ pub fn rope_shape(cloud: &[[f64; 3]]) -> RopeShape {
     }
 }
 
+/// The path through `cloud` from one end of the rope to the other, whether or not the rope
+/// crosses itself.
+///
+/// A crossing closes a cycle among the voxel centroids, which the spanning tree breaks
+/// somewhere in the loop: the break leaves two leaves that are not ends of the rope, and the
+/// tree's longest path may end at one. So an end is a leaf of the tree with no centroid
+/// within two voxels of it that lies farther along the tree than three times
+/// [`RopeTraceParams::link`] (a leaf at a break has the other side of the break that near),
+/// and the path is the tree's path between the two ends farthest apart along it.
+/// Near its ends it follows the rope; in between it may cut across at a crossing.
+///
+/// # Returns
+/// `None` when the cloud has fewer than 3 voxels, lies in pieces (a second piece of more
+/// than 3 % of them), or shows fewer than two ends (a rope whose end lies on another strand).
+///
+/// # Example
+/// ```
+/// use lfd_registration::rope::{rope_path, trace_rope, RopeTraceParams};
+/// // A rope laid as a loop that crosses itself: in along -x, once round a circle of 8 cm
+/// // radius, and out along +y across the circle.
+/// let mut rope: Vec<[f64; 3]> = (0..=30).map(|i| [0.75 - i as f64 * 0.005, -0.25, 0.76]).collect();
+/// rope.extend((1..=250).map(|i| {
+///     let a = -std::f64::consts::FRAC_PI_2 + i as f64 * std::f64::consts::TAU / 250.0;
+///     [0.6 + 0.08 * a.cos(), -0.17 + 0.08 * a.sin(), 0.76]
+/// }));
+/// rope.extend((1..=10).map(|i| [0.6 - i as f64 * 0.005, -0.25, 0.76]));
+/// rope.extend((1..=70).map(|i| [0.55, -0.25 + i as f64 * 0.005, 0.76]));
+/// let p = RopeTraceParams::default();
+/// assert!(trace_rope(&rope, &p).is_none()); // it crosses itself
+/// let path = rope_path(&rope, &p).unwrap();
+/// let ends = [path.at(0.0), path.at(path.length())];
+/// let near = |e: &nalgebra::Vector3<f64>, x: f64, y: f64| (e.x - x).hypot(e.y - y) < 0.015;
+/// assert!(
+///     near(&ends[0], 0.75, -0.25) && near(&ends[1], 0.55, 0.10)
+///         || near(&ends[1], 0.75, -0.25) && near(&ends[0], 0.55, 0.10),
+///     "{ends:?}"
+/// );
+/// ```
+pub fn rope_path(cloud: &[[f64; 3]], params: &RopeTraceParams) -> Option<RopeCurve> {
+    let tree = Tree::new(cloud, params).ok()?;
+    let ends: Vec<usize> = tree
+        .leaves()
+        .filter(|&u| tree.is_end(u, 2.0 * params.voxel, 3.0 * params.link))
+        .collect();
+    let mut best: Option<(f64, usize, usize)> = None;
+    for (i, &a) in ends.iter().enumerate() {
+        let (dist, _) = tree.distances(a);
+        for &b in &ends[i + 1..] {
+            if best.is_none_or(|(d, _, _)| dist[b] > d) {
+                best = Some((dist[b], a, b));
+            }
+        }
+    }
+    let (_, a, b) = best?;
+    Some(tree.curve(a, b))
+}
+
 fn trace(
     cloud: &[[f64; 3]],
     params: &RopeTraceParams,
 ) -> std::result::Result<RopeCurve, RopeShape> {
-    let nodes = voxel_centroids(cloud, params.voxel);
-    let n = nodes.len();
-    if n < 3 {
-        return Err(RopeShape::Unknown);
-    }
-    // Prim's minimum spanning tree over links shorter than `link`.
-    let mut in_tree = vec![false; n];
-    let mut best = vec![f64::INFINITY; n];
-    let mut parent = vec![usize::MAX; n];
-    let mut adj: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-    best[0] = 0.0;
-    let mut reached = 0;
-    for _ in 0..n {
-        let Some(u) = (0..n)
-            .filter(|&i| !in_tree[i] && best[i].is_finite())
-            .min_by(|&a, &b| best[a].total_cmp(&best[b]))
-        else {
-            break;
-        };
-        in_tree[u] = true;
-        reached += 1;
-        if parent[u] != usize::MAX {
-            let d = best[u];
-            adj[u].push((parent[u], d));
-            adj[parent[u]].push((u, d));
-        }
-        for v in 0..n {
-            if in_tree[v] {
-                continue;
-            }
-            let d = (nodes[u] - nodes[v]).norm();
-            if d < params.link && d < best[v] {
-                best[v] = d;
-                parent[v] = u;
-            }
-        }
-    }
-    if (reached as f64) < 0.97 * n as f64 {
-        return Err(RopeShape::Unknown);
-    }
+    let tree = Tree::new(cloud, params)?;
     // The tree's longest path: farthest from any node, then farthest from that.
-    let far = |from: usize| -> (usize, Vec<usize>) {
-        let mut dist = vec![f64::INFINITY; n];
-        let mut prev = vec![usize::MAX; n];
-        dist[from] = 0.0;
-        let mut stack = vec![from];
-        while let Some(u) = stack.pop() {
-            for &(v, d) in &adj[u] {
-                if dist[v].is_infinite() {
-                    dist[v] = dist[u] + d;
-                    prev[v] = u;
-                    stack.push(v);
-                }
-            }
-        }
-        let end = (0..n)
-            .filter(|&i| dist[i].is_finite())
-            .max_by(|&a, &b| dist[a].total_cmp(&dist[b]))
-            .unwrap_or(from);
-        (end, prev)
-    };
-    let (a, _) = far(0);
-    let (b, prev) = far(a);
-    let mut path = vec![b];
-    while let Some(&last) = path.last() {
-        let p = prev[last];
-        if p == usize::MAX {
-            break;
-        }
-        path.push(p);
-    }
-    let raw: Vec<Vector3<f64>> = path.iter().map(|&i| nodes[i]).collect();
-    // Voxel centroids zigzag across the rope; a moving average over ±2 along the path keeps
-    // the arc length from counting the zigzag (the ends stay where they are).
-    let m = raw.len();
-    let points: Vec<Vector3<f64>> = (0..m)
-        .map(|i| {
-            let (lo, hi) = (i.saturating_sub(2), (i + 2).min(m - 1));
-            let w = (i - lo).min(hi - i);
-            let (lo, hi) = (i - w, i + w);
-            raw[lo..=hi].iter().sum::<Vector3<f64>>() / (hi - lo + 1) as f64
-        })
-        .collect();
-    let mut arc = vec![0.0];
-    for w in points.windows(2) {
-        let last = arc[arc.len() - 1];
-        arc.push(last + (w[1] - w[0]).norm());
-    }
-    let curve = RopeCurve { points, arc };
-    let on = nodes
+    let a = tree.farthest(0);
+    let b = tree.farthest(a);
+    let curve = tree.curve(a, b);
+    let n = tree.nodes.len();
+    let on = tree
+        .nodes
         .iter()
         .filter(|p| distance_to_polyline(p, &curve.points) <= params.max_off_path)
         .count();
@@ -225,6 +236,133 @@ fn trace(
         return Err(RopeShape::Branched);
     }
     Ok(curve)
+}
+
+/// A cloud's voxel centroids and their minimum spanning tree over links shorter than
+/// [`RopeTraceParams::link`].
+struct Tree {
+    nodes: Vec<Vector3<f64>>,
+    adj: Vec<Vec<(usize, f64)>>,
+}
+
+impl Tree {
+    /// Prim's tree; `Unknown` for fewer than 3 voxels or a cloud in pieces.
+    fn new(cloud: &[[f64; 3]], params: &RopeTraceParams) -> std::result::Result<Self, RopeShape> {
+        let nodes = voxel_centroids(cloud, params.voxel);
+        let n = nodes.len();
+        if n < 3 {
+            return Err(RopeShape::Unknown);
+        }
+        let mut in_tree = vec![false; n];
+        let mut best = vec![f64::INFINITY; n];
+        let mut parent = vec![usize::MAX; n];
+        let mut adj: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+        best[0] = 0.0;
+        let mut reached = 0;
+        for _ in 0..n {
+            let Some(u) = (0..n)
+                .filter(|&i| !in_tree[i] && best[i].is_finite())
+                .min_by(|&a, &b| best[a].total_cmp(&best[b]))
+            else {
+                break;
+            };
+            in_tree[u] = true;
+            reached += 1;
+            if parent[u] != usize::MAX {
+                let d = best[u];
+                adj[u].push((parent[u], d));
+                adj[parent[u]].push((u, d));
+            }
+            for v in 0..n {
+                if in_tree[v] {
+                    continue;
+                }
+                let d = (nodes[u] - nodes[v]).norm();
+                if d < params.link && d < best[v] {
+                    best[v] = d;
+                    parent[v] = u;
+                }
+            }
+        }
+        if (reached as f64) < 0.97 * n as f64 {
+            return Err(RopeShape::Unknown);
+        }
+        Ok(Self { nodes, adj })
+    }
+
+    /// Distances along the tree from `from` (infinite off its piece), and each node's
+    /// predecessor on the way.
+    fn distances(&self, from: usize) -> (Vec<f64>, Vec<usize>) {
+        let n = self.nodes.len();
+        let mut dist = vec![f64::INFINITY; n];
+        let mut prev = vec![usize::MAX; n];
+        dist[from] = 0.0;
+        let mut stack = vec![from];
+        while let Some(u) = stack.pop() {
+            for &(v, d) in &self.adj[u] {
+                if dist[v].is_infinite() {
+                    dist[v] = dist[u] + d;
+                    prev[v] = u;
+                    stack.push(v);
+                }
+            }
+        }
+        (dist, prev)
+    }
+
+    /// The node farthest along the tree from `from`.
+    fn farthest(&self, from: usize) -> usize {
+        let (dist, _) = self.distances(from);
+        (0..dist.len())
+            .filter(|&i| dist[i].is_finite())
+            .max_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+            .unwrap_or(from)
+    }
+
+    fn leaves(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.nodes.len()).filter(|&u| self.adj[u].len() == 1)
+    }
+
+    /// Whether leaf `u` is an end of the rope: no node within `near` of it lies farther than
+    /// `along` from it along the tree.
+    fn is_end(&self, u: usize, near: f64, along: f64) -> bool {
+        let (dist, _) = self.distances(u);
+        self.nodes
+            .iter()
+            .zip(&dist)
+            .all(|(p, d)| (p - self.nodes[u]).norm() >= near || *d <= along)
+    }
+
+    /// The tree's path from `a` to `b`, smoothed, with its arc length.
+    fn curve(&self, a: usize, b: usize) -> RopeCurve {
+        let (_, prev) = self.distances(a);
+        let mut path = vec![b];
+        while let Some(&last) = path.last() {
+            let p = prev[last];
+            if p == usize::MAX {
+                break;
+            }
+            path.push(p);
+        }
+        let raw: Vec<Vector3<f64>> = path.iter().map(|&i| self.nodes[i]).collect();
+        // Voxel centroids zigzag across the rope; a moving average over ±2 along the path
+        // keeps the arc length from counting the zigzag (the ends stay where they are).
+        let m = raw.len();
+        let points: Vec<Vector3<f64>> = (0..m)
+            .map(|i| {
+                let (lo, hi) = (i.saturating_sub(2), (i + 2).min(m - 1));
+                let w = (i - lo).min(hi - i);
+                let (lo, hi) = (i - w, i + w);
+                raw[lo..=hi].iter().sum::<Vector3<f64>>() / (hi - lo + 1) as f64
+            })
+            .collect();
+        let mut arc = vec![0.0];
+        for w in points.windows(2) {
+            let last = arc[arc.len() - 1];
+            arc.push(last + (w[1] - w[0]).norm());
+        }
+        RopeCurve { points, arc }
+    }
 }
 
 /// The TPS (eq. 17) of correspondences `samples` points equally spaced in arc length along

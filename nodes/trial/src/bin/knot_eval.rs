@@ -9,6 +9,11 @@
 //!           [--seeds FILE] [--layouts] [--mode dds|in-process] [--library FILE] --out DIR
 //!           [--ros-args ...]
 //! ```
+//!
+//! In-process, `--ros-args` (`--params-file FILE`, `-p name:=value`) sets the executor's
+//! parameters, declared and checked as the executor node does: `--ros-args --params-file
+//! config/executor.yaml -p recovery_grasp_ends:=0.0` runs the policy as the node would run
+//! with them. Over DDS they are knot_eval's own node's (the running executor has its own).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -76,7 +81,7 @@ struct Args {
     /// DDS it is the executor node's parameter (`eval.sh --recovery-above-cost` sets both).
     #[arg(long)]
     recovery_above_cost: Option<f64>,
-    /// Step limit of each goal (0 = the executor's, 8).
+    /// Step limit of each goal (0 = the executor's step_limit, 12).
     #[arg(long, default_value_t = 0)]
     step_limit: u32,
     /// The output directory.
@@ -194,6 +199,16 @@ fn describe(r: &TrialRecord) -> String {
     )
 }
 
+/// The executor's policy with the parameters of `ros` (`--params-file`, `-p`), resolved and
+/// checked against the executor node's declarations.
+fn executor_policy(ros: &RosArgs) -> Result<lfd_executor::PolicyConfig, String> {
+    let params = lfd_ros::Params::resolve("executor", "/", &lfd_executor::config::specs(), ros)
+        .map_err(|e| format!("the executor's parameters (--ros-args): {e}"))?;
+    lfd_executor::config::ExecutorConfig::from_params(&params)
+        .map(|c| c.policy)
+        .map_err(|e| format!("the executor's parameters (--ros-args): {e}"))
+}
+
 fn command_line() -> String {
     let args: Vec<String> = std::env::args().skip(1).collect();
     format!("knot_eval {}", args.join(" "))
@@ -284,6 +299,7 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
         }
         Mode::InProcess => {
             let mut setup = InProcessSetup::new(&args.urdf)?;
+            setup.policy = executor_policy(ros)?;
             if let Some(c) = args.done_max_cost {
                 if !(c.is_finite() && c >= 0.0) {
                     return Err(format!("--done-max-cost {c}: must be a cost ≥ 0"));
