@@ -558,15 +558,28 @@ async fn handle_record(
                 Ok(stored) => {
                     index.invalidate();
                     recorder.committed(&rec);
-                    let lens: Vec<String> = rec.segments.iter().map(|s| s.data.len().to_string()).collect();
+                    let lens: Vec<String> = rec
+                        .segments
+                        .iter()
+                        .map(|s| s.data.len().to_string())
+                        .collect();
                     RecordDemoResponse {
                         success: true,
-                        message: format!("stored {} segment(s) of {} ({} samples)", stored.len(), rec.demo_id, lens.join(" + ")),
+                        message: format!(
+                            "stored {} segment(s) of {} ({} samples)",
+                            stored.len(),
+                            rec.demo_id,
+                            lens.join(" + ")
+                        ),
                         demo_id: rec.demo_id.clone(),
                         segments_recorded: stored.last().map_or(0, |s| s.key.index + 1),
                     }
                 }
-                Err(e) => reply(recorder, false, format!("STOP: the recording could not be stored ({e}); nothing was written; STOP again or CANCEL")),
+                Err(e) => {
+                    // STOP again stores this take as it stands, not what arrives meanwhile.
+                    recorder.hold();
+                    reply(recorder, false, format!("STOP: the recording could not be stored ({e}); nothing was written; the take is held as it stood: STOP again or CANCEL"))
+                }
             }
         }
         RecordDemoRequest::CANCEL => match recorder.cancel() {

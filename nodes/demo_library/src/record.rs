@@ -135,6 +135,8 @@ struct Take {
     boundaries: Vec<Boundary>,
     grasped: bool,
     skipped: usize,
+    /// A STOP whose commit failed holds the take as it stood ([`Recorder::hold`]).
+    held: bool,
 }
 
 /// A release that ends a segment, and where the next segment's look stands.
@@ -299,6 +301,7 @@ impl Recorder {
                     boundaries: Vec::new(),
                     grasped: false,
                     skipped: 0,
+                    held: false,
                 }));
                 Ok(())
             }
@@ -314,14 +317,48 @@ impl Recorder {
         }
     }
 
-    /// Adds a raw message to the recording's bag (only while recording).
+    /// Adds a raw message to the recording's bag (only while recording, not held).
     pub fn record_raw(&mut self, msg: BagMessage) {
         if let State::Recording(t) = &mut self.state {
-            t.bag.push(msg);
+            if !t.held {
+                t.bag.push(msg);
+            }
         }
     }
 
-    /// A joint-state sample (ignored unless recording).
+    /// The take stops where it stands: a STOP whose recording could not be stored (a full
+    /// disk) holds it, so that the person's STOP again stores what the first STOP would have,
+    /// not the joint states that arrived in between. No sample, bag message or look is added
+    /// after it; CANCEL drops it.
+    ///
+    /// # Example
+    /// ```
+    /// use lfd_demo_library::record::{LookCloud, Recorder, RecorderConfig, Sample};
+    /// let mut r = Recorder::new(RecorderConfig::default()).unwrap();
+    /// let look = LookCloud { points: vec![[0.6, 0.0, 0.76]], ..Default::default() };
+    /// r.look("overhand_knot", "demo-000001".into(), look).unwrap();
+    /// r.start(0).unwrap();
+    /// let sample = |k: i64| Sample {
+    ///     stamp_ns: k * 100_000_000,
+    ///     names: vec!["r_gripper_joint".into()],
+    ///     positions: vec![0.08],
+    ///     tool_poses: vec![],
+    /// };
+    /// for k in 1..=3 {
+    ///     r.on_sample(sample(k));
+    /// }
+    /// r.hold();
+    /// r.on_sample(sample(4));
+    /// assert_eq!(r.last_sample_stamp(), Some(300_000_000));
+    /// assert!(r.is_recording()); // STOP again or CANCEL
+    /// ```
+    pub fn hold(&mut self) {
+        if let State::Recording(t) = &mut self.state {
+            t.held = true;
+        }
+    }
+
+    /// A joint-state sample (ignored unless recording, and once held: [`Recorder::hold`]).
     ///
     /// # Returns
     /// A segment boundary when this sample is the release that completes a grasp.
@@ -331,6 +368,9 @@ impl Recorder {
         let State::Recording(t) = &mut self.state else {
             return None;
         };
+        if t.held {
+            return None;
+        }
         if let Some(last) = t.samples.last() {
             if s.stamp_ns < last.stamp_ns || s.stamp_ns - last.stamp_ns < cfg.min_interval_ns {
                 return None;
@@ -410,6 +450,11 @@ impl Recorder {
             return Err(DemoError::Recording(format!(
                 "a look of take {take} arrived during take {current}; dropped"
             )));
+        }
+        if t.held {
+            return Err(DemoError::Recording(
+                "a look arrived after STOP; dropped (STOP again or CANCEL)".into(),
+            ));
         }
         let n = t.boundaries.len();
         let slot = t.boundaries.get_mut(number).ok_or_else(|| {

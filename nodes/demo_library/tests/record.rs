@@ -6,7 +6,7 @@ mod common;
 
 use common::temp_dir;
 use lfd_demo_library::synth::scripted_samples;
-use lfd_demo_library::{Library, LookCloud, Recorder, RecorderConfig};
+use lfd_demo_library::{Library, LookCloud, Recorder, RecorderConfig, Sample};
 
 fn look(n: usize, x: f64) -> LookCloud {
     LookCloud {
@@ -241,4 +241,40 @@ fn commands_in_the_wrong_state_are_refused() {
         e.contains("no pose of l_gripper_tool_frame (TF) at sample 4 of segment 0"),
         "{e}"
     );
+}
+
+/// A STOP whose commit failed (a full disk) holds the take: the joint states that arrive before
+/// the person's STOP again are not recorded, so the retry stores what the first STOP would have.
+#[test]
+fn a_held_take_stores_on_retry_what_the_failed_stop_would_have() {
+    let mut r = Recorder::new(RecorderConfig::default()).unwrap();
+    r.look("overhand_knot", "demo-000001".into(), look(50, 0.6))
+        .unwrap();
+    r.start(0).unwrap();
+    // 300 samples with one grasp, on [100, 200): two segments, the second with its own look.
+    let samples = scripted_samples(300, 1, 1_000_000_000);
+    let mut boundaries = Vec::new();
+    for s in samples.iter().cloned() {
+        boundaries.extend(r.on_sample(s));
+    }
+    assert_eq!(boundaries.len(), 1);
+    let take = boundaries[0].take;
+    r.attach_look(take, 0, look(40, 0.7)).unwrap();
+    let first = r.finish(true, false, "", 0).unwrap();
+    r.hold();
+    // The robot goes on publishing: the same motion again, 10 s later.
+    for s in &samples {
+        let later = Sample {
+            stamp_ns: s.stamp_ns + 10_000_000_000,
+            ..s.clone()
+        };
+        assert_eq!(r.on_sample(later), None);
+    }
+    assert!(r.attach_look(take, 0, look(5, 0.1)).is_err());
+    assert_eq!(r.last_sample_stamp(), Some(samples[299].stamp_ns));
+    let retried = r.finish(true, false, "", 0).unwrap();
+    assert_eq!(retried, first);
+    // CANCEL drops the held take.
+    r.cancel().unwrap();
+    assert!(!r.is_recording());
 }
