@@ -108,6 +108,15 @@ fn knot_eval_names_bad_arguments() {
             vec!["--seeds", "/nonexistent/seeds.txt"],
             "/nonexistent/seeds.txt",
         ),
+        // In-process, the executor's parameters are checked as the node checks them.
+        (
+            vec!["--ros-args", "-p", "recovery_grasp_ends:=-0.5"],
+            "recovery_grasp_ends",
+        ),
+        (
+            vec!["--ros-args", "-p", "no_such_parameter:=1"],
+            "no_such_parameter",
+        ),
     ] {
         let run = Command::new(env!("CARGO_BIN_EXE_knot_eval"))
             .args(["--mode", "in-process"])

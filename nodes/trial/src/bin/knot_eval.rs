@@ -200,9 +200,12 @@ fn describe(r: &TrialRecord) -> String {
 }
 
 /// The executor's policy with the parameters of `ros` (`--params-file`, `-p`), resolved and
-/// checked against the executor node's declarations.
+/// checked against the executor node's declarations (its own and every node's common ones, so
+/// that `config/executor.yaml` reads as the node reads it).
 fn executor_policy(ros: &RosArgs) -> Result<lfd_executor::PolicyConfig, String> {
-    let params = lfd_ros::Params::resolve("executor", "/", &lfd_executor::config::specs(), ros)
+    let mut specs = lfd_ros::common_specs();
+    specs.extend(lfd_executor::config::specs());
+    let params = lfd_ros::Params::resolve("executor", "/", &specs, ros)
         .map_err(|e| format!("the executor's parameters (--ros-args): {e}"))?;
     lfd_executor::config::ExecutorConfig::from_params(&params)
         .map(|c| c.policy)
@@ -298,8 +301,9 @@ fn run(args: &Args, ros: &RosArgs) -> Result<(), String> {
             }
         }
         Mode::InProcess => {
+            let policy = executor_policy(ros)?;
             let mut setup = InProcessSetup::new(&args.urdf)?;
-            setup.policy = executor_policy(ros)?;
+            setup.policy = policy;
             if let Some(c) = args.done_max_cost {
                 if !(c.is_finite() && c >= 0.0) {
                     return Err(format!("--done-max-cost {c}: must be a cost ≥ 0"));
