@@ -7,10 +7,12 @@
 # K layouts give 4·K segments. With --recovery one corrective demonstration follows the knots:
 # the rope moved, turned and perturbed by 8 cm, laid straight (is_recovery), then one more
 # from each failure state of config/demonstrator.yaml's recovery_states (loops laid twisted),
-# each laid straight (is_recovery).
+# each laid straight (is_recovery). --recovery-states DIR (repeatable) takes the failure states
+# from every .csv file of each DIR (in name order) instead; one the script cannot lay straight
+# is left out.
 #
 #   launch_scripts/record.sh [--library FILE] [--sim [--demos K] [--seed N] [--variation V]
-#                            [--recovery]] [--robot-network] [--no-build]
+#                            [--recovery [--recovery-states DIR]]] [--robot-network] [--no-build]
 #
 # Runs on loopback in a private network namespace unless --robot-network (a real PR2).
 set -euo pipefail
@@ -21,7 +23,7 @@ for a in "$@"; do [[ $a == --robot-network ]] && { loopback=false; export LFD_NE
 in_private_netns "$@"
 cd "$here/.."
 
-library=lfd_demos.db sim=0 demos=1 seed=1 build=1 variation=() recovery=()
+library=lfd_demos.db sim=0 demos=1 seed=1 build=1 variation=() recovery=() states=() files=()
 while [[ $# -gt 0 ]]; do
     case $1 in
         --library) library=$2; shift 2 ;;
@@ -30,12 +32,22 @@ while [[ $# -gt 0 ]]; do
         --seed) seed=$2; shift 2 ;;
         --variation) variation=(--variation "$2"); shift 2 ;;
         --recovery) recovery=(--recovery); shift ;;
+        --recovery-states)
+            [[ -d $2 ]] || { echo "record.sh: --recovery-states $2: not a directory" >&2; exit 2; }
+            found=("$2"/*.csv)
+            [[ -e ${found[0]} ]] || { echo "record.sh: --recovery-states $2: no .csv file in it" >&2; exit 2; }
+            files+=("${found[@]}")
+            list=$(IFS=,; echo "${files[*]}")
+            states=(-p "recovery_states:=[$list]"); shift 2 ;;
         --robot-network) shift ;;
         --no-build) build=0; shift ;;
-        -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
         *) echo "record.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
+if [[ ${#states[@]} -gt 0 && ${#recovery[@]} -eq 0 ]]; then
+    echo "record.sh: --recovery-states needs --recovery" >&2; exit 2
+fi
 logs=${LFD_LOG_DIR:-out/record/logs}
 mkdir -p "$(dirname "$library")"
 if [[ $build == 1 ]]; then
@@ -49,7 +61,7 @@ fi
 start perception perception_node --ros-args --params-file config/perception.yaml -p loopback_only:=$loopback
 start demo_library demo_library_node --ros-args --params-file config/demo_library.yaml -p loopback_only:=$loopback -p library:="$library"
 if [[ $sim == 1 ]]; then
-    "$bin/demonstrator" --demos "$demos" --seed "$seed" "${variation[@]}" "${recovery[@]}" --ros-args --params-file config/demonstrator.yaml -p loopback_only:=true
+    "$bin/demonstrator" --demos "$demos" --seed "$seed" "${variation[@]}" "${recovery[@]}" --ros-args --params-file config/demonstrator.yaml -p loopback_only:=true ${states[@]+"${states[@]}"}
     "$bin/lfd" demos list --library "$library"
 else
     echo "==> recording: call /demo_library/record (lfd_msgs/srv/RecordDemo). Ctrl-C stops."

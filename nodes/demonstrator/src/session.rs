@@ -464,10 +464,12 @@ pub fn run_session(
     if cfg.record_recovery {
         // The built-in failure state first, then each of `recovery_states`.
         let (start, d, s) = RECOVERY_FAILURE;
+        // (start, its extra perturbation, what it is, whether it must be laid back)
         let mut failures = vec![(
             Start::State(start),
             Some((d, s)),
             "the recovery".to_string(),
+            true,
         )];
         for path in &cfg.recovery_states {
             let shape = lfd_sim::scenario::read_polyline(path).map_err(|e| {
@@ -480,9 +482,12 @@ pub fn run_session(
                 Start::Shape(shape),
                 None,
                 format!("the recovery from {path}"),
+                false,
             ));
         }
-        for (start, extra, what) in failures {
+        let states = cfg.recovery_states.len();
+        let mut skipped = 0;
+        for (start, extra, what, required) in failures {
             set_up(
                 hands,
                 services,
@@ -494,12 +499,30 @@ pub fn run_session(
             let out = record_straightening(hands, services, &cfg.task, 1)?;
             report(&out);
             if !out.kept {
-                return Err(DemonstratorError::Script(format!(
-                    "{what} did not lay the rope back: {}",
-                    out.note
-                )));
+                // Why: the note, or else the verdict ("not straight (a node … off the line)").
+                let why = if out.note.is_empty() {
+                    &out.verdict
+                } else {
+                    &out.note
+                };
+                if required {
+                    return Err(DemonstratorError::Script(format!(
+                        "{what} did not lay the rope back: {why}"
+                    )));
+                }
+                // One failure state the script cannot lay straight does not spoil the others:
+                // its take was cancelled, and the session goes on.
+                log::warn!("{what} did not lay the rope back ({why}): not kept");
+                skipped += 1;
+                continue;
             }
             kept.push(out);
+        }
+        if states > 0 {
+            log::info!(
+                "{} of {states} failure states of recovery_states laid straight and recorded",
+                states - skipped
+            );
         }
     }
     Ok(kept)

@@ -218,3 +218,40 @@ fn each_twisted_loop_of_the_recovery_states_is_laid_straight() {
         assert_eq!(crossings(&mut d), 0, "{f}: crossings left");
     }
 }
+
+/// The failure states gathered at 10 cm for the many-demonstrations library
+/// (`config/failure_states/loops_10cm/`, `record.sh --recovery-states`) are ropes lying on the
+/// table that cross themselves at least twice in the top view: loops the drape cannot use.
+#[test]
+fn every_gathered_failure_state_lies_on_the_table_and_crosses_itself() {
+    let dir = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../config/failure_states/loops_10cm"
+    );
+    let table = SimParams::default().table;
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 40, "{} files in {dir}", files.len());
+    for f in files {
+        let x = lfd_sim::scenario::read_polyline(&f).unwrap();
+        assert_eq!(x.len(), 81, "{}: one point per rope node", f.display());
+        for p in &x {
+            assert!(
+                p[2] >= table.top - 0.005
+                    && (table.x[0]..=table.x[1]).contains(&p[0])
+                    && (table.y[0]..=table.y[1]).contains(&p[1]),
+                "{}: {p:?} is off the table",
+                f.display()
+            );
+        }
+        let crossings = lfd_sim::judge::gauss_code(&x, [0.0, 0.0, 1.0])
+            .unwrap()
+            .len()
+            / 2;
+        assert!(crossings >= 2, "{}: {crossings} crossing(s)", f.display());
+    }
+}

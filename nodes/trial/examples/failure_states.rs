@@ -1,6 +1,6 @@
 //! Gathers failure states with the evaluation harness (issue 19, item 3): each seed's trial is
 //! run in-process for `--steps` steps, and a rope whose top view then crosses itself at least
-//! `--min-crossings` times (in the judge's diagram) is written as a polyline (`DIR/seed_S.csv`, as `/sim/reset`'s
+//! `--min-crossings` times (in the judge's diagram), all on the table, is written as a polyline (`DIR/seed_S.csv`, as `/sim/reset`'s
 //! `polyline_file` reads it) with a picture beside it (`DIR/seed_S.png`). After the loop
 //! (`--steps 1`), an open loop crosses itself once and a twisted one (a figure eight) twice.
 //!
@@ -82,6 +82,17 @@ fn main() -> Result<(), String> {
         if crossings < args.min_crossings {
             continue;
         }
+        // A rope that fell off the table, or hangs over its edge, is no state to lay out from.
+        let table = &sim.world.table;
+        let on_table = x.iter().all(|p| {
+            p[2] >= table.top - 0.005
+                && (table.x[0]..=table.x[1]).contains(&p[0])
+                && (table.y[0]..=table.y[1]).contains(&p[1])
+        });
+        if !on_table {
+            eprintln!("seed {seed}: not kept, the rope is not all on the table");
+            continue;
+        }
         let stem = args.out.join(format!("seed_{seed}"));
         let mut text = format!(
             "# the rope after {} step(s) of trial seed {seed} at d_pert {} m: {crossings} crossings in the top view\n# x y z (m, base_footprint)\n",
@@ -99,7 +110,7 @@ fn main() -> Result<(), String> {
         kept.push(seed);
     }
     println!(
-        "{} of {} states with ≥ {} crossings: {kept:?}",
+        "{} of {} states on the table with ≥ {} crossings: {kept:?}",
         kept.len(),
         args.trials,
         args.min_crossings
