@@ -191,9 +191,26 @@ fn snap_grasp(
         .filter(|(d, _)| *d <= radius)
         .min_by(|a, b| a.0.total_cmp(&b.0));
     if let Some((_, q)) = nearest {
-        let d = [q[0] - p.x, q[1] - p.y, demo[grasp].position.z - p.z];
-        shift_grasp(motion, poses, (from, grasp, t), d);
+        move_grasp_to(motion, poses, demo, (from, grasp, t), [q[0], q[1]]);
     }
+}
+
+/// Moves the grasp of `run` (from, grasp, t) horizontally to `xy`, at the demonstrated grasp's
+/// height above the table, its approach and carry with it ([`shift_grasp`]).
+///
+/// # Returns
+/// The move.
+pub(crate) fn move_grasp_to(
+    motion: &DemoMotion,
+    poses: &mut [Pose],
+    demo: &[Pose],
+    run: (usize, usize, usize),
+    xy: [f64; 2],
+) -> [f64; 3] {
+    let (p, z) = (poses[run.1].position, demo[run.1].position.z);
+    let d = [xy[0] - p.x, xy[1] - p.y, z - p.z];
+    shift_grasp(motion, poses, run, d);
+    d
 }
 
 /// Turns each grasp of `transferred` (per tool frame, the sample where the gripper closes) so

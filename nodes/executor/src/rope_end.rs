@@ -13,7 +13,7 @@
 use lfd_msgs::geometry_msgs::Pose;
 use lfd_registration::rope::{rope_path, RopeCurve, RopeTraceParams};
 
-use crate::corrective::{each_grasp, shift_grasp};
+use crate::corrective::{each_grasp, move_grasp_to};
 use crate::segment::DemoMotion;
 
 /// A demonstrated grasp this far (m, seen from above) or nearer to the demonstrated rope
@@ -152,9 +152,7 @@ pub fn take_ends(
             return;
         };
         let q = if flip { end.other() } else { end }.point(&scene_rope, from_end);
-        let p = poses[run.1].position;
-        let d = [q.x - p.x, q.y - p.y, demo[run.1].position.z - p.z];
-        shift_grasp(motion, poses, run, d);
+        let d = move_grasp_to(motion, poses, demo, run, [q.x, q.y]);
         taken.push(EndGrasp {
             frame: f,
             grasp: run.1,

@@ -101,15 +101,7 @@ impl RopeCurve {
         }
         let mut best = (0.0, f64::INFINITY);
         for (k, w) in self.points.windows(2).enumerate() {
-            let (a, b) = (flat(&w[0]), flat(&w[1]));
-            let d = b - a;
-            let l2 = d.norm_squared();
-            let t = if l2 > 0.0 {
-                ((q - a).dot(&d) / l2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let dist = (q - (a + d * t)).norm();
+            let (t, dist) = onto_segment(&q, &flat(&w[0]), &flat(&w[1]));
             if dist < best.1 {
                 best = (self.arc[k] + t * (self.arc[k + 1] - self.arc[k]), dist);
             }
@@ -426,17 +418,20 @@ fn distance_to_polyline(p: &Vector3<f64>, line: &[Vector3<f64>]) -> f64 {
         return (p - line[0]).norm();
     }
     line.windows(2)
-        .map(|w| {
-            let d = w[1] - w[0];
-            let l2 = d.norm_squared();
-            let t = if l2 > 0.0 {
-                ((p - w[0]).dot(&d) / l2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            (p - (w[0] + d * t)).norm()
-        })
+        .map(|w| onto_segment(p, &w[0], &w[1]).1)
         .fold(f64::INFINITY, f64::min)
+}
+
+/// The fraction along segment `a`–`b` of the point nearest `p`, and its distance from `p`.
+fn onto_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, f64) {
+    let d = b - a;
+    let l2 = d.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&d) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (t, (p - (a + d * t)).norm())
 }
 
 /// TPS-RPM with `params`, its forward map replaced by the rope-aware fit
