@@ -33,6 +33,11 @@ demonstrator:
     # states: polyline files of the rope (x y z per line, m), as /sim/reset reads them
     # Here: three loops laid twisted, left by failed executions (config/failure_states/)
     recovery_states: [config/failure_states/twisted_loop_182.csv, config/failure_states/twisted_loop_230.csv, config/failure_states/twisted_loop_273.csv]
+    # with record_recovery, also K corrective segments for an end too short (paper Fig. 4): the
+    # rope moved as variation moved draws it, its loop laid with too little tail (not
+    # recorded), then the end drawn out to where the knot's loop lays it (recorded,
+    # is_recovery) (--short-ends)
+    short_ends: 0
     # attempts per demonstration: a knot the judge does not call a trefoil is cancelled and tried
     # again from a new start state
     max_attempts: 3

@@ -9,10 +9,11 @@
 # from each failure state of config/demonstrator.yaml's recovery_states (loops laid twisted),
 # each laid straight (is_recovery). --recovery-states DIR (repeatable) takes the failure states
 # from every .csv file of each DIR (in name order) instead; one the script cannot lay straight
-# is left out.
+# is left out. --short-ends K (with --recovery) adds K corrective segments for an end too
+# short (paper Fig. 4): the knot's loop laid with too little tail, then the end drawn out.
 #
 #   launch_scripts/record.sh [--library FILE] [--sim [--demos K] [--seed N] [--variation V]
-#                            [--recovery [--recovery-states DIR]]] [--robot-network] [--no-build]
+#                            [--recovery [--recovery-states DIR] [--short-ends K]]] [--robot-network] [--no-build]
 #
 # Runs on loopback in a private network namespace unless --robot-network (a real PR2).
 set -euo pipefail
@@ -23,7 +24,7 @@ for a in "$@"; do [[ $a == --robot-network ]] && { loopback=false; export LFD_NE
 in_private_netns "$@"
 cd "$here/.."
 
-library=lfd_demos.db sim=0 demos=1 seed=1 build=1 variation=() recovery=() states=() files=()
+library=lfd_demos.db sim=0 demos=1 seed=1 build=1 variation=() recovery=() states=() files=() shorts=()
 while [[ $# -gt 0 ]]; do
     case $1 in
         --library) library=$2; shift 2 ;;
@@ -39,14 +40,18 @@ while [[ $# -gt 0 ]]; do
             files+=("${found[@]}")
             list=$(IFS=,; echo "${files[*]}")
             states=(-p "recovery_states:=[$list]"); shift 2 ;;
+        --short-ends) shorts=(--short-ends "$2"); shift 2 ;;
         --robot-network) shift ;;
         --no-build) build=0; shift ;;
-        -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
         *) echo "record.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
 if [[ ${#states[@]} -gt 0 && ${#recovery[@]} -eq 0 ]]; then
     echo "record.sh: --recovery-states needs --recovery" >&2; exit 2
+fi
+if [[ ${#shorts[@]} -gt 0 && ${#recovery[@]} -eq 0 ]]; then
+    echo "record.sh: --short-ends needs --recovery" >&2; exit 2
 fi
 logs=${LFD_LOG_DIR:-out/record/logs}
 mkdir -p "$(dirname "$library")"
@@ -61,7 +66,7 @@ fi
 start perception perception_node --ros-args --params-file config/perception.yaml -p loopback_only:=$loopback
 start demo_library demo_library_node --ros-args --params-file config/demo_library.yaml -p loopback_only:=$loopback -p library:="$library"
 if [[ $sim == 1 ]]; then
-    "$bin/demonstrator" --demos "$demos" --seed "$seed" "${variation[@]}" "${recovery[@]}" --ros-args --params-file config/demonstrator.yaml -p loopback_only:=true ${states[@]+"${states[@]}"}
+    "$bin/demonstrator" --demos "$demos" --seed "$seed" "${variation[@]}" "${recovery[@]}" ${shorts[@]+"${shorts[@]}"} --ros-args --params-file config/demonstrator.yaml -p loopback_only:=true ${states[@]+"${states[@]}"}
     "$bin/lfd" demos list --library "$library"
 else
     echo "==> recording: call /demo_library/record (lfd_msgs/srv/RecordDemo). Ctrl-C stops."

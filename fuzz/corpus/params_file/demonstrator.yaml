@@ -1,4 +1,4 @@
-# Parameters of the simulated human demonstrator (lfd_demonstrator's `demonstrator` binary).
+# Parameters of the simulated human demonstrator (lfd_demonstrator's `demonstrator` binary).
 # Run: demonstrator [--demos K] [--seed N] [--variation V] [--recovery] --ros-args --params-file config/demonstrator.yaml
 # (the flags override demos, seed, variation and record_recovery).
 # The comment above each key is the parameter's description in the node's specs()
@@ -29,6 +29,15 @@ demonstrator:
     perturb_distance: 0.02
     # also record one recovery demonstration, marked is_recovery and not is_done (--recovery)
     record_recovery: false
+    # with record_recovery, also one straightening (is_recovery) from each of these failure
+    # states: polyline files of the rope (x y z per line, m), as /sim/reset reads them
+    # Here: three loops laid twisted, left by failed executions (config/failure_states/)
+    recovery_states: [config/failure_states/twisted_loop_182.csv, config/failure_states/twisted_loop_230.csv, config/failure_states/twisted_loop_273.csv]
+    # with record_recovery, also K corrective segments for an end too short (paper Fig. 4): the
+    # rope moved as variation moved draws it, its loop laid with too little tail (not
+    # recorded), then the end drawn out to where the knot's loop lays it (recorded,
+    # is_recovery) (--short-ends)
+    short_ends: 0
     # attempts per demonstration: a knot the judge does not call a trefoil is cancelled and tried
     # again from a new start state
     max_attempts: 3

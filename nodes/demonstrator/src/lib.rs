@@ -25,6 +25,7 @@ pub mod node;
 pub mod overhand;
 pub mod recovery;
 pub mod scenes;
+pub mod short_end;
 #[cfg(feature = "node")]
 pub mod session;
 pub mod traced;

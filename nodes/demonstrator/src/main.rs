@@ -17,7 +17,7 @@ use lfd_demonstrator::{Demonstrator, MotionParams, MotionPlanner};
 use lfd_robot::RobotModel;
 use lfd_ros::{NodeRuntime, RosArgs, RuntimeError};
 
-const USAGE: &str = "usage: demonstrator [--demos K] [--seed N] [--variation none|moved|perturbed|layouts] [--recovery] [--help-params] [--ros-args --params-file config/demonstrator.yaml -p name:=value]";
+const USAGE: &str = "usage: demonstrator [--demos K] [--seed N] [--variation none|moved|perturbed|layouts] [--recovery] [--short-ends K] [--help-params] [--ros-args --params-file config/demonstrator.yaml -p name:=value]";
 
 /// The flags, as `-p` overrides appended after the ROS arguments (so they win).
 fn flags(other: &[String]) -> Result<Vec<String>, String> {
@@ -47,6 +47,12 @@ fn flags(other: &[String]) -> Result<Vec<String>, String> {
                 out.push(format!("variation:={v}"));
             }
             "--recovery" => out.push("record_recovery:=true".into()),
+            "--short-ends" => {
+                let v = value("K")?;
+                v.parse::<u32>()
+                    .map_err(|_| format!("--short-ends {v:?}: not a count"))?;
+                out.push(format!("short_ends:={v}"));
+            }
             other => return Err(format!("unknown argument {other:?}\n{USAGE}")),
         }
     }

@@ -56,6 +56,8 @@ pub fn specs() -> Vec<ParamSpec> {
             .range(0.0, 0.2),
         ParamSpec::new("record_recovery", ParamValue::Bool(false), "also record one recovery demonstration, marked is_recovery and not is_done (--recovery)"),
         ParamSpec::new("recovery_states", ParamValue::StringArray(vec![]), "with record_recovery, also one straightening (is_recovery) from each of these failure states: polyline files of the rope (x y z per line, m), as /sim/reset reads them"),
+        ParamSpec::new("short_ends", ParamValue::Integer(0), "with record_recovery, also K corrective segments for an end too short (paper Fig. 4): the rope moved as variation moved draws it, its loop laid with too little tail (not recorded), then the end drawn out to where the knot's loop lays it (recorded, is_recovery) (--short-ends)")
+            .range(0.0, 1000.0),
         ParamSpec::new("max_attempts", ParamValue::Integer(3), "attempts per demonstration: a knot the judge does not call a trefoil is cancelled and tried again from a new start state")
             .range(1.0, 100.0),
         ParamSpec::new("task", s("overhand_knot"), "task name given to LOOK"),

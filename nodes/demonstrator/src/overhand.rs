@@ -263,6 +263,8 @@ pub struct OverhandScript {
     phase: usize,
     frame: Option<RopeFrame>,
     arms: (Arm, Arm),
+    /// The script ends before this phase.
+    end_phase: usize,
 }
 
 /// The horizontal part of `a`.
@@ -279,6 +281,27 @@ impl OverhandScript {
             phase: 0,
             frame: None,
             arms: (Arm::Left, Arm::Right),
+            end_phase: usize::MAX,
+        }
+    }
+
+    /// The same script ending after its first `phases` phases (1: only the loop).
+    pub fn stopping_after(mut self, phases: usize) -> Self {
+        self.end_phase = phases;
+        self
+    }
+
+    /// The script as it goes on from phase `phase` (1: the drape, 2: the thread) with the
+    /// rope frame and arms an earlier run of it found (its [`OverhandScript::frame`] and
+    /// [`OverhandScript::arms`]): for a knot that was interrupted, e.g. by a corrective move.
+    pub fn resumed(params: KnotParams, frame: RopeFrame, arms: (Arm, Arm), phase: usize) -> Self {
+        Self {
+            params,
+            open: 0.06,
+            phase,
+            frame: Some(frame),
+            arms,
+            end_phase: usize::MAX,
         }
     }
 
@@ -421,7 +444,10 @@ impl Script for OverhandScript {
         rope: &RopeState,
     ) -> Result<Option<Vec<ScriptStep>>, DemonstratorError> {
         let p = self.params;
-        if self.phase == 0 {
+        if self.phase >= self.end_phase {
+            return Ok(None);
+        }
+        if self.frame.is_none() {
             let f = RopeFrame::of(&rope.nodes)
                 .ok_or_else(|| DemonstratorError::Script("the rope's ends coincide".into()))?;
             self.frame = Some(f);

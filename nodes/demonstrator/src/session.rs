@@ -307,6 +307,9 @@ pub struct SessionConfig {
     /// With `record_recovery`, also one straightening from each of these failure states
     /// (polyline files, as `/sim/reset` reads them).
     pub recovery_states: Vec<String>,
+    /// With `record_recovery`, also this many corrective segments for an end too short
+    /// ([`crate::short_end`]).
+    pub short_ends: usize,
     /// Attempts per demonstration.
     pub max_attempts: usize,
     /// Task name.
@@ -328,6 +331,7 @@ impl SessionConfig {
             perturb_distance: p.f64("perturb_distance")?,
             record_recovery: p.bool("record_recovery")?,
             recovery_states: p.str_array("recovery_states")?,
+            short_ends: p.int("short_ends")?.max(0) as usize,
             max_attempts: p.int("max_attempts")?.max(1) as usize,
             task: p.str("task")?,
             settle_time: p.f64("settle_time")?,
@@ -425,7 +429,11 @@ pub fn run_session(
 ) -> Result<Vec<DemoOutcome>, DemonstratorError> {
     let mut kept = Vec::new();
     if cfg.variation == "layouts" {
-        return record_from_layouts(hands, services, cfg, report);
+        kept = record_from_layouts(hands, services, cfg, report)?;
+        if cfg.record_recovery {
+            kept.extend(record_recoveries(hands, services, cfg, report)?);
+        }
+        return Ok(kept);
     }
     for k in 0..cfg.demos {
         let mut done = false;
@@ -462,67 +470,188 @@ pub fn run_session(
         }
     }
     if cfg.record_recovery {
-        // The built-in failure state first, then each of `recovery_states`.
-        let (start, d, s) = RECOVERY_FAILURE;
-        // (start, its extra perturbation, what it is, whether it must be laid back)
-        let mut failures = vec![(
-            Start::State(start),
-            Some((d, s)),
-            "the recovery".to_string(),
-            true,
-        )];
-        for path in &cfg.recovery_states {
-            let shape = lfd_sim::scenario::read_polyline(path).map_err(|e| {
-                DemonstratorError::BadParameter {
-                    name: "recovery_states".into(),
-                    reason: e.to_string(),
-                }
-            })?;
-            failures.push((
-                Start::Shape(shape),
-                None,
-                format!("the recovery from {path}"),
-                false,
-            ));
+        kept.extend(record_recoveries(hands, services, cfg, report)?);
+    }
+    Ok(kept)
+}
+
+/// The corrective demonstrations of `record_recovery`: the built-in failure state
+/// ([`RECOVERY_FAILURE`], which must be laid straight), then each of `recovery_states` (one the
+/// script cannot lay straight is left out, with its reason in the log).
+///
+/// # Errors
+/// A recording call failed, a state file cannot be read, or the built-in state was not laid
+/// straight.
+fn record_recoveries(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    cfg: &SessionConfig,
+    report: &mut dyn FnMut(&DemoOutcome),
+) -> Result<Vec<DemoOutcome>, DemonstratorError> {
+    let mut kept = Vec::new();
+    // The built-in failure state first, then each of `recovery_states`.
+    let (start, d, s) = RECOVERY_FAILURE;
+    // (start, its extra perturbation, what it is, whether it must be laid back)
+    let mut failures = vec![(
+        Start::State(start),
+        Some((d, s)),
+        "the recovery".to_string(),
+        true,
+    )];
+    for path in &cfg.recovery_states {
+        let shape = lfd_sim::scenario::read_polyline(path).map_err(|e| {
+            DemonstratorError::BadParameter {
+                name: "recovery_states".into(),
+                reason: e.to_string(),
+            }
+        })?;
+        failures.push((
+            Start::Shape(shape),
+            None,
+            format!("the recovery from {path}"),
+            false,
+        ));
+    }
+    let states = cfg.recovery_states.len();
+    let mut skipped = 0;
+    for (start, extra, what, required) in failures {
+        set_up(
+            hands,
+            services,
+            &start,
+            extra,
+            cfg.seed as i64,
+            cfg.settle_time,
+        )?;
+        let out = record_straightening(hands, services, &cfg.task, 1)?;
+        report(&out);
+        if !out.kept {
+            // Why: the note, or else the verdict ("not straight (a node … off the line)").
+            let why = if out.note.is_empty() {
+                &out.verdict
+            } else {
+                &out.note
+            };
+            if required {
+                return Err(DemonstratorError::Script(format!(
+                    "{what} did not lay the rope back: {why}"
+                )));
+            }
+            // One failure state the script cannot lay straight does not spoil the others:
+            // its take was cancelled, and the session goes on.
+            log::warn!("{what} did not lay the rope back ({why}): not kept");
+            skipped += 1;
+            continue;
         }
-        let states = cfg.recovery_states.len();
-        let mut skipped = 0;
-        for (start, extra, what, required) in failures {
+        kept.push(out);
+    }
+    if states > 0 {
+        log::info!(
+            "{} of {states} failure states of recovery_states laid straight and recorded",
+            states - skipped
+        );
+    }
+    kept.extend(record_short_ends(hands, services, cfg, report)?);
+    Ok(kept)
+}
+
+/// Where the loops of the short-end failure states lay the end, along the rope from the pin
+/// (m; the knot script's is 0.10), in turn: each leaves 8 nodes of tail past the crossing,
+/// where the standard loop leaves 14.
+pub const SHORT_TAILS: [f64; 4] = [0.0, 0.02, -0.02, 0.04];
+
+/// The `short_ends` corrective segments ([`crate::short_end`]): for k = 0, 1, ..., the rope is
+/// moved as variation "moved" draws start k, the knot's loop is laid with its end at
+/// [`SHORT_TAILS`]`[k % 4]` (not recorded: this sets the failure state up), and the end is drawn
+/// out, recorded as one segment (`is_recovery`). Kept when the tail is then longer than
+/// [`crate::short_end::SHORT_TAIL_NODES`] and the loop still crosses itself; a state that does
+/// not come out too short, or a move not kept, is tried again from a new start
+/// (`max_attempts`), then left out with its reason in the log.
+///
+/// # Errors
+/// A recording call failed.
+fn record_short_ends(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    cfg: &SessionConfig,
+    report: &mut dyn FnMut(&DemoOutcome),
+) -> Result<Vec<DemoOutcome>, DemonstratorError> {
+    use crate::short_end::{tail_nodes, ShortEndScript, SHORT_TAIL_NODES};
+    let mut kept = Vec::new();
+    for k in 0..cfg.short_ends {
+        let mut why = String::new();
+        for attempt in 1..=cfg.max_attempts {
+            let index = k + cfg.short_ends * (attempt - 1);
+            let start = crate::scenes::StartState::series("moved", index, cfg.seed, 0.0)
+                .map_err(|reason| DemonstratorError::BadParameter {
+                    name: "variation".into(),
+                    reason,
+                })?;
             set_up(
                 hands,
                 services,
-                &start,
-                extra,
+                &Start::State(start),
+                None,
                 cfg.seed as i64,
                 cfg.settle_time,
             )?;
-            let out = record_straightening(hands, services, &cfg.task, 1)?;
-            report(&out);
-            if !out.kept {
-                // Why: the note, or else the verdict ("not straight (a node … off the line)").
-                let why = if out.note.is_empty() {
-                    &out.verdict
-                } else {
-                    &out.note
-                };
-                if required {
-                    return Err(DemonstratorError::Script(format!(
-                        "{what} did not lay the rope back: {why}"
-                    )));
-                }
-                // One failure state the script cannot lay straight does not spoil the others:
-                // its take was cancelled, and the session goes on.
-                log::warn!("{what} did not lay the rope back ({why}): not kept");
-                skipped += 1;
+            let mut knot = crate::overhand::KnotParams::default();
+            knot.tail[1] = SHORT_TAILS[index % SHORT_TAILS.len()];
+            let mut first = crate::overhand::OverhandScript::new(knot).stopping_after(1);
+            if let Err(e) = hands.run(&mut first).and_then(|_| hands.park()) {
+                why = format!("the short loop failed: {e}");
+                let _ = hands.park();
                 continue;
             }
-            kept.push(out);
+            let Some(frame) = first.frame() else {
+                why = "the short loop found no rope frame".into();
+                continue;
+            };
+            let rope = hands.backend.rope()?;
+            match tail_nodes(&frame.ordered(&rope.nodes)) {
+                Some(t) if t <= SHORT_TAIL_NODES => {}
+                t => {
+                    why = format!("the loop left a tail of {t:?} nodes: not too short");
+                    continue;
+                }
+            }
+            let mut script =
+                ShortEndScript::new(frame, first.arms().1, crate::overhand::KnotParams::default());
+            let mut decide =
+                |b: &mut DdsBackend, run: &Result<crate::execute::RunReport, DemonstratorError>| {
+                    if run.is_err() {
+                        return Ok((false, "failed".to_string()));
+                    }
+                    let rope = b.rope()?;
+                    Ok(match tail_nodes(&frame.ordered(&rope.nodes)) {
+                        Some(t) if t > SHORT_TAIL_NODES => (true, "recovery".to_string()),
+                        t => (false, format!("the tail is still short ({t:?} nodes)")),
+                    })
+                };
+            let mut out = record_demo(
+                hands,
+                services,
+                &cfg.task,
+                &mut script,
+                true,
+                attempt,
+                &mut decide,
+            )?;
+            out.note = if out.note.is_empty() {
+                format!("short end {}", k + 1)
+            } else {
+                format!("short end {}: {}", k + 1, out.note)
+            };
+            report(&out);
+            if out.kept {
+                kept.push(out);
+                why.clear();
+                break;
+            }
+            why = out.verdict.clone();
         }
-        if states > 0 {
-            log::info!(
-                "{} of {states} failure states of recovery_states laid straight and recorded",
-                states - skipped
-            );
+        if !why.is_empty() {
+            log::warn!("short end {}: not recorded ({why})", k + 1);
         }
     }
     Ok(kept)
@@ -579,7 +708,8 @@ fn record_straightening(
 /// corrective demonstration (one segment, `is_recovery`), then ties the knot from there,
 /// recorded as a standard demonstration. A straightening that leaves the rope off the line is
 /// cancelled and the attempt ends; a kept straightening stays even when the knot after it
-/// fails.
+/// fails. A demonstration not tied in `max_attempts` is left out (a warning) and the session
+/// goes on; it fails only when none was tied.
 fn record_from_layouts(
     hands: &mut crate::execute::Demonstrator<DdsBackend>,
     services: &Services,
@@ -587,6 +717,7 @@ fn record_from_layouts(
     report: &mut dyn FnMut(&DemoOutcome),
 ) -> Result<Vec<DemoOutcome>, DemonstratorError> {
     let mut kept = Vec::new();
+    let mut missed = 0;
     for k in 0..cfg.demos {
         let mut done = false;
         for attempt in 1..=cfg.max_attempts {
@@ -620,8 +751,28 @@ fn record_from_layouts(
             }
         }
         if !done {
-            return Err(not_tied(k, cfg.max_attempts));
+            // One layout series that defeats the script does not spoil a long session: the
+            // demonstrations recorded so far stay, and the next one starts.
+            log::warn!(
+                "{}; the session goes on with the next",
+                not_tied(k, cfg.max_attempts)
+            );
+            missed += 1;
         }
+    }
+    if missed == cfg.demos && cfg.demos > 0 {
+        return Err(DemonstratorError::Script(format!(
+            "none of the {} demonstrations was tied",
+            cfg.demos
+        )));
+    }
+    if missed > 0 {
+        log::warn!(
+            "{} of {} demonstrations tied ({missed} not tied in {} attempts each)",
+            cfg.demos - missed,
+            cfg.demos,
+            cfg.max_attempts
+        );
     }
     Ok(kept)
 }

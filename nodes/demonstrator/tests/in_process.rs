@@ -255,3 +255,109 @@ fn every_gathered_failure_state_lies_on_the_table_and_crosses_itself() {
         assert!(crossings >= 2, "{}: {crossings} crossing(s)", f.display());
     }
 }
+
+/// The rope as a cloud for the registration cost: its nodes, each segment cut in three.
+fn rope_cloud(d: &mut Demonstrator<SimBackend>) -> Vec<[f64; 3]> {
+    let nodes = d.backend.rope().unwrap().nodes;
+    let mut out = Vec::new();
+    for w in nodes.windows(2) {
+        for k in 0..3 {
+            let p = w[0] + (w[1] - w[0]) * (k as f64 / 3.0);
+            out.push([p.x, p.y, p.z]);
+        }
+    }
+    out
+}
+
+/// The paper's corrective move (Fig. 4), an end too short: the loop laid with its end 10 cm
+/// short of where the knot script lays it leaves 8 nodes of tail past the crossing (14 after
+/// the standard loop), and the drape and thread from there leave no knot. Drawing the end out
+/// (`ShortEndScript`) leaves a longer tail, and a state nearest, by the registration cost the
+/// library ranks with, to the drape's start among the standard knot's segment starts; the
+/// drape and thread from there tie a trefoil.
+#[test]
+fn an_end_too_short_is_drawn_out_and_the_knot_goes_on() {
+    use lfd_demonstrator::short_end::{tail_nodes, ShortEndScript, SHORT_TAIL_NODES};
+    use lfd_registration::{DemoRanker, RpmParams};
+    let short = {
+        let mut p = KnotParams::default();
+        p.tail[1] = 0.0;
+        p
+    };
+    let short_loop = |d: &mut Demonstrator<SimBackend>| {
+        let mut first = OverhandScript::new(short).stopping_after(1);
+        run_as_recorded(d, &mut first);
+        d.park().unwrap();
+        first
+    };
+    let tail = |d: &mut Demonstrator<SimBackend>, f: lfd_demonstrator::overhand::RopeFrame| {
+        tail_nodes(&f.ordered(&d.backend.rope().unwrap().nodes)).unwrap()
+    };
+
+    // The standard knot's segment starts: the straight rope, after the loop, after the drape,
+    // and the "done" state.
+    let mut d = hands(StartState::Standard);
+    let mut starts = vec![rope_cloud(&mut d)];
+    let mut script = OverhandScript::new(KnotParams::default());
+    d.run_with(&mut script, &mut |h, _phase, rope| {
+        if rope.held.iter().all(|held| held.is_empty()) {
+            h.park()?;
+            starts.push(rope_cloud(h));
+        }
+        Ok(())
+    })
+    .unwrap();
+    // (The last look is taken before the script says it is done.)
+    assert_eq!(starts.len(), 4);
+    assert!(d.backend.judge().unwrap().is_trefoil());
+
+    // Without the corrective move: no knot.
+    let mut d = hands(StartState::Standard);
+    let first = short_loop(&mut d);
+    let (frame, arms) = (first.frame().unwrap(), first.arms());
+    let before = tail(&mut d, frame);
+    assert!(before <= SHORT_TAIL_NODES, "a tail of {before} nodes");
+    let mut rest = OverhandScript::resumed(KnotParams::default(), frame, arms, 1);
+    let run = d.run(&mut rest);
+    let v = d.backend.judge().unwrap();
+    println!("from the short end: {:?}, {}", run.as_ref().err(), v.kind);
+    assert!(!v.is_trefoil(), "tied from the short end: {v:?}");
+
+    // With it.
+    let mut d = hands(StartState::Standard);
+    let first = short_loop(&mut d);
+    let failure = rope_cloud(&mut d);
+    let report = d
+        .run(&mut ShortEndScript::new(frame, arms.1, KnotParams::default()))
+        .unwrap();
+    d.park().unwrap();
+    assert_eq!(report.grasps.len(), 1);
+    assert_eq!(report.grasps[0].gripper, arms.1);
+    assert!(report.grasps[0].nodes.contains(&frame.node(short.end_node)));
+    let after = tail(&mut d, first.frame().unwrap());
+    println!("short end: tail {before} → {after} nodes");
+    assert!(after > SHORT_TAIL_NODES, "a tail of {after} nodes");
+    // Of the standard knot's segments, the drape's start is nearest: the knot goes on with
+    // the drape. (The failure state itself costs about as much: 7.0e-5 against the drape's
+    // 7.1e-5. A robot that repeats the move draws the end out again, to where it now lies.)
+    let after_cloud = rope_cloud(&mut d);
+    let ranker = DemoRanker::new(&starts, RpmParams::cost()).unwrap();
+    let ranked = ranker.rank(&after_cloud).unwrap();
+    let with_failure = DemoRanker::new(&[failure], RpmParams::cost())
+        .unwrap()
+        .rank(&after_cloud)
+        .unwrap();
+    println!(
+        "segment starts by cost: {:?}; the failure state {:.2e}",
+        ranked
+            .iter()
+            .map(|r| (r.index, r.cost.total))
+            .collect::<Vec<_>>(),
+        with_failure[0].cost.total
+    );
+    assert_eq!(ranked[0].index, 1, "the drape's start is nearest: {ranked:?}");
+    let mut rest = OverhandScript::resumed(KnotParams::default(), frame, arms, 1);
+    run_as_recorded(&mut d, &mut rest);
+    let v = d.backend.judge().unwrap();
+    assert!(v.is_trefoil(), "after the corrective move: {v:?}");
+}
