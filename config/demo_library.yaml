@@ -41,5 +41,7 @@ demo_library:
     # received, seconds (0 = take only those already received)
     state_sync_timeout: 1.0
     # find_nearest: with more segments than this, register only the best this-many by shape
-    # descriptor (0 = register all)
-    prefilter: 200
+    # descriptor (0 = register all). The descriptor is a coarse filter: leave-one-out over a
+    # 226-segment library recorded from start layouts, the nearest segment by registration
+    # cost was the descriptor's 203rd at worst
+    prefilter: 1000

@@ -86,8 +86,8 @@ pub fn specs() -> Vec<ParamSpec> {
         .range(0.0, 60.0),
         ParamSpec::new(
             "prefilter",
-            ParamValue::Integer(200),
-            "find_nearest: with more segments than this, register only the best this-many by shape descriptor (0 = register all)",
+            ParamValue::Integer(1000),
+            "find_nearest: with more segments than this, register only the best this-many by shape descriptor (0 = register all). The descriptor is a coarse filter: leave-one-out over a 226-segment library recorded from start layouts, the nearest segment by registration cost was the descriptor's 203rd at worst",
         )
         .range(0.0, 1e9),
     ]

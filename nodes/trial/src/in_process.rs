@@ -102,7 +102,7 @@ pub enum InProcessLibrary {
 pub struct StoreLibrary {
     library: lfd_demo_library::node::MaybeLibrary,
     index: RefCell<lfd_demo_library::nearest::NearestIndex>,
-    /// The node's `prefilter` (`config/demo_library.yaml`: 200).
+    /// The node's `prefilter` (`config/demo_library.yaml`: 1000).
     pub prefilter: usize,
 }
 
@@ -119,7 +119,7 @@ impl StoreLibrary {
             index: RefCell::new(lfd_demo_library::nearest::NearestIndex::new(
                 RpmParams::cost(),
             )),
-            prefilter: 200,
+            prefilter: 1000,
         })
     }
 
