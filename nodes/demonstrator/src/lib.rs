@@ -9,7 +9,8 @@
 //!   in-process implementation over [`lfd_sim::sim::Sim`];
 //! - [`motion`]: tool-pose moves → joint trajectories (dense IK, continuity, limits, timing);
 //! - [`execute`]: scripted steps run through the arms; [`overhand`]: the knot script;
-//!   [`recovery`]: laying the rope back into the standard start state;
+//!   [`recovery`]: laying the rope back into the standard start state; [`short_end`]: the
+//!   paper's corrective move for an end too short;
 //! - [`scenes`]: start states (the standard straight rope, shifted, rotated, perturbed);
 //! - [`traced`]: a demonstration tied in-process with a trace of the robot's state, cut into
 //!   the segments the recorder would store (ground truth for offline replays).
@@ -25,9 +26,9 @@ pub mod node;
 pub mod overhand;
 pub mod recovery;
 pub mod scenes;
-pub mod short_end;
 #[cfg(feature = "node")]
 pub mod session;
+pub mod short_end;
 pub mod traced;
 
 pub use backend::{RobotBackend, RopeState, SimBackend, TraceSample, Verdict};

@@ -582,11 +582,12 @@ fn record_short_ends(
         let mut why = String::new();
         for attempt in 1..=cfg.max_attempts {
             let index = k + cfg.short_ends * (attempt - 1);
-            let start = crate::scenes::StartState::series("moved", index, cfg.seed, 0.0)
-                .map_err(|reason| DemonstratorError::BadParameter {
+            let start = crate::scenes::StartState::series("moved", index, cfg.seed, 0.0).map_err(
+                |reason| DemonstratorError::BadParameter {
                     name: "variation".into(),
                     reason,
-                })?;
+                },
+            )?;
             set_up(
                 hands,
                 services,
@@ -615,8 +616,11 @@ fn record_short_ends(
                     continue;
                 }
             }
-            let mut script =
-                ShortEndScript::new(frame, first.arms().1, crate::overhand::KnotParams::default());
+            let mut script = ShortEndScript::new(
+                frame,
+                first.arms().1,
+                crate::overhand::KnotParams::default(),
+            );
             let mut decide =
                 |b: &mut DdsBackend, run: &Result<crate::execute::RunReport, DemonstratorError>| {
                     if run.is_err() {

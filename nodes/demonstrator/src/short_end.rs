@@ -88,7 +88,12 @@ impl Script for ShortEndScript {
         if d.norm() > 1e-6 {
             d += d.normalize() * self.overshoot;
         }
-        let mut s = pick(self.arm, self.frame.node(p.end_node), p.carry_height, self.open);
+        let mut s = pick(
+            self.arm,
+            self.frame.node(p.end_node),
+            p.carry_height,
+            self.open,
+        );
         s.push(ScriptStep::Move {
             gripper: self.arm,
             to: PoseSpec::Relative(d),

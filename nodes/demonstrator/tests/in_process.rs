@@ -328,7 +328,11 @@ fn an_end_too_short_is_drawn_out_and_the_knot_goes_on() {
     let first = short_loop(&mut d);
     let failure = rope_cloud(&mut d);
     let report = d
-        .run(&mut ShortEndScript::new(frame, arms.1, KnotParams::default()))
+        .run(&mut ShortEndScript::new(
+            frame,
+            arms.1,
+            KnotParams::default(),
+        ))
         .unwrap();
     d.park().unwrap();
     assert_eq!(report.grasps.len(), 1);
@@ -355,7 +359,10 @@ fn an_end_too_short_is_drawn_out_and_the_knot_goes_on() {
             .collect::<Vec<_>>(),
         with_failure[0].cost.total
     );
-    assert_eq!(ranked[0].index, 1, "the drape's start is nearest: {ranked:?}");
+    assert_eq!(
+        ranked[0].index, 1,
+        "the drape's start is nearest: {ranked:?}"
+    );
     let mut rest = OverhandScript::resumed(KnotParams::default(), frame, arms, 1);
     run_as_recorded(&mut d, &mut rest);
     let v = d.backend.judge().unwrap();
