@@ -556,7 +556,7 @@ fn record_recoveries(
 }
 
 /// Where the loops of the short-end failure states lay the end, along the rope from the pin
-/// (m; the knot script's is 0.10), in turn: each leaves 8 nodes of tail past the crossing,
+/// (m; the knot script's is 0.10), in turn: they leave 8–9 nodes of tail past the crossing
 /// where the standard loop leaves 14.
 pub const SHORT_TAILS: [f64; 4] = [0.0, 0.02, -0.02, 0.04];
 
