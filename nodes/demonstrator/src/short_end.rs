@@ -54,6 +54,17 @@ impl ShortEndScript {
 
 /// The number of nodes from the loop's crossing to the tip of `x` (script order), or `None`
 /// when the rope has no crossing.
+///
+/// # Example
+/// ```
+/// use lfd_demonstrator::short_end::tail_nodes;
+/// use nalgebra::Vector3;
+/// let v = |x: f64, y: f64| Vector3::new(x, y, 0.0);
+/// // Along x, back over itself at x = 1 (segment 3 crosses segment 0), on for 2 nodes more.
+/// let looped = [v(0.0, 0.0), v(2.0, 0.0), v(2.0, 1.0), v(1.0, 1.0), v(1.0, -1.0), v(1.0, -2.0)];
+/// assert_eq!(tail_nodes(&looped), Some(2));
+/// assert_eq!(tail_nodes(&[v(0.0, 0.0), v(1.0, 0.0), v(2.0, 0.0), v(3.0, 0.0)]), None);
+/// ```
 pub fn tail_nodes(x: &[Vector3<f64>]) -> Option<usize> {
     find_loop_crossing(x).map(|(_, j)| x.len() - 1 - j)
 }
