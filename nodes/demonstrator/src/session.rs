@@ -407,26 +407,43 @@ fn set_up(
 }
 
 /// Records the session: `demos` knot demonstrations (each from the next start state of the
-/// series; a knot the judge does not call a trefoil is cancelled and tried again from a new
-/// start, up to `max_attempts`), then optionally one recovery demonstration. `report` is
-/// called after every attempt.
+/// series, or with variation "layouts" from its own start layout; a knot the judge does not
+/// call a trefoil is cancelled and tried again from a new start, up to `max_attempts`), then
+/// with `record_recovery` the corrective demonstrations. `report` is called after every
+/// attempt.
 ///
 /// # Errors
-/// A recording call failed, or a demonstration had no success in `max_attempts`.
+/// A recording call failed, or a demonstration had no success in `max_attempts` (with
+/// "layouts": none had).
 pub fn run_session(
     hands: &mut crate::execute::Demonstrator<DdsBackend>,
     services: &Services,
     cfg: &SessionConfig,
     report: &mut dyn FnMut(&DemoOutcome),
 ) -> Result<Vec<DemoOutcome>, DemonstratorError> {
-    let mut kept = Vec::new();
-    if cfg.variation == "layouts" {
-        kept = record_from_layouts(hands, services, cfg, report)?;
-        if cfg.record_recovery {
-            kept.extend(record_recoveries(hands, services, cfg, report)?);
-        }
-        return Ok(kept);
+    let mut kept = if cfg.variation == "layouts" {
+        record_from_layouts(hands, services, cfg, report)?
+    } else {
+        record_from_states(hands, services, cfg, report)?
+    };
+    if cfg.record_recovery {
+        kept.extend(record_recoveries(hands, services, cfg, report)?);
     }
+    Ok(kept)
+}
+
+/// The knot demonstrations from the start states of variation `cfg.variation`: demonstration
+/// k from start k of the series (attempt a from start `k + demos·(a − 1)`).
+///
+/// # Errors
+/// A recording call failed, or a demonstration had no success in `max_attempts`.
+fn record_from_states(
+    hands: &mut crate::execute::Demonstrator<DdsBackend>,
+    services: &Services,
+    cfg: &SessionConfig,
+    report: &mut dyn FnMut(&DemoOutcome),
+) -> Result<Vec<DemoOutcome>, DemonstratorError> {
+    let mut kept = Vec::new();
     for k in 0..cfg.demos {
         let mut done = false;
         for attempt in 1..=cfg.max_attempts {
@@ -460,9 +477,6 @@ pub fn run_session(
         if !done {
             return Err(not_tied(k, cfg.max_attempts));
         }
-    }
-    if cfg.record_recovery {
-        kept.extend(record_recoveries(hands, services, cfg, report)?);
     }
     Ok(kept)
 }

@@ -21,7 +21,8 @@ pub const RECOVERY_FAILURE: (crate::scenes::StartState, f64, i64) = (
 
 /// The corrective demonstrations of `record_recovery`: the built-in failure state
 /// ([`RECOVERY_FAILURE`], which must be laid straight), then each of `recovery_states` (one the
-/// script cannot lay straight is left out, with its reason in the log).
+/// script cannot lay straight is left out, with its reason in the log), then the `short_ends`
+/// moves for an end too short.
 ///
 /// # Errors
 /// A recording call failed, a state file cannot be read, or the built-in state was not laid
