@@ -28,6 +28,17 @@ pub struct GripperParams {
     pub max_grasp_force: f64,
     /// Compliance of the grasp attachment (m/N).
     pub grasp_compliance: f64,
+    /// How far a held node may be pulled from where the jaws hold it before the rope slides
+    /// in them (m; 0: never): the jaws then hold the rope where it lies between them, or
+    /// nothing once it is pulled out. With the force cap this is friction: a grasp holds
+    /// the rope with at most [`Self::max_grasp_force`], and a harder pull draws the rope
+    /// through the jaws.
+    #[serde(default = "default_slip_distance")]
+    pub slip_distance: f64,
+}
+
+fn default_slip_distance() -> f64 {
+    0.01
 }
 
 impl Default for GripperParams {
@@ -40,6 +51,7 @@ impl Default for GripperParams {
             jaw_speed: 0.2,
             max_grasp_force: 5.0,
             grasp_compliance: 1e-5,
+            slip_distance: default_slip_distance(),
         }
     }
 }
@@ -79,6 +91,8 @@ pub struct Gripper {
     /// meet on the way is grasped when they reach its diameter (see
     /// [`World::step`](crate::world::World::step)).
     pub closing: bool,
+    /// How many times the rope slid in these jaws ([`GripperParams::slip_distance`]).
+    pub slips: u32,
 }
 
 /// What closing a gripper did.
@@ -105,6 +119,7 @@ impl Gripper {
             releasing: Vec::new(),
             grasp_force: params.max_grasp_force,
             closing: false,
+            slips: 0,
         }
     }
 

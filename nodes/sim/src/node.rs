@@ -60,6 +60,7 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new("table_y", ParamValue::DoubleArray(d.table.y.to_vec()), "table top y range (m, base_footprint)").length(2),
         ParamSpec::new("table_top", f(d.table.top), "table top height (m, base_footprint)").range(0.1, 2.0),
         ParamSpec::new("max_grasp_force", f(d.gripper.max_grasp_force), "cap on the force a grasp exerts on the rope (N), so that two grippers pulling the rope apart cannot exceed it").range(0.01, 1000.0),
+        ParamSpec::new("grasp_slip_distance", f(d.gripper.slip_distance), "how far a held rope node may be pulled from where the jaws hold it before the rope slides in them (m; 0: never slides)").range(0.0, 1.0),
         ParamSpec::new("jaw_speed", f(d.gripper.jaw_speed), "gripper jaw speed (m/s)").range(0.001, 10.0),
         ParamSpec::new("perturb_distance", f(0.05), "default d_pert of ~/perturb (m)").range(0.0, 1.0),
         ParamSpec::new("perturb_settle_time", f(1.0), "default settling time of ~/perturb (s)").range(0.0, 60.0),
@@ -95,6 +96,7 @@ pub fn sim_params(p: &Params) -> Result<SimParams, RuntimeError> {
     s.table.top = p.f64("table_top")?;
     s.gripper.max_grasp_force = p.f64("max_grasp_force")?;
     s.gripper.jaw_speed = p.f64("jaw_speed")?;
+    s.gripper.slip_distance = p.f64("grasp_slip_distance")?;
     s.rope.validate().map_err(|e| RuntimeError::Parameter {
         message: e.to_string(),
     })?;

@@ -163,6 +163,9 @@ pub struct Perturbation {
     pub drag_time: f64,
     /// Seconds of settling afterwards.
     pub settle_time: f64,
+    /// A drag ends at least this far in from the table top's edges (m), as a person
+    /// perturbing the rope for a trial keeps it on the table; negative: drags may leave it.
+    pub table_margin: f64,
 }
 
 impl Default for Perturbation {
@@ -172,6 +175,7 @@ impl Default for Perturbation {
             points: 5,
             drag_time: 0.5,
             settle_time: 1.0,
+            table_margin: 0.03,
         }
     }
 }
@@ -180,6 +184,17 @@ impl Default for Perturbation {
 /// equal parts) are each dragged by `distance` in a random horizontal direction (drawn from
 /// `seed`), one after the other, each over `drag_time` (held as a moving pin), then the rope
 /// is left to settle for `settle_time`.
+///
+/// With the table present (and `table_margin` ≥ 0) the rope stays on the table, as a person
+/// perturbing it for a trial keeps it there: a drag whose end would lie outside the table top
+/// less `table_margin` takes another random direction (after 64 draws, the direction towards
+/// the table's centre), and where the settled rope still hangs over an edge the perturbation
+/// starts again from the rope as it was, with every direction drawn anew (up to 16 times; the
+/// last is kept). The redraws come from a generator of their own, so a perturbation that
+/// stays on the table is the same as without the rule. Why: start layouts lie as near as 2 cm
+/// to the table's near edge, and a 10 cm drag towards the robot left the rope hanging over
+/// it; it slid to the floor before the robot first looked (tuning layouts 501–530 at d_pert
+/// 10 cm: 12 of 30 trials).
 ///
 /// # Returns
 /// The drags, in order.
@@ -215,13 +230,57 @@ pub fn perturb(world: &mut World, pert: &Perturbation, seed: u64) -> Result<Vec<
             (i, rng.uniform_range(0.0, 2.0 * std::f64::consts::PI))
         })
         .collect();
+    let keep_on = world.table_enabled && pert.table_margin >= 0.0;
+    let start_world = world.clone();
+    let mut out = Vec::new();
+    for attempt in 0..PERTURB_ATTEMPTS {
+        if attempt > 0 {
+            *world = start_world.clone();
+        }
+        out = drag_and_settle(world, pert, &picks, seed, attempt);
+        if !keep_on || rope_on_table(world) {
+            break;
+        }
+    }
+    Ok(out)
+}
+
+/// How many times [`perturb`] draws the drags' directions anew before it keeps a rope that
+/// did not stay on the table.
+const PERTURB_ATTEMPTS: u64 = 16;
+
+/// Whether every node of the rope lies on the table top (above it, within its edges).
+fn rope_on_table(world: &World) -> bool {
+    let t = &world.table;
+    let r = world.rope.params.radius;
+    world.rope.x.iter().all(|p| {
+        p.z >= t.top + 0.5 * r && p.x >= t.x[0] && p.x <= t.x[1] && p.y >= t.y[0] && p.y <= t.y[1]
+    })
+}
+
+/// One attempt of [`perturb`]: the drags of `picks` (attempt 0: in their drawn directions),
+/// then settling.
+fn drag_and_settle(
+    world: &mut World,
+    pert: &Perturbation,
+    picks: &[(usize, f64)],
+    seed: u64,
+    attempt: u64,
+) -> Vec<Drag> {
     let dt = 0.01;
     let steps = ((pert.drag_time / dt).round() as usize).max(1);
     let mut out = Vec::with_capacity(picks.len());
+    let mut rng = Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15_u64.wrapping_mul(attempt + 1));
     // One point after the other, as a hand would: a single moving pin never over-constrains
     // the inextensible rope.
-    for &(i, phi) in &picks {
+    for &(i, phi) in picks {
         let start = world.rope.x[i];
+        let phi = if attempt == 0 {
+            phi
+        } else {
+            rng.uniform_range(0.0, 2.0 * std::f64::consts::PI)
+        };
+        let phi = on_table_direction(world, pert, start, phi, &mut rng);
         let was = world.rope.pinned[i];
         world.rope.pinned[i] = true;
         let dir = Vector3::new(phi.cos(), phi.sin(), 0.0);
@@ -242,7 +301,41 @@ pub fn perturb(world: &mut World, pert: &Perturbation, seed: u64) -> Result<Vec<
     for _ in 0..settle {
         world.step(dt);
     }
-    Ok(out)
+    out
+}
+
+/// `phi`, or where a drag by `pert.distance` from `start` along it would end off the table
+/// top less `pert.table_margin`, another direction that stays on (see [`perturb`]).
+fn on_table_direction(
+    world: &World,
+    pert: &Perturbation,
+    start: Vector3<f64>,
+    phi: f64,
+    rng: &mut Rng,
+) -> f64 {
+    let t = &world.table;
+    let m = pert.table_margin;
+    if !world.table_enabled || m < 0.0 {
+        return phi;
+    }
+    let on = |phi: f64| {
+        let (x, y) = (
+            start.x + pert.distance * phi.cos(),
+            start.y + pert.distance * phi.sin(),
+        );
+        x >= t.x[0] + m && x <= t.x[1] - m && y >= t.y[0] + m && y <= t.y[1] - m
+    };
+    if on(phi) {
+        return phi;
+    }
+    for _ in 0..64 {
+        let phi = rng.uniform_range(0.0, 2.0 * std::f64::consts::PI);
+        if on(phi) {
+            return phi;
+        }
+    }
+    let (cx, cy) = (0.5 * (t.x[0] + t.x[1]), 0.5 * (t.y[0] + t.y[1]));
+    (cy - start.y).atan2(cx - start.x)
 }
 
 /// One drag of [`perturb`].

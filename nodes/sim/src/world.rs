@@ -366,6 +366,56 @@ impl World {
         gr.target_opening = 2.0 * r;
     }
 
+    /// Lets the rope slide in the jaws of gripper `g` where a held node was pulled more than
+    /// [`GripperParams::slip_distance`] from where the jaws hold it: the pull is more than
+    /// the grasp force holds, so the jaws now hold the rope node nearest that place (the rope
+    /// slid through them to it; they stay closed on it), or, with none within a finger's
+    /// length, nothing (the rope was pulled out, and the jaws shut).
+    ///
+    /// Why: the grasp's force cap alone let a held node trail its jaws by any distance. A
+    /// corrective segment that carried two grasps 3 cm apart along the rope to places 86 cm
+    /// apart left one node 80 cm behind its jaws, still pulled at the full cap; when the other
+    /// hand let go, that pull flung the rope off the table (layout 12010).
+    fn slide_in_jaws(&mut self, g: usize) {
+        let gr = &mut self.grippers[g];
+        let slip = gr.params.slip_distance;
+        if gr.held.is_empty() || slip <= 0.0 {
+            return;
+        }
+        let pose = gr.pose;
+        let x = &self.rope.x;
+        let anchors: Vec<Vector3<f64>> = gr
+            .held
+            .iter()
+            .map(|h| (pose * Point3::from(h.local)).coords)
+            .collect();
+        let trails = gr
+            .held
+            .iter()
+            .zip(&anchors)
+            .any(|(h, a)| (x[h.node] - a).norm() > slip);
+        if !trails {
+            return;
+        }
+        // The rope point now nearest where the jaws hold: the rope slid through them to it.
+        let centre = anchors.iter().sum::<Vector3<f64>>() / anchors.len() as f64;
+        let nearest = (0..x.len())
+            .map(|i| (i, (x[i] - centre).norm()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .filter(|&(_, d)| d <= gr.params.finger_length);
+        let nodes: Vec<usize> = nearest.map(|(i, _)| i).into_iter().collect();
+        let old: Vec<usize> = gr.held.iter().map(|h| h.node).collect();
+        gr.releasing
+            .extend(old.into_iter().filter(|i| !nodes.contains(i)));
+        gr.releasing.sort_unstable();
+        gr.releasing.dedup();
+        gr.held = held_nodes(gr, x, &nodes);
+        gr.slips += 1;
+        if nodes.is_empty() {
+            gr.target_opening = 0.0;
+        }
+    }
+
     /// Advances the world by `duration` seconds (rounded to whole substeps, at least one),
     /// moving each gripper linearly from its pose to its target pose over the step.
     pub fn step(&mut self, duration: f64) {
@@ -393,6 +443,9 @@ impl World {
                 }
             }
             self.substep(dt, &before, &before_open);
+            for g in 0..2 {
+                self.slide_in_jaws(g);
+            }
             self.time += dt;
         }
     }

@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use lfd_robot::pr2::Arm;
+use lfd_sim::gripper::GripperParams;
 use lfd_sim::judge::{gauss_code, judge_knot, KnotKind};
 use lfd_sim::rope::{Rope, RopeParams};
 use lfd_sim::scenario::{perturb, seeded_shape, Perturbation, Workspace};
@@ -119,7 +120,78 @@ fn grasp_tension_stays_bounded_when_two_grippers_pull_apart() {
         "tension {worst} N with a {cap} N grasp cap"
     );
     assert!(worst > 0.5 * cap, "the rope was not pulled taut: {worst} N");
-    assert!(worst_stretch < 1e-3, "stretch {worst_stretch}");
+    // The rope slides in the jaws at the cap (`slip_distance`), and each slide takes the hold
+    // where the rope lies: a jerk of up to 0.2 % stretch.
+    assert!(worst_stretch < 3e-3, "stretch {worst_stretch}");
+}
+
+/// Two grippers take the rope 2 and 78 nodes in and are pulled 40 cm further apart than it
+/// is long, then the left lets go; returns the largest distance a held node trailed its jaws
+/// during the pull, the nodes the left held at the end of it, and the fastest node speed
+/// (m/s) in the half second after the release.
+fn pull_apart_then_let_go(slip_distance: f64) -> (f64, Vec<usize>, f64) {
+    let z = 0.755;
+    let mut w = world_with(&[[0.75, -0.4, z], [0.75, 0.6, z]]);
+    for g in w.grippers.iter_mut() {
+        g.params.slip_distance = slip_distance;
+    }
+    let (a, b) = (w.rope.x[2], w.rope.x[78]);
+    let jaw = Vector3::x();
+    let lift = Vector3::new(0.0, 0.0, 0.012);
+    w.teleport_gripper(Arm::Left, down_pose(a - lift, jaw));
+    w.teleport_gripper(Arm::Right, down_pose(b - lift, jaw));
+    assert!(!w.close_gripper(Arm::Left, 0.0, 0.0).nodes.is_empty());
+    assert!(!w.close_gripper(Arm::Right, 0.0, 0.0).nodes.is_empty());
+    let mut trail: f64 = 0.0;
+    for k in 1..=300 {
+        let t = k as f64 / 300.0;
+        let pa = a + Vector3::new(0.0, -0.2 * t, 0.1 * t) - lift;
+        let pb = b + Vector3::new(0.0, 0.2 * t, 0.1 * t) - lift;
+        w.set_gripper_target(Arm::Left, down_pose(pa, jaw));
+        w.set_gripper_target(Arm::Right, down_pose(pb, jaw));
+        w.step(0.01);
+        for g in &w.grippers {
+            for h in &g.held {
+                let at = (g.pose * nalgebra::Point3::from(h.local)).coords;
+                trail = trail.max((w.rope.x[h.node] - at).norm());
+            }
+        }
+    }
+    let held: Vec<usize> = w.grippers[Arm::Left].held.iter().map(|h| h.node).collect();
+    w.open_gripper(Arm::Left, 0.08);
+    let mut fastest: f64 = 0.0;
+    for _ in 0..50 {
+        w.step(0.01);
+        fastest = w.rope.v.iter().map(|v| v.norm()).fold(fastest, f64::max);
+    }
+    (trail, held, fastest)
+}
+
+#[test]
+fn a_rope_pulled_harder_than_the_grasp_holds_slides_in_the_jaws_and_is_not_flung_when_let_go() {
+    let slip = GripperParams::default().slip_distance;
+    let (trail, held, fastest) = pull_apart_then_let_go(slip);
+    // A held node never trails its jaws by much more than the slip distance (the last
+    // substep's pull).
+    assert!(
+        trail < slip + 0.005,
+        "a held node trailed its jaws by {trail} m"
+    );
+    // The rope was drawn through the left's jaws towards the middle: they now hold it nearer
+    // its end than node 2, where they took it (or nothing, once it was pulled out).
+    assert!(held.iter().all(|&n| n < 2), "{held:?}");
+    assert!(
+        fastest < 1.5,
+        "a node moved at {fastest} m/s after the release"
+    );
+    // Without sliding, the left's node trails by the 40 cm the rope lacks, and the right's
+    // capped pull flings the rope when the left lets go.
+    let (trail, _, fastest_without) = pull_apart_then_let_go(0.0);
+    assert!(trail > 0.1, "{trail}");
+    assert!(
+        fastest_without > 2.0 * fastest,
+        "{fastest_without} against {fastest}"
+    );
 }
 
 #[test]
@@ -345,4 +417,47 @@ fn perturbation_drags_five_points_by_d_pert() {
             .kind,
         KnotKind::Unknot
     );
+}
+
+#[test]
+fn a_perturbation_keeps_the_rope_on_the_table() {
+    // A straight rope 2 cm in from the table's near edge (x = 0.45 m), as near as start
+    // layouts lie, dragged by 10 cm.
+    let table = TableParams::default();
+    let shape = [[0.47, -0.45, 0.756], [0.47, 0.55, 0.756]];
+    let fallen = |margin: f64| -> usize {
+        (0..20)
+            .filter(|&seed| {
+                let mut w = world_with(&shape);
+                let pert = Perturbation {
+                    distance: 0.10,
+                    table_margin: margin,
+                    ..Perturbation::default()
+                };
+                let drags = perturb(&mut w, &pert, seed).unwrap();
+                assert_eq!(drags.len(), 5);
+                w.rope.x.iter().any(|p| p.z < table.top - 0.01)
+            })
+            .count()
+    };
+    assert_eq!(fallen(Perturbation::default().table_margin), 0);
+    // Drags that may leave the table (the rule off) drop the rope over its edge.
+    assert!(fallen(-1.0) >= 5, "{}", fallen(-1.0));
+}
+
+#[test]
+fn drags_that_stay_on_the_table_are_the_same_with_the_table_rule() {
+    // Far from every edge no drag is redrawn: the same seed gives the same rope.
+    let shape = [[0.75, -0.45, 0.756], [0.75, 0.55, 0.756]];
+    let run = |margin: f64| {
+        let mut w = world_with(&shape);
+        let pert = Perturbation {
+            distance: 0.05,
+            table_margin: margin,
+            ..Perturbation::default()
+        };
+        perturb(&mut w, &pert, 7).unwrap();
+        w.rope.x
+    };
+    assert_eq!(run(0.03), run(-1.0));
 }
