@@ -85,7 +85,7 @@ sim:
     max_grasp_force: 5.0
     # how far a held rope node may be pulled from where the jaws hold it before the rope slides in
     # them (m; 0: never slides)
-    grasp_slip_distance: 0.01
+    grasp_slip_distance: 0.05
     # gripper jaw speed (m/s)
     jaw_speed: 0.2
     # default d_pert of ~/perturb (m)

@@ -38,7 +38,7 @@ pub struct GripperParams {
 }
 
 fn default_slip_distance() -> f64 {
-    0.01
+    0.05
 }
 
 impl Default for GripperParams {
