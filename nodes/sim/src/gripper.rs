@@ -91,8 +91,6 @@ pub struct Gripper {
     /// meet on the way is grasped when they reach its diameter (see
     /// [`World::step`](crate::world::World::step)).
     pub closing: bool,
-    /// How many times the rope slid in these jaws ([`GripperParams::slip_distance`]).
-    pub slips: u32,
 }
 
 /// What closing a gripper did.
@@ -119,7 +117,6 @@ impl Gripper {
             releasing: Vec::new(),
             grasp_force: params.max_grasp_force,
             closing: false,
-            slips: 0,
         }
     }
 

@@ -410,7 +410,6 @@ impl World {
         gr.releasing.sort_unstable();
         gr.releasing.dedup();
         gr.held = held_nodes(gr, x, &nodes);
-        gr.slips += 1;
         if nodes.is_empty() {
             gr.target_opening = 0.0;
         }
