@@ -120,6 +120,70 @@ impl Gripper {
         }
     }
 
+    /// Holds `nodes` of the rope `x` where they are now, centred between the jaws.
+    pub(crate) fn hold_at(&mut self, x: &[Vector3<f64>], nodes: &[usize]) {
+        self.held = nodes
+            .iter()
+            .map(|&i| {
+                let mut local = self
+                    .pose
+                    .inverse_transform_point(&Point3::from(x[i]))
+                    .coords;
+                local.y = 0.0;
+                HeldNode { node: i, local }
+            })
+            .collect();
+    }
+
+    /// Lets the rope `x` slide in these jaws where a held node was pulled more than
+    /// [`GripperParams::slip_distance`] from where the jaws hold it: the pull is more than
+    /// the grasp force holds, so the jaws now hold the rope node nearest that place (the rope
+    /// slid through them to it; they stay closed on it), or, with none within a finger's
+    /// length, nothing (the rope was pulled out, and the jaws shut).
+    ///
+    /// Why: the grasp's force cap alone let a held node trail its jaws by any distance. A
+    /// corrective segment that carried two grasps 3 cm apart along the rope to places 86 cm
+    /// apart left one node 80 cm behind its jaws, still pulled at the full cap; when the other
+    /// hand let go, that pull flung the rope off the table (layout 12010).
+    pub(crate) fn slide_in_jaws(&mut self, x: &[Vector3<f64>]) {
+        let slip = self.params.slip_distance;
+        if self.held.is_empty() || slip <= 0.0 {
+            return;
+        }
+        let pose = self.pose;
+        let anchors: Vec<Vector3<f64>> = self
+            .held
+            .iter()
+            .map(|h| (pose * Point3::from(h.local)).coords)
+            .collect();
+        let trails = self
+            .held
+            .iter()
+            .zip(&anchors)
+            .any(|(h, a)| (x[h.node] - a).norm() > slip);
+        if !trails {
+            return;
+        }
+        // The rope point now nearest where the jaws hold: the rope slid through them to it.
+        let centre = anchors.iter().sum::<Vector3<f64>>() / anchors.len() as f64;
+        let nodes: Vec<usize> = (0..x.len())
+            .map(|i| (i, (x[i] - centre).norm()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .filter(|&(_, d)| d <= self.params.finger_length)
+            .map(|(i, _)| i)
+            .into_iter()
+            .collect();
+        let old: Vec<usize> = self.held.iter().map(|h| h.node).collect();
+        self.releasing
+            .extend(old.into_iter().filter(|i| !nodes.contains(i)));
+        self.releasing.sort_unstable();
+        self.releasing.dedup();
+        self.hold_at(x, &nodes);
+        if nodes.is_empty() {
+            self.target_opening = 0.0;
+        }
+    }
+
     /// The collision capsules of the gripper at `pose` with the jaws `opening` apart.
     pub fn colliders(&self, pose: &Isometry3<f64>, opening: f64) -> Vec<Capsule> {
         let p = &self.params;

@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
 use crate::geometry::{closest_segment_params, Aabb, Capsule};
-use crate::gripper::{GraspOutcome, Gripper, GripperParams, HeldNode};
+use crate::gripper::{GraspOutcome, Gripper, GripperParams};
 use crate::rope::Rope;
 
 /// Solver and world parameters (`config/sim.yaml`, `physics.*` and `table.*`).
@@ -226,18 +226,6 @@ pub fn gripper_index(name: &str) -> Result<usize, SimError> {
     }
 }
 
-/// `nodes` of the rope `x` held by gripper `gr` where they are now, centred between its jaws.
-fn held_nodes(gr: &Gripper, x: &[Vector3<f64>], nodes: &[usize]) -> Vec<HeldNode> {
-    nodes
-        .iter()
-        .map(|&i| {
-            let mut local = gr.pose.inverse_transform_point(&Point3::from(x[i])).coords;
-            local.y = 0.0;
-            HeldNode { node: i, local }
-        })
-        .collect()
-}
-
 fn depth_max(acc: &mut f64, d: f64) {
     *acc = acc.max(d);
 }
@@ -310,7 +298,7 @@ impl World {
         let nodes: Vec<usize> = (0..self.rope.x.len())
             .filter(|&i| reaches && gr.between_jaws(&self.rope.x[i], r))
             .collect();
-        gr.held = held_nodes(gr, &self.rope.x, &nodes);
+        gr.hold_at(&self.rope.x, &nodes);
         gr.closing = true;
         gr.grasp_force = if max_force > 0.0 {
             max_force.min(gr.params.max_grasp_force)
@@ -362,57 +350,8 @@ impl World {
             gr.opening = narrowed;
             return;
         }
-        gr.held = held_nodes(gr, &self.rope.x, &nodes);
+        gr.hold_at(&self.rope.x, &nodes);
         gr.target_opening = 2.0 * r;
-    }
-
-    /// Lets the rope slide in the jaws of gripper `g` where a held node was pulled more than
-    /// [`GripperParams::slip_distance`] from where the jaws hold it: the pull is more than
-    /// the grasp force holds, so the jaws now hold the rope node nearest that place (the rope
-    /// slid through them to it; they stay closed on it), or, with none within a finger's
-    /// length, nothing (the rope was pulled out, and the jaws shut).
-    ///
-    /// Why: the grasp's force cap alone let a held node trail its jaws by any distance. A
-    /// corrective segment that carried two grasps 3 cm apart along the rope to places 86 cm
-    /// apart left one node 80 cm behind its jaws, still pulled at the full cap; when the other
-    /// hand let go, that pull flung the rope off the table (layout 12010).
-    fn slide_in_jaws(&mut self, g: usize) {
-        let gr = &mut self.grippers[g];
-        let slip = gr.params.slip_distance;
-        if gr.held.is_empty() || slip <= 0.0 {
-            return;
-        }
-        let pose = gr.pose;
-        let x = &self.rope.x;
-        let anchors: Vec<Vector3<f64>> = gr
-            .held
-            .iter()
-            .map(|h| (pose * Point3::from(h.local)).coords)
-            .collect();
-        let trails = gr
-            .held
-            .iter()
-            .zip(&anchors)
-            .any(|(h, a)| (x[h.node] - a).norm() > slip);
-        if !trails {
-            return;
-        }
-        // The rope point now nearest where the jaws hold: the rope slid through them to it.
-        let centre = anchors.iter().sum::<Vector3<f64>>() / anchors.len() as f64;
-        let nearest = (0..x.len())
-            .map(|i| (i, (x[i] - centre).norm()))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .filter(|&(_, d)| d <= gr.params.finger_length);
-        let nodes: Vec<usize> = nearest.map(|(i, _)| i).into_iter().collect();
-        let old: Vec<usize> = gr.held.iter().map(|h| h.node).collect();
-        gr.releasing
-            .extend(old.into_iter().filter(|i| !nodes.contains(i)));
-        gr.releasing.sort_unstable();
-        gr.releasing.dedup();
-        gr.held = held_nodes(gr, x, &nodes);
-        if nodes.is_empty() {
-            gr.target_opening = 0.0;
-        }
     }
 
     /// Advances the world by `duration` seconds (rounded to whole substeps, at least one),
@@ -443,7 +382,7 @@ impl World {
             }
             self.substep(dt, &before, &before_open);
             for g in 0..2 {
-                self.slide_in_jaws(g);
+                self.grippers[g].slide_in_jaws(&self.rope.x);
             }
             self.time += dt;
         }
