@@ -36,7 +36,9 @@ executor:
     arm_actions: [/r_arm_controller/follow_joint_trajectory, /l_arm_controller/follow_joint_trajectory]
     # control_msgs/action/GripperCommand server of each arm
     gripper_actions: [/r_gripper_controller/gripper_cmd, /l_gripper_controller/gripper_cmd]
-    # most segments per goal when the goal gives 0
+    # most steps (segments chosen, missed grasps included) per goal when the goal gives 0; after
+    # the last step the robot looks once more, and a "done" state then ends the goal as
+    # succeeded: a knot the last step tied counts
     step_limit: 12
     # registration preset of the transfer (see msg/RegistrationParams.msg): rope_transfer fits the
     # map along the rope when scene and demonstration each lie as one open curve
@@ -99,6 +101,12 @@ executor:
     # would miss again (0 = never; corrective segments snap every grasp already,
     # recovery_grasp_snap)
     retry_grasp_snap: 0.03
+    # each grasp of a standard segment that the transfer put farther than 15 mm (horizontally)
+    # from every point of the scene's rope cloud would close on nothing: it moves onto the
+    # nearest point within this distance (m), at the demonstrated grasp's height, its approach
+    # and carry with it; a rope shaped unlike the demonstration's (a loop laid wider, an end
+    # drawn shorter) puts a grasp beside its strand or inside a loop (0 = never)
+    off_rope_grasp_snap: 0.12
     # a segment whose grasp missed on this many steps in a row is passed over at the next step,
     # for the next in the ranking: from a rope it leaves as it found it, the same segment misses
     # again (0 = never)

@@ -26,7 +26,8 @@ fn dds_and_in_process_trials_give_the_same_verdicts() {
     // Tuning seeds (README, "Evaluation") whose outcome did not change between runs here: over
     // 100 seeds the two modes agree on 87 verdicts (docs/results.md), so a seed near the edge
     // (3 cm seed 3: tied in-process, not over DDS, once) would make this test a coin toss.
-    let specs: Vec<TrialSpec> = [(0.03, 2), (0.10, 5), (0.10, 7)]
+    // (10 cm seed 5 tied in both until off_rope_grasp_snap, and in neither since: seed 6.)
+    let specs: Vec<TrialSpec> = [(0.03, 2), (0.10, 6), (0.10, 7)]
         .iter()
         .map(|&(d_pert, seed)| TrialSpec {
             knot: "overhand".into(),

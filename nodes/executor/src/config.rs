@@ -68,7 +68,7 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "step_limit",
             ParamValue::Integer(12),
-            "most segments per goal when the goal gives 0",
+            "most steps (segments chosen, missed grasps included) per goal when the goal gives 0; after the last step the robot looks once more, and a \"done\" state then ends the goal as succeeded: a knot the last step tied counts",
         )
         .range(1.0, 1000.0),
         ParamSpec::new(
@@ -168,6 +168,12 @@ pub fn specs() -> Vec<ParamSpec> {
             "retry_grasp_snap",
             ParamValue::Double(0.03),
             "when the step after a missed grasp executes the same standard segment, that grasp moves onto the nearest point of the scene's rope cloud within this distance (m), at the demonstrated grasp's height, its approach with it: the same transfer from the same rope would miss again (0 = never; corrective segments snap every grasp already, recovery_grasp_snap)",
+        )
+        .range(0.0, 0.5),
+        ParamSpec::new(
+            "off_rope_grasp_snap",
+            ParamValue::Double(0.12),
+            "each grasp of a standard segment that the transfer put farther than 15 mm (horizontally) from every point of the scene's rope cloud would close on nothing: it moves onto the nearest point within this distance (m), at the demonstrated grasp's height, its approach and carry with it; a rope shaped unlike the demonstration's (a loop laid wider, an end drawn shorter) puts a grasp beside its strand or inside a loop (0 = never)",
         )
         .range(0.0, 0.5),
         ParamSpec::new(
@@ -397,6 +403,7 @@ impl ExecutorConfig {
                 miss_retreat: p.bool("miss_retreat")?,
                 max_repeated_misses: p.int("max_repeated_misses")?.max(0) as u32,
                 retry_grasp_snap: p.f64("retry_grasp_snap")?,
+                off_rope_grasp_snap: p.f64("off_rope_grasp_snap")?,
                 recovery_places_on_table: p.bool("recovery_places_on_table")?,
                 recovery_grasp_snap: p.f64("recovery_grasp_snap")?,
                 recovery_grasp_ends: p.f64("recovery_grasp_ends")?,

@@ -173,6 +173,90 @@ pub fn snap_grasp_at(
     });
 }
 
+/// A transferred grasp farther than this (m, horizontally) from every scene rope point closes
+/// on nothing ([`snap_off_rope_grasps`], the executor's `off_rope_grasp_snap`): the rope is 10 mm thick, and the jaws' fingertips are
+/// about as wide.
+pub const OFF_ROPE: f64 = 0.015;
+
+/// A grasp that [`snap_off_rope_grasps`] moved onto the rope.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OffRopeGrasp {
+    /// Its tool frame (index into the segment's tool frames).
+    pub frame: usize,
+    /// The sample where the gripper closes.
+    pub grasp: usize,
+    /// How far the transferred grasp lay from the nearest scene point (m, horizontally).
+    pub off: f64,
+}
+
+/// Each grasp of `transferred` with no point of `scene_n` within `on_rope` (m, horizontally)
+/// would close on nothing: it moves onto the nearest scene point within `radius`, as
+/// [`snap_grasps`] moves it. Grasps on the rope, and grasps with no point within `radius`,
+/// are left as transferred.
+///
+/// Why: where the scene's rope is shaped unlike the demonstration's (a loop laid wider, an
+/// end drawn shorter), the map puts a grasp meant for a strand beside it, or inside a loop.
+/// The gripper closes on nothing there, and every segment of the same step of the knot
+/// misses at the same place.
+///
+/// # Returns
+/// The grasps moved.
+///
+/// # Example
+/// ```
+/// use lfd_executor::corrective::snap_off_rope_grasps;
+/// use lfd_executor::DemoMotion;
+/// use lfd_msgs::geometry_msgs::Pose;
+/// let at = |x: f64| { let mut p = Pose::default(); p.position.x = x; p.orientation.w = 1.0; p };
+/// let motion = DemoMotion {
+///     demo_id: "d".into(), segment_index: 0, frame_id: "base_footprint".into(),
+///     joint_names: vec![], positions_tj: vec![vec![]; 4], times_t: vec![0.0, 1.0, 2.0, 3.0],
+///     tool_frames: vec!["r_gripper_tool_frame".into(), "l_gripper_tool_frame".into()],
+///     tool_poses_ft: vec![vec![at(0.0); 4], vec![at(0.0); 4]],
+///     grippers_tf: [[0.08, 0.08], [0.08, 0.08], [0.0, 0.0], [0.0, 0.0]]
+///         .iter().map(|g| g.to_vec()).collect(),
+/// };
+/// // The right grasp is 5 mm from the rope (on it); the left's 6 cm beside it.
+/// let mut moved = vec![vec![at(1.005); 4], vec![at(1.56); 4]];
+/// let scene = [[1.0, 0.0, 0.0], [1.5, 0.0, 0.0]];
+/// let snapped = snap_off_rope_grasps(&motion, &mut moved, &scene, 0.04, 0.015, 0.1);
+/// assert_eq!(snapped.len(), 1);
+/// assert_eq!((snapped[0].frame, snapped[0].grasp), (1, 2));
+/// assert!((moved[0][2].position.x - 1.005).abs() < 1e-12); // on the rope: left
+/// assert!((moved[1][2].position.x - 1.5).abs() < 1e-12); // beside it: moved onto it
+/// ```
+pub fn snap_off_rope_grasps(
+    motion: &DemoMotion,
+    transferred: &mut [Vec<Pose>],
+    scene_n: &[[f64; 3]],
+    closed_below: f64,
+    on_rope: f64,
+    radius: f64,
+) -> Vec<OffRopeGrasp> {
+    let mut snapped = Vec::new();
+    each_grasp(
+        motion,
+        transferred,
+        closed_below,
+        |frame, demo, poses, run| {
+            let p = poses[run.1].position;
+            let off = scene_n
+                .iter()
+                .map(|q| (q[0] - p.x).hypot(q[1] - p.y))
+                .fold(f64::INFINITY, f64::min);
+            if off > on_rope && off <= radius {
+                snap_grasp(motion, poses, demo, run, scene_n, radius);
+                snapped.push(OffRopeGrasp {
+                    frame,
+                    grasp: run.1,
+                    off,
+                });
+            }
+        },
+    );
+    snapped
+}
+
 /// Moves the grasp at `grasp` horizontally onto the nearest point of `scene_n` within `radius`
 /// (at the demonstrated grasp's height), its approach from `from` and its carry up to `t`
 /// with it; leaves it when no point is that near.

@@ -8,7 +8,9 @@
 use lfd_msgs::geometry_msgs::Pose;
 use lfd_msgs::sensor_msgs::PointCloud2;
 
-use crate::corrective::{level_grasps, place_on_table, snap_grasp_at, snap_grasps};
+use crate::corrective::{
+    level_grasps, place_on_table, snap_grasp_at, snap_grasps, snap_off_rope_grasps, OFF_ROPE,
+};
 use crate::policy::{PolicyConfig, Segment};
 use crate::rope_end::take_ends;
 use crate::strand::{one_strand, NarrowGrasp};
@@ -33,10 +35,12 @@ pub(crate) fn fit_to_scene(
     let corrective = seg.is_recovery && c.recovery_places_on_table;
     let retry = retry.filter(|_| !seg.is_recovery && c.retry_grasp_snap > 0.0);
     let one = !seg.is_recovery && c.grasp_one_strand;
+    let off_rope = !seg.is_recovery && c.off_rope_grasp_snap > 0.0;
     // The scene's points, decoded once, when a rule below reads them.
     let scene_n = (corrective && (c.recovery_grasp_snap > 0.0 || c.recovery_grasp_ends > 0.0)
         || retry.is_some()
-        || one)
+        || one
+        || off_rope)
         .then(|| lfd_msgs::point_cloud2::decode(scene).ok().map(|c| c.points))
         .flatten();
     if corrective {
@@ -94,6 +98,26 @@ pub(crate) fn fit_to_scene(
                 frame,
                 grasp,
             );
+        }
+    }
+    if off_rope {
+        if let Some(scene_n) = &scene_n {
+            let moved = snap_off_rope_grasps(
+                motion,
+                transferred,
+                scene_n,
+                c.closed_below,
+                OFF_ROPE,
+                c.off_rope_grasp_snap,
+            );
+            for g in moved {
+                log::info!(
+                    "step {step}: the grasp at sample {} of {} lay {:.3} m from the scene's rope: it moves onto the nearest rope point",
+                    g.grasp,
+                    motion.tool_frames.get(g.frame).map_or("?", String::as_str),
+                    g.off
+                );
+            }
         }
     }
     let mut narrowed = Vec::new();

@@ -71,6 +71,10 @@ pub struct PolicyConfig {
     /// moves onto the nearest scene point within this distance (m; 0 = never)
     /// ([`crate::corrective::snap_grasp_at`]).
     pub retry_grasp_snap: f64,
+    /// Each grasp of a standard segment that lies farther than [`crate::corrective::OFF_ROPE`] from
+    /// every scene rope point moves onto the nearest within this distance (m; 0 = never)
+    /// ([`crate::corrective::snap_off_rope_grasps`]).
+    pub off_rope_grasp_snap: f64,
     /// A segment whose grasp missed on this many steps in a row is passed over at the next
     /// step, for the next in the ranking (0 = never): from a rope it leaves as it found it,
     /// the same segment misses again.
@@ -130,6 +134,7 @@ impl Default for PolicyConfig {
             grasp_min_opening: 0.003,
             miss_retreat: true,
             retry_grasp_snap: 0.03,
+            off_rope_grasp_snap: 0.12,
             max_repeated_misses: 2,
             skip_ahead: false,
             recovery_places_on_table: true,
@@ -175,6 +180,8 @@ pub struct StepTimes {
 enum StepEnd {
     /// The nearest segment is a "done" state without motion: nothing executed.
     Done(String),
+    /// The look after the step limit found no "done" state.
+    Limit,
     /// A segment marked "done" was executed.
     ExecutedDone(String),
     /// A segment was executed; go on.
@@ -221,10 +228,19 @@ impl<'a, R: Robot> Policy<'a, R> {
             miss_run: None,
             stepped_back: false,
         };
-        for step in 0..limit {
-            let fut = self.step(goal, step, &mut history, &mut cancel, &feedback);
+        // `limit` steps, then one more look: a knot the last step tied is "done" too.
+        for step in 0..=limit {
+            let fut = self.step(
+                goal,
+                step,
+                step == limit,
+                &mut history,
+                &mut cancel,
+                &feedback,
+            );
             match fut.await {
                 Ok(StepEnd::Done(message)) => return Ok(Outcome { steps, message }),
+                Ok(StepEnd::Limit) => break,
                 Ok(StepEnd::ExecutedDone(message)) => {
                     return Ok(Outcome {
                         steps: steps + 1,
@@ -307,10 +323,13 @@ impl<'a, R: Robot> Policy<'a, R> {
         }
     }
 
+    /// One step; with `only_look` (after the step limit), it ends at the choice: "done" or
+    /// [`StepEnd::Limit`], and its feedback is only a "done" state's.
     async fn step(
         &self,
         goal: &ExecuteTaskGoal,
         step: u32,
+        only_look: bool,
         history: &mut History,
         cancel: &mut watch::Receiver<bool>,
         feedback: &mpsc::UnboundedSender<ExecuteTaskFeedback>,
@@ -332,7 +351,11 @@ impl<'a, R: Robot> Policy<'a, R> {
             phase: "look".into(),
             ..Default::default()
         };
+        // The look after the step limit reports only a "done" state it finds.
         let send = |fb: &ExecuteTaskFeedback, times: &StepTimes| {
+            if only_look && fb.phase != "done" {
+                return;
+            }
             let mut f = fb.clone();
             f.perception_time = times.perception;
             f.lookup_time = times.lookup;
@@ -490,6 +513,9 @@ impl<'a, R: Robot> Policy<'a, R> {
             return Ok(StepEnd::Done(format!(
                 "the nearest segment ({demo_id} segment {segment_index}, cost {cost:.2e}) is a \"done\" state"
             )));
+        }
+        if only_look {
+            return Ok(StepEnd::Limit);
         }
 
         // 3. Transfer the tool poses (eq. 3–4).

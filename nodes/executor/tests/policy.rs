@@ -455,6 +455,27 @@ fn the_step_limit_of_the_goal_and_of_the_config() {
     assert_eq!(r.unwrap_err().steps, 12);
 }
 
+#[test]
+fn a_knot_the_last_step_tied_is_done_at_the_look_after_the_step_limit() {
+    // The knot's last segment (8) runs at the only step the goal allows; the look after it
+    // finds the "done" state (9): the goal succeeds, with one step executed.
+    let (fake, cancel) = Fake::new(knot_then_done());
+    let (r, _) = run(&fake, cancel, 1);
+    let o = r.unwrap();
+    assert_eq!(o.steps, 1);
+    assert!(o.message.contains("is a \"done\" state"), "{}", o.message);
+    let calls = fake.calls.borrow();
+    let count = |c: Call| calls.iter().filter(|x| **x == c).count();
+    assert_eq!((count(Call::Nearest), count(Call::Execute)), (2, 2));
+    // Where the look after the limit finds no "done" state, nothing more runs.
+    let (fake, cancel) = Fake::new(vec![vec![candidate(8, 5e-5, false)]]);
+    let (r, _) = run(&fake, cancel, 1);
+    assert_eq!(r.unwrap_err().error, ExecutorError::StepLimit(1));
+    let calls = fake.calls.borrow();
+    let count = |c: Call| calls.iter().filter(|x| **x == c).count();
+    assert_eq!((count(Call::Nearest), count(Call::Execute)), (2, 2));
+}
+
 /// The result of a goal whose `call` fails with `error`, on the usual library.
 fn failing(call: Call, error: CallError) -> ExecuteTaskResult {
     let (mut fake, cancel) = Fake::new(knot_then_done());
@@ -630,7 +651,12 @@ fn a_missed_grasp_goes_back_along_its_approach_and_is_retried_on_the_rope() {
     fake.shift = 0.28;
     fake.scene = rope_cloud(0);
     fake.misses.set(1);
-    let (r, feedback) = run(&fake, rx, 2);
+    // (2 cm off the rope, `off_rope_grasp_snap` would move the first grasp onto it already.)
+    let config = PolicyConfig {
+        off_rope_grasp_snap: 0.0,
+        ..PolicyConfig::default()
+    };
+    let (r, feedback) = run_with(&fake, rx, 2, &config);
     assert!(matches!(
         r,
         Err(lfd_executor::policy::Failure {
