@@ -240,12 +240,12 @@ pub fn snap_off_rope_grasps(
         closed_below,
         |frame, demo, poses, run| {
             let p = poses[run.1].position;
-            let off = scene_n
+            let nearest = scene_n
                 .iter()
-                .map(|q| (q[0] - p.x).hypot(q[1] - p.y))
-                .fold(f64::INFINITY, f64::min);
-            if off > on_rope && off <= radius {
-                snap_grasp(motion, poses, demo, run, scene_n, radius);
+                .map(|q| ((q[0] - p.x).hypot(q[1] - p.y), q))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((off, q)) = nearest.filter(|(d, _)| *d > on_rope && *d <= radius) {
+                move_grasp_to(motion, poses, demo, run, [q[0], q[1]]);
                 snapped.push(OffRopeGrasp {
                     frame,
                     grasp: run.1,
