@@ -111,6 +111,14 @@ executor:
     # for the next in the ranking: from a rope it leaves as it found it, the same segment misses
     # again (0 = never)
     max_repeated_misses: 2
+    # before anything moves in a step, a segment whose planned approach leaves a tool farther
+    # than this (m) from the grasp that follows is out of that arm's reach (a rope end across
+    # the table) and would close on nothing: it is passed over for the next in the ranking,
+    # from the same look (0 = never)
+    grasp_reach_tolerance: 0.02
+    # at most this many segments are passed over in one step for a grasp out of reach
+    # (grasp_reach_tolerance); the next one executes as planned
+    max_reach_passes: 8
     # where the grippers may lay rope down, [x_min, x_max, y_min, y_max] in the segments' frame
     # (m; [] = anywhere): a transferred carry that would release the rope beyond it bends, from
     # its grasp on, to release at the region's nearest point (table::keep_places_in); the

@@ -519,6 +519,8 @@ pub struct PlanFollowTrajectoryResponse {
     pub trajectory: JointTrajectory,
     /// Remaining pose error, per arm.
     pub pose_errors: Vec<f64>,
+    /// How far the tool ends from its last target position (m), per arm.
+    pub end_position_errors: Vec<f64>,
     /// Smallest obstacle distance, metres.
     pub min_distance: f64,
     /// The collision margin holds along the whole trajectory.

@@ -971,6 +971,7 @@ pub fn all() -> Vec<Sample> {
             message: s("converged"),
             trajectory: jt(4, 7),
             pose_errors: vec![1e-3, 2e-3],
+            end_position_errors: vec![2e-4, 0.115],
             min_distance: 0.031,
             collision_margin_reached: true,
         }],

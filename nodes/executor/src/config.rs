@@ -183,6 +183,18 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 1000.0),
         ParamSpec::new(
+            "grasp_reach_tolerance",
+            ParamValue::Double(0.02),
+            "before anything moves in a step, a segment whose planned approach leaves a tool farther than this (m) from the grasp that follows is out of that arm's reach (a rope end across the table) and would close on nothing: it is passed over for the next in the ranking, from the same look (0 = never)",
+        )
+        .range(0.0, 1.0),
+        ParamSpec::new(
+            "max_reach_passes",
+            ParamValue::Integer(8),
+            "at most this many segments are passed over in one step for a grasp out of reach (grasp_reach_tolerance); the next one executes as planned",
+        )
+        .range(0.0, 1000.0),
+        ParamSpec::new(
             "place_region",
             ParamValue::DoubleArray(vec![0.48, 1.07, -0.57, 0.57]),
             "where the grippers may lay rope down, [x_min, x_max, y_min, y_max] in the segments' frame (m; [] = anywhere): a transferred carry that would release the rope beyond it bends, from its grasp on, to release at the region's nearest point (table::keep_places_in); the default is the simulated PR2's table, 3 cm in from its edges: a drape carried past the table's near edge slid the whole rope to the floor",
@@ -402,6 +414,8 @@ impl ExecutorConfig {
                 grasp_min_opening: p.f64("grasp_min_opening")?,
                 miss_retreat: p.bool("miss_retreat")?,
                 max_repeated_misses: p.int("max_repeated_misses")?.max(0) as u32,
+                grasp_reach_tolerance: p.f64("grasp_reach_tolerance")?,
+                max_reach_passes: p.int("max_reach_passes")?.max(0) as u32,
                 retry_grasp_snap: p.f64("retry_grasp_snap")?,
                 off_rope_grasp_snap: p.f64("off_rope_grasp_snap")?,
                 recovery_places_on_table: p.bool("recovery_places_on_table")?,

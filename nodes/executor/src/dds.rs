@@ -32,7 +32,7 @@ use lfd_ros::ros2_client::Publisher;
 use lfd_ros::{qos, ActionClientOf, ClientOf, Msg, NodeRuntime, RuntimeError};
 
 use crate::config::ExecutorConfig;
-use crate::policy::{CallError, CallResult, GripperGoal, Look, Robot, Segment};
+use crate::policy::{CallError, CallResult, GripperGoal, Look, Plan, Robot, Segment};
 use crate::segment::{arm_trajectory, duration, transfer_request, ArmConfig, DemoMotion};
 use crate::select::Candidate;
 
@@ -276,13 +276,16 @@ impl Robot for DdsRobot {
         Ok(tr.trajectories.into_iter().map(|p| p.poses).collect())
     }
 
-    async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<JointTrajectory> {
+    async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<Plan> {
         let c = &self.config;
         let plan = self
             .query::<PlanFollowTrajectory>(&self.plan, &c.plan_service, request, c.plan_timeout)
             .await?;
         refused(plan.success, plan.message)?;
-        Ok(plan.trajectory)
+        Ok(Plan {
+            trajectory: plan.trajectory,
+            end_position_errors: plan.end_position_errors,
+        })
     }
 
     async fn grippers(&self, commands: &[GripperGoal]) -> CallResult<Vec<f64>> {

@@ -24,13 +24,15 @@ use tokio::sync::{mpsc, watch};
 use crate::error::{ExecutorError, Result};
 use crate::fit::fit_to_scene;
 use crate::history::{History, Jaws, Miss, MissRun};
-use crate::segment::{plan_request, reversed, split_mini_segments, waypoints, ArmConfig};
+use crate::segment::{
+    plan_request, reversed, split_mini_segments, waypoints, ArmConfig, MiniSegment,
+};
 use crate::select::{choose, passed_over_because, Candidate, Choice, Executed, Limits};
 use crate::strand::{NarrowGrasp, StrandParams};
 use crate::table::PlaceRegion;
 
 pub use crate::outcome::{check_goal, task_result, Failure, Outcome};
-pub use crate::robot::{CallError, CallResult, GripperGoal, Look, Robot, Segment};
+pub use crate::robot::{CallError, CallResult, GripperGoal, Look, Plan, Robot, Segment};
 
 /// The policy's settings (the executor node's parameters of the same names).
 #[derive(Debug, Clone, PartialEq)]
@@ -79,6 +81,13 @@ pub struct PolicyConfig {
     /// step, for the next in the ranking (0 = never): from a rope it leaves as it found it,
     /// the same segment misses again.
     pub max_repeated_misses: u32,
+    /// Before anything moves in a step, a segment whose plan leaves a tool farther than this
+    /// (m) from the grasp it approaches is out of that arm's reach, and is passed over for the
+    /// next in the ranking, from the same look (0 = never) ([`short_grasp`]).
+    pub grasp_reach_tolerance: f64,
+    /// At most this many segments are passed over in one step for a grasp out of reach; the
+    /// next one executes as planned.
+    pub max_reach_passes: u32,
     /// Whether a standard segment may come more than one index after the segment executed
     /// last ([`crate::select::follows_in_sequence`]).
     pub skip_ahead: bool,
@@ -136,6 +145,8 @@ impl Default for PolicyConfig {
             retry_grasp_snap: 0.03,
             off_rope_grasp_snap: 0.12,
             max_repeated_misses: 2,
+            grasp_reach_tolerance: 0.02,
+            max_reach_passes: 8,
             skip_ahead: false,
             recovery_places_on_table: true,
             recovery_grasp_snap: 0.04,
@@ -152,6 +163,52 @@ impl Default for PolicyConfig {
             }),
         }
     }
+}
+
+/// The arm of `moving` whose gripper the next mini-segment `next` closes (one not `holding`
+/// already, per configured arm), and how far its plan ends from that grasp (m;
+/// `end_position_errors`, in the order of `moving`): the farthest such arm, `None` when
+/// `next` closes none of them.
+///
+/// ```
+/// use lfd_executor::policy::short_grasp;
+/// use lfd_executor::segment::MiniSegment;
+/// use lfd_executor::ArmConfig;
+/// use lfd_robot::pr2::Arm;
+/// let arms = ArmConfig::pr2();
+/// let i = arms.iter().position(|a| a.arm == Arm::Right).unwrap();
+/// let right = &arms[i];
+/// let mut closed = vec![Some(false); arms.len()];
+/// closed[i] = Some(true);
+/// let n = arms.len();
+/// let next = MiniSegment { start: 3, end: 5, closed, opening: vec![0.0; n], moving: vec![true; n] };
+/// let free = vec![false; n];
+/// // The right arm's approach ends 11.5 cm short of the grasp that follows.
+/// assert_eq!(short_grasp(&arms, &[right], &next, &free, &[0.115]), Some((Arm::Right, 0.115)));
+/// // Already holding the rope, it does not close again; a mini-segment that closes nothing.
+/// let mut holding = free.clone();
+/// holding[i] = true;
+/// assert_eq!(short_grasp(&arms, &[right], &next, &holding, &[0.115]), None);
+/// let open = MiniSegment { closed: vec![Some(false); n], ..next };
+/// assert_eq!(short_grasp(&arms, &[right], &open, &free, &[0.115]), None);
+/// ```
+pub fn short_grasp(
+    arms: &[ArmConfig],
+    moving: &[&ArmConfig],
+    next: &MiniSegment,
+    holding: &[bool],
+    end_position_errors: &[f64],
+) -> Option<(Arm, f64)> {
+    moving
+        .iter()
+        .zip(end_position_errors)
+        .filter_map(|(a, &d)| {
+            let i = arms.iter().position(|b| b.arm == a.arm)?;
+            let closes = next.closed.get(i).copied().flatten() == Some(true)
+                && !holding.get(i).copied().unwrap_or(false);
+            closes.then_some((a.arm, d))
+        })
+        .max_by(|x, y| x.1.total_cmp(&y.1))
 }
 
 /// The crossings `cloud` shows ([`count_crossings`]); `None` when it does not decode.
@@ -395,309 +452,354 @@ impl<'a, R: Robot> Policy<'a, R> {
         // ranking, and the crossings the scene shows (counted once, when first needed).
         let mut ruled_out: Vec<usize> = Vec::new();
         let mut seen: Option<Option<usize>> = None;
-        let (choice, seg) = loop {
-            let ranked: Vec<Candidate> = ranking
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| !ruled_out.contains(k))
-                .map(|(_, r)| r.clone())
-                .collect();
-            let choice = choose(&ranked, &limits, last.as_ref(), &goal.task)?;
-            if choice.chosen.is_done && !c.done_after_step_back && *stepped_back {
-                if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
-                    log::warn!(
+        // Segments passed over in this step because a grasp is out of its arm's reach.
+        let mut reach_passes: u32 = 0;
+        let stepped_back_before = *stepped_back;
+        let (demo_id, segment_index, cost, is_done, mini_segments) = 'choose: loop {
+            let (choice, seg) = loop {
+                let ranked: Vec<Candidate> = ranking
+                    .iter()
+                    .enumerate()
+                    .filter(|(k, _)| !ruled_out.contains(k))
+                    .map(|(_, r)| r.clone())
+                    .collect();
+                let choice = choose(&ranked, &limits, last.as_ref(), &goal.task)?;
+                if choice.chosen.is_done && !c.done_after_step_back && *stepped_back {
+                    if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
+                        log::warn!(
                         "step {step}: passing over {} segment {}, a \"done\" state at cost {:.3e}: the goal went back to an earlier step (done_after_step_back is off)",
                         choice.chosen.demo_id,
                         choice.chosen.segment_index,
                         choice.chosen.cost
                     );
-                    ruled_out.push(k);
-                    continue;
+                        ruled_out.push(k);
+                        continue;
+                    }
                 }
-            }
-            if let Some(run) = miss_run
-                .as_ref()
-                .filter(|r| r.rules_out(&choice.chosen, c.max_repeated_misses))
-            {
-                if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
-                    log::warn!(
+                if let Some(run) = miss_run
+                    .as_ref()
+                    .filter(|r| r.rules_out(&choice.chosen, c.max_repeated_misses))
+                {
+                    if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
+                        log::warn!(
                         "step {step}: passing over {} segment {} at cost {:.3e}: its grasp missed on the last {} steps (max_repeated_misses)",
                         run.demo_id,
                         run.segment_index,
                         choice.chosen.cost,
                         run.steps
                     );
-                    ruled_out.push(k);
-                    continue;
+                        ruled_out.push(k);
+                        continue;
+                    }
                 }
-            }
-            let (demo_id, segment_index) = (&choice.chosen.demo_id, choice.chosen.segment_index);
-            let seg = self
-                .call(robot.segment(demo_id, segment_index), cancel, |e| {
-                    ExecutorError::NoDemo(match e {
-                        CallError::Refused(m) => format!("{demo_id} segment {segment_index}: {m}"),
-                        CallError::NoReply(m) => m,
-                        CallError::Error(e) => e.to_string(),
+                let (demo_id, segment_index) =
+                    (&choice.chosen.demo_id, choice.chosen.segment_index);
+                let seg = self
+                    .call(robot.segment(demo_id, segment_index), cancel, |e| {
+                        ExecutorError::NoDemo(match e {
+                            CallError::Refused(m) => {
+                                format!("{demo_id} segment {segment_index}: {m}")
+                            }
+                            CallError::NoReply(m) => m,
+                            CallError::Error(e) => e.to_string(),
+                        })
                     })
-                })
-                .await?;
-            if choice.chosen.is_done && c.done_crossings {
-                let params = CrossingParams {
-                    rise: c.crossing_rise,
-                    ..CrossingParams::default()
-                };
-                let scene_crossings = *seen.get_or_insert_with(|| crossings_in(&scene, &params));
-                if let (Some(seen), Some(shown)) =
-                    (scene_crossings, crossings_in(&seg.look, &params))
-                {
-                    if seen < shown {
-                        log::warn!(
+                    .await?;
+                if choice.chosen.is_done && c.done_crossings {
+                    let params = CrossingParams {
+                        rise: c.crossing_rise,
+                        ..CrossingParams::default()
+                    };
+                    let scene_crossings =
+                        *seen.get_or_insert_with(|| crossings_in(&scene, &params));
+                    if let (Some(seen), Some(shown)) =
+                        (scene_crossings, crossings_in(&seg.look, &params))
+                    {
+                        if seen < shown {
+                            log::warn!(
                             "step {step}: passing over {demo_id} segment {segment_index}, a \"done\" state at cost {:.3e}: the rope shows {seen} crossings, its look {shown}",
                             choice.chosen.cost
                         );
-                        if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
-                            ruled_out.push(k);
-                            continue;
+                            if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
+                                ruled_out.push(k);
+                                continue;
+                            }
                         }
                     }
                 }
+                break (choice, seg);
+            };
+            self.log_choice(step, &choice, last.as_ref());
+            if choice.chosen.is_recovery {
+                *stepped_back = false;
+            } else if last
+                .as_ref()
+                .is_some_and(|e| choice.chosen.segment_index < e.segment_index)
+            {
+                *stepped_back = true;
             }
-            break (choice, seg);
-        };
-        self.log_choice(step, &choice, last.as_ref());
-        if choice.chosen.is_recovery {
-            *stepped_back = false;
-        } else if last
-            .as_ref()
-            .is_some_and(|e| choice.chosen.segment_index < e.segment_index)
-        {
-            *stepped_back = true;
-        }
-        let Candidate {
-            demo_id,
-            segment_index,
-            cost,
-            is_done,
-            ..
-        } = choice.chosen.clone();
-        fb.demo_id = demo_id.clone();
-        fb.segment_index = segment_index;
-        fb.cost = cost;
-        // The runners-up, for the log (the passed-over "done" states among them).
-        let alternatives: Vec<String> = ranking
-            .iter()
-            .enumerate()
-            .filter(|(k, a)| {
-                **a != choice.chosen && !choice.passed_over.contains(a) && !ruled_out.contains(k)
-            })
-            .map(|(_, a)| a)
-            .take(3)
-            .map(|a| format!("{}/{} {:.2e}", a.demo_id, a.segment_index, a.cost))
-            .collect();
-        log::info!(
-            "step {step}: chose {demo_id} segment {segment_index} cost {cost:.2e}{}{}",
-            if is_done { " (done)" } else { "" },
-            if alternatives.is_empty() {
-                String::new()
-            } else {
-                format!("; next {}", alternatives.join(", "))
-            }
-        );
-        times.lookup = secs_since(t);
-        let motion = &seg.motion;
-        let mini = split_mini_segments(motion, &c.arms, c.closed_below, c.moved_threshold);
-        fb.mini_segments = mini.len() as u32;
-        if is_done && mini.iter().all(|m| !m.moving.iter().any(|&x| x)) {
-            fb.phase = "done".into();
-            send(&fb, &times);
-            return Ok(StepEnd::Done(format!(
+            let Candidate {
+                demo_id,
+                segment_index,
+                cost,
+                is_done,
+                ..
+            } = choice.chosen.clone();
+            fb.demo_id = demo_id.clone();
+            fb.segment_index = segment_index;
+            fb.cost = cost;
+            // The runners-up, for the log (the passed-over "done" states among them).
+            let alternatives: Vec<String> = ranking
+                .iter()
+                .enumerate()
+                .filter(|(k, a)| {
+                    **a != choice.chosen
+                        && !choice.passed_over.contains(a)
+                        && !ruled_out.contains(k)
+                })
+                .map(|(_, a)| a)
+                .take(3)
+                .map(|a| format!("{}/{} {:.2e}", a.demo_id, a.segment_index, a.cost))
+                .collect();
+            log::info!(
+                "step {step}: chose {demo_id} segment {segment_index} cost {cost:.2e}{}{}",
+                if is_done { " (done)" } else { "" },
+                if alternatives.is_empty() {
+                    String::new()
+                } else {
+                    format!("; next {}", alternatives.join(", "))
+                }
+            );
+            times.lookup = secs_since(t);
+            let motion = &seg.motion;
+            let mini = split_mini_segments(motion, &c.arms, c.closed_below, c.moved_threshold);
+            fb.mini_segments = mini.len() as u32;
+            if is_done && mini.iter().all(|m| !m.moving.iter().any(|&x| x)) {
+                fb.phase = "done".into();
+                send(&fb, &times);
+                return Ok(StepEnd::Done(format!(
                 "the nearest segment ({demo_id} segment {segment_index}, cost {cost:.2e}) is a \"done\" state"
             )));
-        }
-        if only_look {
-            return Ok(StepEnd::Limit);
-        }
+            }
+            if only_look {
+                return Ok(StepEnd::Limit);
+            }
 
-        // 3. Transfer the tool poses (eq. 3–4).
-        fb.phase = "transfer".into();
-        send(&fb, &times);
-        let t = Instant::now();
-        let mut transferred = self
-            .call(
-                robot.transfer(&seg, &scene),
-                cancel,
-                message(ExecutorError::Transfer),
-            )
-            .await?;
-        times.transfer = secs_since(t);
-        let frames = motion.tool_frames.len();
-        if transferred.len() != frames || transferred.iter().any(|p| p.len() != motion.len()) {
-            return Err(ExecutorError::Transfer(format!(
-                "the transfer returned {} trajectories for {frames} tool frames of {} poses",
-                transferred.len(),
-                motion.len()
-            )));
-        }
-        let retry = retry
-            .filter(|r| r.demo_id == demo_id && r.segment_index == segment_index)
-            .map(|r| (r.frame, r.grasp));
-        let narrowed = fit_to_scene(c, step, &seg, &scene, retry, &mut transferred);
-        robot.show(&scene, &seg, &transferred);
+            // 3. Transfer the tool poses (eq. 3–4).
+            fb.phase = "transfer".into();
+            send(&fb, &times);
+            let t = Instant::now();
+            let mut transferred = self
+                .call(
+                    robot.transfer(&seg, &scene),
+                    cancel,
+                    message(ExecutorError::Transfer),
+                )
+                .await?;
+            times.transfer = secs_since(t);
+            let frames = motion.tool_frames.len();
+            if transferred.len() != frames || transferred.iter().any(|p| p.len() != motion.len()) {
+                return Err(ExecutorError::Transfer(format!(
+                    "the transfer returned {} trajectories for {frames} tool frames of {} poses",
+                    transferred.len(),
+                    motion.len()
+                )));
+            }
+            let retried = retry
+                .as_ref()
+                .filter(|r| r.demo_id == demo_id && r.segment_index == segment_index)
+                .map(|r| (r.frame, r.grasp));
+            let narrowed = fit_to_scene(c, step, &seg, &scene, retried, &mut transferred);
+            robot.show(&scene, &seg, &transferred);
 
-        // 4. Mini-segments: grippers as demonstrated, then plan and execute the moving arms.
-        // The plans executed since the step looked, while every gripper was open: the way
-        // back after a missed grasp (none once something was carried).
-        let mut approach: Vec<(Vec<&ArmConfig>, JointTrajectory)> = Vec::new();
-        let mut carried = false;
-        for (k, m) in mini.iter().enumerate() {
-            fb.mini_segment = k as u32;
-            for (i, arm) in c.arms.iter().enumerate() {
-                let Some(closed) = m.closed[i] else { continue };
-                let was_closed = grippers[i].map(|j| j.closed);
-                if was_closed == Some(closed) || (was_closed.is_none() && !closed) {
-                    continue;
-                }
-                if let Some(f) = motion.tool_index(arm) {
-                    let (d, p) = (
-                        &motion.tool_poses_ft[f][m.start].position,
-                        &transferred[f][m.start].position,
-                    );
-                    log::info!(
+            // 4. Mini-segments: grippers as demonstrated, then plan and execute the moving arms.
+            // The plans executed since the step looked, while every gripper was open: the way
+            // back after a missed grasp (none once something was carried).
+            let mut approach: Vec<(Vec<&ArmConfig>, JointTrajectory)> = Vec::new();
+            let mut carried = false;
+            for (k, m) in mini.iter().enumerate() {
+                fb.mini_segment = k as u32;
+                for (i, arm) in c.arms.iter().enumerate() {
+                    let Some(closed) = m.closed[i] else { continue };
+                    let was_closed = grippers[i].map(|j| j.closed);
+                    if was_closed == Some(closed) || (was_closed.is_none() && !closed) {
+                        continue;
+                    }
+                    if let Some(f) = motion.tool_index(arm) {
+                        let (d, p) = (
+                            &motion.tool_poses_ft[f][m.start].position,
+                            &transferred[f][m.start].position,
+                        );
+                        log::info!(
                         "step {step}: mini-segment {k}: {} gripper {} at ({:.3}, {:.3}, {:.3}) (demonstration: ({:.3}, {:.3}, {:.3}))",
                         arm.arm,
                         if closed { "closes" } else { "opens" },
                         p.x, p.y, p.z, d.x, d.y, d.z
                     );
-                }
-            }
-            let t = Instant::now();
-            let (commands, jaws) = self.gripper_goals(m, grippers, motion, &narrowed);
-            if !commands.is_empty() {
-                let openings = self.command(robot.grippers(&commands), cancel).await?;
-                for (g, j) in commands.iter().zip(&jaws) {
-                    if let Some(i) = c.arms.iter().position(|a| a.arm == g.arm) {
-                        grippers[i] = Some(*j);
                     }
                 }
-                let missed_arms: Vec<Arm> = commands
-                    .iter()
-                    .zip(&jaws)
-                    .zip(openings.iter().chain(std::iter::repeat(&f64::INFINITY)))
-                    .filter(|((_, j), &o)| {
-                        j.closed && c.grasp_min_opening > 0.0 && o < c.grasp_min_opening
-                    })
-                    .map(|((g, _), _)| g.arm)
-                    .collect();
-                if !missed_arms.is_empty() {
-                    // Carrying nothing round would only drag the rope about: let go, and
-                    // look again at the next step.
-                    times.execution += secs_since(t);
-                    log::warn!(
+                let t = Instant::now();
+                let (commands, jaws) = self.gripper_goals(m, grippers, motion, &narrowed);
+                if !commands.is_empty() {
+                    let openings = self.command(robot.grippers(&commands), cancel).await?;
+                    for (g, j) in commands.iter().zip(&jaws) {
+                        if let Some(i) = c.arms.iter().position(|a| a.arm == g.arm) {
+                            grippers[i] = Some(*j);
+                        }
+                    }
+                    let missed_arms: Vec<Arm> = commands
+                        .iter()
+                        .zip(&jaws)
+                        .zip(openings.iter().chain(std::iter::repeat(&f64::INFINITY)))
+                        .filter(|((_, j), &o)| {
+                            j.closed && c.grasp_min_opening > 0.0 && o < c.grasp_min_opening
+                        })
+                        .map(|((g, _), _)| g.arm)
+                        .collect();
+                    if !missed_arms.is_empty() {
+                        // Carrying nothing round would only drag the rope about: let go, and
+                        // look again at the next step.
+                        times.execution += secs_since(t);
+                        log::warn!(
                         "step {step}: mini-segment {k} of {demo_id} segment {segment_index}: the {} gripper closed on nothing (below {:.3} m); releasing and looking again",
                         missed_arms.iter().map(|a| a.to_string()).collect::<Vec<_>>().join(" and "),
                         c.grasp_min_opening
                     );
-                    let release: Vec<GripperGoal> = c
-                        .arms
-                        .iter()
-                        .zip(grippers.iter())
-                        .filter(|(_, j)| j.is_some_and(|j| j.closed))
-                        .map(|(a, _)| GripperGoal {
-                            arm: a.arm,
-                            position: RELEASE_OPENING,
-                            max_effort: 0.0,
-                        })
-                        .collect();
-                    if !release.is_empty() {
-                        self.command(robot.grippers(&release), cancel).await?;
-                        for g in &release {
-                            if let Some(i) = c.arms.iter().position(|a| a.arm == g.arm) {
-                                grippers[i] = Some(Jaws {
-                                    position: g.position,
-                                    closed: false,
-                                });
+                        let release: Vec<GripperGoal> = c
+                            .arms
+                            .iter()
+                            .zip(grippers.iter())
+                            .filter(|(_, j)| j.is_some_and(|j| j.closed))
+                            .map(|(a, _)| GripperGoal {
+                                arm: a.arm,
+                                position: RELEASE_OPENING,
+                                max_effort: 0.0,
+                            })
+                            .collect();
+                        if !release.is_empty() {
+                            self.command(robot.grippers(&release), cancel).await?;
+                            for g in &release {
+                                if let Some(i) = c.arms.iter().position(|a| a.arm == g.arm) {
+                                    grippers[i] = Some(Jaws {
+                                        position: g.position,
+                                        closed: false,
+                                    });
+                                }
                             }
                         }
-                    }
-                    if c.miss_retreat && !carried && !approach.is_empty() {
-                        // An open gripper left over the rope hides it from the next look,
-                        // and the same transfer would miss again.
-                        log::info!(
+                        if c.miss_retreat && !carried && !approach.is_empty() {
+                            // An open gripper left over the rope hides it from the next look,
+                            // and the same transfer would miss again.
+                            log::info!(
                             "step {step}: going back along the approach ({} plans) before looking again",
                             approach.len()
                         );
-                        let t = Instant::now();
-                        for (arms, plan) in approach.iter().rev() {
-                            self.command(robot.execute(arms, &reversed(plan)), cancel)
-                                .await?;
+                            let t = Instant::now();
+                            for (arms, plan) in approach.iter().rev() {
+                                self.command(robot.execute(arms, &reversed(plan)), cancel)
+                                    .await?;
+                            }
+                            times.execution += secs_since(t);
                         }
-                        times.execution += secs_since(t);
-                    }
-                    *last = Some(Executed {
-                        demo_id: demo_id.clone(),
-                        segment_index,
-                        complete: false,
-                        cost,
-                    });
-                    *miss_run = Some(MissRun::after(miss_run.take(), &demo_id, segment_index));
-                    *missed = c
-                        .arms
-                        .iter()
-                        .find(|a| missed_arms.contains(&a.arm))
-                        .and_then(|a| motion.tool_index(a))
-                        .map(|frame| Miss {
+                        *last = Some(Executed {
                             demo_id: demo_id.clone(),
                             segment_index,
-                            frame,
-                            grasp: m.start,
+                            complete: false,
+                            cost,
                         });
-                    fb.phase = "missed".into();
-                    send(&fb, &times);
-                    return Ok(StepEnd::Continue);
+                        *miss_run = Some(MissRun::after(miss_run.take(), &demo_id, segment_index));
+                        *missed = c
+                            .arms
+                            .iter()
+                            .find(|a| missed_arms.contains(&a.arm))
+                            .and_then(|a| motion.tool_index(a))
+                            .map(|frame| Miss {
+                                demo_id: demo_id.clone(),
+                                segment_index,
+                                frame,
+                                grasp: m.start,
+                            });
+                        fb.phase = "missed".into();
+                        send(&fb, &times);
+                        return Ok(StepEnd::Continue);
+                    }
+                }
+                times.execution += secs_since(t);
+                let moving = m.moving_arms(&c.arms);
+                if moving.is_empty() {
+                    continue;
+                }
+                fb.phase = "plan".into();
+                send(&fb, &times);
+                let t = Instant::now();
+                let idx = waypoints(&motion.times_t, m.start, m.end, c.max_waypoints);
+                let req = plan_request(
+                    motion,
+                    &transferred,
+                    &moving,
+                    &idx,
+                    c.pose_weight,
+                    c.collision_margin,
+                )?;
+                let Plan {
+                    trajectory: plan,
+                    end_position_errors,
+                } = self
+                    .call(robot.plan(req), cancel, |e| {
+                        ExecutorError::Planning(match e {
+                            CallError::Refused(m) => {
+                                format!(
+                                    "mini-segment {k} of {demo_id} segment {segment_index}: {m}"
+                                )
+                            }
+                            CallError::NoReply(m) => m,
+                            CallError::Error(e) => e.to_string(),
+                        })
+                    })
+                    .await?;
+                times.planning += secs_since(t);
+                // Before anything moved in this step, a segment whose grasp its arm does not
+                // reach (the plan of the approach ends short of it) would close on nothing: it
+                // gives way to the next in the ranking, from the same look.
+                let moved = carried || !approach.is_empty();
+                if !moved && c.grasp_reach_tolerance > 0.0 && reach_passes < c.max_reach_passes {
+                    let short = mini.get(k + 1).and_then(|next| {
+                        let holding: Vec<bool> = grippers
+                            .iter()
+                            .map(|j| j.is_some_and(|j| j.closed))
+                            .collect();
+                        short_grasp(&c.arms, &moving, next, &holding, &end_position_errors)
+                            .filter(|(_, d)| *d > c.grasp_reach_tolerance)
+                    });
+                    if let (Some((arm, d)), Some(i)) =
+                        (short, ranking.iter().position(|r| *r == choice.chosen))
+                    {
+                        log::warn!(
+                        "step {step}: passing over {demo_id} segment {segment_index} at cost {cost:.3e}: the {arm} arm's approach ends {d:.3} m short of its grasp (mini-segment {}; grasp_reach_tolerance {:.3} m)",
+                        k + 1,
+                        c.grasp_reach_tolerance
+                    );
+                        reach_passes += 1;
+                        ruled_out.push(i);
+                        *stepped_back = stepped_back_before;
+                        continue 'choose;
+                    }
+                }
+                fb.phase = "execute".into();
+                fb.planned = plan.clone();
+                send(&fb, &times);
+                let t = Instant::now();
+                let r = self.command(robot.execute(&moving, &plan), cancel).await;
+                times.execution += secs_since(t);
+                r?;
+                if grippers.iter().any(|j| j.is_some_and(|j| j.closed)) {
+                    carried = true;
+                } else if !carried {
+                    approach.push((moving, plan));
                 }
             }
-            times.execution += secs_since(t);
-            let moving = m.moving_arms(&c.arms);
-            if moving.is_empty() {
-                continue;
-            }
-            fb.phase = "plan".into();
-            send(&fb, &times);
-            let t = Instant::now();
-            let idx = waypoints(&motion.times_t, m.start, m.end, c.max_waypoints);
-            let req = plan_request(
-                motion,
-                &transferred,
-                &moving,
-                &idx,
-                c.pose_weight,
-                c.collision_margin,
-            )?;
-            let plan = self
-                .call(robot.plan(req), cancel, |e| {
-                    ExecutorError::Planning(match e {
-                        CallError::Refused(m) => {
-                            format!("mini-segment {k} of {demo_id} segment {segment_index}: {m}")
-                        }
-                        CallError::NoReply(m) => m,
-                        CallError::Error(e) => e.to_string(),
-                    })
-                })
-                .await?;
-            times.planning += secs_since(t);
-            fb.phase = "execute".into();
-            fb.planned = plan.clone();
-            send(&fb, &times);
-            let t = Instant::now();
-            let r = self.command(robot.execute(&moving, &plan), cancel).await;
-            times.execution += secs_since(t);
-            r?;
-            if grippers.iter().any(|j| j.is_some_and(|j| j.closed)) {
-                carried = true;
-            } else if !carried {
-                approach.push((moving, plan));
-            }
-        }
+            break 'choose (demo_id, segment_index, cost, is_done, mini.len());
+        };
         *last = Some(Executed {
             demo_id: demo_id.clone(),
             segment_index,
@@ -709,7 +811,7 @@ impl<'a, R: Robot> Policy<'a, R> {
         send(&fb, &times);
         log::info!(
             "step {step}: executed {demo_id} segment {segment_index} (cost {cost:.2e}, {} mini-segments): perception {:.3} s, lookup {:.3} s, transfer {:.3} s, planning {:.3} s, execution {:.3} s",
-            mini.len(),
+            mini_segments,
             times.perception,
             times.lookup,
             times.transfer,

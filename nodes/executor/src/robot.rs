@@ -46,6 +46,16 @@ pub struct Segment {
     pub is_recovery: bool,
 }
 
+/// A planned joint trajectory for the moving arms, and how closely it reaches its targets.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Plan {
+    /// The joint trajectory.
+    pub trajectory: JointTrajectory,
+    /// How far each arm's tool ends from its last target position (m), in the request's arm
+    /// order: a target beyond the arm's reach leaves the tool short of it.
+    pub end_position_errors: Vec<f64>,
+}
+
 /// One gripper command of a mini-segment: the arm, the position (m) and the effort (N, 0
 /// when opening).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -73,7 +83,7 @@ pub trait Robot {
     /// poses as the segment has samples).
     async fn transfer(&self, segment: &Segment, scene: &PointCloud2) -> CallResult<Vec<Vec<Pose>>>;
     /// A joint trajectory for the moving arms.
-    async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<JointTrajectory>;
+    async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<Plan>;
     /// Sends every command at once and waits for all.
     ///
     /// # Returns

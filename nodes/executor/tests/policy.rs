@@ -5,7 +5,9 @@
 
 use std::cell::{Cell, RefCell};
 
-use lfd_executor::policy::{task_result, CallError, CallResult, GripperGoal, Look, Robot, Segment};
+use lfd_executor::policy::{
+    task_result, CallError, CallResult, GripperGoal, Look, Plan, Robot, Segment,
+};
 use lfd_executor::select::Candidate;
 use lfd_executor::{ArmConfig, DemoMotion, ExecutorError, Policy, PolicyConfig};
 use lfd_msgs::builtin_interfaces::Duration as RosDuration;
@@ -99,6 +101,8 @@ struct Fake {
     misses: Cell<u32>,
     /// The trajectories executed, in order.
     executed: RefCell<Vec<JointTrajectory>>,
+    /// The first this many plans end 0.115 m short of their last target (out of reach).
+    short_plans: Cell<u32>,
 }
 
 /// A rope cloud along y on a table (top at z 0.76), with `crossings` strands laid across it
@@ -151,6 +155,7 @@ impl Fake {
                 done_look: PointCloud2::default(),
                 misses: Cell::new(0),
                 executed: RefCell::new(Vec::new()),
+                short_plans: Cell::new(0),
             },
             rx,
         )
@@ -215,7 +220,7 @@ impl Robot for Fake {
         Ok(vec![poses; n])
     }
 
-    async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<JointTrajectory> {
+    async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<Plan> {
         self.enter(Call::Plan).await?;
         assert_eq!(request.arms, vec!["right".to_string()]);
         self.plans.borrow_mut().push(request.clone());
@@ -225,10 +230,15 @@ impl Robot for Fake {
             time_from_start: RosDuration::from_secs_f64(t),
             ..Default::default()
         };
-        Ok(JointTrajectory {
-            joint_names: request.initial.joint_names.clone(),
-            points: vec![point(0.0, 0.0), point(0.5, 1.0)],
-            ..Default::default()
+        let short = self.short_plans.get();
+        self.short_plans.set(short.saturating_sub(1));
+        Ok(Plan {
+            trajectory: JointTrajectory {
+                joint_names: request.initial.joint_names.clone(),
+                points: vec![point(0.0, 0.0), point(0.5, 1.0)],
+                ..Default::default()
+            },
+            end_position_errors: vec![if short > 0 { 0.115 } else { 0.0005 }],
         })
     }
 
@@ -798,4 +808,43 @@ fn a_segment_that_missed_on_two_steps_in_a_row_gives_way_to_the_next() {
     };
     let (_, feedback) = run_with(&fake, rx, 5, &never);
     assert_eq!(lfd_trial_steps(&feedback), [8, 8, 8, 8, 8]);
+}
+
+/// Before anything moves, a segment whose approach ends short of its grasp (beyond the arm's
+/// reach) gives way to the next in the ranking, from the same look; with
+/// `grasp_reach_tolerance` 0 it executes as planned.
+#[test]
+fn a_segment_whose_grasp_is_out_of_reach_gives_way_to_the_next_before_anything_moves() {
+    let rankings = vec![
+        vec![candidate(7, 5e-5, false), candidate(8, 6e-5, false)],
+        vec![candidate(9, 6e-5, true), candidate(8, 1e-4, false)],
+    ];
+    let (fake, rx) = Fake::new(rankings.clone());
+    fake.short_plans.set(1);
+    let (r, feedback) = run(&fake, rx, 0);
+    let result = task_result(&r);
+    assert!(result.success, "{}", result.error_string);
+    assert_eq!(result.steps, 1, "{}", result.error_string);
+    assert_eq!(PolicyConfig::default().grasp_reach_tolerance, 0.02);
+    use Call::*;
+    assert_eq!(
+        fake.calls.borrow().clone(),
+        vec![
+            Look, Nearest, Segment, Transfer, Grippers, Plan, // 7: short, nothing moves
+            Segment, Transfer, Plan, Execute, Grippers, Plan, Execute, // 8
+            Look, Nearest, Segment
+        ]
+    );
+    assert_eq!(fake.executed.borrow().len(), 2);
+    assert_eq!(lfd_trial_steps(&feedback), [8, 9]);
+
+    let (fake, rx) = Fake::new(rankings);
+    fake.short_plans.set(1);
+    let never = PolicyConfig {
+        grasp_reach_tolerance: 0.0,
+        ..PolicyConfig::default()
+    };
+    let (_, feedback) = run_with(&fake, rx, 1, &never);
+    assert_eq!(lfd_trial_steps(&feedback), [7]);
+    assert_eq!(fake.executed.borrow().len(), 2);
 }

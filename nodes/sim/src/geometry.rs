@@ -81,6 +81,24 @@ pub struct Capsule {
 }
 
 impl Capsule {
+    /// The capsule a fraction `t` of the way from `self` to `other` (each end moved along a
+    /// straight line; `self`'s radius).
+    ///
+    /// ```
+    /// use lfd_sim::geometry::Capsule;
+    /// use nalgebra::Vector3;
+    /// let c = Capsule::new(Vector3::zeros(), Vector3::x(), 0.1);
+    /// let d = Capsule::new(Vector3::z(), Vector3::x() + Vector3::z(), 0.1);
+    /// assert_eq!(c.lerp(&d, 0.25).a, Vector3::new(0.0, 0.0, 0.25));
+    /// ```
+    pub fn lerp(&self, other: &Capsule, t: f64) -> Capsule {
+        Capsule {
+            a: self.a + (other.a - self.a) * t,
+            b: self.b + (other.b - self.b) * t,
+            radius: self.radius,
+        }
+    }
+
     /// A capsule from two points and a radius.
     pub fn new(a: Vector3<f64>, b: Vector3<f64>, radius: f64) -> Self {
         Self { a, b, radius }

@@ -95,7 +95,8 @@ impl TableParams {
 }
 
 /// A rigid obstacle capsule with its pose at the start of the step (for friction against a
-/// moving link).
+/// moving link). [`World::step`] moves it from `before` to `now` over the step, a part in each
+/// substep, as it moves the grippers: the rope a link touches moves no faster than the link.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MovingCapsule {
     /// Where the capsule is at the end of the step.
@@ -362,8 +363,18 @@ impl World {
         let starts: [Isometry3<f64>; 2] = [self.grippers[0].pose, self.grippers[1].pose];
         let ends: [Isometry3<f64>; 2] =
             [self.grippers[0].target_pose, self.grippers[1].target_pose];
+        // The links move from where they were to where they are over the whole step, as the
+        // grippers do: each substep sees its own part of that motion.
+        let links: Vec<MovingCapsule> = self.obstacles.clone();
         for k in 0..n {
             let t = (k + 1) as f64 / n as f64;
+            let t_before = k as f64 / n as f64;
+            for (o, l) in self.obstacles.iter_mut().zip(&links) {
+                *o = MovingCapsule {
+                    now: l.before.lerp(&l.now, t),
+                    before: l.before.lerp(&l.now, t_before),
+                };
+            }
             let mut before = [Isometry3::identity(); 2];
             let mut before_open = [0.0; 2];
             for g in 0..2 {
@@ -386,6 +397,7 @@ impl World {
             }
             self.time += dt;
         }
+        self.obstacles = links;
     }
 
     /// `pose` raised, if needed, so that gripper `g`'s body does not dip into the table top

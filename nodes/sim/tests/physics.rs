@@ -3,12 +3,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use lfd_robot::pr2::Arm;
+use lfd_sim::geometry::Capsule;
 use lfd_sim::gripper::GripperParams;
 use lfd_sim::judge::{gauss_code, judge_knot, KnotKind};
 use lfd_sim::rope::{Rope, RopeParams};
 use lfd_sim::scenario::{perturb, seeded_shape, Perturbation, Workspace};
 use lfd_sim::script::tool_rotation;
-use lfd_sim::world::{PhysicsParams, TableParams, World};
+use lfd_sim::world::{MovingCapsule, PhysicsParams, TableParams, World};
 use nalgebra::{Isometry3, Translation3, Vector3};
 
 fn world_with(shape: &[[f64; 3]]) -> World {
@@ -304,6 +305,40 @@ fn a_node_pushed_out_of_the_table_is_not_flung() {
     }
     let top = w.rope.x.iter().map(|x| x.z).fold(0.0, f64::max);
     assert!(top < 0.757, "the rope rose to {top} m");
+}
+
+/// A robot link sweeping across the rope at 0.3 m/s, moved once per 10 ms control period as
+/// the simulated robot moves its links: the rope it pushes moves with it, never much faster.
+/// (The link's motion over a whole period was once taken as its motion in every 1 ms
+/// substep: the rope it touched was dragged ten times as fast as the link moved, at metres
+/// per second, and flung off the table.)
+#[test]
+fn a_link_that_sweeps_across_the_rope_pushes_it_no_faster_than_it_moves() {
+    let mut w = world_with(&[[0.75, -0.5, 0.755], [0.75, 0.5, 0.755]]);
+    let link = |x: f64| Capsule {
+        a: Vector3::new(x, -0.1, 0.785),
+        b: Vector3::new(x, 0.1, 0.785),
+        radius: 0.032,
+    };
+    let (speed, period) = (0.3, 0.01);
+    let mut before = link(0.68);
+    let mut fastest: f64 = 0.0;
+    for k in 1..=70 {
+        let now = link(0.68 + speed * period * k as f64);
+        w.obstacles = vec![MovingCapsule { now, before }];
+        w.step(period);
+        before = now;
+        fastest = w.rope.v.iter().map(|v| v.norm()).fold(fastest, f64::max);
+    }
+    assert!(
+        w.rope.x[50].x > 0.85,
+        "the rope was not pushed: node 50 at {:?}",
+        w.rope.x[50]
+    );
+    assert!(
+        fastest < 2.0 * speed,
+        "the rope moved at up to {fastest} m/s, pushed by a link moving at {speed} m/s"
+    );
 }
 
 #[test]

@@ -487,6 +487,11 @@ pub fn plan_to_response(
         message,
         trajectory,
         pose_errors: r.arms.iter().map(|a| a.l1).collect(),
+        end_position_errors: r
+            .arms
+            .iter()
+            .map(|a| a.position_errors.last().copied().unwrap_or(0.0))
+            .collect(),
         min_distance: r.min_distance,
         collision_margin_reached: r.margin_met,
     }

@@ -149,7 +149,14 @@ fn plans_a_reachable_single_arm_request() {
         .unwrap();
     let tool = p.model.link_pose(&q, "r_gripper_tool_frame").unwrap();
     let goal = lfd_ros::convert::pose_to_iso(req.target_poses[0].poses.last().unwrap()).unwrap();
-    assert!((tool.translation.vector - goal.translation.vector).norm() < 1e-3);
+    let short = (tool.translation.vector - goal.translation.vector).norm();
+    assert!(short < 1e-3);
+    assert_eq!(r.end_position_errors.len(), 1);
+    assert!(
+        (r.end_position_errors[0] - short).abs() < 1e-6,
+        "{:?} {short}",
+        r.end_position_errors
+    );
     // The demonstration's timing is a lower bound on the durations.
     let total = seconds(&pts[pts.len() - 1].time_from_start);
     assert!(total >= 2.9 - 1e-6, "{total}");
@@ -244,6 +251,36 @@ fn targets_in_the_table_keep_the_margin_and_report_the_error() {
     assert!(r.success, "{}", r.message);
     assert!(r.min_distance >= 0.02 - 1e-4, "{}", r.min_distance);
     assert!(r.pose_errors[0] > 0.1, "{:?}", r.pose_errors);
+}
+
+#[test]
+fn a_last_target_beyond_reach_is_reported_by_how_far_the_tool_ends_short_of_it() {
+    let p = planner();
+    let mut req = request(&p, &["right"], 20, 0.05);
+    // The last target 0.6 m further out to the robot's left: beyond the right arm's reach.
+    let n = req.target_poses[0].poses.len();
+    for (t, pose) in req.target_poses[0].poses.iter_mut().enumerate() {
+        let s = t as f64 / (n - 1) as f64;
+        pose.position.y += 0.6 * s;
+    }
+    let r = handle_plan(&p, None, &req);
+    assert!(r.success, "{}", r.message);
+    let pts = &r.trajectory.points;
+    let mut q = p.model.zero_configuration();
+    q[p.model.joint_index("torso_lift_joint").unwrap()] = 0.15;
+    let q = p
+        .model
+        .configuration_from_names(&q, &r.trajectory.joint_names, &pts[pts.len() - 1].positions)
+        .unwrap();
+    let tool = p.model.link_pose(&q, "r_gripper_tool_frame").unwrap();
+    let goal = lfd_ros::convert::pose_to_iso(req.target_poses[0].poses.last().unwrap()).unwrap();
+    let short = (tool.translation.vector - goal.translation.vector).norm();
+    assert!(short > 0.1, "{short}");
+    assert!(
+        (r.end_position_errors[0] - short).abs() < 1e-6,
+        "{:?} {short}",
+        r.end_position_errors
+    );
 }
 
 fn expect_error(req: &PlanFollowTrajectoryRequest, needle: &str) {

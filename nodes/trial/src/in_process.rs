@@ -18,7 +18,7 @@ use lfd_demonstrator::backend::ArmTrajectory;
 use lfd_demonstrator::traced::TracedDemo;
 use lfd_demonstrator::{RobotBackend, SimBackend};
 use lfd_executor::policy::{
-    CallError, CallResult, Failure, GripperGoal, Look, Outcome, Robot, Segment,
+    CallError, CallResult, Failure, GripperGoal, Look, Outcome, Plan, Robot, Segment,
 };
 use lfd_executor::segment::{arm_trajectory, transfer_request};
 use lfd_executor::select::Candidate;
@@ -555,15 +555,21 @@ impl Robot for InProcessRobot {
         Ok(resp.trajectories.into_iter().map(|p| p.poses).collect())
     }
 
-    async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<JointTrajectory> {
+    async fn plan(&self, request: PlanFollowTrajectoryRequest) -> CallResult<Plan> {
         let q = self.backend.borrow().sim.robot.q.clone();
         let plan = lfd_trajopt::node::handle_plan(&self.planner, Some(&q), &request);
         if !plan.success {
             return Err(CallError::Refused(plan.message));
         }
         Ok(match self.plan_mode {
-            PlanMode::Trajopt => plan.trajectory,
-            PlanMode::Demonstrated => request.initial,
+            PlanMode::Trajopt => Plan {
+                trajectory: plan.trajectory,
+                end_position_errors: plan.end_position_errors,
+            },
+            PlanMode::Demonstrated => Plan {
+                trajectory: request.initial,
+                end_position_errors: Vec::new(),
+            },
         })
     }
 
