@@ -141,15 +141,7 @@ fn plans_a_reachable_single_arm_request() {
     check_limits_and_timing(&p, &r);
     // Every resampled target is tracked within 1 mm: the tool at the last point is at the
     // last target.
-    let mut q = p.model.zero_configuration();
-    q[p.model.joint_index("torso_lift_joint").unwrap()] = 0.15;
-    let q = p
-        .model
-        .configuration_from_names(&q, &r.trajectory.joint_names, &pts[pts.len() - 1].positions)
-        .unwrap();
-    let tool = p.model.link_pose(&q, "r_gripper_tool_frame").unwrap();
-    let goal = lfd_ros::convert::pose_to_iso(req.target_poses[0].poses.last().unwrap()).unwrap();
-    let short = (tool.translation.vector - goal.translation.vector).norm();
+    let short = right_tool_short_of_last_target(&p, &req, &r);
     assert!(short < 1e-3);
     assert_eq!(r.end_position_errors.len(), 1);
     assert!(
@@ -253,6 +245,24 @@ fn targets_in_the_table_keep_the_margin_and_report_the_error() {
     assert!(r.pose_errors[0] > 0.1, "{:?}", r.pose_errors);
 }
 
+/// How far (m) the right tool ends, at the plan's last point, from the request's last target.
+fn right_tool_short_of_last_target(
+    p: &Planner,
+    req: &PlanFollowTrajectoryRequest,
+    r: &lfd_msgs::lfd::PlanFollowTrajectoryResponse,
+) -> f64 {
+    let pts = &r.trajectory.points;
+    let mut q = p.model.zero_configuration();
+    q[p.model.joint_index("torso_lift_joint").unwrap()] = 0.15;
+    let q = p
+        .model
+        .configuration_from_names(&q, &r.trajectory.joint_names, &pts[pts.len() - 1].positions)
+        .unwrap();
+    let tool = p.model.link_pose(&q, "r_gripper_tool_frame").unwrap();
+    let goal = lfd_ros::convert::pose_to_iso(req.target_poses[0].poses.last().unwrap()).unwrap();
+    (tool.translation.vector - goal.translation.vector).norm()
+}
+
 #[test]
 fn a_last_target_beyond_reach_is_reported_by_how_far_the_tool_ends_short_of_it() {
     let p = planner();
@@ -265,16 +275,7 @@ fn a_last_target_beyond_reach_is_reported_by_how_far_the_tool_ends_short_of_it()
     }
     let r = handle_plan(&p, None, &req);
     assert!(r.success, "{}", r.message);
-    let pts = &r.trajectory.points;
-    let mut q = p.model.zero_configuration();
-    q[p.model.joint_index("torso_lift_joint").unwrap()] = 0.15;
-    let q = p
-        .model
-        .configuration_from_names(&q, &r.trajectory.joint_names, &pts[pts.len() - 1].positions)
-        .unwrap();
-    let tool = p.model.link_pose(&q, "r_gripper_tool_frame").unwrap();
-    let goal = lfd_ros::convert::pose_to_iso(req.target_poses[0].poses.last().unwrap()).unwrap();
-    let short = (tool.translation.vector - goal.translation.vector).norm();
+    let short = right_tool_short_of_last_target(&p, &req, &r);
     assert!(short > 0.1, "{short}");
     assert!(
         (r.end_position_errors[0] - short).abs() < 1e-6,
