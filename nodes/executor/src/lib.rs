@@ -30,10 +30,12 @@ mod fit;
 mod history;
 mod outcome;
 pub mod policy;
+pub mod reach;
 pub mod robot;
 pub mod rope_end;
 pub mod segment;
 pub mod select;
+pub mod settings;
 pub mod strand;
 pub mod table;
 

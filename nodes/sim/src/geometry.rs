@@ -146,3 +146,34 @@ impl Aabb {
         (0..3).all(|k| p[k] >= self.min[k] && p[k] <= self.max[k])
     }
 }
+
+/// A rigid obstacle capsule with its pose at the start of the step (for friction against a
+/// moving link). [`World::step`](crate::world::World::step) moves it from `before` to `now` over the step, a part in each
+/// substep, as it moves the grippers: the rope a link touches moves no faster than the link.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MovingCapsule {
+    /// Where the capsule is at the end of the step.
+    pub now: Capsule,
+    /// Where it was at the start of the step.
+    pub before: Capsule,
+}
+
+impl MovingCapsule {
+    /// The part of its motion from fraction `t0` to fraction `t1` of the step (0: `before`,
+    /// 1: `now`), as a motion of its own.
+    ///
+    /// ```
+    /// use lfd_sim::geometry::{Capsule, MovingCapsule};
+    /// use nalgebra::Vector3;
+    /// let c = |x: f64| Capsule::new(Vector3::new(x, 0.0, 0.0), Vector3::new(x, 1.0, 0.0), 0.1);
+    /// let m = MovingCapsule { before: c(0.0), now: c(1.0) };
+    /// let p = m.part(0.25, 0.5);
+    /// assert_eq!((p.before.a.x, p.now.a.x), (0.25, 0.5));
+    /// ```
+    pub fn part(&self, t0: f64, t1: f64) -> MovingCapsule {
+        MovingCapsule {
+            before: self.before.lerp(&self.now, t0),
+            now: self.before.lerp(&self.now, t1),
+        }
+    }
+}

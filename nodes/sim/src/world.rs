@@ -24,7 +24,8 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
-use crate::geometry::{closest_segment_params, Aabb, Capsule};
+pub use crate::geometry::MovingCapsule;
+use crate::geometry::{closest_segment_params, Aabb};
 use crate::gripper::{GraspOutcome, Gripper, GripperParams};
 use crate::rope::Rope;
 
@@ -92,17 +93,6 @@ impl TableParams {
             max: Vector3::new(self.x[1], self.y[1], self.top),
         }
     }
-}
-
-/// A rigid obstacle capsule with its pose at the start of the step (for friction against a
-/// moving link). [`World::step`] moves it from `before` to `now` over the step, a part in each
-/// substep, as it moves the grippers: the rope a link touches moves no faster than the link.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MovingCapsule {
-    /// Where the capsule is at the end of the step.
-    pub now: Capsule,
-    /// Where it was at the start of the step.
-    pub before: Capsule,
 }
 
 /// Contact counters and tensions of the last step, for tests and diagnostics.
@@ -370,10 +360,7 @@ impl World {
             let t = (k + 1) as f64 / n as f64;
             let t_before = k as f64 / n as f64;
             for (o, l) in self.obstacles.iter_mut().zip(&links) {
-                *o = MovingCapsule {
-                    now: l.before.lerp(&l.now, t),
-                    before: l.before.lerp(&l.now, t_before),
-                };
+                *o = l.part(t_before, t);
             }
             let mut before = [Isometry3::identity(); 2];
             let mut before_open = [0.0; 2];
