@@ -58,6 +58,12 @@ executor:
     # the threads before tied knots cost up to 1.22e-4 on the tuning seeds, before the false
     # successes 1.25e-4 and up
     done_after_max_cost: 1.2e-4
+    # with a knot under way (the last segment executed was a standard one past the first), a
+    # nearest corrective segment gives way to a standard segment that retries or follows the
+    # last one, if that costs at most this fraction more (0 = never): a thread that did not tie
+    # leaves the loop and drape laid, and a corrective segment pulls them into a tangle
+    # (select::resumes)
+    resume_margin: 0.1
     # a segment marked "done" counts only when the scene's rope cloud shows at least as many
     # crossings (clusters of points one strand above the rest) as the segment's look; one that
     # shows fewer is passed over for the next nearest segment: a loop that was never threaded
@@ -117,8 +123,13 @@ executor:
     # from the same look (0 = never)
     grasp_reach_tolerance: 0.02
     # at most this many segments are passed over in one step for a grasp out of reach
-    # (grasp_reach_tolerance); the next one executes as planned
+    # (grasp_reach_tolerance) or a plan refused (pass_over_unplannable); the next one executes
+    # as planned, or its planning error ends the goal
     max_reach_passes: 8
+    # before anything moves in a step, a segment whose plan the planner refuses (a collision
+    # margin it cannot keep on the approach) is passed over for the next in the ranking, from
+    # the same look, instead of ending the goal
+    pass_over_unplannable: true
     # where the grippers may lay rope down, [x_min, x_max, y_min, y_max] in the segments' frame
     # (m; [] = anywhere): a transferred carry that would release the rope beyond it bends, from
     # its grasp on, to release at the region's nearest point (table::keep_places_in); the

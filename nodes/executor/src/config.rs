@@ -96,6 +96,12 @@ pub fn specs() -> Vec<ParamSpec> {
         )
         .range(0.0, 1e9),
         ParamSpec::new(
+            "resume_margin",
+            ParamValue::Double(0.1),
+            "with a knot under way (the last segment executed was a standard one past the first), a nearest corrective segment gives way to a standard segment that retries or follows the last one, if that costs at most this fraction more (0 = never): a thread that did not tie leaves the loop and drape laid, and a corrective segment pulls them into a tangle (select::resumes)",
+        )
+        .range(0.0, 100.0),
+        ParamSpec::new(
             "done_crossings",
             ParamValue::Bool(true),
             "a segment marked \"done\" counts only when the scene's rope cloud shows at least as many crossings (clusters of points one strand above the rest) as the segment's look; one that shows fewer is passed over for the next nearest segment: a loop that was never threaded shows fewer crossings than a knot, at a registration cost that can be as low as a tied knot's",
@@ -191,9 +197,14 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec::new(
             "max_reach_passes",
             ParamValue::Integer(8),
-            "at most this many segments are passed over in one step for a grasp out of reach (grasp_reach_tolerance); the next one executes as planned",
+            "at most this many segments are passed over in one step for a grasp out of reach (grasp_reach_tolerance) or a plan refused (pass_over_unplannable); the next one executes as planned, or its planning error ends the goal",
         )
         .range(0.0, 1000.0),
+        ParamSpec::new(
+            "pass_over_unplannable",
+            ParamValue::Bool(true),
+            "before anything moves in a step, a segment whose plan the planner refuses (a collision margin it cannot keep on the approach) is passed over for the next in the ranking, from the same look, instead of ending the goal",
+        ),
         ParamSpec::new(
             "place_region",
             ParamValue::DoubleArray(vec![0.48, 1.07, -0.57, 0.57]),
@@ -400,6 +411,7 @@ impl ExecutorConfig {
                 step_limit: p.int("step_limit")? as u32,
                 done_max_cost: p.f64("done_max_cost")?,
                 done_after_max_cost: p.f64("done_after_max_cost")?,
+                resume_margin: p.f64("resume_margin")?,
                 recovery_above_cost: p.f64("recovery_above_cost")?,
                 done_crossings: p.bool("done_crossings")?,
                 skip_ahead: p.bool("skip_ahead")?,
@@ -416,6 +428,7 @@ impl ExecutorConfig {
                 max_repeated_misses: p.int("max_repeated_misses")?.max(0) as u32,
                 grasp_reach_tolerance: p.f64("grasp_reach_tolerance")?,
                 max_reach_passes: p.int("max_reach_passes")?.max(0) as u32,
+                pass_over_unplannable: p.bool("pass_over_unplannable")?,
                 retry_grasp_snap: p.f64("retry_grasp_snap")?,
                 off_rope_grasp_snap: p.f64("off_rope_grasp_snap")?,
                 recovery_places_on_table: p.bool("recovery_places_on_table")?,

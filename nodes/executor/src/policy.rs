@@ -180,6 +180,18 @@ impl<'a, R: Robot> Policy<'a, R> {
                 c.recovery_above_cost
             );
         }
+        if let Some(fix) = &choice.resumed_over {
+            log::info!(
+                "step {step}: the nearest segment, {} segment {} at cost {:.3e}, is corrective: the knot under way resumes with {} segment {} at {:.3e} (resume_margin {})",
+                fix.demo_id,
+                fix.segment_index,
+                fix.cost,
+                choice.chosen.demo_id,
+                choice.chosen.segment_index,
+                choice.chosen.cost,
+                c.resume_margin
+            );
+        }
         for d in &choice.passed_over {
             log::warn!(
                 "step {step}: passing over {} segment {} at cost {:.3e}: {}",
@@ -199,6 +211,7 @@ impl<'a, R: Robot> Policy<'a, R> {
             recovery_above_cost: c.recovery_above_cost,
             skip_ahead: c.skip_ahead,
             done_after_max_cost: c.done_after_max_cost,
+            resume_margin: c.resume_margin,
         }
     }
 
@@ -276,6 +289,9 @@ impl<'a, R: Robot> Policy<'a, R> {
         let mut seen: Option<Option<usize>> = None;
         // Segments passed over in this step because a grasp is out of its arm's reach.
         let mut reach_passes: u32 = 0;
+        // The planning error of the last segment passed over as unplannable: the goal's error
+        // if no segment is left to try.
+        let mut refused: Option<ExecutorError> = None;
         let stepped_back_before = *stepped_back;
         let (demo_id, segment_index, cost, is_done, mini_segments) = 'choose: loop {
             let (choice, seg) = loop {
@@ -285,7 +301,10 @@ impl<'a, R: Robot> Policy<'a, R> {
                     .filter(|(k, _)| !ruled_out.contains(k))
                     .map(|(_, r)| r.clone())
                     .collect();
-                let choice = choose(&ranked, &limits, last.as_ref(), &goal.task)?;
+                let choice = match choose(&ranked, &limits, last.as_ref(), &goal.task) {
+                    Ok(choice) => choice,
+                    Err(e) => return Err(refused.take().unwrap_or(e)),
+                };
                 if choice.chosen.is_done && !c.done_after_step_back && *stepped_back {
                     if let Some(k) = ranking.iter().position(|r| *r == choice.chosen) {
                         log::warn!(
@@ -563,28 +582,46 @@ impl<'a, R: Robot> Policy<'a, R> {
                     c.pose_weight,
                     c.collision_margin,
                 )?;
+                let moved = carried || !approach.is_empty();
+                // Before anything moved in this step, a segment the planner refuses gives way
+                // to the next in the ranking, from the same look (as one out of reach, below).
+                let may_pass = !moved && reach_passes < c.max_reach_passes;
+                let planned = tokio::select! {
+                    r = robot.plan(req) => r,
+                    _ = canceled(cancel) => return Err(ExecutorError::Canceled),
+                };
+                times.planning += secs_since(t);
                 let Plan {
                     trajectory: plan,
                     end_position_errors,
-                } = self
-                    .call(robot.plan(req), cancel, |e| {
-                        ExecutorError::Planning(match e {
-                            CallError::Refused(m) => {
-                                format!(
-                                    "mini-segment {k} of {demo_id} segment {segment_index}: {m}"
-                                )
+                } = match planned {
+                    Ok(p) => p,
+                    Err(CallError::Refused(m)) => {
+                        let error = ExecutorError::Planning(format!(
+                            "mini-segment {k} of {demo_id} segment {segment_index}: {m}"
+                        ));
+                        let i = ranking.iter().position(|r| *r == choice.chosen);
+                        match i.filter(|_| may_pass && c.pass_over_unplannable) {
+                            Some(i) => {
+                                log::warn!(
+                                "step {step}: passing over {demo_id} segment {segment_index} at cost {cost:.3e}: mini-segment {k} cannot be planned: {m}"
+                            );
+                                reach_passes += 1;
+                                ruled_out.push(i);
+                                *stepped_back = stepped_back_before;
+                                refused = Some(error);
+                                continue 'choose;
                             }
-                            CallError::NoReply(m) => m,
-                            CallError::Error(e) => e.to_string(),
-                        })
-                    })
-                    .await?;
-                times.planning += secs_since(t);
+                            None => return Err(error),
+                        }
+                    }
+                    Err(CallError::NoReply(m)) => return Err(ExecutorError::Planning(m)),
+                    Err(CallError::Error(e)) => return Err(e),
+                };
                 // Before anything moved in this step, a segment whose grasp its arm does not
                 // reach (the plan of the approach ends short of it) would close on nothing: it
                 // gives way to the next in the ranking, from the same look.
-                let moved = carried || !approach.is_empty();
-                if !moved && c.grasp_reach_tolerance > 0.0 && reach_passes < c.max_reach_passes {
+                if may_pass && c.grasp_reach_tolerance > 0.0 {
                     let short = mini.get(k + 1).and_then(|next| {
                         let holding: Vec<bool> = grippers
                             .iter()

@@ -80,6 +80,9 @@ pub struct Choice {
     /// The nearest standard segment, when it cost more than `recovery_above_cost` and a
     /// corrective segment was chosen instead.
     pub too_far: Option<Candidate>,
+    /// The nearest corrective segment, when a knot under way resumed instead
+    /// ([`Limits::resume_margin`]).
+    pub resumed_over: Option<Candidate>,
 }
 
 /// The limits [`choose`] applies to the nearest-segment rule (the executor's parameters of the
@@ -97,6 +100,10 @@ pub struct Limits {
     /// A "done" segment counts only after a segment chosen at a cost of at most this (≥ 0;
     /// 0 = any).
     pub done_after_max_cost: f64,
+    /// With a knot under way (the last segment executed was a standard one past the first),
+    /// a nearest corrective segment gives way to a standard segment that retries or follows
+    /// the last one, if that costs at most this fraction more (≥ 0; 0 = never).
+    pub resume_margin: f64,
 }
 
 /// The segment a goal executed last (its own history: what the robot did, not what the rope
@@ -197,6 +204,7 @@ pub fn follows_in_sequence(c: &Candidate, last: Option<&Executed>) -> bool {
 /// use lfd_executor::select::{after_a_distant_step, Executed, Limits};
 /// let limits = Limits {
 ///     done_max_cost: 1.1e-4, recovery_above_cost: 0.0, skip_ahead: false, done_after_max_cost: 1.2e-4,
+///     resume_margin: 0.0,
 /// };
 /// let thread = |cost| Executed { demo_id: "d".into(), segment_index: 2, complete: true, cost };
 /// assert!(after_a_distant_step(Some(&thread(1.5e-4)), &limits));
@@ -211,7 +219,7 @@ pub fn after_a_distant_step(last: Option<&Executed>, limits: &Limits) -> bool {
 ///
 /// ```
 /// use lfd_executor::select::{passed_over_because, Candidate, Executed, Limits};
-/// let limits = Limits { done_max_cost: 1.1e-4, recovery_above_cost: 0.0, skip_ahead: false, done_after_max_cost: 0.0 };
+/// let limits = Limits { done_max_cost: 1.1e-4, recovery_above_cost: 0.0, skip_ahead: false, done_after_max_cost: 0.0, resume_margin: 0.0 };
 /// let c = |s, is_done| Candidate {
 ///     demo_id: "d".into(), segment_index: s, cost: 1.2e-4, is_done, is_recovery: false,
 /// };
@@ -248,6 +256,59 @@ pub fn passed_over_because(c: &Candidate, last: Option<&Executed>, limits: &Limi
     } else {
         format!("a \"done\" state {after}: the rope does not match it")
     }
+}
+
+/// The standard segment a knot under way resumes with instead of `nearest`, a corrective
+/// segment: the first in `ranked` that retries or follows the last one executed (an index at
+/// least `last`'s, at most one past it), not a "done" state, costing at most
+/// `limits.resume_margin` more than `nearest`. `None` unless `nearest` is corrective and the
+/// last segment executed is a standard segment past the first (index ≥ 1).
+///
+/// Why: a thread that did not tie the knot (the end slid out of the loop) leaves the rope
+/// with its loop and drape still laid, often as near to a thread's start as to any failure
+/// state a corrective segment was recorded from; a corrective segment then takes the rope by
+/// its ends and pulls the loop into a tangle no demonstration starts from. Measured with
+/// `knot_eval --mode in-process` (layouts 12001–12050, d_pert 0, tuning): 7 of 48 threads did
+/// not tie the knot, and 4 of those goals ran to the step limit. After layout 12012's, a
+/// corrective segment was nearest at 1.255e-4 and a thread at 1.267e-4: the corrective
+/// segment pulled the loop into a tangle and the goal ran to the step limit. With the rule
+/// the thread ran again (and did not tie either), two corrective segments then laid the rope
+/// out, and the knot was tied at the tenth step: 42/50 (41/50 without). On layouts 501–530
+/// the rates were unchanged (25/30 at 0 and at 10 cm). The rule never replaces a segment 0
+/// with a corrective one's rival, and never applies before the knot is under way.
+///
+/// # Example
+/// ```
+/// use lfd_executor::select::{resumes, Candidate, Executed, Limits};
+/// let seg = |s, cost, is_recovery| Candidate {
+///     demo_id: "d".into(), segment_index: s, cost, is_done: false, is_recovery,
+/// };
+/// let limits = Limits { resume_margin: 0.1, ..Limits::default() };
+/// let ranked = [seg(0, 1.26e-4, true), seg(2, 1.27e-4, false)];
+/// let after = |s| Executed { demo_id: "d".into(), segment_index: s, complete: true, cost: 6e-5 };
+/// assert_eq!(resumes(&ranked, &ranked[0], Some(&after(2)), &limits), Some(&ranked[1]));
+/// // Before the knot is under way, or too far from the thread, the corrective segment runs.
+/// assert_eq!(resumes(&ranked, &ranked[0], Some(&after(0)), &limits), None);
+/// let far = [seg(0, 1.0e-4, true), seg(2, 1.27e-4, false)];
+/// assert_eq!(resumes(&far, &far[0], Some(&after(2)), &limits), None);
+/// ```
+pub fn resumes<'a>(
+    ranked: &'a [Candidate],
+    nearest: &Candidate,
+    last: Option<&Executed>,
+    limits: &Limits,
+) -> Option<&'a Candidate> {
+    let e = last?;
+    if limits.resume_margin <= 0.0 || !nearest.is_recovery || e.segment_index == 0 {
+        return None;
+    }
+    let max_cost = nearest.cost * (1.0 + limits.resume_margin);
+    ranked.iter().take_while(|c| c.cost <= max_cost).find(|c| {
+        !c.is_done
+            && !c.is_recovery
+            && c.segment_index >= e.segment_index
+            && c.segment_index <= e.segment_index + 1
+    })
 }
 
 /// Chooses from `ranked` (best first): the first candidate that is not a "done" segment
@@ -290,7 +351,7 @@ pub fn passed_over_because(c: &Candidate, last: Option<&Executed>, limits: &Limi
 /// let c = |s, cost, is_done| Candidate {
 ///     demo_id: "d".into(), segment_index: s, cost, is_done, is_recovery: false,
 /// };
-/// let limits = Limits { done_max_cost: 1.5e-4, recovery_above_cost: 0.0, skip_ahead: false, done_after_max_cost: 0.0 };
+/// let limits = Limits { done_max_cost: 1.5e-4, recovery_above_cost: 0.0, skip_ahead: false, done_after_max_cost: 0.0, resume_margin: 0.0 };
 /// // The nearest is the "done" state, but at 2e-4 it is no match for it.
 /// let ranked = [c(3, 2.0e-4, true), c(1, 2.1e-4, false)];
 /// let choice = choose(&ranked, &limits, None, "overhand_knot").unwrap();
@@ -344,10 +405,12 @@ pub fn choose(
                 && !nearest.is_recovery
                 && nearest.cost > limits.recovery_above_cost;
             let corrective = far.then(|| ranked.iter().find(|c| c.is_recovery)).flatten();
+            let resumed = resumes(ranked, nearest, last, limits);
             Ok(Choice {
-                chosen: corrective.unwrap_or(nearest).clone(),
+                chosen: resumed.or(corrective).unwrap_or(nearest).clone(),
                 passed_over,
                 too_far: corrective.map(|_| nearest.clone()),
+                resumed_over: resumed.map(|_| nearest.clone()),
             })
         }
         None => Err(ExecutorError::NoDemo(format!(
@@ -370,6 +433,7 @@ mod tests {
             recovery_above_cost: 0.0,
             skip_ahead: false,
             done_after_max_cost: 0.0,
+            resume_margin: 0.0,
         }
     }
 
@@ -487,6 +551,7 @@ mod tests {
             recovery_above_cost: 1.2e-4,
             skip_ahead: false,
             done_after_max_cost: 0.0,
+            resume_margin: 0.0,
         };
         // Above the limit: the corrective segment, however far down the ranking.
         let ranked = [c(0, 1.3e-4, false), c(2, 1.4e-4, false), fix(5e-4)];

@@ -17,6 +17,10 @@ pub struct PolicyConfig {
     /// A "done" segment counts only after a segment chosen at a cost of at most this (0 =
     /// any) ([`crate::select::after_a_distant_step`]).
     pub done_after_max_cost: f64,
+    /// With a knot under way, a nearest corrective segment gives way to a standard segment
+    /// that retries or follows the last one, if that costs at most this fraction more (0 =
+    /// never) ([`crate::select::resumes`]).
+    pub resume_margin: f64,
     /// Above this cost the nearest standard segment that begins a demonstration gives way to
     /// the nearest corrective one (0 = never; [`crate::select::choose`]).
     pub recovery_above_cost: f64,
@@ -56,9 +60,12 @@ pub struct PolicyConfig {
     /// (m) from the grasp it approaches is out of that arm's reach, and is passed over for the
     /// next in the ranking, from the same look (0 = never) ([`crate::reach::short_grasp`]).
     pub grasp_reach_tolerance: f64,
-    /// At most this many segments are passed over in one step for a grasp out of reach; the
-    /// next one executes as planned.
+    /// At most this many segments are passed over in one step for a grasp out of reach or a
+    /// plan refused; the next one executes as planned, or its planning error ends the goal.
     pub max_reach_passes: u32,
+    /// Before anything moves in a step, a segment whose plan the planner refuses is passed
+    /// over for the next in the ranking, from the same look, instead of ending the goal.
+    pub pass_over_unplannable: bool,
     /// Whether a standard segment may come more than one index after the segment executed
     /// last ([`crate::select::follows_in_sequence`]).
     pub skip_ahead: bool,
@@ -103,6 +110,7 @@ impl Default for PolicyConfig {
             step_limit: 12,
             done_max_cost: 1.1e-4,
             done_after_max_cost: 1.2e-4,
+            resume_margin: 0.1,
             recovery_above_cost: 1.2e-4,
             closed_below: 0.04,
             moved_threshold: 0.02,
@@ -118,6 +126,7 @@ impl Default for PolicyConfig {
             max_repeated_misses: 2,
             grasp_reach_tolerance: 0.02,
             max_reach_passes: 8,
+            pass_over_unplannable: true,
             skip_ahead: false,
             recovery_places_on_table: true,
             recovery_grasp_snap: 0.04,

@@ -103,6 +103,9 @@ struct Fake {
     executed: RefCell<Vec<JointTrajectory>>,
     /// The first this many plans end 0.115 m short of their last target (out of reach).
     short_plans: Cell<u32>,
+    /// Whether each of the first plans is refused (a collision margin the planner cannot
+    /// keep), in order; the plans after these are not.
+    refused_plans: RefCell<Vec<bool>>,
 }
 
 /// A rope cloud along y on a table (top at z 0.76), with `crossings` strands laid across it
@@ -156,6 +159,7 @@ impl Fake {
                 misses: Cell::new(0),
                 executed: RefCell::new(Vec::new()),
                 short_plans: Cell::new(0),
+                refused_plans: RefCell::new(Vec::new()),
             },
             rx,
         )
@@ -224,6 +228,15 @@ impl Robot for Fake {
         self.enter(Call::Plan).await?;
         assert_eq!(request.arms, vec!["right".to_string()]);
         self.plans.borrow_mut().push(request.clone());
+        let refused = {
+            let mut r = self.refused_plans.borrow_mut();
+            !r.is_empty() && r.remove(0)
+        };
+        if refused {
+            return Err(CallError::Refused(
+                "cannot keep the collision margin 0.01 m".into(),
+            ));
+        }
         // From the current state (0 rad) to 0.5 rad on the right arm in 1 s.
         let point = |q: f64, t: f64| JointTrajectoryPoint {
             positions: vec![q, 0.3],
@@ -847,4 +860,62 @@ fn a_segment_whose_grasp_is_out_of_reach_gives_way_to_the_next_before_anything_m
     let (_, feedback) = run_with(&fake, rx, 1, &never);
     assert_eq!(lfd_trial_steps(&feedback), [7]);
     assert_eq!(fake.executed.borrow().len(), 2);
+}
+
+/// Before anything moves, a segment the planner refuses gives way to the next in the
+/// ranking, from the same look; with `pass_over_unplannable` off, or once something moved,
+/// the refusal ends the goal.
+#[test]
+fn a_segment_the_planner_refuses_gives_way_to_the_next_before_anything_moves() {
+    let rankings = vec![
+        vec![candidate(7, 5e-5, false), candidate(8, 6e-5, false)],
+        vec![candidate(9, 6e-5, true), candidate(8, 1e-4, false)],
+    ];
+    let (fake, rx) = Fake::new(rankings.clone());
+    *fake.refused_plans.borrow_mut() = vec![true];
+    let (r, feedback) = run(&fake, rx, 0);
+    let result = task_result(&r);
+    assert!(result.success, "{}", result.error_string);
+    assert_eq!(result.steps, 1, "{}", result.error_string);
+    assert!(PolicyConfig::default().pass_over_unplannable);
+    use Call::*;
+    assert_eq!(
+        fake.calls.borrow().clone(),
+        vec![
+            Look, Nearest, Segment, Transfer, Grippers, Plan, // 7: refused, nothing moves
+            Segment, Transfer, Plan, Execute, Grippers, Plan, Execute, // 8
+            Look, Nearest, Segment
+        ]
+    );
+    assert_eq!(lfd_trial_steps(&feedback), [8, 9]);
+
+    let off = PolicyConfig {
+        pass_over_unplannable: false,
+        ..PolicyConfig::default()
+    };
+    let (fake, rx) = Fake::new(rankings.clone());
+    *fake.refused_plans.borrow_mut() = vec![true];
+    let result = task_result(&run_with(&fake, rx, 0, &off).0);
+    assert_eq!(
+        (result.error_code, result.error_string.as_str()),
+        (
+            ExecuteTaskResult::PLANNING_FAILED,
+            "planning failed: mini-segment 0 of demo-1 segment 7: cannot keep the collision margin 0.01 m"
+        )
+    );
+    assert!(fake.executed.borrow().is_empty());
+
+    // The second plan of segment 7 comes after its first moved the arm: refused, it ends the
+    // goal, and the next segment is not tried.
+    let (fake, rx) = Fake::new(rankings);
+    *fake.refused_plans.borrow_mut() = vec![false, true];
+    let result = task_result(&run(&fake, rx, 0).0);
+    assert_eq!(
+        (result.error_code, result.error_string.as_str()),
+        (
+            ExecuteTaskResult::PLANNING_FAILED,
+            "planning failed: mini-segment 1 of demo-1 segment 7: cannot keep the collision margin 0.01 m"
+        )
+    );
+    assert_eq!(fake.executed.borrow().len(), 1);
 }
