@@ -823,15 +823,32 @@ fn a_segment_that_missed_on_two_steps_in_a_row_gives_way_to_the_next() {
     assert_eq!(lfd_trial_steps(&feedback), [8, 8, 8, 8, 8]);
 }
 
+/// Segment 7, then 8, are nearest; then the "done" state 9.
+fn seven_gives_way_to_eight() -> Vec<Vec<Candidate>> {
+    vec![
+        vec![candidate(7, 5e-5, false), candidate(8, 6e-5, false)],
+        vec![candidate(9, 6e-5, true), candidate(8, 1e-4, false)],
+    ]
+}
+
+/// The calls of [`seven_gives_way_to_eight`] when segment 7's first plan gives way (short of
+/// its grasp, or refused) before anything moves: segment 8 runs from the same look, then
+/// the "done" state.
+const SEVEN_GAVE_WAY_TO_EIGHT: [Call; 16] = {
+    use Call::*;
+    [
+        Look, Nearest, Segment, Transfer, Grippers, Plan, // 7: nothing moves
+        Segment, Transfer, Plan, Execute, Grippers, Plan, Execute, // 8
+        Look, Nearest, Segment,
+    ]
+};
+
 /// Before anything moves, a segment whose approach ends short of its grasp (beyond the arm's
 /// reach) gives way to the next in the ranking, from the same look; with
 /// `grasp_reach_tolerance` 0 it executes as planned.
 #[test]
 fn a_segment_whose_grasp_is_out_of_reach_gives_way_to_the_next_before_anything_moves() {
-    let rankings = vec![
-        vec![candidate(7, 5e-5, false), candidate(8, 6e-5, false)],
-        vec![candidate(9, 6e-5, true), candidate(8, 1e-4, false)],
-    ];
+    let rankings = seven_gives_way_to_eight();
     let (fake, rx) = Fake::new(rankings.clone());
     fake.short_plans.set(1);
     let (r, feedback) = run(&fake, rx, 0);
@@ -839,15 +856,7 @@ fn a_segment_whose_grasp_is_out_of_reach_gives_way_to_the_next_before_anything_m
     assert!(result.success, "{}", result.error_string);
     assert_eq!(result.steps, 1, "{}", result.error_string);
     assert_eq!(PolicyConfig::default().grasp_reach_tolerance, 0.02);
-    use Call::*;
-    assert_eq!(
-        fake.calls.borrow().clone(),
-        vec![
-            Look, Nearest, Segment, Transfer, Grippers, Plan, // 7: short, nothing moves
-            Segment, Transfer, Plan, Execute, Grippers, Plan, Execute, // 8
-            Look, Nearest, Segment
-        ]
-    );
+    assert_eq!(fake.calls.borrow().clone(), SEVEN_GAVE_WAY_TO_EIGHT);
     assert_eq!(fake.executed.borrow().len(), 2);
     assert_eq!(lfd_trial_steps(&feedback), [8, 9]);
 
@@ -867,10 +876,7 @@ fn a_segment_whose_grasp_is_out_of_reach_gives_way_to_the_next_before_anything_m
 /// the refusal ends the goal.
 #[test]
 fn a_segment_the_planner_refuses_gives_way_to_the_next_before_anything_moves() {
-    let rankings = vec![
-        vec![candidate(7, 5e-5, false), candidate(8, 6e-5, false)],
-        vec![candidate(9, 6e-5, true), candidate(8, 1e-4, false)],
-    ];
+    let rankings = seven_gives_way_to_eight();
     let (fake, rx) = Fake::new(rankings.clone());
     *fake.refused_plans.borrow_mut() = vec![true];
     let (r, feedback) = run(&fake, rx, 0);
@@ -878,15 +884,7 @@ fn a_segment_the_planner_refuses_gives_way_to_the_next_before_anything_moves() {
     assert!(result.success, "{}", result.error_string);
     assert_eq!(result.steps, 1, "{}", result.error_string);
     assert!(PolicyConfig::default().pass_over_unplannable);
-    use Call::*;
-    assert_eq!(
-        fake.calls.borrow().clone(),
-        vec![
-            Look, Nearest, Segment, Transfer, Grippers, Plan, // 7: refused, nothing moves
-            Segment, Transfer, Plan, Execute, Grippers, Plan, Execute, // 8
-            Look, Nearest, Segment
-        ]
-    );
+    assert_eq!(fake.calls.borrow().clone(), SEVEN_GAVE_WAY_TO_EIGHT);
     assert_eq!(lfd_trial_steps(&feedback), [8, 9]);
 
     let off = PolicyConfig {
