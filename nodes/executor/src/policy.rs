@@ -144,11 +144,20 @@ impl<'a, R: Robot> Policy<'a, R> {
         cancel: &mut watch::Receiver<bool>,
         phase: impl FnOnce(CallError) -> ExecutorError,
     ) -> Result<T> {
+        self.cancellable(call, cancel).await?.map_err(|e| match e {
+            CallError::Error(e) => e,
+            other => phase(other),
+        })
+    }
+
+    /// A robot call's own result, abandoned on cancel ([`ExecutorError::Canceled`]).
+    async fn cancellable<T>(
+        &self,
+        call: impl std::future::Future<Output = CallResult<T>>,
+        cancel: &mut watch::Receiver<bool>,
+    ) -> Result<CallResult<T>> {
         tokio::select! {
-            r = call => r.map_err(|e| match e {
-                CallError::Error(e) => e,
-                other => phase(other),
-            }),
+            r = call => Ok(r),
             _ = canceled(cancel) => Err(ExecutorError::Canceled),
         }
     }
@@ -287,7 +296,7 @@ impl<'a, R: Robot> Policy<'a, R> {
         // ranking, and the crossings the scene shows (counted once, when first needed).
         let mut ruled_out: Vec<usize> = Vec::new();
         let mut seen: Option<Option<usize>> = None;
-        // Segments passed over in this step because a grasp is out of its arm's reach.
+        // Segments passed over in this step for a grasp out of its arm's reach or a plan refused.
         let mut reach_passes: u32 = 0;
         // The planning error of the last segment passed over as unplannable: the goal's error
         // if no segment is left to try.
@@ -586,10 +595,7 @@ impl<'a, R: Robot> Policy<'a, R> {
                 // Before anything moved in this step, a segment the planner refuses gives way
                 // to the next in the ranking, from the same look (as one out of reach, below).
                 let may_pass = !moved && reach_passes < c.max_reach_passes;
-                let planned = tokio::select! {
-                    r = robot.plan(req) => r,
-                    _ = canceled(cancel) => return Err(ExecutorError::Canceled),
-                };
+                let planned = self.cancellable(robot.plan(req), cancel).await?;
                 times.planning += secs_since(t);
                 let Plan {
                     trajectory: plan,
