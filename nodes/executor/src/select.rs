@@ -274,8 +274,13 @@ pub fn passed_over_because(c: &Candidate, last: Option<&Executed>, limits: &Limi
 /// segment pulled the loop into a tangle and the goal ran to the step limit. With the rule
 /// the thread ran again (and did not tie either), two corrective segments then laid the rope
 /// out, and the knot was tied at the tenth step: 42/50 (41/50 without). On layouts 501–530
-/// the rates were unchanged (25/30 at 0 and at 10 cm). The rule never replaces a segment 0
-/// with a corrective one's rival, and never applies before the knot is under way.
+/// the rates were unchanged (25/30 at 0 and at 10 cm). It never applies before the knot is
+/// under way.
+///
+/// A known flaw: over DDS on layouts 17001–17050 it fired in 4 goals, all of which failed. It
+/// resumes after a missed grasp too, and a resumed segment passed over for reach gives way to
+/// the next segment of its step, never to the corrective one: on layout 17025 that made eight
+/// misses in eight steps (docs/results.md).
 ///
 /// # Example
 /// ```
