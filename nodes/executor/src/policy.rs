@@ -297,7 +297,7 @@ impl<'a, R: Robot> Policy<'a, R> {
         let mut ruled_out: Vec<usize> = Vec::new();
         let mut seen: Option<Option<usize>> = None;
         // Segments passed over in this step for a grasp out of its arm's reach or a plan refused.
-        let mut reach_passes: u32 = 0;
+        let mut passes: u32 = 0;
         // The planning error of the last segment passed over as unplannable: the goal's error
         // if no segment is left to try.
         let mut refused: Option<ExecutorError> = None;
@@ -594,7 +594,7 @@ impl<'a, R: Robot> Policy<'a, R> {
                 let moved = carried || !approach.is_empty();
                 // Before anything moved in this step, a segment the planner refuses gives way
                 // to the next in the ranking, from the same look (as one out of reach, below).
-                let may_pass = !moved && reach_passes < c.max_reach_passes;
+                let may_pass = !moved && passes < c.max_reach_passes;
                 let planned = self.cancellable(robot.plan(req), cancel).await?;
                 times.planning += secs_since(t);
                 let Plan {
@@ -612,7 +612,7 @@ impl<'a, R: Robot> Policy<'a, R> {
                                 log::warn!(
                                 "step {step}: passing over {demo_id} segment {segment_index} at cost {cost:.3e}: mini-segment {k} cannot be planned: {m}"
                             );
-                                reach_passes += 1;
+                                passes += 1;
                                 ruled_out.push(i);
                                 *stepped_back = stepped_back_before;
                                 refused = Some(error);
@@ -644,7 +644,7 @@ impl<'a, R: Robot> Policy<'a, R> {
                         k + 1,
                         c.grasp_reach_tolerance
                     );
-                        reach_passes += 1;
+                        passes += 1;
                         ruled_out.push(i);
                         *stepped_back = stepped_back_before;
                         continue 'choose;
